@@ -1,0 +1,130 @@
+"""The ``auv-domp`` command: simulate, reproduce the paper, and run the ROS loop.
+
+Every subcommand takes ``--params FILE`` (a ROS 2 params file from ``config/``); without it the
+embedded defaults, which are the paper scenario of ``config/paper.yaml``, apply. Errors a user
+can fix are printed as one line on stderr with exit code 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+from auv_domp.params import Config, ConfigError, load_config
+
+EXIT_USAGE = 2
+
+
+def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
+    config = load_config(args.params, node_name) if args.params else Config()
+    overrides: dict[str, Any] = {}
+    if getattr(args, 'no_observer', False):
+        overrides['observer__enabled'] = False
+    if getattr(args, 'controller', None):
+        overrides['mpc__model'] = {'nmpc': 'nonlinear', 'lmpc': 'linear'}[args.controller]
+    if getattr(args, 'duration', None) is not None:
+        overrides['sim__duration'] = args.duration
+    return config.replace(**overrides) if overrides else config
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from auv_domp.metrics import format_table
+    from auv_domp.plots import plot_runs
+    from auv_domp.simulator import simulate
+
+    config = _config(args)
+    with tqdm(total=100, desc='simulate', unit='%', disable=args.json or None,
+              file=sys.stderr) as bar:
+        result = simulate(config, progress=lambda f: bar.update(round(100 * f) - bar.n))
+    metrics = result.metrics()
+    if args.plot:
+        label = 'DO-MPC' if config.observer.enabled else 'MPC without observer'
+        plot_runs([(label, result.t, result.x, result.N)], args.plot,
+                  f'{label}, {config.mpc.model} model', N_max=result.N_max)
+        metrics['plot'] = str(args.plot)
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        title = (f'auv-domp simulate: {args.params or "embedded paper defaults"}, '
+                 f'{config.sim.duration:g} s, {config.mpc.model} model, observer '
+                 f'{"on" if config.observer.enabled else "off"}')
+        print(format_table(metrics, title))
+        if args.plot:
+            print(f'  plot written to {args.plot}')
+    return 0
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from auv_domp.reproduce import reproduce
+
+    config = _config(args)
+    bars: dict[str, Any] = {}
+
+    def progress(name: str, fraction: float) -> None:
+        bar = bars.get(name)
+        if bar is None:
+            bar = bars[name] = tqdm(total=100, desc=name, unit='%', file=sys.stderr)
+        bar.update(round(100 * fraction) - bar.n)
+        if fraction >= 1.0:
+            bar.close()
+
+    summary = reproduce(config, Path(args.out), progress=progress)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print((Path(args.out) / 'steady_state.md').read_text(), end='')
+        print('written: ' + ', '.join(summary['files']))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``auv-domp`` with all subcommands."""
+    parser = argparse.ArgumentParser(
+        prog='auv-domp', description='Disturbance-observer-based MPC for AUV cross tracking.')
+    sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
+
+    def params_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument('--params', metavar='FILE',
+                       help='ROS 2 params file (default: embedded paper scenario)')
+
+    sim = sub.add_parser('simulate', help='run the closed loop without ROS and print metrics',
+                         description='Run the pure-Python closed loop (plant, observer, MPC).')
+    params_option(sim)
+    sim.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
+    sim.add_argument('--controller', choices=('nmpc', 'lmpc'), help='override mpc.model')
+    sim.add_argument('--duration', type=float, metavar='S', help='override sim.duration, s')
+    sim.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
+    sim.add_argument('--json', action='store_true', help='print one JSON object')
+    sim.set_defaults(func=_cmd_simulate)
+
+    rep = sub.add_parser('reproduce', help="run the paper's experiments A and B",
+                         description="Run the paper's runs A and B, write figures and a table.")
+    params_option(rep)
+    rep.add_argument('--out', default='out/reproduce', metavar='DIR',
+                     help='output folder (default: out/reproduce)')
+    rep.add_argument('--json', action='store_true', help='print one JSON object')
+    rep.set_defaults(func=_cmd_reproduce)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``auv-domp``; returns the process exit code."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as err:
+        print(f'auv-domp: error: {err}', file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

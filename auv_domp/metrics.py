@@ -1,0 +1,109 @@
+"""Closed-loop metrics, one definition for simulations and recorded bags.
+
+A trace is sampled at times ``t`` (s) with path-frame states ``x = [e, psi, v, r]`` and the
+applied torque ``N`` (N m). :func:`compute_metrics` returns the figures that ``auv-domp
+simulate`` prints and that ``analyze`` recomputes from a bag.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+SETTLING_BAND = 0.5
+"""|e| band that defines the settling time, m."""
+
+STEADY_FRACTION = 0.1
+"""Final fraction of the run averaged for the steady-state error."""
+
+
+def percentiles_ms(seconds: npt.ArrayLike) -> dict[str, float | None]:
+    """Median, p90, p99 and max of durations given in seconds, in milliseconds."""
+    values = np.asarray(seconds, dtype=float) * 1e3
+    if values.size == 0:
+        return {'median': None, 'p90': None, 'p99': None, 'max': None}
+    return {'median': float(np.median(values)), 'p90': float(np.percentile(values, 90)),
+            'p99': float(np.percentile(values, 99)), 'max': float(np.max(values))}
+
+
+def settling_time(t: npt.ArrayLike, e: npt.ArrayLike, band: float = SETTLING_BAND
+                  ) -> float | None:
+    """First time after which ``|e|`` stays below ``band``, s; None if it never does."""
+    t, outside = np.asarray(t), np.abs(np.asarray(e)) >= band
+    if outside[-1]:
+        return None
+    if not outside.any():
+        return float(t[0])
+    return float(t[np.flatnonzero(outside)[-1] + 1])
+
+
+def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max: float,
+                    solve_times: npt.ArrayLike = (), solver_failures: int = 0
+                    ) -> dict[str, Any]:
+    """Metrics of one run.
+
+    Parameters
+    ----------
+    t : (n,) sample times, s.
+    x : (n, 4) states [e, psi, v, r].
+    N : (n,) applied torque, N m.
+    N_max : torque limit, N m.
+    solve_times : per-step solver wall times, s.
+    solver_failures : number of steps that fell back.
+
+    Returns
+    -------
+    dict with ``final`` (e, psi, v, r, N), ``e_ss`` (mean e over the last 10 %, m),
+    ``max_abs_e`` (m), ``iae`` (integral of |e|, m s), ``settling_time`` (s or None),
+    ``max_abs_N``, ``N_max`` (N m), ``solve_ms`` (median, p90, p99, max), ``solver_failures``
+    and ``duration`` (s).
+    """
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    N = np.asarray(N, dtype=float)
+    e = x[:, 0]
+    steady = t >= t[0] + (1.0 - STEADY_FRACTION) * (t[-1] - t[0])
+    return {
+        'final': {'e': float(e[-1]), 'psi': float(x[-1, 1]), 'v': float(x[-1, 2]),
+                  'r': float(x[-1, 3]), 'N': float(N[-1])},
+        'e_ss': float(np.mean(e[steady])),
+        'max_abs_e': float(np.max(np.abs(e))),
+        'iae': float(np.trapezoid(np.abs(e), t)),
+        'settling_time': settling_time(t, e),
+        'max_abs_N': float(np.max(np.abs(N))),
+        'N_max': float(N_max),
+        'solve_ms': percentiles_ms(solve_times),
+        'solver_failures': int(solver_failures),
+        'duration': float(t[-1] - t[0]),
+    }
+
+
+def format_table(metrics: dict[str, Any], title: str = '') -> str:
+    """The metrics as an aligned text table for the terminal."""
+    final, solve = metrics['final'], metrics['solve_ms']
+    settle = metrics['settling_time']
+
+    def ms(value: float | None) -> str:
+        return 'n/a' if value is None else f'{value:.3f}'
+
+    rows = [
+        ('final e', f'{final["e"]:.4f}', 'm'),
+        ('final psi', f'{final["psi"]:.4f}', 'rad'),
+        ('final v', f'{final["v"]:.4f}', 'm/s'),
+        ('final r', f'{final["r"]:.5f}', 'rad/s'),
+        ('final N', f'{final["N"]:.3f}', 'N m'),
+        ('e_ss (last 10 %)', f'{metrics["e_ss"]:.4f}', 'm'),
+        ('max |e|', f'{metrics["max_abs_e"]:.3f}', 'm'),
+        ('IAE', f'{metrics["iae"]:.1f}', 'm s'),
+        ('settling time (|e| < 0.5 m)', 'never' if settle is None else f'{settle:.1f}', 's'),
+        ('max |N| / N_max', f'{metrics["max_abs_N"]:.3f} / {metrics["N_max"]:.3f}', 'N m'),
+        ('solve median / p99 / max', f'{ms(solve["median"])} / {ms(solve["p99"])} / '
+                                     f'{ms(solve["max"])}', 'ms'),
+        ('solver failures', str(metrics['solver_failures']), ''),
+    ]
+    width = max(len(name) for name, _, _ in rows)
+    lines = [title] if title else []
+    lines += [f'  {name:<{width}}  {value:>22} {unit}' for name, value, unit in rows]
+    return '\n'.join(lines)

@@ -1,0 +1,224 @@
+"""Model predictive control of the cross-track error with the rudder torque as the only input.
+
+:class:`Mpc` builds the optimal control problem once and is stepped every control period
+with the measured state and the latest disturbance estimate; each :meth:`Mpc.step` returns an
+:class:`MpcStep` (command, status, solve time, iterations, prediction). ``model: nonlinear`` is
+the NMPC (RK4 on the nonlinear model), ``model: linear`` the LMPC on the linearisation
+(spec 'Nonlinear MPC'); both share the transcription, the cost and the solver.
+
+Problem at each step, with the estimate ``what`` held over the horizon::
+
+    min  sum_{i=1..Np} |x_i - x_t|_Q^2 + sum_{i=0..Np-1} R (N_i - N_t)^2 + |x_Np - x_t|_P^2
+    s.t. x_0 = x(k),  x_{i+1} = F(x_i, N_i, what),  |N_i| <= N_max,  N_i = N_{Nc-1} for i >= Nc
+
+``(x_t, N_t)`` is zero, or with ``offset_free`` the steady state that holds the line under
+``what`` (:func:`auv_domp.model.steady_state`), which removes the offset that penalising
+``psi, v`` towards zero leaves. ``P`` is zero or the discrete LQR cost-to-go.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import casadi as ca
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from auv_domp.model import discrete_model, linearise, NX, steady_state
+from auv_domp.params import MpcParams, VehicleParams
+
+Array = npt.NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class MpcStep:
+    """Result of one controller step.
+
+    Attributes
+    ----------
+    N : torque to apply, N m; always finite and within [-N_max, N_max].
+    success : the solver reported success and its solution was used.
+    status : the solver's return status text (or the reason for a fallback).
+    fallback : the command came from the shifted previous plan, not from this solve.
+    solve_time : wall time of the solver call, s.
+    iterations : solver iterations.
+    x_pred : (Np + 1, 4) predicted states [e, psi, v, r].
+    N_pred : (Np,) predicted torques, N m.
+    """
+
+    N: float
+    success: bool
+    status: str
+    fallback: bool
+    solve_time: float
+    iterations: int
+    x_pred: Array
+    N_pred: Array
+
+
+class Mpc:
+    """NMPC or LMPC with warm start, built once from validated parameters.
+
+    Parameters
+    ----------
+    params : horizon, weights, model kind, solver.
+    vehicle : vehicle parameters of the prediction model.
+    """
+
+    def __init__(self, params: MpcParams, vehicle: VehicleParams) -> None:
+        self.params = params
+        self.vehicle = vehicle
+        self.N_max = vehicle.N_max
+        self._F = discrete_model(vehicle, params.Ts, params.substeps, params.model)
+        self._solver, self._lbg, self._ubg, self._lbx, self._ubx = self._build()
+        self.failures = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the warm start and the previous plan."""
+        self._z0: Array | None = None
+        self._lam_g: Array | None = None
+        self._lam_x: Array | None = None
+        self._plan: Array | None = None
+
+    def target(self, w_hat: npt.ArrayLike) -> tuple[Array, float]:
+        """Tracking target (x_t, N_t): zero, or the steady state for ``w_hat`` (offset-free)."""
+        if not self.params.offset_free:
+            return np.zeros(NX), 0.0
+        try:
+            return steady_state(w_hat, self.vehicle)
+        except ValueError:
+            return np.zeros(NX), 0.0
+
+    def step(self, x: npt.ArrayLike, w_hat: npt.ArrayLike) -> MpcStep:
+        """Solve for the measured state ``x`` (4,) and disturbance estimate ``w_hat`` (4,)."""
+        x = np.asarray(x, dtype=float)
+        w_hat = np.asarray(w_hat, dtype=float)
+        x_t, N_t = self.target(w_hat)
+        p = np.concatenate((x, w_hat, x_t, [N_t]))
+        z0 = self._initial_guess(x, w_hat)
+        args = dict(x0=z0, p=p, lbg=self._lbg, ubg=self._ubg, lbx=self._lbx, ubx=self._ubx)
+        if self._lam_g is not None:
+            args.update(lam_g0=self._lam_g, lam_x0=self._lam_x)
+        start = time.perf_counter()
+        sol = self._solver(**args)
+        solve_time = time.perf_counter() - start
+        stats = self._solver.stats()
+        z = np.asarray(sol['x']).ravel()
+        status = str(stats.get('return_status', 'unknown'))
+        success = bool(stats.get('success', False)) and bool(np.all(np.isfinite(z)))
+        if success:
+            self._z0 = z
+            self._lam_g = np.asarray(sol['lam_g']).ravel()
+            self._lam_x = np.asarray(sol['lam_x']).ravel()
+            x_pred, N_pred = self._unpack(z)
+            self._plan = N_pred
+            N = float(np.clip(N_pred[0], -self.N_max, self.N_max))
+            fallback = False
+        else:
+            self.failures += 1
+            N, x_pred, N_pred = self._fallback(x, w_hat)
+            fallback = True
+        return MpcStep(N=N, success=success, status=status, fallback=fallback,
+                       solve_time=solve_time, iterations=int(stats.get('iter_count', 0)),
+                       x_pred=x_pred, N_pred=N_pred)
+
+    # -- Transcription ------------------------------------------------------------------------
+    # Multiple shooting: the decision vector is z = [x_0 .. x_Np, N_0 .. N_{Nc-1}]; the states
+    # are tied by equality constraints x_{i+1} - F(x_i, N_i, w) = 0 and x_0 - x(k) = 0, which
+    # keeps the problem sparse and well conditioned against the unstable open-loop e mode.
+
+    def _build(self):
+        prm, nx = self.params, NX
+        Np, Nc = prm.Np, prm.Nc
+        X = ca.SX.sym('X', nx, Np + 1)
+        U = ca.SX.sym('U', Nc)
+        x0, w = ca.SX.sym('x0', nx), ca.SX.sym('w', nx)
+        x_t, N_t = ca.SX.sym('x_t', nx), ca.SX.sym('N_t')
+        Q = ca.diag(ca.DM(prm.Q))
+        P = ca.DM(self._terminal_weight())
+
+        cost = 0
+        constraints = [X[:, 0] - x0]
+        for i in range(Np):
+            N_i = U[min(i, Nc - 1)]
+            constraints.append(X[:, i + 1] - self._F(X[:, i], N_i, w))
+            dx = X[:, i + 1] - x_t
+            cost += ca.bilin(Q, dx, dx) + prm.R * (N_i - N_t) ** 2
+        dx = X[:, Np] - x_t
+        cost += ca.bilin(P, dx, dx)
+
+        z = ca.vertcat(ca.vec(X), U)
+        nlp = {'x': z, 'f': cost, 'g': ca.vertcat(*constraints),
+               'p': ca.vertcat(x0, w, x_t, N_t)}
+        solver = ca.nlpsol('mpc', self._solver_name(), nlp, self._solver_options())
+        n_g = nx * (Np + 1)
+        lbx = np.concatenate((np.full(nx * (Np + 1), -np.inf), np.full(Nc, -self.N_max)))
+        ubx = np.concatenate((np.full(nx * (Np + 1), np.inf), np.full(Nc, self.N_max)))
+        return solver, np.zeros(n_g), np.zeros(n_g), lbx, ubx
+
+    def _terminal_weight(self) -> Array:
+        if self.params.terminal == 'none':
+            return np.zeros((NX, NX))
+        # The linear prediction model over one period: Euler sub-steps composed.
+        n = self.params.substeps
+        A_h, B_h = linearise(self.vehicle, self.params.Ts / n)
+        A = np.linalg.matrix_power(A_h, n)
+        B = sum(np.linalg.matrix_power(A_h, k) for k in range(n)) @ B_h
+        return scipy.linalg.solve_discrete_are(A, B, np.diag(self.params.Q),
+                                               np.array([[self.params.R]]))
+
+    def _solver_name(self) -> str:
+        return 'ipopt' if self.params.solver == 'ipopt' else 'sqpmethod'
+
+    def _solver_options(self) -> dict:
+        common = {'print_time': False, 'error_on_fail': False}
+        if self.params.solver == 'ipopt':
+            return {**common, 'ipopt': {
+                'print_level': 0, 'sb': 'yes', 'max_iter': self.params.max_iter, 'tol': 1e-8,
+                'warm_start_init_point': 'yes', 'mu_init': 1e-3}}
+        return {**common, 'qpsol': 'qrqp', 'max_iter': self.params.max_iter,
+                'print_header': False, 'print_iteration': False, 'print_status': False,
+                'tol_pr': 1e-8, 'tol_du': 1e-8,
+                'qpsol_options': {'print_iter': False, 'print_header': False,
+                                  'print_info': False, 'error_on_fail': False}}
+
+    # -- Warm start and fallback --------------------------------------------------------------
+    # The previous solution shifted by one period is the initial guess; the new first state is
+    # the measurement and the new last state is the old last state propagated with the held
+    # input. After a failed solve the failed iterate is never reused (it may hold NaN).
+
+    def _initial_guess(self, x: Array, w_hat: Array) -> Array:
+        prm, nx = self.params, NX
+        if self._z0 is None:
+            X = np.tile(x, prm.Np + 1)
+            return np.concatenate((X, np.zeros(prm.Nc)))
+        X_prev, _ = self._unpack(self._z0)
+        U_prev = self._z0[nx * (prm.Np + 1):]
+        X = np.vstack((X_prev[1:], self._F(X_prev[-1], U_prev[-1], w_hat).full().ravel()))
+        X[0] = x
+        U = np.concatenate((U_prev[1:], U_prev[-1:]))
+        return np.concatenate((X.ravel(), U))
+
+    def _fallback(self, x: Array, w_hat: Array) -> tuple[float, Array, Array]:
+        """Next input of the previous plan, saturated (zero when there is none)."""
+        if self._plan is None or not np.all(np.isfinite(self._plan)):
+            N_pred = np.zeros(self.params.Np)
+        else:
+            N_pred = np.concatenate((self._plan[1:], self._plan[-1:]))
+        N_pred = np.clip(N_pred, -self.N_max, self.N_max)
+        self._plan = N_pred
+        self._z0, self._lam_g, self._lam_x = None, None, None
+        x_pred = [x]
+        for N_i in N_pred:
+            x_pred.append(self._F(x_pred[-1], N_i, w_hat).full().ravel())
+        return float(N_pred[0]), np.array(x_pred), N_pred
+
+    def _unpack(self, z: Array) -> tuple[Array, Array]:
+        prm, nx = self.params, NX
+        X = z[:nx * (prm.Np + 1)].reshape(prm.Np + 1, nx)
+        U = z[nx * (prm.Np + 1):]
+        N_pred = U[np.minimum(np.arange(prm.Np), prm.Nc - 1)]
+        return X, N_pred

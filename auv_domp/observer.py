@@ -1,0 +1,164 @@
+"""High-gain disturbance observer (extended-state observer) for ``w = [w1, w2, w3, w4]``.
+
+Per channel i (spec 'High-gain disturbance observer')::
+
+    dxhat_i/dt = f_i(x, N) + what_i + h1_i (x_i - xhat_i)
+    dwhat_i/dt = h2_i (x_i - xhat_i),        h1 = a1 / eps,  h2 = a2 / eps^2
+
+The nominal model is evaluated at the measured state (the full state is measured, ``y = x``),
+which makes the estimation error ``(x - xhat, w - what)`` obey exactly the linear system
+``d/dt [ex, ew] = [[-h1, 1], [-h2, 0]] [ex, ew]`` with characteristic polynomial
+``s^2 + h1 s + h2`` for a constant ``w``.
+
+Between updates the measurement and ``f`` are held (zero-order hold), so each channel is a
+linear system with constant input over the observer period ``T``. Method ``exact`` steps it with
+its matrix exponential (stable for any positive gains, at any rate); method ``euler`` takes
+forward-Euler sub-steps, which is only stable when ``|1 + lambda T / substeps| < 1`` for both
+error eigenvalues: :func:`check_discrete_stability` refuses settings that are not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+import scipy.linalg
+
+from auv_domp.model import dynamics, NX
+from auv_domp.params import ConfigError, ObserverParams, VehicleParams
+
+Array = npt.NDArray[np.float64]
+
+_CHANNELS = ('e', 'psi', 'v', 'r')
+_ZERO = np.zeros(NX)
+
+
+def error_matrix(h1: float, h2: float) -> Array:
+    """Continuous error dynamics of one channel, (2, 2): ``[[-h1, 1], [-h2, 0]]``."""
+    return np.array([[-h1, 1.0], [-h2, 0.0]])
+
+
+def gains(params: ObserverParams) -> tuple[Array, Array]:
+    """Per-channel injection gains ``h1 = a1 / eps`` (1/s) and ``h2 = a2 / eps^2`` (1/s^2)."""
+    eps = np.asarray(params.eps)
+    return np.asarray(params.a1) / eps, np.asarray(params.a2) / eps ** 2
+
+
+def error_transition(params: ObserverParams) -> Array:
+    """Discrete error transition over one observer period, (4, 2, 2), per channel."""
+    h1, h2 = gains(params)
+    period = 1.0 / params.rate
+    out = np.empty((NX, 2, 2))
+    for i in range(NX):
+        A = error_matrix(h1[i], h2[i])
+        if params.method == 'exact':
+            out[i] = scipy.linalg.expm(A * period)
+        else:
+            step = np.eye(2) + A * period / params.substeps
+            out[i] = np.linalg.matrix_power(step, params.substeps)
+    return out
+
+
+def check_discrete_stability(params: ObserverParams) -> None:
+    """Refuse observer settings whose discrete error dynamics are not asymptotically stable.
+
+    Raises
+    ------
+    ConfigError
+        naming the channel, its gains, the spectral radius and the fix.
+    """
+    radius = np.max(np.abs(np.linalg.eigvals(error_transition(params))), axis=1)
+    for i in np.flatnonzero(radius >= 1.0 - 1e-9):
+        needed = _euler_substeps_needed(params, i)
+        raise ConfigError(
+            f'observer.eps[{i}] = {params.eps[i]:g} s ({_CHANNELS[i]} channel, a1 = '
+            f'{params.a1[i]:g}, a2 = {params.a2[i]:g}) is unstable at observer.rate = '
+            f'{params.rate:g} Hz with method {params.method} and {params.substeps} sub-steps '
+            f'(spectral radius {radius[i]:.3g} >= 1); set observer.substeps >= {needed}, '
+            'raise eps, or use observer.method: exact')
+
+
+def _euler_substeps_needed(params: ObserverParams, channel: int) -> int:
+    h1, h2 = gains(params)
+    lambdas = np.linalg.eigvals(error_matrix(h1[channel], h2[channel]))
+    period = 1.0 / params.rate
+    substeps = 1
+    while np.max(np.abs(1.0 + lambdas * period / substeps)) >= 1.0 - 1e-9:
+        substeps *= 2
+    return substeps
+
+
+class DisturbanceObserver:
+    """Sampled high-gain observer: call :meth:`update` once per observer period.
+
+    Parameters
+    ----------
+    params : observer gains, rate and discretisation.
+    vehicle : vehicle parameters of the nominal model.
+
+    Attributes
+    ----------
+    x_hat : (4,) state estimate [e, psi, v, r].
+    w_hat : (4,) disturbance estimate [w1, w2, w3, w4].
+    period : observer period T = 1 / rate, s.
+    """
+
+    def __init__(self, params: ObserverParams, vehicle: VehicleParams) -> None:
+        check_discrete_stability(params)
+        self.params = params
+        self.vehicle = vehicle
+        self.period = 1.0 / params.rate
+        Ad, Bd = self._discretise()
+        # Per-channel coefficients as (4,) vectors: the update is then eight vector products.
+        self._Ad_c = [Ad[:, i, j] for i in range(2) for j in range(2)]
+        self._Bd_c = [Bd[:, i, j] for i in range(2) for j in range(2)]
+        self.x_hat = np.zeros(NX)
+        self.w_hat = np.zeros(NX)
+        self._initialised = False
+
+    def reset(self, x: npt.ArrayLike, w_hat: npt.ArrayLike | None = None) -> None:
+        """Start from the measured state ``x`` and a disturbance guess (zero by default)."""
+        self.x_hat = np.array(x, dtype=float)
+        self.w_hat = np.zeros(NX) if w_hat is None else np.array(w_hat, dtype=float)
+        self._initialised = True
+
+    def update(self, x: npt.ArrayLike, N: float) -> Array:
+        """Propagate the estimate over one period from measurement ``x`` and applied torque N.
+
+        Parameters
+        ----------
+        x : (4,) measured state [e, psi, v, r] at the start of the period.
+        N : rudder torque held over the period, N m.
+
+        Returns
+        -------
+        (4,) disturbance estimate at the end of the period.
+        """
+        x = np.asarray(x, dtype=float)
+        if not self._initialised:
+            self.reset(x)
+        f = dynamics(x, N, _ZERO, self.vehicle)
+        (a11, a12, a21, a22), (b11, b12, b21, b22) = self._Ad_c, self._Bd_c
+        x_hat, w_hat = self.x_hat, self.w_hat
+        self.x_hat = a11 * x_hat + a12 * w_hat + b11 * x + b12 * f
+        self.w_hat = a21 * x_hat + a22 * w_hat + b21 * x + b22 * f
+        return self.w_hat
+
+    def _discretise(self) -> tuple[Array, Array]:
+        """Per-channel ``z+ = Ad z + Bd [x, f]`` for ``z = [xhat, what]``, each (4, 2, 2)."""
+        h1, h2 = gains(self.params)
+        Ad, Bd = np.empty((NX, 2, 2)), np.empty((NX, 2, 2))
+        for i in range(NX):
+            A = error_matrix(h1[i], h2[i])
+            B = np.array([[h1[i], 1.0], [h2[i], 0.0]])
+            if self.params.method == 'exact':
+                M = np.zeros((4, 4))
+                M[:2, :2], M[:2, 2:] = A, B
+                E = scipy.linalg.expm(M * self.period)
+                Ad[i], Bd[i] = E[:2, :2], E[:2, 2:]
+            else:
+                dt = self.period / self.params.substeps
+                step_A, step_B = np.eye(2) + A * dt, B * dt
+                Ad[i], Bd[i] = np.eye(2), np.zeros((2, 2))
+                for _ in range(self.params.substeps):
+                    Ad[i], Bd[i] = step_A @ Ad[i], step_A @ Bd[i] + step_B
+        return Ad, Bd

@@ -1,0 +1,428 @@
+"""Parameters of auv_domp: one typed schema for the YAML files, the nodes and the simulator.
+
+Every parameter is a field of a frozen dataclass whose metadata carries its description (with
+the paper symbol), unit, allowed range and whether a running node may change it. The ROS layer
+turns that metadata into ``ParameterDescriptor``s; the pure simulation reads the same
+``node_name: ros__parameters:`` YAML files. Names are dotted by group: ``vehicle.m``,
+``observer.eps``, ``mpc.Np``, ``plant.current``, ``line.start``.
+
+Entry points: :func:`load_config` (YAML file to :class:`Config`), :func:`config_from_flat`
+(dotted name/value mapping to :class:`Config`), :func:`flatten` (the reverse), and
+:func:`parameter_specs` (the schema, for the ROS layer). Bad values raise :class:`ConfigError`
+naming the parameter, its value and the rule.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+from typing import Any, Iterator
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A parameter or parameter file is invalid; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """Schema of one parameter, derived from a dataclass field.
+
+    Attributes
+    ----------
+    name : dotted parameter name, for example ``mpc.Np``.
+    default : default value (float, int, bool, str or a list of floats).
+    description : what it is, with the paper symbol and the unit.
+    low, high : inclusive range, or None when unbounded.
+    low_open : True when ``low`` itself is excluded (``> low`` instead of ``>= low``).
+    length : required list length for vector parameters, else None.
+    choices : allowed strings for string parameters, else None.
+    read_only : True when a change needs a node restart.
+    """
+
+    name: str
+    default: Any
+    description: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    length: int | None = None
+    choices: tuple[str, ...] | None = None
+    read_only: bool = False
+
+    @property
+    def kind(self) -> type:
+        """Python type of the value: float, int, bool, str or list (of floats)."""
+        return type(self.default)
+
+    def check(self, value: Any) -> Any:
+        """Return ``value`` coerced to this parameter's type, or raise ConfigError."""
+        value = self._coerce(value)
+        items = value if isinstance(value, list) else [value]
+        if self.length is not None and len(items) != self.length:
+            raise ConfigError(f'{self.name} = {value!r} must have {self.length} elements '
+                              f'({self.description})')
+        for item in items:
+            self._check_range(value, item)
+        if self.choices is not None and value not in self.choices:
+            raise ConfigError(f'{self.name} = {value!r} must be one of '
+                              f'{", ".join(self.choices)} ({self.description})')
+        return value
+
+    def range_text(self) -> str:
+        """Human-readable allowed range, for messages and documentation."""
+        if self.choices:
+            return ' | '.join(self.choices)
+        low = '' if self.low is None else f'{">" if self.low_open else ">="} {self.low:g}'
+        high = '' if self.high is None else f'<= {self.high:g}'
+        return ', '.join(part for part in (low, high) if part) or 'any'
+
+    def _coerce(self, value: Any) -> Any:
+        kind = self.kind
+        if kind is bool:
+            if isinstance(value, bool):
+                return value
+        elif kind is int:
+            if isinstance(value, int) and not isinstance(value, bool):
+                return value
+        elif kind is float:
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                return float(value)
+        elif kind is str:
+            if isinstance(value, str):
+                return value
+        elif kind is list:
+            if isinstance(value, (list, tuple)) and all(
+                    isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                return [float(v) for v in value]
+        raise ConfigError(f'{self.name} = {value!r} must be of type {kind.__name__} '
+                          f'({self.description})')
+
+    def _check_range(self, value: Any, item: Any) -> None:
+        if not isinstance(item, (int, float)) or isinstance(item, bool):
+            return
+        if not math.isfinite(item):
+            raise ConfigError(f'{self.name} = {value!r} must be finite ({self.description})')
+        too_low = self.low is not None and (item <= self.low if self.low_open
+                                            else item < self.low)
+        too_high = self.high is not None and item > self.high
+        if too_low or too_high:
+            raise ConfigError(f'{self.name} = {value!r} must be {self.range_text()} '
+                              f'({self.description})')
+
+
+def _p(default: Any, description: str, *, low: float | None = None, high: float | None = None,
+       low_open: bool = False, length: int | None = None,
+       choices: tuple[str, ...] | None = None, read_only: bool = False) -> Any:
+    """Declare a dataclass field carrying its parameter schema in the metadata."""
+    meta = dict(description=description, low=low, high=high, low_open=low_open, length=length,
+                choices=choices, read_only=read_only)
+    if isinstance(default, list):
+        return field(default_factory=lambda: list(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """REMUS-class vehicle in the horizontal plane (spec 'Model'; Fossen notation)."""
+
+    m: float = _p(30.5, 'vehicle mass m, kg', low=0.0, low_open=True)
+    X_udot: float = _p(-0.930, 'surge added mass X_udot, kg', high=0.0)
+    Y_vdot: float = _p(-35.5, 'sway added mass Y_vdot, kg', high=0.0)
+    Z_wdot: float = _p(-35.5, 'added mass Z_wdot used for m33 = m - Z_wdot as in the paper, kg',
+                       high=0.0)
+    m33_override: float = _p(0.0, 'yaw inertia m33, kg m^2; 0 derives m33 = m - Z_wdot',
+                             low=0.0)
+    Y_v: float = _p(-262.0, 'sway damping Y_v (d22 = -Y_v), kg/s', high=0.0)
+    N_r: float = _p(-188.0, 'yaw damping N_r (d33 = -N_r), kg m^2/s', high=0.0)
+    u: float = _p(2.5, 'constant surge speed u, m/s', low=0.0, low_open=True, high=10.0)
+    delta_max: float = _p(0.2617993877991494, 'rudder limit delta_max, rad', low=0.0,
+                          low_open=True, high=math.pi / 2)
+    rudder_gain: float = _p(6.15, 'rudder torque coefficient k in N_max = k u^2 delta_max, '
+                            'N m s^2/(m^2 rad)', low=0.0, low_open=True)
+
+    @property
+    def m11(self) -> float:
+        """Surge mass m11 = m - X_udot, kg."""
+        return self.m - self.X_udot
+
+    @property
+    def m22(self) -> float:
+        """Sway mass m22 = m - Y_vdot, kg."""
+        return self.m - self.Y_vdot
+
+    @property
+    def m33(self) -> float:
+        """Yaw inertia m33 = m - Z_wdot (paper) unless overridden, kg m^2."""
+        return self.m33_override if self.m33_override > 0.0 else self.m - self.Z_wdot
+
+    @property
+    def d22(self) -> float:
+        """Sway damping d22 = -Y_v, kg/s."""
+        return -self.Y_v
+
+    @property
+    def d33(self) -> float:
+        """Yaw damping d33 = -N_r, kg m^2/s."""
+        return -self.N_r
+
+    @property
+    def N_max(self) -> float:
+        """Rudder torque limit N_max = k u^2 delta_max, N m (spec 'Model')."""
+        return self.rudder_gain * self.u ** 2 * self.delta_max
+
+
+@dataclass(frozen=True)
+class ObserverParams:
+    """High-gain disturbance observer, per channel [e, psi, v, r] (spec 'High-gain observer')."""
+
+    enabled: bool = _p(True, 'use the disturbance observer; false feeds what = 0 to the MPC')
+    a1: list = _p([3.0, 3.0, 3.0, 3.0], 'observer gain a1 per channel (h1 = a1/eps), 1',
+                  low=0.0, low_open=True, length=4)
+    a2: list = _p([2.0, 2.0, 2.0, 2.0], 'observer gain a2 per channel (h2 = a2/eps^2), 1',
+                  low=0.0, low_open=True, length=4)
+    eps: list = _p([1.0, 1.0, 1.0, 1.0], 'high-gain time constant eps per channel, s',
+                   low=0.0, low_open=True, length=4)
+    rate: float = _p(20.0, 'observer update rate, Hz', low=0.0, low_open=True, high=1000.0,
+                     read_only=True)
+    method: str = _p('exact', 'discretisation of the observer: exact (zero-order hold, '
+                     'matrix exponential) or euler (forward Euler sub-steps)',
+                     choices=('exact', 'euler'))
+    substeps: int = _p(1, 'forward Euler sub-steps per observer update (method euler)',
+                       low=1, high=1000)
+
+
+@dataclass(frozen=True)
+class MpcParams:
+    """Model predictive controller (spec 'Nonlinear MPC')."""
+
+    model: str = _p('nonlinear', 'prediction model: nonlinear (NMPC) or linear (LMPC, '
+                    'forward Euler on the linearisation A0, B0)', choices=('nonlinear', 'linear'))
+    Ts: float = _p(1.0, 'control period Ts, s', low=0.0, low_open=True, high=10.0,
+                   read_only=True)
+    Np: int = _p(10, 'prediction horizon Np, steps', low=1, high=500)
+    Nc: int = _p(10, 'control horizon Nc, steps (inputs held after Nc)', low=1, high=500)
+    Q: list = _p([1.0, 100.0, 0.0, 10.0], 'state weights Q = diag(q_e, q_psi, q_v, q_r), '
+                 'in 1/m^2, 1/rad^2, s^2/m^2, s^2/rad^2', low=0.0, length=4)
+    R: float = _p(1.0, 'input weight R on the rudder torque, 1/(N m)^2', low=0.0,
+                  low_open=True)
+    terminal: str = _p('none', 'terminal cost: none, or lqr (discrete LQR cost-to-go of the '
+                       'linearisation)', choices=('none', 'lqr'))
+    substeps: int = _p(4, 'RK4 sub-steps per control period in the prediction', low=1,
+                       high=100)
+    offset_free: bool = _p(True, 'penalise deviations from the steady state that holds the line '
+                           'under the estimated disturbance instead of from zero')
+    solver: str = _p('sqp', 'NLP solver: sqp (CasADi sqpmethod with qrqp) or ipopt',
+                     choices=('sqp', 'ipopt'))
+    max_iter: int = _p(50, 'maximum solver iterations per step', low=1, high=10000)
+
+
+@dataclass(frozen=True)
+class LineParams:
+    """The reference line in the world frame (odom, ENU), followed from start towards end."""
+
+    start: list = _p([0.0, 0.0], 'start point of the reference line [x, y] in the world '
+                     'frame, m', length=2)
+    end: list = _p([1000.0, 0.0], 'end point of the reference line [x, y] in the world '
+                   'frame, m', length=2)
+
+
+@dataclass(frozen=True)
+class PlantParams:
+    """Simulated vehicle and environment in the world frame (odom, ENU)."""
+
+    initial_pose: list = _p([0.0, 10.0, 0.5235987755982988], 'initial pose [x, y, yaw] in the '
+                            'world frame, m, m, rad', length=3)
+    initial_twist: list = _p([0.0, 0.0], 'initial sway velocity and yaw rate [v, r], m/s, rad/s',
+                             length=2)
+    current: list = _p([0.0, 0.1], 'sea current velocity [c_x, c_y] in the world frame, m/s',
+                       length=2, low=-5.0, high=5.0)
+    sway_force: float = _p(26.4, 'external sway force (w3 = force / m22), N')
+    yaw_moment: float = _p(0.0, 'external yaw moment (w4 = moment / m33), N m')
+    yaw_rate_disturbance: float = _p(0.0, 'heading-rate disturbance w2, rad/s')
+    dt: float = _p(0.01, 'plant integration step (RK4), s', low=0.0, low_open=True, high=1.0,
+                   read_only=True)
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Settings of a simulated run."""
+
+    duration: float = _p(500.0, 'simulated duration of the run, s', low=0.0, low_open=True)
+
+
+@dataclass(frozen=True)
+class Config:
+    """All parameters of auv_domp, grouped as in the YAML files."""
+
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+    observer: ObserverParams = field(default_factory=ObserverParams)
+    mpc: MpcParams = field(default_factory=MpcParams)
+    line: LineParams = field(default_factory=LineParams)
+    plant: PlantParams = field(default_factory=PlantParams)
+    sim: SimParams = field(default_factory=SimParams)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def replace(self, **flat: Any) -> 'Config':
+        """Return a copy with dotted parameters changed, for example ``mpc__Np=20``.
+
+        Keys use ``__`` for the dot so they can be keyword arguments.
+        """
+        values = flatten(self)
+        values.update({key.replace('__', '.'): value for key, value in flat.items()})
+        return config_from_flat(values)
+
+
+def _group_classes() -> Iterator[tuple[str, type]]:
+    for f in dataclasses.fields(Config):
+        yield f.name, f.default_factory  # type: ignore[misc]
+
+
+def parameter_specs() -> list[ParamSpec]:
+    """The schema of every parameter, in declaration order."""
+    specs = []
+    for group, cls in _group_classes():
+        defaults = cls()
+        for f in dataclasses.fields(cls):
+            specs.append(ParamSpec(name=f'{group}.{f.name}', default=getattr(defaults, f.name),
+                                   **f.metadata))
+    return specs
+
+
+SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in parameter_specs()}
+
+
+def flatten(config: Config) -> dict[str, Any]:
+    """Dotted name to value for every parameter of ``config``."""
+    values = {}
+    for group, _ in _group_classes():
+        sub = getattr(config, group)
+        for f in dataclasses.fields(sub):
+            value = getattr(sub, f.name)
+            values[f'{group}.{f.name}'] = list(value) if isinstance(value, list) else value
+    return values
+
+
+def config_from_flat(values: dict[str, Any], *, source: str = '') -> Config:
+    """Build a validated Config from dotted names; missing names take their defaults.
+
+    Raises
+    ------
+    ConfigError
+        for an unknown name, a wrong type, a value out of range or a broken cross-rule.
+    """
+    prefix = f'{source}: ' if source else ''
+    grouped: dict[str, dict[str, Any]] = {group: {} for group, _ in _group_classes()}
+    for name, value in values.items():
+        spec = SPECS.get(name)
+        if spec is None:
+            raise ConfigError(f'{prefix}unknown parameter {name!r}; known groups: '
+                              f'{", ".join(grouped)}')
+        try:
+            grouped[name.split('.')[0]][name.split('.', 1)[1]] = spec.check(value)
+        except ConfigError as err:
+            raise ConfigError(f'{prefix}{err}') from None
+    try:
+        return Config(**{group: cls(**grouped[group]) for group, cls in _group_classes()})
+    except ConfigError as err:
+        raise ConfigError(f'{prefix}{err}') from None
+
+
+def validate(config: Config) -> None:
+    """Check every field range and the rules that tie parameters together.
+
+    Raises
+    ------
+    ConfigError
+        naming the first parameter that breaks a rule.
+    """
+    for name, value in flatten(config).items():
+        SPECS[name].check(value)
+    mpc, obs = config.mpc, config.observer
+    if mpc.Nc > mpc.Np:
+        raise ConfigError(f'mpc.Nc = {mpc.Nc} must be <= mpc.Np = {mpc.Np} '
+                          '(control horizon within the prediction horizon)')
+    steps = config.mpc.Ts * obs.rate
+    if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
+        raise ConfigError(f'observer.rate = {obs.rate:g} Hz must be a whole multiple of the '
+                          f'control rate 1/mpc.Ts = {1.0 / mpc.Ts:g} Hz')
+    plant_steps = 1.0 / (obs.rate * config.plant.dt)
+    if abs(plant_steps - round(plant_steps)) > 1e-6 or round(plant_steps) < 1:
+        raise ConfigError(f'plant.dt = {config.plant.dt:g} s must divide the observer period '
+                          f'1/observer.rate = {1.0 / obs.rate:g} s')
+    start, end = config.line.start, config.line.end
+    if math.hypot(end[0] - start[0], end[1] - start[1]) < 1e-6:
+        raise ConfigError(f'line.end = {end} must differ from line.start = {start}')
+    # Observer discrete stability is a property of gains and rate together; imported here
+    # lazily because observer.py depends on this module.
+    from auv_domp.observer import check_discrete_stability
+    check_discrete_stability(obs)
+
+
+def load_config(path: str | Path, node_name: str | None = None) -> Config:
+    """Read a ROS 2 params file (``node: ros__parameters: ...``) into a Config.
+
+    Blocks are merged in file order; a block applies when its key is ``/**``, a wildcard, or
+    ends with ``node_name`` (any block when ``node_name`` is None). Nested maps become dotted
+    names, as ``--params-file`` does.
+
+    Raises
+    ------
+    ConfigError
+        when the file is missing, is not YAML of that shape, or holds a bad parameter.
+    """
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f'{path}: parameter file not found') from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(f'{path}: cannot read parameter file ({err})') from None
+    except yaml.YAMLError as err:
+        raise ConfigError(f'{path}: not valid YAML ({err})') from None
+    values = {}
+    for key, block in _param_blocks(document, path):
+        if node_name is None or key in ('/**', '**') or key.rstrip('/').endswith(node_name):
+            values.update(_flatten_yaml(block))
+    values = {name: value for name, value in values.items() if name != 'use_sim_time'}
+    return config_from_flat(values, source=str(path))
+
+
+def _param_blocks(document: Any, path: Path) -> Iterator[tuple[str, dict]]:
+    """Yield (node key, parameter mapping) for each ``ros__parameters`` block."""
+    if not isinstance(document, dict):
+        raise ConfigError(f'{path}: expected a mapping "node_name: ros__parameters: ..." '
+                          'at the top level')
+    blocks = list(_find_blocks(document, path))
+    if not blocks:
+        raise ConfigError(f'{path}: no "ros__parameters" block found; expected '
+                          '"node_name: ros__parameters: ..." or "/**: ros__parameters: ..."')
+    yield from blocks
+
+
+def _find_blocks(document: dict, path: Path, prefix: str = '') -> Iterator[tuple[str, dict]]:
+    for key, value in document.items():
+        if not isinstance(value, dict):
+            continue
+        if 'ros__parameters' in value:
+            if not isinstance(value['ros__parameters'], dict):
+                raise ConfigError(f'{path}: {prefix}{key}.ros__parameters must be a mapping')
+            yield f'{prefix}{key}', value['ros__parameters']
+        else:
+            yield from _find_blocks(value, path, f'{prefix}{key}/')
+
+
+def _flatten_yaml(block: dict, prefix: str = '') -> dict[str, Any]:
+    values = {}
+    for key, value in block.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            values.update(_flatten_yaml(value, name + '.'))
+        else:
+            values[name] = value
+    return values

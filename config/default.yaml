@@ -1,0 +1,51 @@
+# A practical setting for a vehicle: control at 5 Hz with a 10 s horizon (Np = Nc = 50 at
+# Ts = 0.2 s), offset-free tracking, observer at 20 Hz. Same vehicle and scenario as the paper.
+# Q = diag(1, 10, 1, 1), R = 0.01 settle faster than the paper's weights (about 200 s against
+# 330 s from the paper's initial state). Nc = Np: holding the input after Nc < Np couples
+# every later stage to one variable and made each solve 15 to 40 times slower here.
+/**:
+  ros__parameters:
+    vehicle:
+      m: 30.5
+      X_udot: -0.93
+      Y_vdot: -35.5
+      Z_wdot: -35.5
+      m33_override: 0.0
+      Y_v: -262.0
+      N_r: -188.0
+      u: 2.5
+      delta_max: 0.2617993877991494
+      rudder_gain: 6.15
+    observer:
+      enabled: true
+      a1: [3.0, 3.0, 3.0, 3.0]
+      a2: [2.0, 2.0, 2.0, 2.0]
+      eps: [1.0, 1.0, 1.0, 1.0]
+      rate: 20.0
+      method: exact
+      substeps: 1
+    mpc:
+      model: nonlinear
+      Ts: 0.2
+      Np: 50
+      Nc: 50
+      Q: [1.0, 10.0, 1.0, 1.0]
+      R: 0.01
+      terminal: none
+      substeps: 1
+      offset_free: true
+      solver: sqp
+      max_iter: 50
+    line:
+      start: [0.0, 0.0]
+      end: [1000.0, 0.0]
+    plant:
+      initial_pose: [0.0, 10.0, 0.5235987755982988]
+      initial_twist: [0.0, 0.0]
+      current: [0.0, 0.1]
+      sway_force: 26.4
+      yaw_moment: 0.0
+      yaw_rate_disturbance: 0.0
+      dt: 0.01
+    sim:
+      duration: 500.0

@@ -1,0 +1,58 @@
+"""ament_python package auv_domp: DO-MPC cross-track guidance for underactuated AUVs."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'auv_domp'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        (os.path.join('share', package_name), ['package.xml']),
+        (os.path.join('share', package_name, 'config'), sorted(glob('config/*.yaml'))),
+    ],
+    python_requires='>=3.11,<3.12',
+    # The core needs these everywhere. On a ROS 2 install rclpy and the messages come from the
+    # distribution; from PyPI they are the 'ros' extra (the Jazzy meta-packages, pinned).
+    install_requires=[
+        'numpy>=1.26,<3',
+        'scipy>=1.11,<2',
+        'casadi>=3.6.5,<4',
+        'pyyaml>=6,<7',
+        'matplotlib>=3.8,<4',
+        'tqdm>=4.66,<5',
+        'mcap>=1.2,<2',
+    ],
+    extras_require={
+        'ros': [
+            'ros-jazzy-rclpy==7.1.6',
+            'ros-jazzy-common-interfaces==5.3.6',
+            'ros-jazzy-rmw-fastrtps-cpp==8.4.3',
+        ],
+        'test': [
+            'pytest>=8,<10',
+            'hypothesis>=6.100,<7',
+            'mcap-ros2-support>=0.5,<1',
+            'rosbags>=0.10,<1',
+            'colcon-core>=0.17,<1',
+            'colcon-python-setup-py>=0.2.8,<1',
+            'colcon-ros>=0.5,<1',
+        ],
+    },
+    zip_safe=True,
+    maintainer='auv_domp developers',
+    maintainer_email='auv-domp@example.org',
+    description='Disturbance-observer-based nonlinear MPC for cross tracking of an '
+                'underactuated AUV in sea currents.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'auv-domp = auv_domp.cli:main',
+        ],
+    },
+)

@@ -1,0 +1,20 @@
+"""Test-wide settings: DDS isolation for every process the tests start, and markers.
+
+DDS stays on this machine: shared-memory transport only (no UDP sockets), localhost
+discovery range, and a ROS domain of its own for this pytest process so parallel runs never
+cross-talk. Subprocesses inherit the environment set here.
+"""
+
+import os
+
+import pytest
+
+from auv_domp.ros_env import isolated_dds_environment
+
+os.environ.update(isolated_dds_environment(os.environ))
+
+
+@pytest.fixture
+def dds_env() -> dict:
+    """Environment for a subprocess that joins this test process's DDS domain."""
+    return dict(os.environ)

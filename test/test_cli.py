@@ -1,0 +1,66 @@
+"""The auv-domp command run as a user runs it, in a subprocess."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+
+def auv_domp(*args, cwd=None):
+    exe = Path(sys.executable).with_name('auv-domp')
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, cwd=cwd,
+                          timeout=600, env=dict(os.environ))
+
+
+def test_simulate_json_has_the_documented_fields(tmp_path):
+    plot = tmp_path / 'run.png'
+    proc = auv_domp('simulate', '--params', str(CONFIG_DIR / 'paper.yaml'), '--duration',
+                    '60', '--json', '--plot', str(plot))
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert set(out['final']) == {'e', 'psi', 'v', 'r', 'N'}
+    for key in ('e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'N_max',
+                'solver_failures'):
+        assert key in out
+    assert set(out['solve_ms']) == {'median', 'p90', 'p99', 'max'}
+    assert out['max_abs_N'] <= out['N_max']
+    assert plot.stat().st_size > 10_000
+
+
+def test_simulate_prints_a_table_without_observer():
+    proc = auv_domp('simulate', '--no-observer', '--controller', 'lmpc', '--duration', '20')
+    assert proc.returncode == 0, proc.stderr
+    assert 'observer off' in proc.stdout and 'linear model' in proc.stdout
+    assert 'e_ss (last 10 %)' in proc.stdout
+
+
+def test_reproduce_writes_figures_and_table(tmp_path):
+    proc = auv_domp('reproduce', '--out', str(tmp_path / 'rep'), '--json')
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert set(summary['A']) == {'DO-MPC (with observer)', 'MPC without observer'}
+    assert set(summary['B']) == {'NMPC', 'LMPC'}
+    for name in ('run_A.png', 'run_B.png', 'steady_state.md'):
+        assert (tmp_path / 'rep' / name).stat().st_size > 0
+    table = (tmp_path / 'rep' / 'steady_state.md').read_text()
+    assert table.count('\n') == 6 and '| A | MPC without observer |' in table
+
+
+def test_bad_parameter_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**:\n  ros__parameters:\n    mpc:\n      Np: 5\n      Nc: 8\n')
+    proc = auv_domp('simulate', '--params', str(bad))
+    assert proc.returncode == 2
+    assert 'Traceback' not in proc.stderr
+    assert 'mpc.Nc = 8 must be <= mpc.Np = 5' in proc.stderr
+    proc = auv_domp('simulate', '--params', str(tmp_path / 'absent.yaml'))
+    assert proc.returncode == 2 and 'parameter file not found' in proc.stderr
+
+
+def test_help_on_every_command():
+    for args in (['--help'], ['simulate', '--help'], ['reproduce', '--help']):
+        proc = auv_domp(*args)
+        assert proc.returncode == 0 and 'usage: auv-domp' in proc.stdout

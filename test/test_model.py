@@ -1,0 +1,98 @@
+"""The cross-track model: NumPy and CasADi agree, steady state, linearisation, integration."""
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from auv_domp.model import (discrete_model, dynamics, linearise, n_max, plant_dynamics, rk4,
+                            steady_state)
+from auv_domp.params import Config
+
+VEHICLE = Config().vehicle
+
+
+def analytic_steady_state(w, p):
+    """The steady state derived by hand from the model equations with e = 0.
+
+    dpsi = 0 -> r = -w2; dv = 0 -> v = (m22 w3 - m11 u r) / d22;
+    dr = 0 -> N = -(m22 - m11) u v + d33 r - m33 w4;
+    de = 0 -> sqrt(u^2 + v^2) sin(psi + atan(v / u)) = -w1.
+    """
+    w1, w2, w3, w4 = w
+    r = -w2
+    v = (p.m22 * w3 - p.m11 * p.u * r) / p.d22
+    N = -(p.m22 - p.m11) * p.u * v + p.d33 * r - p.m33 * w4
+    psi = np.arcsin(-w1 / np.hypot(p.u, v)) - np.arctan(v / p.u)
+    return np.array([0.0, psi, v, r]), N
+
+
+def test_n_max_from_the_rudder_limit():
+    assert n_max(VEHICLE) == pytest.approx(10.06, abs=0.005)
+
+
+def test_paper_steady_state():
+    x_ss, N_ss = steady_state([0.1, 0.0, 0.4, 0.0], VEHICLE)
+    assert x_ss[1] == pytest.approx(-0.0803, abs=5e-5)
+    assert x_ss[2] == pytest.approx(0.1008, abs=5e-5)
+    assert x_ss[3] == 0.0
+    assert N_ss == pytest.approx(-8.71, abs=0.005)
+
+
+def test_steady_state_for_random_disturbances():
+    rng = np.random.default_rng(7)
+    for w in rng.uniform([-0.5, -0.05, -1.0, -0.1], [0.5, 0.05, 1.0, 0.1], size=(50, 4)):
+        x_ss, N_ss = steady_state(w, VEHICLE)
+        expected_x, expected_N = analytic_steady_state(w, VEHICLE)
+        np.testing.assert_allclose(x_ss, expected_x, atol=1e-12)
+        assert N_ss == pytest.approx(expected_N, abs=1e-9)
+        np.testing.assert_allclose(dynamics(x_ss, N_ss, w, VEHICLE), 0.0, atol=1e-12)
+
+
+def test_numpy_and_casadi_evaluations_agree():
+    rng = np.random.default_rng(1)
+    x_sym, N_sym, w_sym = ca.SX.sym('x', 4), ca.SX.sym('N'), ca.SX.sym('w', 4)
+    f = ca.Function('f', [x_sym, N_sym, w_sym], [dynamics(x_sym, N_sym, w_sym, VEHICLE)])
+    for _ in range(20):
+        x, N, w = rng.normal(size=4), rng.normal() * 5, rng.normal(size=4) * 0.1
+        np.testing.assert_allclose(f(x, N, w).full().ravel(), dynamics(x, N, w, VEHICLE),
+                                   rtol=1e-12, atol=1e-14)
+
+
+def test_plant_dynamics_is_the_model_in_world_axes():
+    s = np.array([5.0, 3.0, 0.3, 0.05, -0.01])
+    d = np.array([0.2, 0.1, 0.0, 0.4, 0.01])
+    rate = plant_dynamics(s, 2.0, d, VEHICLE)
+    np.testing.assert_allclose(rate[1:], dynamics(s[1:], 2.0, [0.1, 0.0, 0.4, 0.01], VEHICLE))
+    assert rate[0] == pytest.approx(2.5 * np.cos(0.3) - 0.05 * np.sin(0.3) + 0.2)
+
+
+def test_linearisation_is_the_euler_jacobian_at_zero():
+    Ts = 0.1
+    A0, B0 = linearise(VEHICLE, Ts)
+    delta = 1e-7
+    J = np.empty((4, 5))
+    for k in range(5):
+        z = np.zeros(5)
+        z[k] = delta
+        J[:, k] = Ts * (dynamics(z[:4], z[4], np.zeros(4), VEHICLE)
+                        - dynamics(np.zeros(4), 0.0, np.zeros(4), VEHICLE)) / delta
+    np.testing.assert_allclose(A0, np.eye(4) + J[:, :4], atol=1e-7)
+    np.testing.assert_allclose(B0.ravel(), J[:, 4], atol=1e-9)
+    assert A0[2, 2] == pytest.approx(1 - 262 * Ts / 66)
+
+
+def test_rk4_is_fourth_order():
+    def f(x):
+        return -2.0 * x
+
+    errors = [abs(rk4(f, 1.0, 1.0 / n, n) - np.exp(-2.0)) for n in (40, 80)]
+    assert errors[0] / errors[1] == pytest.approx(16.0, rel=0.05)
+
+
+def test_discrete_models_agree_near_the_origin():
+    nonlinear = discrete_model(VEHICLE, 1.0, 40, 'nonlinear')
+    linear = discrete_model(VEHICLE, 1.0, 40, 'linear')
+    x = np.array([0.1, 0.001, 0.0, 0.0])
+    a = nonlinear(x, 0.1, np.zeros(4)).full().ravel()
+    b = linear(x, 0.1, np.zeros(4)).full().ravel()
+    np.testing.assert_allclose(a, b, atol=5e-4)

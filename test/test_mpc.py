@@ -1,0 +1,89 @@
+"""MPC: bounded commands, offset-free target, fallback on failure, LMPC interface."""
+
+import numpy as np
+import pytest
+
+from auv_domp.model import steady_state
+from auv_domp.mpc import Mpc
+from auv_domp.params import Config
+
+CONFIG = Config()
+W = np.array([0.1, 0.0, 0.4, 0.0])
+X0 = np.array([10.0, np.pi / 6, 0.0, 0.0])
+
+
+@pytest.mark.parametrize('model', ['nonlinear', 'linear'])
+@pytest.mark.parametrize('solver', ['sqp', 'ipopt'])
+def test_step_returns_a_bounded_command_and_a_prediction(model, solver):
+    mpc = Mpc(CONFIG.mpc.__class__(**{**CONFIG.mpc.__dict__, 'model': model, 'solver': solver}),
+              CONFIG.vehicle)
+    step = mpc.step(X0, W)
+    assert step.success, step.status
+    assert abs(step.N) <= mpc.N_max
+    assert step.x_pred.shape == (CONFIG.mpc.Np + 1, 4)
+    assert step.N_pred.shape == (CONFIG.mpc.Np,)
+    np.testing.assert_allclose(step.x_pred[0], X0, atol=1e-9)
+    assert step.solve_time > 0 and step.iterations >= 1
+
+
+def test_sqp_and_ipopt_agree():
+    config = CONFIG
+    sqp = Mpc(config.mpc, config.vehicle)
+    ipopt = Mpc(config.replace(mpc__solver='ipopt').mpc, config.vehicle)
+    x = np.array([2.0, 0.1, 0.05, 0.0])
+    a, b = sqp.step(x, W), ipopt.step(x, W)
+    np.testing.assert_allclose(a.N_pred, b.N_pred, atol=1e-4)
+
+
+def test_offset_free_target_is_the_steady_state():
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    x_t, N_t = mpc.target(W)
+    x_ss, N_ss = steady_state(W, CONFIG.vehicle)
+    np.testing.assert_allclose(x_t, x_ss)
+    assert N_t == N_ss
+    plain = Mpc(CONFIG.replace(mpc__offset_free=False).mpc, CONFIG.vehicle)
+    assert plain.target(W)[1] == 0.0
+
+
+def test_held_at_the_target_the_command_is_the_steady_torque():
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    x_ss, N_ss = steady_state(W, CONFIG.vehicle)
+    for _ in range(3):
+        step = mpc.step(x_ss, W)
+    assert step.N == pytest.approx(N_ss, abs=1e-6)
+    np.testing.assert_allclose(step.x_pred, np.tile(x_ss, (CONFIG.mpc.Np + 1, 1)), atol=1e-6)
+
+
+def test_warm_start_cuts_iterations():
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    cold = mpc.step(X0, W).iterations
+    warm = mpc.step(X0, W).iterations
+    assert warm < cold
+
+
+def test_failure_falls_back_to_the_shifted_plan():
+    # One SQP iteration cannot converge from a cold start: the step must fall back.
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    good = mpc.step(X0, W)
+    starved = Mpc(CONFIG.replace(mpc__max_iter=1).mpc, CONFIG.vehicle)
+    starved._plan = good.N_pred
+    step = starved.step(np.array([30.0, -1.0, 0.3, 0.2]), W)
+    assert not step.success and step.fallback
+    assert step.N == pytest.approx(np.clip(good.N_pred[1], -mpc.N_max, mpc.N_max))
+    assert starved.failures == 1
+    fresh = Mpc(CONFIG.replace(mpc__max_iter=1).mpc, CONFIG.vehicle)
+    first = fresh.step(np.array([30.0, -1.0, 0.3, 0.2]), W)
+    assert first.fallback and first.N == 0.0
+
+
+def test_nan_state_never_gives_a_nan_command():
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    mpc.step(X0, W)
+    step = mpc.step(np.array([np.nan, 0.0, 0.0, 0.0]), W)
+    assert np.isfinite(step.N) and abs(step.N) <= mpc.N_max
+    assert step.fallback
+
+
+def test_lqr_terminal_cost_builds_and_solves():
+    mpc = Mpc(CONFIG.replace(mpc__terminal='lqr').mpc, CONFIG.vehicle)
+    assert mpc.step(X0, W).success

@@ -1,0 +1,71 @@
+"""Closed-loop simulation of the paper scenario (spec 'Experiments to reproduce')."""
+
+import numpy as np
+import pytest
+
+from auv_domp.model import steady_state
+from auv_domp.params import Config
+from auv_domp.simulator import simulate
+
+PAPER = Config()
+W = np.array([0.1, 0.0, 0.4, 0.0])
+
+
+@pytest.fixture(scope='module')
+def with_observer():
+    return simulate(PAPER)
+
+
+@pytest.fixture(scope='module')
+def without_observer():
+    return simulate(PAPER.replace(observer__enabled=False))
+
+
+def test_plant_disturbance_is_the_paper_w(with_observer):
+    np.testing.assert_allclose(with_observer.w_true, W)
+
+
+def test_do_mpc_ends_on_the_line_at_the_steady_state(with_observer):
+    metrics = with_observer.metrics()
+    x_ss, N_ss = steady_state(W, PAPER.vehicle)
+    assert abs(metrics['e_ss']) < 0.05
+    final = metrics['final']
+    assert final['psi'] == pytest.approx(x_ss[1], rel=0.01)
+    assert final['v'] == pytest.approx(x_ss[2], rel=0.01)
+    assert final['N'] == pytest.approx(N_ss, rel=0.01)
+    assert abs(final['r']) < 1e-3
+    assert metrics['solver_failures'] == 0
+
+
+def test_without_observer_a_parallel_offset_with_the_same_attitude(without_observer):
+    metrics = without_observer.metrics()
+    x_ss, N_ss = steady_state(W, PAPER.vehicle)
+    assert abs(metrics['e_ss']) > 1.0
+    final = metrics['final']
+    assert final['psi'] == pytest.approx(x_ss[1], rel=0.01)
+    assert final['v'] == pytest.approx(x_ss[2], rel=0.01)
+    assert final['N'] == pytest.approx(N_ss, rel=0.01)
+
+
+def test_observer_estimate_converges_in_the_loop(with_observer):
+    np.testing.assert_allclose(with_observer.w_hat[-1], W, atol=1e-3)
+
+
+@pytest.mark.parametrize('run', ['with_observer', 'without_observer'])
+def test_command_within_limits_at_every_step(run, request):
+    result = request.getfixturevalue(run)
+    assert np.all(np.isfinite(result.N))
+    assert np.max(np.abs(result.N)) <= result.N_max + 1e-12
+
+
+def test_lmpc_runs_the_same_scenario():
+    result = simulate(PAPER.replace(mpc__model='linear', sim__duration=100.0))
+    assert np.max(np.abs(result.N)) <= result.N_max + 1e-12
+    assert result.fallbacks.sum() == 0
+
+
+def test_log_is_sampled_at_the_observer_rate():
+    result = simulate(PAPER.replace(sim__duration=10.0))
+    assert result.t.shape == (10 * 20 + 1,)
+    np.testing.assert_allclose(np.diff(result.t), 1.0 / 20.0)
+    assert result.solve_times.shape == (10,)
