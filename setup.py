@@ -53,6 +53,9 @@ setup(
     entry_points={
         'console_scripts': [
             'auv-domp = auv_domp.cli:main',
+            'plant_node = auv_domp.ros.plant_node:main',
+            'observer_node = auv_domp.ros.observer_node:main',
+            'mpc_node = auv_domp.ros.mpc_node:main',
         ],
     },
 )

@@ -84,6 +84,47 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    import os
+
+    from tqdm import tqdm
+
+    from auv_domp.metrics import format_table
+    from auv_domp.plots import plot_runs
+    from auv_domp.ros_env import isolated_dds_environment
+
+    config = _config(args)
+    # DDS isolation must be in the environment before rclpy is imported.
+    os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
+    from auv_domp.ros.loop import LoopError, run_loop
+
+    duration = config.sim.duration
+    with tqdm(total=100, desc=f'ROS loop x{args.speed:g}', unit='%', disable=args.json or None,
+              file=sys.stderr) as bar:
+        try:
+            trace = run_loop(config, duration, args.speed,
+                             progress=lambda f: bar.update(round(100 * f) - bar.n))
+        except LoopError as err:
+            print(f'auv-domp run: error: {err}', file=sys.stderr)
+            return 1
+    for name, log in trace.failed_logs.items():
+        print(f'auv-domp run: {name} exited with code {trace.exit_codes[name]}:\n{log}',
+              file=sys.stderr)
+    metrics = trace.metrics()
+    metrics['exit_codes'] = trace.exit_codes
+    metrics['domain_id'] = int(os.environ['ROS_DOMAIN_ID'])
+    if args.plot:
+        plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
+                  f'ROS closed loop x{args.speed:g}', N_max=trace.N_max)
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+    else:
+        print(format_table(metrics, f'auv-domp run: {args.params or "embedded paper defaults"}, '
+                                    f'{duration:g} s sim time at x{args.speed:g}, ROS domain '
+                                    f'{metrics["domain_id"]}, exit codes {trace.exit_codes}'))
+    return 0 if all(code == 0 for code in trace.exit_codes.values()) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``auv-domp`` with all subcommands."""
     parser = argparse.ArgumentParser(
@@ -111,6 +152,23 @@ def build_parser() -> argparse.ArgumentParser:
                      help='output folder (default: out/reproduce)')
     rep.add_argument('--json', action='store_true', help='print one JSON object')
     rep.set_defaults(func=_cmd_reproduce)
+
+    run = sub.add_parser('run', help='run plant, observer and MPC nodes over ROS 2 and print '
+                         'metrics', description='Start the three nodes as processes in an '
+                         'isolated DDS domain (shared memory only), run the loop on sim time '
+                         'and print the metrics of simulate.')
+    params_option(run)
+    run.add_argument('--duration', type=float, metavar='S', help='sim seconds to run')
+    run.add_argument('--speed', type=float, default=10.0, metavar='K',
+                     help='real-time factor of the plant (default 10)')
+    run.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
+    run.add_argument('--controller', choices=('nmpc', 'lmpc'), help='override mpc.model')
+    run.add_argument('--domain-id', type=int, metavar='ID',
+                     help='ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else derived from the '
+                          'process id, 1..100)')
+    run.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
+    run.add_argument('--json', action='store_true', help='print one JSON object')
+    run.set_defaults(func=_cmd_run)
     return parser
 
 

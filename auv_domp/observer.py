@@ -107,7 +107,7 @@ class DisturbanceObserver:
         self.params = params
         self.vehicle = vehicle
         self.period = 1.0 / params.rate
-        Ad, Bd = self._discretise()
+        Ad, Bd = self._discretise(self.period)
         # Per-channel coefficients as (4,) vectors: the update is then eight vector products.
         self._Ad_c = [Ad[:, i, j] for i in range(2) for j in range(2)]
         self._Bd_c = [Bd[:, i, j] for i in range(2) for j in range(2)]
@@ -121,13 +121,15 @@ class DisturbanceObserver:
         self.w_hat = np.zeros(NX) if w_hat is None else np.array(w_hat, dtype=float)
         self._initialised = True
 
-    def update(self, x: npt.ArrayLike, N: float) -> Array:
+    def update(self, x: npt.ArrayLike, N: float, dt: float | None = None) -> Array:
         """Propagate the estimate over one period from measurement ``x`` and applied torque N.
 
         Parameters
         ----------
         x : (4,) measured state [e, psi, v, r] at the start of the period.
         N : rudder torque held over the period, N m.
+        dt : length of the period, s; default the nominal ``period``. Other lengths (late or
+            missing samples in a ROS graph) are discretised on demand, exactly.
 
         Returns
         -------
@@ -137,13 +139,18 @@ class DisturbanceObserver:
         if not self._initialised:
             self.reset(x)
         f = dynamics(x, N, _ZERO, self.vehicle)
-        (a11, a12, a21, a22), (b11, b12, b21, b22) = self._Ad_c, self._Bd_c
+        if dt is None or abs(dt - self.period) < 1e-9:
+            (a11, a12, a21, a22), (b11, b12, b21, b22) = self._Ad_c, self._Bd_c
+        else:
+            Ad, Bd = self._discretise(dt)
+            (a11, a12, a21, a22) = [Ad[:, i, j] for i in range(2) for j in range(2)]
+            (b11, b12, b21, b22) = [Bd[:, i, j] for i in range(2) for j in range(2)]
         x_hat, w_hat = self.x_hat, self.w_hat
         self.x_hat = a11 * x_hat + a12 * w_hat + b11 * x + b12 * f
         self.w_hat = a21 * x_hat + a22 * w_hat + b21 * x + b22 * f
         return self.w_hat
 
-    def _discretise(self) -> tuple[Array, Array]:
+    def _discretise(self, period: float) -> tuple[Array, Array]:
         """Per-channel ``z+ = Ad z + Bd [x, f]`` for ``z = [xhat, what]``, each (4, 2, 2)."""
         h1, h2 = gains(self.params)
         Ad, Bd = np.empty((NX, 2, 2)), np.empty((NX, 2, 2))
@@ -153,10 +160,10 @@ class DisturbanceObserver:
             if self.params.method == 'exact':
                 M = np.zeros((4, 4))
                 M[:2, :2], M[:2, 2:] = A, B
-                E = scipy.linalg.expm(M * self.period)
+                E = scipy.linalg.expm(M * period)
                 Ad[i], Bd[i] = E[:2, :2], E[:2, 2:]
             else:
-                dt = self.period / self.params.substeps
+                dt = period / self.params.substeps
                 step_A, step_B = np.eye(2) + A * dt, B * dt
                 Ad[i], Bd[i] = np.eye(2), np.zeros((2, 2))
                 for _ in range(self.params.substeps):

@@ -255,6 +255,25 @@ class SimParams:
 
 
 @dataclass(frozen=True)
+class RosParams:
+    """Settings of the ROS nodes only; the pure simulation ignores them."""
+
+    world_frame: str = _p('odom', 'world frame id of poses (REP-105)', read_only=True)
+    body_frame: str = _p('base_link', 'body frame id of twists and wrenches (REP-103 FLU)',
+                         read_only=True)
+    path_frame: str = _p('path', 'frame id of the path-frame current estimate (x along the '
+                         'line, y to its left)', read_only=True)
+    speed: float = _p(1.0, 'plant real-time factor: simulated seconds per wall second',
+                      low=0.0, low_open=True, high=1000.0, read_only=True)
+    publish_clock: bool = _p(True, 'plant publishes /clock (sim time for every node)',
+                             read_only=True)
+    start_paused: bool = _p(False, 'plant waits for a call of its ~/start service before '
+                            'simulating', read_only=True)
+    diagnostics_period: float = _p(1.0, 'period of /diagnostics messages, s', low=0.01,
+                                   high=60.0, read_only=True)
+
+
+@dataclass(frozen=True)
 class Config:
     """All parameters of auv_domp, grouped as in the YAML files."""
 
@@ -264,6 +283,7 @@ class Config:
     line: LineParams = field(default_factory=LineParams)
     plant: PlantParams = field(default_factory=PlantParams)
     sim: SimParams = field(default_factory=SimParams)
+    ros: RosParams = field(default_factory=RosParams)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -362,6 +382,17 @@ def validate(config: Config) -> None:
     # lazily because observer.py depends on this module.
     from auv_domp.observer import check_discrete_stability
     check_discrete_stability(obs)
+
+
+def dump_config(config: Config, path: str | Path) -> Path:
+    """Write ``config`` as a ROS 2 params file that applies to every node (``/**``)."""
+    nested: dict[str, dict[str, Any]] = {}
+    for name, value in flatten(config).items():
+        group, key = name.split('.', 1)
+        nested.setdefault(group, {})[key] = value
+    path = Path(path)
+    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': nested}}, sort_keys=False))
+    return path
 
 
 def load_config(path: str | Path, node_name: str | None = None) -> Config:

@@ -1,0 +1,120 @@
+"""Messages to NumPy and back; the only place that knows the message layouts.
+
+- ``nav_msgs/Odometry``: pose in the world frame (``odom``), twist in the body frame
+  (``base_link``, FLU): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r`` (rad/s).
+- ``geometry_msgs/WrenchStamped`` rudder torque: ``torque.z = N`` (N m), body frame.
+- Disturbance: ``TwistStamped`` in the path frame with ``linear.y = w1`` (m/s) and
+  ``angular.z = w2`` (rad/s); ``WrenchStamped`` in the body frame with ``force.y = m22 w3``
+  (N) and ``torque.z = m33 w4`` (N m).
+"""
+
+from __future__ import annotations
+
+import math
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from nav_msgs.msg import Odometry, Path
+import numpy as np
+import numpy.typing as npt
+
+from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
+from auv_domp.params import VehicleParams
+
+Array = npt.NDArray[np.float64]
+
+
+def to_stamp(seconds: float) -> Time:
+    """ROS time from seconds."""
+    nanoseconds = int(round(seconds * 1e9))
+    return Time(sec=nanoseconds // 1_000_000_000, nanosec=nanoseconds % 1_000_000_000)
+
+
+def to_seconds(stamp: Time) -> float:
+    """Seconds from a ROS time."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def odometry(s: npt.ArrayLike, u: float, seconds: float, world_frame: str,
+             body_frame: str) -> Odometry:
+    """Odometry of the world-frame state ``s = [X, Y, yaw, v, r]`` with surge speed ``u``."""
+    X, Y, yaw, v, r = (float(a) for a in s)
+    msg = Odometry()
+    msg.header.stamp = to_stamp(seconds)
+    msg.header.frame_id = world_frame
+    msg.child_frame_id = body_frame
+    msg.pose.pose.position.x, msg.pose.pose.position.y = X, Y
+    q = msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+    msg.twist.twist.linear.x, msg.twist.twist.linear.y = u, v
+    msg.twist.twist.angular.z = r
+    return msg
+
+
+def pose_twist(msg: Odometry) -> tuple[float, float, float, float, float]:
+    """(X, Y, yaw, v, r) of an odometry message: world position (m), yaw (rad), body sway
+    velocity (m/s) and yaw rate (rad/s)."""
+    p, q = msg.pose.pose.position, msg.pose.pose.orientation
+    return (p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), msg.twist.twist.linear.y,
+            msg.twist.twist.angular.z)
+
+
+def path_state(msg: Odometry, line: Line) -> Array:
+    """Path-frame state [e, psi, v, r] of an odometry message with respect to ``line``."""
+    return line.path_state(*pose_twist(msg))
+
+
+def torque_command(N: float, seconds: float, body_frame: str) -> WrenchStamped:
+    """Rudder torque command ``torque.z = N`` (N m) in the body frame."""
+    msg = WrenchStamped()
+    msg.header.stamp = to_stamp(seconds)
+    msg.header.frame_id = body_frame
+    msg.wrench.torque.z = float(N)
+    return msg
+
+
+def disturbance_messages(w: npt.ArrayLike, vehicle: VehicleParams, seconds: float,
+                         path_frame: str, body_frame: str) -> tuple[TwistStamped, WrenchStamped]:
+    """The lumped disturbance ``w = [w1, w2, w3, w4]`` as (current, wrench) messages."""
+    w1, w2, w3, w4 = (float(a) for a in w)
+    current = TwistStamped()
+    current.header.stamp = to_stamp(seconds)
+    current.header.frame_id = path_frame
+    current.twist.linear.y, current.twist.angular.z = w1, w2
+    wrench = WrenchStamped()
+    wrench.header.stamp = current.header.stamp
+    wrench.header.frame_id = body_frame
+    wrench.wrench.force.y = vehicle.m22 * w3
+    wrench.wrench.torque.z = vehicle.m33 * w4
+    return current, wrench
+
+
+def disturbance(current: TwistStamped, wrench: WrenchStamped, vehicle: VehicleParams) -> Array:
+    """The lumped disturbance ``w`` from (current, wrench) messages."""
+    return np.array([current.twist.linear.y, current.twist.angular.z,
+                     wrench.wrench.force.y / vehicle.m22, wrench.wrench.torque.z / vehicle.m33])
+
+
+def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts: float,
+                   seconds: float, world_frame: str) -> Path:
+    """The MPC prediction as a world-frame path.
+
+    ``x_pred`` (Np + 1, 4) holds [e, psi, v, r]; the along-track position starts at
+    ``along`` (m) and advances with the path-frame speed ``u cos psi - v sin psi``, the current
+    along the line being unknown to the controller.
+    """
+    msg = Path()
+    msg.header.stamp = to_stamp(seconds)
+    msg.header.frame_id = world_frame
+    s = along
+    for i, (e, psi, v, _) in enumerate(np.asarray(x_pred)):
+        pose = PoseStamped()
+        pose.header.stamp = to_stamp(seconds + i * Ts)
+        pose.header.frame_id = world_frame
+        X, Y, yaw = line.pose_from_path(s, e, psi)
+        pose.pose.position.x, pose.pose.position.y = X, Y
+        q = pose.pose.orientation
+        q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+        msg.poses.append(pose)
+        s += Ts * (u * math.cos(psi) - v * math.sin(psi))
+    return msg

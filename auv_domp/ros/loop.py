@@ -1,0 +1,244 @@
+"""The scripted closed loop: the three nodes as processes, run for a given sim time.
+
+This is the "launch" of auv_domp (the ``launch`` tools are not a PyPI dependency): it writes
+the effective parameters to one params file, starts ``plant_node``, ``observer_node`` and
+``mpc_node`` as separate processes in an isolated DDS domain, waits until their endpoints are
+matched, starts the plant, follows the run on the topics, then stops the nodes (SIGINT, then
+SIGTERM, then SIGKILL) and returns the trace for :func:`auv_domp.metrics.compute_metrics`.
+
+The caller must have put the DDS isolation variables (:mod:`auv_domp.ros_env`) into
+``os.environ`` before this module imported rclpy.
+"""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Callable
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from auv_domp.geometry import Line
+from auv_domp.metrics import compute_metrics
+from auv_domp.params import Config, dump_config
+from auv_domp.ros import conversions
+
+NODES = ('plant_node', 'observer_node', 'mpc_node')
+READY_TIMEOUT = 60.0
+"""Wall seconds allowed for the nodes to start and match their endpoints."""
+
+STOP_GRACE = (5.0, 3.0)
+"""Wall seconds to wait after SIGINT, then after SIGTERM, before the next escalation."""
+
+
+class LoopError(RuntimeError):
+    """The loop could not be run; the message says which node and why."""
+
+
+@dataclass
+class LoopTrace:
+    """What the run command saw on the topics.
+
+    Attributes
+    ----------
+    t : (n,) odometry stamps, s.
+    x : (n, 4) path-frame states from odometry.
+    N : (n,) torque applied at each stamp (the newest command stamped at or before it), N m.
+    diagnostics : key/values of the MPC's last diagnostics status.
+    exit_codes : exit code of each node process.
+    failed_logs : the end of the log of each node that exited non-zero.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    N: np.ndarray
+    N_max: float
+    diagnostics: dict[str, str] = field(default_factory=dict)
+    exit_codes: dict[str, int] = field(default_factory=dict)
+    failed_logs: dict[str, str] = field(default_factory=dict)
+
+    def metrics(self) -> dict[str, Any]:
+        """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics."""
+        metrics = compute_metrics(self.t, self.x, self.N, self.N_max)
+        diag = self.diagnostics
+        metrics['solve_ms'] = {k: _float(diag.get(f'solve_ms_{k}'))
+                               for k in ('median', 'p90', 'p99', 'max')}
+        metrics['solver_failures'] = int(diag.get('solver_failures') or 0)
+        return metrics
+
+
+def _float(text: str | None) -> float | None:
+    return float(text) if text else None
+
+
+def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
+    """Command line that starts one node of this package with a params file."""
+    return [sys.executable, '-m', f'auv_domp.ros.{name}', '--ros-args', '--params-file',
+            str(params_file), *extra]
+
+
+def run_loop(config: Config, duration: float, speed: float,
+             progress: Callable[[float], None] | None = None) -> LoopTrace:
+    """Run the three nodes for ``duration`` simulated seconds at ``speed`` times real time.
+
+    Raises
+    ------
+    LoopError
+        when a node exits early or the loop does not become ready in time; the message
+        carries the end of that node's stderr.
+    """
+    config = config.replace(ros__speed=speed, ros__start_paused=True)
+    with tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
+        params_file = dump_config(config, Path(workdir) / 'params.yaml')
+        logs = {name: open(Path(workdir) / f'{name}.log', 'w+') for name in NODES}
+        procs = {}
+        try:
+            for name in NODES:
+                sim_time = 'false' if name == 'plant_node' else 'true'
+                procs[name] = subprocess.Popen(
+                    node_command(name, params_file, '-p', f'use_sim_time:={sim_time}'),
+                    stdout=logs[name], stderr=subprocess.STDOUT, env=dict(os.environ))
+            trace = _follow(config, duration, procs, logs, progress)
+        finally:
+            exit_codes = _stop(procs)
+            failed_logs = {name: _tail(logs[name]) for name, code in exit_codes.items()
+                           if code != 0}
+            for log in logs.values():
+                log.close()
+        trace.exit_codes, trace.failed_logs = exit_codes, failed_logs
+        return trace
+
+
+def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
+            logs: dict[str, Any], progress: Callable[[float], None] | None) -> LoopTrace:
+    line = Line(tuple(config.line.start), tuple(config.line.end))
+    odometry: list[tuple[float, np.ndarray]] = []
+    torques: list[tuple[float, float]] = []
+    diagnostics: dict[str, str] = {}
+
+    def on_odom(msg: Odometry) -> None:
+        odometry.append((conversions.to_seconds(msg.header.stamp),
+                         conversions.path_state(msg, line)))
+
+    def on_torque(msg: WrenchStamped) -> None:
+        torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.startswith('mpc_node'):
+                diagnostics.clear()
+                diagnostics.update({kv.key: kv.value for kv in status.values})
+
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = Node('auv_domp_run', context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    every = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    try:
+        node.create_subscription(Odometry, 'odom', on_odom, every)
+        node.create_subscription(WrenchStamped, 'rudder_torque', on_torque, every)
+        node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, every)
+        start = node.create_client(Trigger, 'plant_node/start')
+
+        def ready() -> bool:
+            return (node.count_subscribers('odom') >= 3
+                    and node.count_publishers('rudder_torque') >= 1
+                    and node.count_subscribers('disturbance/current') >= 1
+                    and start.service_is_ready())
+
+        _spin_until(executor, ready, READY_TIMEOUT, procs, logs, 'the nodes to start')
+        # The plant refuses to start until the controller's first command reached it.
+        _spin_until(executor, lambda: bool(torques), READY_TIMEOUT, procs, logs,
+                    "the controller's first command")
+        deadline = time.monotonic() + READY_TIMEOUT
+        while True:
+            future = start.call_async(Trigger.Request())
+            _spin_until(executor, future.done, 10.0, procs, logs, 'the plant to answer')
+            if future.result().success:
+                break
+            if time.monotonic() > deadline:
+                raise LoopError(f'the plant did not start: {future.result().message}')
+            _spin_until(executor, lambda: False, 0.1, procs, logs, '', required=False)
+
+        def done() -> bool:
+            if progress is not None and odometry:
+                progress(min(1.0, odometry[-1][0] / duration))
+            return bool(odometry) and odometry[-1][0] >= duration - 1e-9
+
+        _spin_until(executor, done, 30.0 + 3.0 * duration / config.ros.speed, procs, logs,
+                    f'{duration:g} s of sim time')
+        end = odometry[-1][0]
+        # One more diagnostics message, so the solver figures cover the whole run.
+        _spin_until(executor, lambda: _float(diagnostics.get('odom_stamp')) is not None
+                    and float(diagnostics['odom_stamp']) >= end - config.mpc.Ts, 10.0, procs,
+                    logs, 'final diagnostics', required=False)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+    # A paused plant repeats its initial state: keep one sample per stamp.
+    odometry = list({t: (t, x) for t, x in odometry if t <= duration + 1e-9}.values())
+    t = np.array([s for s, _ in odometry])
+    x = np.array([state for _, state in odometry])
+    torques.sort()
+    stamps = [s for s, _ in torques]
+    N = np.array([torques[i][1] if (i := bisect.bisect_right(stamps, s + 1e-9) - 1) >= 0
+                  else 0.0 for s in t])
+    return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max, diagnostics=dict(diagnostics))
+
+
+def _spin_until(executor, condition: Callable[[], bool], timeout: float,
+                procs: dict[str, subprocess.Popen], logs: dict[str, Any], what: str,
+                required: bool = True) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        for name, proc in procs.items():
+            if proc.poll() is not None:
+                raise LoopError(f'{name} exited with code {proc.returncode} while waiting for '
+                                f'{what}:\n{_tail(logs[name])}')
+        if time.monotonic() > deadline:
+            if not required:
+                return
+            raise LoopError(f'timed out after {timeout:g} s waiting for {what}; node logs:\n'
+                            + '\n'.join(f'--- {n}\n{_tail(log)}' for n, log in logs.items()))
+        executor.spin_once(timeout_sec=0.05)
+
+
+def _tail(log, lines: int = 20) -> str:
+    log.flush()
+    log.seek(0)
+    return ''.join(log.readlines()[-lines:])
+
+
+def _stop(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
+    """SIGINT every node, then SIGTERM, then SIGKILL what is still running; exit codes."""
+    for sig, grace in ((signal.SIGINT, STOP_GRACE[0]), (signal.SIGTERM, STOP_GRACE[1]),
+                       (signal.SIGKILL, 5.0)):
+        alive = [p for p in procs.values() if p.poll() is None]
+        if not alive:
+            break
+        for proc in alive:
+            proc.send_signal(sig)
+        deadline = time.monotonic() + grace
+        for proc in alive:
+            try:
+                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    return {name: proc.returncode for name, proc in procs.items()}

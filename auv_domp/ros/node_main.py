@@ -1,0 +1,53 @@
+"""The ``main`` of every auv_domp node, in the Jazzy demo_nodes_py shape, made safe.
+
+A configuration error is one line on stderr and exit code 2; SIGINT and SIGTERM are a normal
+stop (exit 0); the node is destroyed only if it was built.
+
+rclpy's own signal handler shuts the context down at once, which races with a subscription
+being taken inside ``spin`` (seen here as a RuntimeError from ``take_message`` at shutdown).
+The handlers below only set a flag; the loop leaves ``spin_once`` and then cleans up in order.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+from typing import Callable, Sequence
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from auv_domp.params import ConfigError
+
+EXIT_CONFIG = 2
+
+SPIN_PERIOD = 0.1
+"""Longest wait of one spin, s: how soon a stop request is noticed."""
+
+
+def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
+    """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code."""
+    stop = threading.Event()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    node = None
+    try:
+        node = factory()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=SPIN_PERIOD)
+    except ConfigError as err:
+        print(f'{getattr(factory, "__name__", "node")}: error: {err}', file=sys.stderr)
+        return EXIT_CONFIG
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0

@@ -1,0 +1,98 @@
+"""observer_node: the high-gain disturbance observer on odometry and the applied torque.
+
+Topics (relative names):
+- in ``odom`` (nav_msgs/Odometry, world pose, body twist) and ``rudder_torque``
+  (geometry_msgs/WrenchStamped, ``torque.z = N`` in N m).
+- out ``disturbance/current`` (geometry_msgs/TwistStamped, ``ros.path_frame``):
+  ``linear.y = w1`` (m/s), ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
+  (geometry_msgs/WrenchStamped, ``ros.body_frame``): ``force.y = m22 w3`` (N),
+  ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they follow.
+
+On each odometry message the estimate is propagated over the interval since the previous one
+from the previous measurement and the newest torque (the one the plant applied over that
+interval), then published. Parameters: README 'Parameters'.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+
+from auv_domp.geometry import Line
+from auv_domp.observer import DisturbanceObserver
+from auv_domp.params import Config
+from auv_domp.ros import conversions, qos
+from auv_domp.ros.node_main import run_node
+from auv_domp.ros.parameters import add_validation, declare_config
+
+
+class ObserverNode(Node):
+    """Disturbance observer; a Node subclass so tests can compose it with the others."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('observer_node', **kwargs)
+        self.config = declare_config(self)
+        self._build(self.config)
+        self.N = 0.0
+        self._previous: tuple[float, object] | None = None
+        self._rebuild: Config | None = None
+
+        self.current_pub = self.create_publisher(TwistStamped, 'disturbance/current',
+                                                 qos.ESTIMATE)
+        self.wrench_pub = self.create_publisher(WrenchStamped, 'disturbance/wrench',
+                                                qos.ESTIMATE)
+        self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
+        self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
+        add_validation(self, self._on_config)
+        obs = self.config.observer
+        self.get_logger().info(f'observer a1 {obs.a1}, a2 {obs.a2}, eps {obs.eps} s, '
+                               f'{obs.method} at {obs.rate:g} Hz')
+
+    def _build(self, config: Config) -> None:
+        self.line = Line(tuple(config.line.start), tuple(config.line.end))
+        self.observer = DisturbanceObserver(config.observer, config.vehicle)
+
+    def _on_config(self, config: Config) -> None:
+        self._rebuild = config
+
+    def _on_torque(self, msg: WrenchStamped) -> None:
+        self.N = msg.wrench.torque.z
+
+    def _on_odom(self, msg: Odometry) -> None:
+        seconds = conversions.to_seconds(msg.header.stamp)
+        x = conversions.path_state(msg, self.line)
+        if self._rebuild is not None:
+            self.config, w_hat = self._rebuild, self.observer.w_hat
+            self._build(self.config)
+            self.observer.reset(x, w_hat)
+            self._rebuild = None
+        if self._previous is None:
+            self.observer.reset(x)
+        else:
+            t_prev, x_prev = self._previous
+            if seconds < t_prev:
+                self.get_logger().warn('odometry stamp went backwards; sample ignored',
+                                       throttle_duration_sec=5.0)
+                return
+            if seconds > t_prev:
+                self.observer.update(x_prev, self.N, seconds - t_prev)
+        # A repeated stamp (a paused plant) republishes the estimate unchanged.
+        self._previous = (seconds, x) if self._previous is None or seconds > self._previous[0] \
+            else self._previous
+        current, wrench = conversions.disturbance_messages(
+            self.observer.w_hat, self.config.vehicle, seconds, self.config.ros.path_frame,
+            self.config.ros.body_frame)
+        self.current_pub.publish(current)
+        self.wrench_pub.publish(wrench)
+
+
+def main(args=None) -> int:
+    """Entry point of ``observer_node``."""
+    return run_node(ObserverNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,105 @@
+"""ROS parameters generated from the core schema (:mod:`auv_domp.params`).
+
+Every node declares the whole schema with descriptors (description with unit, range,
+read-only), reads the values into a validated :class:`~auv_domp.params.Config`, and validates
+runtime changes of the whole candidate configuration before they are accepted.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                ParameterType, SetParametersResult)
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from auv_domp.params import Config, config_from_flat, ConfigError, flatten, ParamSpec, SPECS
+
+_TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
+          float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
+          list: ParameterType.PARAMETER_DOUBLE_ARRAY}
+
+
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """ParameterDescriptor of one schema entry; ranges only where both ends are finite.
+
+    One-sided and open bounds, list lengths and choices are stated in
+    ``additional_constraints`` and enforced by the on-set validation of the whole config.
+    """
+    desc = ParameterDescriptor(name=spec.name, type=_TYPES[spec.kind],
+                               description=spec.description, read_only=spec.read_only,
+                               additional_constraints=f'allowed: {spec.range_text()}'
+                               + (f', {spec.length} values' if spec.length else ''))
+    if spec.low is not None and spec.high is not None and not spec.low_open:
+        if spec.kind is int:
+            desc.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high),
+                                               step=0)]
+        elif spec.kind is float:
+            desc.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                            to_value=float(spec.high),
+                                                            step=0.0)]
+    return desc
+
+
+def declare_config(node: Node) -> Config:
+    """Declare every parameter of the schema on ``node`` and return the validated Config.
+
+    Raises
+    ------
+    ConfigError
+        naming the parameter when a value from ``--params-file`` or ``-p`` is refused.
+    """
+    values: dict[str, Any] = {}
+    for name, spec in SPECS.items():
+        try:
+            param = node.declare_parameter(name, spec.default, descriptor(spec))
+        except ParameterException as err:
+            raise ConfigError(_rclpy_reason(name, err)) from None
+        values[name] = _value(param.value)
+    return config_from_flat(values)
+
+
+def current_config(node: Node) -> Config:
+    """The node's present parameter values as a validated Config."""
+    return config_from_flat({name: _value(node.get_parameter(name).value) for name in SPECS})
+
+
+def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
+    """Refuse any parameter change that makes the whole configuration invalid.
+
+    ``on_change`` receives the new Config after a successful change; it must only record it
+    (for example mark the solver for a rebuild between steps), not act at once.
+    """
+    def validate(params: list[Parameter]) -> SetParametersResult:
+        candidate = {name: _value(node.get_parameter(name).value) for name in SPECS}
+        candidate.update({p.name: _value(p.value) for p in params if p.name in SPECS})
+        try:
+            config_from_flat(candidate)
+        except ConfigError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def apply(params: list[Parameter]) -> None:
+        if any(p.name in SPECS for p in params):
+            on_change(current_config(node))
+
+    node.add_on_set_parameters_callback(validate)
+    node.add_post_set_parameters_callback(apply)
+
+
+def overrides(config: Config) -> list[Parameter]:
+    """Parameters reproducing ``config``, for ``Node(parameter_overrides=...)`` in tests."""
+    return [Parameter(name, value=value) for name, value in flatten(config).items()]
+
+
+def _value(value: Any) -> Any:
+    return [float(v) for v in value] if hasattr(value, 'tolist') or isinstance(
+        value, (list, tuple)) else value
+
+
+def _rclpy_reason(name: str, err: Exception) -> str:
+    spec = SPECS[name]
+    return (f'{name}: {err} (allowed: {spec.range_text()}, type {spec.kind.__name__}; '
+            f'{spec.description})')

@@ -1,0 +1,117 @@
+"""plant_node: the simulated vehicle, publishing odometry and sim time.
+
+Topics (names relative, so namespaces and remapping work):
+- out ``odom`` (nav_msgs/Odometry): pose in ``ros.world_frame`` (odom), twist in
+  ``ros.body_frame`` (base_link): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r``.
+- out ``truth/disturbance/current`` (geometry_msgs/TwistStamped) and
+  ``truth/disturbance/wrench`` (geometry_msgs/WrenchStamped): the true lumped disturbance
+  for the reference line, in the layout of the observer's estimate.
+- out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
+- in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held.
+- service ``~/start`` (std_srvs/Trigger) when ``ros.start_paused``: refused until a first
+  ``rudder_torque`` has arrived; until then the initial state is published every tick.
+
+The plant steps on a steady wall-clock timer, ``1 / observer.rate`` simulated seconds per tick,
+``ros.speed`` times faster than real time. Each tick integrates the last period with the
+newest torque (RK4 at ``plant.dt``) and publishes the state. Parameters: README 'Parameters'.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from geometry_msgs.msg import TwistStamped, WrenchStamped
+from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_srvs.srv import Trigger
+
+from auv_domp.geometry import Line
+from auv_domp.plant import lumped_disturbance, Plant
+from auv_domp.ros import conversions, qos
+from auv_domp.ros.node_main import run_node
+from auv_domp.ros.parameters import declare_config
+
+
+class PlantNode(Node):
+    """Simulated AUV; a Node subclass so tests can run it in one executor with the others."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__('plant_node', **kwargs)
+        self.config = config = declare_config(self)
+        self.period = 1.0 / config.observer.rate
+        self.plant = Plant(config, self.period)
+        line = Line(tuple(config.line.start), tuple(config.line.end))
+        self.truth = lumped_disturbance(config, line)
+        self.N = 0.0
+        self.ticks = 0
+        self.commanded = False
+        self.running = not config.ros.start_paused
+
+        self.odom_pub = self.create_publisher(Odometry, 'odom', qos.ODOMETRY_PUB)
+        self.truth_pubs = (
+            self.create_publisher(TwistStamped, 'truth/disturbance/current',
+                                  qos.ESTIMATE),
+            self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.ESTIMATE))
+        self.clock_pub = (self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+                          if config.ros.publish_clock else None)
+        self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
+        self.create_service(Trigger, '~/start', self._on_start)
+        # The plant is the clock source: its timer runs on the steady wall clock.
+        self.timer = self.create_timer(self.period / config.ros.speed, self._on_timer,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.get_logger().info(
+            f'plant at {config.observer.rate:g} Hz sim time, x{config.ros.speed:g} real time, '
+            f'current {config.plant.current} m/s, sway force {config.plant.sway_force:g} N, '
+            f'{"paused until ~/start" if not self.running else "running"}')
+
+    @property
+    def sim_time(self) -> float:
+        """Simulated time of the present state, s."""
+        return self.ticks * self.period
+
+    def _on_start(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        # Starting before the controller is heard would run the first periods uncontrolled.
+        if not self.commanded:
+            response.success = False
+            response.message = 'no rudder_torque received yet; call again when the MPC runs'
+            return response
+        self.running = True
+        response.success, response.message = True, f'running from t = {self.sim_time:g} s'
+        return response
+
+    def _on_torque(self, msg: WrenchStamped) -> None:
+        self.N = msg.wrench.torque.z
+        self.commanded = True
+
+    def _on_timer(self) -> None:
+        # While paused the initial state is published again and again, so that late joiners
+        # of the graph see it; time starts when ~/start is called. Each running tick
+        # integrates the period just ended with the newest torque, which answers the
+        # previous odometry.
+        if self.running:
+            self.plant.advance(self.N)
+            self.ticks += 1
+        self._publish(self.sim_time)
+
+    def _publish(self, seconds: float) -> None:
+        stamp = conversions.to_stamp(seconds)
+        if self.clock_pub is not None:
+            self.clock_pub.publish(ClockMsg(clock=stamp))
+        ros = self.config.ros
+        self.odom_pub.publish(conversions.odometry(self.plant.s, self.config.vehicle.u, seconds,
+                                                   ros.world_frame, ros.body_frame))
+        for pub, msg in zip(self.truth_pubs, conversions.disturbance_messages(
+                self.truth, self.config.vehicle, seconds, ros.path_frame, ros.body_frame)):
+            pub.publish(msg)
+
+
+def main(args=None) -> int:
+    """Entry point of ``plant_node``."""
+    return run_node(PlantNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

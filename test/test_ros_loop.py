@@ -1,0 +1,69 @@
+"""The ROS closed loop: three node processes over real DDS (shared memory, own domain)."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from auv_domp.params import Config, dump_config
+from auv_domp.simulator import simulate
+
+pytestmark = pytest.mark.ros
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+
+
+def auv_domp(*args):
+    exe = Path(sys.executable).with_name('auv-domp')
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=600,
+                          env=dict(os.environ))
+
+
+def test_ros_loop_agrees_with_the_pure_simulation():
+    proc = auv_domp('run', '--params', str(CONFIG_DIR / 'paper.yaml'), '--duration', '500',
+                    '--speed', '25', '--json')
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    ros = json.loads(proc.stdout)
+    assert ros['exit_codes'] == {'plant_node': 0, 'observer_node': 0, 'mpc_node': 0}
+    sim = simulate(Config()).metrics()
+    assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.05)
+    for key in ('psi', 'v', 'N'):
+        assert ros['final'][key] == pytest.approx(sim['final'][key], rel=0.02), key
+    assert abs(ros['e_ss']) < 0.05
+    assert ros['max_abs_N'] <= ros['N_max'] + 1e-12
+    assert ros['solve_ms']['median'] > 0 and ros['solver_failures'] == 0
+
+
+def test_mpc_follows_a_line_that_is_not_the_x_axis(tmp_path):
+    # A line at 135 degrees through (100, -50); the vehicle starts 20 m to its left.
+    config = Config().replace(line__start=[100.0, -50.0], line__end=[-600.0, 650.0],
+                              plant__initial_pose=[100.0 - 20.0 / np.sqrt(2), -50.0 - 20.0
+                                                   / np.sqrt(2), 3 * np.pi / 4],
+                              plant__current=[0.0, 0.0], plant__sway_force=0.0,
+                              sim__duration=60.0)
+    params = dump_config(config, tmp_path / 'line.yaml')
+    proc = auv_domp('run', '--params', str(params), '--speed', '20', '--json')
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    ros = json.loads(proc.stdout)
+    sim = simulate(config).metrics()
+    assert sim['max_abs_e'] == pytest.approx(20.0, abs=0.01)
+    assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.05)
+    assert abs(ros["final"]["e"]) < 5.0  # it turned towards the line (from 20 m)
+
+
+def test_bad_params_file_exits_nonzero_naming_the_parameter(tmp_path, dds_env):
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**:\n  ros__parameters:\n    mpc:\n      Np: 5\n      Nc: 8\n')
+    out_of_range = tmp_path / 'range.yaml'
+    out_of_range.write_text('mpc_node:\n  ros__parameters:\n    observer:\n      rate: 5000.0\n')
+    for path, name in ((bad, 'mpc.Nc = 8 must be <= mpc.Np = 5'), (out_of_range,
+                                                                    'observer.rate')):
+        proc = subprocess.run([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
+                               '--params-file', str(path)], capture_output=True, text=True,
+                              timeout=60, env=dds_env)
+        assert proc.returncode == 2, proc.stderr
+        assert name in proc.stderr and 'Traceback' not in proc.stderr
