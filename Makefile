@@ -23,7 +23,7 @@ $(STAMP): setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/auv-domp simulate --params config/paper.yaml --plot out/paper.png
+	$(BIN)/auv-domp run --params config/paper.yaml --speed 20 --plot out/paper.png
 
 reproduce: $(STAMP)
 	$(BIN)/auv-domp reproduce --params config/paper.yaml --out out/reproduce
