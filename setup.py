@@ -36,6 +36,7 @@ setup(
         ],
         'test': [
             'pytest>=8,<10',
+            'flake8>=7,<8',
             'hypothesis>=6.100,<7',
             'mcap-ros2-support>=0.5,<1',
             'rosbags>=0.10,<1',

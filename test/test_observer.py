@@ -57,7 +57,8 @@ def test_exact_discretisation_is_stable_at_any_rate():
 
 def test_euler_observer_refused_when_unstable_and_accepted_with_enough_substeps():
     params = ObserverParams(eps=[0.05] * 4, rate=10.0, method='euler', substeps=1)
-    with pytest.raises(ConfigError, match=r'observer\.eps\[0\] = 0\.05 .*observer\.substeps >= (\d+)') as err:
+    expected = r'observer\.eps\[0\] = 0\.05 .*observer\.substeps >= (\d+)'
+    with pytest.raises(ConfigError, match=expected) as err:
         check_discrete_stability(params)
     needed = int(str(err.value).split('substeps >= ')[1].split(',')[0])
     check_discrete_stability(ObserverParams(eps=[0.05] * 4, rate=10.0, method='euler',

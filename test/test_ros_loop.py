@@ -60,8 +60,8 @@ def test_bad_params_file_exits_nonzero_naming_the_parameter(tmp_path, dds_env):
     bad.write_text('/**:\n  ros__parameters:\n    mpc:\n      Np: 5\n      Nc: 8\n')
     out_of_range = tmp_path / 'range.yaml'
     out_of_range.write_text('mpc_node:\n  ros__parameters:\n    observer:\n      rate: 5000.0\n')
-    for path, name in ((bad, 'mpc.Nc = 8 must be <= mpc.Np = 5'), (out_of_range,
-                                                                    'observer.rate')):
+    cases = ((bad, 'mpc.Nc = 8 must be <= mpc.Np = 5'), (out_of_range, 'observer.rate'))
+    for path, name in cases:
         proc = subprocess.run([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
                                '--params-file', str(path)], capture_output=True, text=True,
                               timeout=60, env=dds_env)

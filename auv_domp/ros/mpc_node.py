@@ -163,6 +163,7 @@ class MpcNode(Node):
         else:
             status.level, status.message = DiagnosticStatus.OK, step.status
         solve = percentiles_ms(self._solve_times)
+        now = self.get_clock().now().nanoseconds * 1e-9
         values = {
             'steps': self.steps, 'solver_failures': self.mpc.failures,
             'late_estimates': self.late_estimates,
@@ -172,6 +173,9 @@ class MpcNode(Node):
             **{f'solve_ms_{k}': v for k, v in solve.items()},
             'odom_stamp': self._last_odom_time,
             'estimate_stamp': None if self._estimate is None else self._estimate[0],
+            # Ages on the node clock (sim time under use_sim_time): staleness of the inputs.
+            'odom_age_s': None if self._last_odom_time is None else now - self._last_odom_time,
+            'estimate_age_s': None if self._estimate is None else now - self._estimate[0],
         }
         status.values = [KeyValue(key=k, value='' if v is None else f'{v:.6g}'
                                   if isinstance(v, float) else str(v))

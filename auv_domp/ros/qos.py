@@ -12,23 +12,22 @@
   the same stamp, so a few stay queued.
 - ``PATH``: reliable, keep last 1, for visualisation.
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
+- ``DIAGNOSTICS``: reliable, keep last 10, as diagnostic_updater publishes.
 """
 
-from rclpy.qos import (HistoryPolicy, QoSProfile, qos_profile_sensor_data, ReliabilityPolicy)
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-ODOMETRY_PUB = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                          history=HistoryPolicy.KEEP_LAST)
-ODOMETRY_OBSERVER = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                               history=HistoryPolicy.KEEP_LAST)
-ODOMETRY_CONTROL = QoSProfile(depth=1, reliability=qos_profile_sensor_data.reliability,
-                              history=HistoryPolicy.KEEP_LAST)
-COMMAND = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                     history=HistoryPolicy.KEEP_LAST)
-ESTIMATE = QoSProfile(depth=5, reliability=ReliabilityPolicy.RELIABLE,
-                      history=HistoryPolicy.KEEP_LAST)
-PATH = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                  history=HistoryPolicy.KEEP_LAST)
-CLOCK = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
-                   history=HistoryPolicy.KEEP_LAST)
-DIAGNOSTICS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE,
-                         history=HistoryPolicy.KEEP_LAST)
+
+def _keep_last(depth: int, reliability: ReliabilityPolicy = ReliabilityPolicy.RELIABLE
+               ) -> QoSProfile:
+    return QoSProfile(depth=depth, reliability=reliability, history=HistoryPolicy.KEEP_LAST)
+
+
+ODOMETRY_PUB = _keep_last(10)
+ODOMETRY_OBSERVER = _keep_last(10)
+ODOMETRY_CONTROL = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)  # as qos_profile_sensor_data
+COMMAND = _keep_last(1)
+ESTIMATE = _keep_last(5)
+PATH = _keep_last(1)
+CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
+DIAGNOSTICS = _keep_last(10)
