@@ -27,6 +27,7 @@ setup(
         'matplotlib>=3.8,<4',
         'tqdm>=4.66,<5',
         'mcap>=1.2,<2',
+        'mcap-ros2-support>=0.5,<1',
     ],
     extras_require={
         'ros': [
@@ -38,7 +39,6 @@ setup(
             'pytest>=8,<10',
             'flake8>=7,<8',
             'hypothesis>=6.100,<7',
-            'mcap-ros2-support>=0.5,<1',
             'rosbags>=0.10,<1',
             'colcon-core>=0.17,<1',
             'colcon-python-setup-py>=0.2.8,<1',
@@ -57,6 +57,8 @@ setup(
             'plant_node = auv_domp.ros.plant_node:main',
             'observer_node = auv_domp.ros.observer_node:main',
             'mpc_node = auv_domp.ros.mpc_node:main',
+            'recorder_node = auv_domp.ros.recorder_node:main',
+            'replay_node = auv_domp.ros.replay_node:main',
         ],
     },
 )

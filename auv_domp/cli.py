@@ -14,8 +14,11 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from auv_domp.params import Config, ConfigError, load_config
+from auv_domp.recording.writer import BagError
 
 EXIT_USAGE = 2
+RUN_METRICS = 'run_metrics.json'
+"""File beside a recorded bag with the metrics printed at recording time."""
 
 
 def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
@@ -103,7 +106,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
               file=sys.stderr) as bar:
         try:
             trace = run_loop(config, duration, args.speed,
-                             progress=lambda f: bar.update(round(100 * f) - bar.n))
+                             progress=lambda f: bar.update(round(100 * f) - bar.n),
+                             bag=args.bag)
         except LoopError as err:
             print(f'auv-domp run: error: {err}', file=sys.stderr)
             return 1
@@ -116,6 +120,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.plot:
         plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
                   f'ROS closed loop x{args.speed:g}', N_max=trace.N_max)
+    if args.bag:
+        # The figures printed now, kept with the bag so that `analyze` can be checked later.
+        metrics['bag'] = str(args.bag)
+        (Path(args.bag) / RUN_METRICS).write_text(json.dumps(metrics, indent=2) + '\n')
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
@@ -123,6 +131,92 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                     f'{duration:g} s sim time at x{args.speed:g}, ROS domain '
                                     f'{metrics["domain_id"]}, exit codes {trace.exit_codes}'))
     return 0 if all(code == 0 for code in trace.exit_codes.values()) else 1
+
+
+def _bag_config(args: argparse.Namespace) -> Config | None:
+    return load_config(args.params) if getattr(args, 'params', None) else None
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from auv_domp.analysis import analyze, read_run
+    from auv_domp.metrics import format_table
+    from auv_domp.plots import plot_estimates, plot_runs
+
+    config = _bag_config(args)
+    metrics = analyze(args.bag, config)
+    if args.plot:
+        run = read_run(args.bag, config)
+        plot_runs([(Path(args.bag).name, run.t, run.x, run.N)], args.plot, f'{args.bag}',
+                  N_max=run.config.vehicle.N_max)
+        estimates = Path(args.plot).with_name(Path(args.plot).stem + '_estimates.png')
+        plot_estimates(*run.w_hat, *run.w_true, estimates, f'{args.bag}: estimate and truth')
+        metrics['plots'] = [str(args.plot), str(estimates)]
+    if args.json:
+        print(json.dumps(metrics, indent=2))
+        return 0
+    print(format_table(metrics, f'auv-domp analyze: {args.bag}'
+                       + (' (TRUNCATED: analysed up to the last complete chunk)'
+                          if metrics['truncated'] else '')))
+    print('  estimate error (estimate - truth): final / RMS over the second half')
+    for name, err in metrics['estimate_error'].items():
+        if err['final'] is None:
+            print(f'    {name}: no estimate or no truth in the bag')
+        else:
+            print(f'    {name}: {err["final"]:+.3e} / {err["rms_second_half"]:.3e}')
+    if args.plot:
+        print('  plots written: ' + ', '.join(metrics['plots']))
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from auv_domp.analysis import analyze, read_run
+    from auv_domp.plots import plot_runs
+
+    config = _bag_config(args)
+    runs = [read_run(bag, config) for bag in (args.bag_a, args.bag_b)]
+    plot_runs([(Path(bag).name, r.t, r.x, r.N) for bag, r in zip((args.bag_a, args.bag_b), runs)],
+              args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
+              N_max=runs[0].config.vehicle.N_max)
+    rows = {bag: analyze(bag, config) for bag in (args.bag_a, args.bag_b)}
+    if args.json:
+        print(json.dumps({'runs': rows, 'plot': args.plot}, indent=2))
+        return 0
+    print(f'{"metric":<18}' + ''.join(f'{Path(b).name:>24}' for b in rows))
+    for key in ('e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N'):
+        cells = ''.join(f'{"never" if m[key] is None else f"{m[key]:.4g}":>24}'
+                        for m in rows.values())
+        print(f'{key:<18}{cells}')
+    print(f'plot written to {args.plot}')
+    return 0
+
+
+def _cmd_recover(args: argparse.Namespace) -> int:
+    from auv_domp.recording.recover import recover
+
+    result = recover(args.bag)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print(f'recovered {result["messages"]} messages into {result["path"]}'
+              + (' (the file had been cut; its last, incomplete chunk is lost)'
+                 if result['truncated'] else ' (the file was complete)'))
+    return 0
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    import os
+
+    from auv_domp.ros_env import isolated_dds_environment
+
+    os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
+    from auv_domp.ros.replay_node import main as replay_main
+
+    argv = ['replay_node', args.bag, '--rate', str(args.rate), '--start', str(args.start)]
+    argv += ['--topics', *args.topics] if args.topics else []
+    argv += ['--loop'] if args.loop else []
+    argv += ['--clock'] if args.clock else []
+    print(f'auv-domp replay: ROS domain {os.environ["ROS_DOMAIN_ID"]}', file=sys.stderr)
+    return replay_main(argv)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -167,8 +261,49 @@ def build_parser() -> argparse.ArgumentParser:
                      help='ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else derived from the '
                           'process id, 1..100)')
     run.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
+    run.add_argument('--bag', metavar='DIR', help='record the run to this rosbag2 MCAP bag '
+                     'directory (with run_metrics.json beside the file)')
     run.add_argument('--json', action='store_true', help='print one JSON object')
     run.set_defaults(func=_cmd_run)
+
+    ana = sub.add_parser('analyze', help='metrics, estimate errors and figures of a bag',
+                         description='Decode a bag without ROS and compute the metrics of '
+                         'simulate, estimate-against-truth errors and solver timing.')
+    ana.add_argument('bag', help='bag directory or .mcap file')
+    ana.add_argument('--params', metavar='FILE', help='parameters if the bag has none stored')
+    ana.add_argument('--plot', metavar='FILE.png',
+                     help='write the e, psi, v, r, N figure and FILE_estimates.png')
+    ana.add_argument('--json', action='store_true', help='print one JSON object')
+    ana.set_defaults(func=_cmd_analyze)
+
+    cmp_ = sub.add_parser('compare', help='overlay two recorded runs',
+                          description='Overlay two bags on the paper figure set.')
+    cmp_.add_argument('bag_a')
+    cmp_.add_argument('bag_b')
+    cmp_.add_argument('--params', metavar='FILE', help='parameters if the bags have none')
+    cmp_.add_argument('--plot', required=True, metavar='FILE.png', help='figure to write')
+    cmp_.add_argument('--json', action='store_true', help='print one JSON object')
+    cmp_.set_defaults(func=_cmd_compare)
+
+    rec = sub.add_parser('recover', help='rebuild summary and metadata of a killed recording',
+                         description='Rewrite a bag whose recorder died: keeps every complete '
+                         'chunk, writes summary, embedded metadata and metadata.yaml.')
+    rec.add_argument('bag', help='bag directory or .mcap file')
+    rec.add_argument('--json', action='store_true', help='print one JSON object')
+    rec.set_defaults(func=_cmd_recover)
+
+    rep_ = sub.add_parser('replay', help='republish a bag onto its topics',
+                          description='Replay a bag with its recorded timing, in an isolated '
+                          'DDS domain unless --domain-id says otherwise.')
+    rep_.add_argument('bag', help='bag directory or .mcap file')
+    rep_.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
+    rep_.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
+    rep_.add_argument('--loop', action='store_true', help='start again at the end')
+    rep_.add_argument('--start', type=float, default=0.0, metavar='S',
+                      help='skip the first S seconds')
+    rep_.add_argument('--clock', action='store_true', help='publish /clock from log times')
+    rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
+    rep_.set_defaults(func=_cmd_replay)
     return parser
 
 
@@ -177,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except ConfigError as err:
+    except (ConfigError, BagError) as err:
         print(f'auv-domp: error: {err}', file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -409,11 +409,19 @@ def load_config(path: str | Path, node_name: str | None = None) -> Config:
     """
     path = Path(path)
     try:
-        document = yaml.safe_load(path.read_text())
+        text = path.read_text()
     except FileNotFoundError:
         raise ConfigError(f'{path}: parameter file not found') from None
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(f'{path}: cannot read parameter file ({err})') from None
+    return config_from_text(text, str(path), node_name)
+
+
+def config_from_text(text: str, source: str, node_name: str | None = None) -> Config:
+    """Like :func:`load_config` for the text of a params file; ``source`` names it in errors."""
+    path = Path(source)
+    try:
+        document = yaml.safe_load(text)
     except yaml.YAMLError as err:
         raise ConfigError(f'{path}: not valid YAML ({err})') from None
     values = {}

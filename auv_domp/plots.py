@@ -56,3 +56,27 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_estimates(t_hat: npt.ArrayLike, w_hat: npt.ArrayLike, t_true: npt.ArrayLike,
+                   w_true: npt.ArrayLike, path: str | Path, title: str = '') -> Path:
+    """Disturbance estimate against truth, one panel per channel w1..w4; writes a PNG."""
+    names = ('w1 current across line [m/s]', 'w2 heading rate [rad/s]',
+             'w3 sway force / m22 [m/s^2]', 'w4 yaw moment / m33 [rad/s^2]')
+    fig, axes = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+    w_hat, w_true = np.asarray(w_hat).reshape(-1, 4), np.asarray(w_true).reshape(-1, 4)
+    for k, ax in enumerate(axes):
+        ax.plot(t_true, w_true[:, k], 'k--', label='truth', linewidth=1.0)
+        ax.plot(t_hat, w_hat[:, k], label='estimate', linewidth=1.2)
+        ax.set_ylabel(names[k])
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc='upper right')
+    axes[-1].set_xlabel('time [s]')
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

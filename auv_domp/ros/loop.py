@@ -12,7 +12,6 @@ The caller must have put the DDS isolation variables (:mod:`auv_domp.ros_env`) i
 
 from __future__ import annotations
 
-import bisect
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
@@ -34,10 +33,12 @@ from std_srvs.srv import Trigger
 
 from auv_domp.geometry import Line
 from auv_domp.metrics import compute_metrics
+from auv_domp.trace import build_trace, final_diagnostics
 from auv_domp.params import Config, dump_config
 from auv_domp.ros import conversions
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
+RECORDER = 'recorder_node'
 READY_TIMEOUT = 60.0
 """Wall seconds allowed for the nodes to start and match their endpoints."""
 
@@ -92,8 +93,12 @@ def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
 
 
 def run_loop(config: Config, duration: float, speed: float,
-             progress: Callable[[float], None] | None = None) -> LoopTrace:
+             progress: Callable[[float], None] | None = None,
+             bag: str | Path | None = None) -> LoopTrace:
     """Run the three nodes for ``duration`` simulated seconds at ``speed`` times real time.
+
+    With ``bag``, a ``recorder_node`` records the loop's topics there; it is started first and
+    stopped last, so the bag holds the whole run, and it stores the run's parameters.
 
     Raises
     ------
@@ -104,9 +109,17 @@ def run_loop(config: Config, duration: float, speed: float,
     config = config.replace(ros__speed=speed, ros__start_paused=True)
     with tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
-        logs = {name: open(Path(workdir) / f'{name}.log', 'w+') for name in NODES}
-        procs = {}
+        names = (*NODES, RECORDER) if bag is not None else NODES
+        logs = {name: open(Path(workdir) / f'{name}.log', 'w+') for name in names}
+        procs: dict[str, subprocess.Popen] = {}
         try:
+            if bag is not None:
+                procs[RECORDER] = subprocess.Popen(
+                    [sys.executable, '-m', f'auv_domp.ros.{RECORDER}', '--output', str(bag),
+                     '--params-text', str(params_file), '--custom',
+                     f'auv_domp.run_duration={duration!r}', '--ros-args', '-p',
+                     'use_sim_time:=true'], stdout=logs[RECORDER], stderr=subprocess.STDOUT,
+                    env=dict(os.environ))
             for name in NODES:
                 sim_time = 'false' if name == 'plant_node' else 'true'
                 procs[name] = subprocess.Popen(
@@ -114,7 +127,9 @@ def run_loop(config: Config, duration: float, speed: float,
                     stdout=logs[name], stderr=subprocess.STDOUT, env=dict(os.environ))
             trace = _follow(config, duration, procs, logs, progress)
         finally:
-            exit_codes = _stop(procs)
+            # The recorder goes last, so that it has every message of the run.
+            exit_codes = _stop({n: p for n, p in procs.items() if n != RECORDER})
+            exit_codes.update(_stop({n: p for n, p in procs.items() if n == RECORDER}))
             failed_logs = {name: _tail(logs[name]) for name, code in exit_codes.items()
                            if code != 0}
             for log in logs.values():
@@ -126,22 +141,20 @@ def run_loop(config: Config, duration: float, speed: float,
 def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             logs: dict[str, Any], progress: Callable[[float], None] | None) -> LoopTrace:
     line = Line(tuple(config.line.start), tuple(config.line.end))
-    odometry: list[tuple[float, np.ndarray]] = []
+    odometry: list[tuple[float, ...]] = []
     torques: list[tuple[float, float]] = []
-    diagnostics: dict[str, str] = {}
+    statuses: list[dict[str, str]] = []
 
     def on_odom(msg: Odometry) -> None:
         odometry.append((conversions.to_seconds(msg.header.stamp),
-                         conversions.path_state(msg, line)))
+                         *conversions.pose_twist(msg)))
 
     def on_torque(msg: WrenchStamped) -> None:
         torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
-        for status in msg.status:
-            if status.name.startswith('mpc_node'):
-                diagnostics.clear()
-                diagnostics.update({kv.key: kv.value for kv in status.values})
+        statuses.extend({kv.key: kv.value for kv in status.values} for status in msg.status
+                        if status.name.startswith('mpc_node'))
 
     context = rclpy.context.Context()
     rclpy.init(context=context)
@@ -155,10 +168,13 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, every)
         start = node.create_client(Trigger, 'plant_node/start')
 
+        recorder = 1 if RECORDER in procs else 0
+
         def ready() -> bool:
-            return (node.count_subscribers('odom') >= 3
+            return (node.count_subscribers('odom') >= 3 + recorder
                     and node.count_publishers('rudder_torque') >= 1
-                    and node.count_subscribers('disturbance/current') >= 1
+                    and node.count_subscribers('rudder_torque') >= 3 + recorder
+                    and node.count_subscribers('disturbance/current') >= 1 + recorder
                     and start.service_is_ready())
 
         _spin_until(executor, ready, READY_TIMEOUT, procs, logs, 'the nodes to start')
@@ -182,25 +198,18 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
 
         _spin_until(executor, done, 30.0 + 3.0 * duration / config.ros.speed, procs, logs,
                     f'{duration:g} s of sim time')
-        end = odometry[-1][0]
         # One more diagnostics message, so the solver figures cover the whole run.
-        _spin_until(executor, lambda: _float(diagnostics.get('odom_stamp')) is not None
-                    and float(diagnostics['odom_stamp']) >= end - config.mpc.Ts, 10.0, procs,
-                    logs, 'final diagnostics', required=False)
+        _spin_until(executor, lambda: any(
+            float(s.get('odom_stamp') or -1.0) >= duration - config.mpc.Ts for s in statuses),
+            10.0, procs, logs, 'final diagnostics', required=False)
     finally:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown(context=context)
 
-    # A paused plant repeats its initial state: keep one sample per stamp.
-    odometry = list({t: (t, x) for t, x in odometry if t <= duration + 1e-9}.values())
-    t = np.array([s for s, _ in odometry])
-    x = np.array([state for _, state in odometry])
-    torques.sort()
-    stamps = [s for s, _ in torques]
-    N = np.array([torques[i][1] if (i := bisect.bisect_right(stamps, s + 1e-9) - 1) >= 0
-                  else 0.0 for s in t])
-    return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max, diagnostics=dict(diagnostics))
+    t, x, N = build_trace(odometry, torques, line, end=duration)
+    return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max,
+                     diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts))
 
 
 def _spin_until(executor, condition: Callable[[], bool], timeout: float,

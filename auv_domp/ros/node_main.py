@@ -21,6 +21,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from auv_domp.params import ConfigError
+from auv_domp.recording.writer import BagError
 
 EXIT_CONFIG = 2
 
@@ -41,7 +42,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
-    except ConfigError as err:
+    except (ConfigError, BagError) as err:
         print(f'{getattr(factory, "__name__", "node")}: error: {err}', file=sys.stderr)
         return EXIT_CONFIG
     except (KeyboardInterrupt, ExternalShutdownException):

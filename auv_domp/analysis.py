@@ -1,0 +1,176 @@
+"""Offline analysis of a recorded run: the metrics of ``simulate``, estimate errors, timing.
+
+Reads a bag without a ROS graph (:class:`auv_domp.recording.reader.BagReader`), rebuilds the
+trace exactly as the live loop does (:func:`auv_domp.trace.build_trace`) and computes the
+metrics with the one metrics function. The run's parameters (line, vehicle) are taken from the
+bag's ``custom_data`` (``auv_domp.params``), written by ``auv-domp run --bag``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import yaml
+
+from auv_domp.geometry import Line, yaw_from_quaternion
+from auv_domp.metrics import compute_metrics
+from auv_domp.params import Config, config_from_text
+from auv_domp.recording.reader import BagReader
+from auv_domp.recording.writer import BagError
+from auv_domp.trace import build_trace, final_diagnostics
+
+Array = npt.NDArray[np.float64]
+
+CHANNELS = ('w1', 'w2', 'w3', 'w4')
+ODOM, TORQUE, DIAGNOSTICS = '/odom', '/rudder_torque', '/diagnostics'
+ESTIMATE = ('/disturbance/current', '/disturbance/wrench')
+TRUTH = ('/truth/disturbance/current', '/truth/disturbance/wrench')
+
+
+@dataclass
+class BagRun:
+    """A run decoded from a bag.
+
+    Attributes
+    ----------
+    t, x, N : the trace (s; [e, psi, v, r]; N m), as in :class:`auv_domp.simulator.SimResult`.
+    w_hat, w_true : (stamp (m,), w (m, 4)) estimate and truth at their stamps.
+    diagnostics : key/values of the MPC's last diagnostics status.
+    config : the run's parameters.
+    truncated : the bag file ended before its summary.
+    counts : messages per topic.
+    """
+
+    t: Array
+    x: Array
+    N: Array
+    w_hat: tuple[Array, Array]
+    w_true: tuple[Array, Array]
+    diagnostics: dict[str, str]
+    config: Config
+    truncated: bool
+    counts: dict[str, int]
+
+
+def _stamp(msg: Any) -> float:
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def custom_data(bag: Path, reader: BagReader) -> dict[str, str]:
+    """The bag's ``custom_data``: from the embedded metadata, else from metadata.yaml (a
+    truncated file has no embedded record)."""
+    rosbag2 = reader.metadata.get('rosbag2', {}).get('serialized_metadata')
+    if rosbag2:
+        return yaml.safe_load(rosbag2).get('custom_data') or {}
+    meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
+    if meta.is_file():
+        info = yaml.safe_load(meta.read_text()).get('rosbag2_bagfile_information', {})
+        return info.get('custom_data') or {}
+    return {}
+
+
+def _config(bag: Path, custom: dict[str, str], fallback: Config | None) -> Config:
+    if fallback is not None:
+        return fallback
+    text = custom.get('auv_domp.params')
+    return config_from_text(text, f'{bag} (custom_data auv_domp.params)') if text else Config()
+
+
+def _disturbances(pairs: dict[float, dict[str, Any]], config: Config) -> tuple[Array, Array]:
+    v = config.vehicle
+    stamps = sorted(t for t, p in pairs.items() if len(p) == 2)
+    w = [[pairs[t]['current'].twist.linear.y, pairs[t]['current'].twist.angular.z,
+          pairs[t]['wrench'].wrench.force.y / v.m22, pairs[t]['wrench'].wrench.torque.z / v.m33]
+         for t in stamps]
+    return np.array(stamps), np.array(w).reshape(-1, 4)
+
+
+def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
+    """Decode the loop's topics of a bag into a :class:`BagRun`.
+
+    Raises
+    ------
+    BagError
+        for a missing or non-MCAP path, or a bag without odometry and torque.
+    """
+    bag = Path(bag)
+    reader = BagReader(bag)
+    odometry, torques, statuses = [], [], []
+    estimates: dict[float, dict[str, Any]] = {}
+    truths: dict[float, dict[str, Any]] = {}
+    counts: dict[str, int] = {}
+    for message in reader.messages():
+        counts[message.topic] = counts.get(message.topic, 0) + 1
+        if message.topic not in (ODOM, TORQUE, DIAGNOSTICS, *ESTIMATE, *TRUTH):
+            continue
+        msg = reader.decode(message)
+        if message.topic == ODOM:
+            p, q = msg.pose.pose.position, msg.pose.pose.orientation
+            odometry.append((_stamp(msg), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
+                             msg.twist.twist.linear.y, msg.twist.twist.angular.z))
+        elif message.topic == TORQUE:
+            torques.append((_stamp(msg), msg.wrench.torque.z))
+        elif message.topic == DIAGNOSTICS:
+            statuses.extend({kv.key: kv.value for kv in status.values} for status in msg.status
+                            if status.name.startswith('mpc_node'))
+        else:
+            table = estimates if message.topic in ESTIMATE else truths
+            part = 'current' if message.topic.endswith('current') else 'wrench'
+            table.setdefault(_stamp(msg), {})[part] = msg
+    missing = [topic for topic in (ODOM, TORQUE) if not counts.get(topic)]
+    if missing:
+        raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
+                       f'{", ".join(sorted(counts)) or "no messages"}')
+    custom = custom_data(bag, reader)
+    config = _config(bag, custom, config)
+    line = Line(tuple(config.line.start), tuple(config.line.end))
+    # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
+    end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
+    t, x, N = build_trace(odometry, torques, line, end=end)
+    return BagRun(t=t, x=x, N=N, w_hat=_disturbances(estimates, config),
+                  w_true=_disturbances(truths, config),
+                  diagnostics=final_diagnostics(statuses, t[-1], config.mpc.Ts), config=config,
+                  truncated=reader.truncated, counts=counts)
+
+
+def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
+    """Per channel: final, RMS and max |estimate - truth| over the common stamps, and the
+    error's RMS over the second half of the run (after convergence)."""
+    (t_hat, w_hat), (t_true, w_true) = run.w_hat, run.w_true
+    common, i_hat, i_true = np.intersect1d(t_hat, t_true, return_indices=True)
+    out: dict[str, dict[str, float | None]] = {}
+    for k, name in enumerate(CHANNELS):
+        if common.size == 0:
+            out[name] = {'final': None, 'rms': None, 'max_abs': None, 'rms_second_half': None}
+            continue
+        err = w_hat[i_hat, k] - w_true[i_true, k]
+        late = common >= common[0] + 0.5 * (common[-1] - common[0])
+        out[name] = {'final': float(err[-1]), 'rms': float(np.sqrt(np.mean(err ** 2))),
+                     'max_abs': float(np.max(np.abs(err))),
+                     'rms_second_half': float(np.sqrt(np.mean(err[late] ** 2)))}
+    return out
+
+
+def _number(text: str | None) -> float | None:
+    return float(text) if text else None
+
+
+def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
+    """The metrics of ``auv-domp simulate`` for a bag, with estimate errors and timing.
+
+    Solver figures come from the MPC's last diagnostics, as in ``auv-domp run``.
+    """
+    run = read_run(bag, config)
+    metrics = compute_metrics(run.t, run.x, run.N, run.config.vehicle.N_max)
+    diag = run.diagnostics
+    metrics['solve_ms'] = {k: _number(diag.get(f'solve_ms_{k}'))
+                           for k in ('median', 'p90', 'p99', 'max')}
+    metrics['solver_failures'] = int(diag.get('solver_failures') or 0)
+    metrics['estimate_error'] = estimate_errors(run)
+    metrics['truncated'] = run.truncated
+    metrics['message_counts'] = run.counts
+    return metrics

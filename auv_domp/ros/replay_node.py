@@ -1,0 +1,128 @@
+"""replay_node: republish a recorded bag onto its topics with the original timing.
+
+Usage: ``replay_node BAG [--rate R] [--topics T ...] [--loop] [--start S] [--clock]
+--ros-args ...`` (also ``auv-domp replay``). Messages go out in log-time order as the
+recorded CDR bytes, ``(log_time - first) / R`` wall seconds after the start; ``--start``
+skips the first S seconds of the bag; ``--clock`` publishes ``/clock`` with each message's
+log time, so nodes under test with ``use_sim_time`` run on the bag's time. Publishers use
+the reliability and durability the topic was recorded with, keep last 10 (as ``ros2 bag
+play`` adapts recorded offers).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+import time
+from typing import Sequence
+
+import rclpy
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+from rclpy.utilities import remove_ros_args
+from rosgraph_msgs.msg import Clock
+import yaml
+
+from auv_domp.recording.reader import BagMessage, BagReader
+from auv_domp.recording.writer import BagError
+from auv_domp.ros.conversions import to_stamp
+from auv_domp.ros.recorder_node import message_class
+
+
+def recorded_qos(channel_metadata: dict[str, str]) -> QoSProfile:
+    """Keep-last-10 QoS with the recorded reliability and durability (reliable by default)."""
+    profiles = yaml.safe_load(channel_metadata.get('offered_qos_profiles') or '') or [{}]
+    first = profiles[0] if isinstance(profiles, list) and profiles else {}
+    reliability = (ReliabilityPolicy.BEST_EFFORT if first.get('reliability') == 'best_effort'
+                   else ReliabilityPolicy.RELIABLE)
+    durability = (DurabilityPolicy.TRANSIENT_LOCAL if first.get('durability') == 'transient_local'
+                  else DurabilityPolicy.VOLATILE)
+    return QoSProfile(depth=10, reliability=reliability, durability=durability)
+
+
+def load(bag: str, topics: set[str] | None, start: float) -> tuple[list[BagMessage], BagReader]:
+    """The messages to replay, in log-time order, from ``start`` seconds into the bag on."""
+    reader = BagReader(bag)
+    messages = sorted(reader.messages(topics), key=lambda m: m.log_time)
+    if messages:
+        first = messages[0].log_time + int(start * 1e9)
+        messages = [m for m in messages if m.log_time >= first]
+    return messages, reader
+
+
+def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None,
+           loop: bool = False, start: float = 0.0, clock: bool = False,
+           args: Sequence[str] | None = None, stop: threading.Event | None = None) -> int:
+    """Publish the bag; returns the number of messages sent (over all loops)."""
+    wanted = {t if t.startswith('/') else '/' + t for t in topics} if topics else None
+    messages, reader = load(bag, wanted, start)
+    if not messages:
+        raise BagError(f'{bag}: no messages to replay'
+                       + (f' on {", ".join(sorted(wanted))}' if wanted else ''))
+    stop = stop or threading.Event()
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    node = Node('replay_node')
+    try:
+        publishers = {topic: node.create_publisher(message_class(reader.types[topic]), topic,
+                                                   recorded_qos(reader.channels[topic]))
+                      for topic in {m.topic for m in messages}}
+        clock_pub = node.create_publisher(Clock, '/clock', 10) if clock else None
+        sent = 0
+        while True:
+            begin, first = time.monotonic(), messages[0].log_time
+            for message in messages:
+                delay = begin + (message.log_time - first) * 1e-9 / rate - time.monotonic()
+                if delay > 0 and stop.wait(delay):
+                    return sent
+                if stop.is_set():
+                    return sent
+                if clock_pub is not None:
+                    clock_pub.publish(Clock(clock=to_stamp(message.log_time * 1e-9)))
+                publishers[message.topic].publish(message.data)
+                sent += 1
+            if not loop:
+                return sent
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """Arguments of ``replay_node`` and ``auv-domp replay``."""
+    parser = argparse.ArgumentParser(prog='replay_node', description='Replay a bag onto its '
+                                     'topics with the recorded timing.')
+    parser.add_argument('bag', help='bag directory or .mcap file')
+    parser.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
+    parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
+    parser.add_argument('--loop', action='store_true', help='start again at the end')
+    parser.add_argument('--start', type=float, default=0.0, metavar='S',
+                        help='skip the first S seconds of the bag')
+    parser.add_argument('--clock', action='store_true', help='publish /clock from log times')
+    return parser
+
+
+def main(args=None) -> int:
+    """Entry point of ``replay_node``."""
+    argv = list(args if args is not None else sys.argv)
+    options = build_parser().parse_args(remove_ros_args(argv)[1:])
+    if options.rate <= 0:
+        print(f'replay_node: error: --rate = {options.rate:g} must be > 0', file=sys.stderr)
+        return 2
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        sent = replay(options.bag, options.rate, options.topics, options.loop, options.start,
+                      options.clock, args=argv, stop=stop)
+    except BagError as err:
+        print(f'replay_node: error: {err}', file=sys.stderr)
+        return 2
+    print(f'replay_node: {sent} messages replayed', file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,60 @@
+"""A run's trace from timestamped samples, the same for the live loop and for bags.
+
+Odometry samples are (stamp, X, Y, yaw, v, r) in the world frame; torque samples are
+(stamp, N). The trace keeps one odometry sample per stamp (a paused plant repeats its first
+state) and gives each the torque held at that instant: the newest command stamped at or
+before it (zero-order hold; zero before the first command).
+"""
+
+from __future__ import annotations
+
+import bisect
+from typing import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from auv_domp.geometry import Line
+
+Array = npt.NDArray[np.float64]
+
+STAMP_TOLERANCE = 1e-9
+"""Stamps closer than this are one instant, s."""
+
+
+def held_values(stamps: Sequence[float], samples: Sequence[tuple[float, float]]) -> Array:
+    """The value of a zero-order-held signal given as (stamp, value) at each of ``stamps``."""
+    ordered = sorted(samples, key=lambda sample: sample[0])
+    times = [t for t, _ in ordered]
+    out = np.zeros(len(stamps))
+    for k, t in enumerate(stamps):
+        i = bisect.bisect_right(times, t + STAMP_TOLERANCE) - 1
+        if i >= 0:
+            out[k] = ordered[i][1]
+    return out
+
+
+def build_trace(odometry: Sequence[tuple[float, float, float, float, float, float]],
+                torques: Sequence[tuple[float, float]], line: Line,
+                end: float | None = None) -> tuple[Array, Array, Array]:
+    """(t (n,), x (n, 4) path-frame states, N (n,) held torque) up to ``end`` seconds."""
+    unique = {}
+    for sample in odometry:
+        if end is None or sample[0] <= end + STAMP_TOLERANCE:
+            unique[sample[0]] = sample
+    samples = [unique[t] for t in sorted(unique)]
+    t = np.array([s[0] for s in samples])
+    x = np.array([line.path_state(*s[1:]) for s in samples]).reshape(-1, 4)
+    return t, x, held_values(t, torques)
+
+
+def final_diagnostics(statuses: Sequence[dict[str, str]], end: float, Ts: float
+                      ) -> dict[str, str]:
+    """The MPC diagnostics that describe a run ending at ``end`` s: the first status (in
+    arrival order) whose ``odom_stamp`` is within one control period of the end, else the
+    last one. The live loop and the bag analysis both pick it this way."""
+    for status in statuses:
+        stamp = status.get('odom_stamp')
+        if stamp and float(stamp) >= end - Ts:
+            return dict(status)
+    return dict(statuses[-1]) if statuses else {}
