@@ -11,7 +11,7 @@ BIN := $(VENV)/bin
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test reproduce clean
+.PHONY: setup run test reproduce bags clean
 
 setup: $(STAMP)
 
@@ -23,7 +23,14 @@ $(STAMP): setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/auv-domp run --params config/paper.yaml --speed 20 --plot out/paper.png
+	rm -rf bags/latest
+	$(BIN)/auv-domp run --params config/paper.yaml --speed 20 --plot out/paper.png --bag bags/latest
+
+# The sample recordings in bags/samples: run A of the paper (250 s) with and without observer.
+bags: $(STAMP)
+	rm -rf bags/samples/paper_A_observer bags/samples/paper_A_no_observer
+	$(BIN)/auv-domp run --params config/paper.yaml --duration 250 --speed 20 --bag bags/samples/paper_A_observer
+	$(BIN)/auv-domp run --params config/paper.yaml --duration 250 --speed 20 --no-observer --bag bags/samples/paper_A_no_observer
 
 reproduce: $(STAMP)
 	$(BIN)/auv-domp reproduce --params config/paper.yaml --out out/reproduce

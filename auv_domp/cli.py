@@ -215,6 +215,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     argv += ['--topics', *args.topics] if args.topics else []
     argv += ['--loop'] if args.loop else []
     argv += ['--clock'] if args.clock else []
+    argv += ['--wait-for-subscribers', str(args.wait_for_subscribers)]
     print(f'auv-domp replay: ROS domain {os.environ["ROS_DOMAIN_ID"]}', file=sys.stderr)
     return replay_main(argv)
 
@@ -302,6 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep_.add_argument('--start', type=float, default=0.0, metavar='S',
                       help='skip the first S seconds')
     rep_.add_argument('--clock', action='store_true', help='publish /clock from log times')
+    rep_.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                      help='wait until every topic has N matched subscriptions (max 30 s)')
     rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
     rep_.set_defaults(func=_cmd_replay)
     return parser

@@ -9,10 +9,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+import struct
 from typing import Any, Iterator
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Message, Metadata, Schema
+from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import yaml
@@ -105,11 +106,12 @@ class BagReader:
                                              record.log_time, record.publish_time, record.data)
                     elif isinstance(record, Metadata):
                         self.metadata[record.name] = dict(record.metadata)
-                self.truncated = False
-            except (McapError, EOFError, ValueError, KeyError) as err:
+                    elif isinstance(record, Footer):
+                        self.truncated = False
+            except (McapError, EOFError, ValueError, KeyError, struct.error) as err:
+                # A cut file ends inside a record: what came before it is complete.
                 self.truncated = True
                 self.error = str(err)
-        # A stream that stops without error but before the footer is truncated too.
 
     def decode(self, message: BagMessage) -> Any:
         """Decode a message's CDR payload with its embedded schema (a SimpleNamespace)."""

@@ -167,6 +167,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         node.create_subscription(WrenchStamped, 'rudder_torque', on_torque, every)
         node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, every)
         start = node.create_client(Trigger, 'plant_node/start')
+        recorder_ready = node.create_client(Trigger, f'{RECORDER}/ready')
 
         recorder = 1 if RECORDER in procs else 0
 
@@ -175,21 +176,16 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                     and node.count_publishers('rudder_torque') >= 1
                     and node.count_subscribers('rudder_torque') >= 3 + recorder
                     and node.count_subscribers('disturbance/current') >= 1 + recorder
-                    and start.service_is_ready())
+                    and start.service_is_ready()
+                    and (not recorder or recorder_ready.service_is_ready()))
 
         _spin_until(executor, ready, READY_TIMEOUT, procs, logs, 'the nodes to start')
+        if recorder:
+            _call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)
         # The plant refuses to start until the controller's first command reached it.
         _spin_until(executor, lambda: bool(torques), READY_TIMEOUT, procs, logs,
                     "the controller's first command")
-        deadline = time.monotonic() + READY_TIMEOUT
-        while True:
-            future = start.call_async(Trigger.Request())
-            _spin_until(executor, future.done, 10.0, procs, logs, 'the plant to answer')
-            if future.result().success:
-                break
-            if time.monotonic() > deadline:
-                raise LoopError(f'the plant did not start: {future.result().message}')
-            _spin_until(executor, lambda: False, 0.1, procs, logs, '', required=False)
+        _call_until_success(node, executor, 'plant_node/start', procs, logs)
 
         def done() -> bool:
             if progress is not None and odometry:
@@ -198,10 +194,11 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
 
         _spin_until(executor, done, 30.0 + 3.0 * duration / config.ros.speed, procs, logs,
                     f'{duration:g} s of sim time')
-        # One more diagnostics message, so the solver figures cover the whole run.
-        _spin_until(executor, lambda: any(
+        # The command answering the last odometry (the MPC answers each one), and one more
+        # diagnostics message, so that torque and solver figures cover the whole run.
+        _spin_until(executor, lambda: max(t for t, _ in torques) >= duration - 1e-9 and any(
             float(s.get('odom_stamp') or -1.0) >= duration - config.mpc.Ts for s in statuses),
-            10.0, procs, logs, 'final diagnostics', required=False)
+            10.0, procs, logs, 'the final command and diagnostics', required=False)
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -210,6 +207,22 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     t, x, N = build_trace(odometry, torques, line, end=duration)
     return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max,
                      diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts))
+
+
+def _call_until_success(node: Node, executor, service: str,
+                        procs: dict[str, subprocess.Popen], logs: dict[str, Any]) -> None:
+    """Call a Trigger service until it answers success (READY_TIMEOUT at most)."""
+    client = node.create_client(Trigger, service)
+    deadline = time.monotonic() + READY_TIMEOUT
+    while True:
+        _spin_until(executor, client.service_is_ready, READY_TIMEOUT, procs, logs, service)
+        future = client.call_async(Trigger.Request())
+        _spin_until(executor, future.done, 10.0, procs, logs, f'{service} to answer')
+        if future.result().success:
+            return
+        if time.monotonic() > deadline:
+            raise LoopError(f'{service} did not succeed: {future.result().message}')
+        _spin_until(executor, lambda: False, 0.1, procs, logs, '', required=False)
 
 
 def _spin_until(executor, condition: Callable[[], bool], timeout: float,

@@ -62,9 +62,9 @@ class MpcNode(Node):
         self.steps = 0
         self.late_estimates = 0
 
-        self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.COMMAND)
-        self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PATH)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.DIAGNOSTICS)
+        self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
+        self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
         self.create_subscription(TwistStamped, 'disturbance/current',
                                  lambda m: self._on_estimate_part('current', m), qos.ESTIMATE)
         self.create_subscription(WrenchStamped, 'disturbance/wrench',

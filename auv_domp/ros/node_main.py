@@ -13,6 +13,7 @@ from __future__ import annotations
 import signal
 import sys
 import threading
+import time
 from typing import Callable, Sequence
 
 import rclpy
@@ -28,6 +29,9 @@ EXIT_CONFIG = 2
 SPIN_PERIOD = 0.1
 """Longest wait of one spin, s: how soon a stop request is noticed."""
 
+DRAIN_TIME = 0.2
+"""Wall time spent on callbacks already due after a stop request, s."""
+
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
     """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code."""
@@ -42,6 +46,10 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
+        # Take what has already arrived (a recorder must not drop its queue on the way out).
+        deadline = time.monotonic() + DRAIN_TIME
+        while rclpy.ok() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.0)
     except (ConfigError, BagError) as err:
         print(f'{getattr(factory, "__name__", "node")}: error: {err}', file=sys.stderr)
         return EXIT_CONFIG

@@ -41,9 +41,9 @@ class ObserverNode(Node):
         self._rebuild: Config | None = None
 
         self.current_pub = self.create_publisher(TwistStamped, 'disturbance/current',
-                                                 qos.ESTIMATE)
+                                                 qos.PUBLISHER)
         self.wrench_pub = self.create_publisher(WrenchStamped, 'disturbance/wrench',
-                                                qos.ESTIMATE)
+                                                qos.PUBLISHER)
         self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
         add_validation(self, self._on_config)

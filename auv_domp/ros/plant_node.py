@@ -49,11 +49,10 @@ class PlantNode(Node):
         self.commanded = False
         self.running = not config.ros.start_paused
 
-        self.odom_pub = self.create_publisher(Odometry, 'odom', qos.ODOMETRY_PUB)
+        self.odom_pub = self.create_publisher(Odometry, 'odom', qos.PUBLISHER)
         self.truth_pubs = (
-            self.create_publisher(TwistStamped, 'truth/disturbance/current',
-                                  qos.ESTIMATE),
-            self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.ESTIMATE))
+            self.create_publisher(TwistStamped, 'truth/disturbance/current', qos.PUBLISHER),
+            self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.PUBLISHER))
         self.clock_pub = (self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
                           if config.ros.publish_clock else None)
         self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)

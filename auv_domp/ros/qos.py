@@ -1,18 +1,23 @@
 """QoS profiles of the auv_domp topics, each with its reason.
 
-- ``ODOMETRY_PUB``: reliable, keep last 10. REP-2003 asks sensor sources for system-default
-  (reliable) QoS so that reliable and best-effort subscribers both connect; 10 samples cover a
-  subscriber busy for half a second at 20 Hz.
-- ``ODOMETRY_OBSERVER``: reliable, keep last 10. The observer integrates every sample; a lost
-  sample is a longer update, so it asks for all of them.
+Publishers keep 100 samples (``*_PUB``): a reliable writer with a shorter keep-last history
+overwrites samples that a slow reliable reader (the recorder, on 2 cores at x20) has not
+acknowledged yet, and that reader silently loses them; 100 samples are 5 s of sim time at
+20 Hz. Subscribers choose how much they keep:
+
+- ``ODOMETRY_OBSERVER``: reliable, keep last 100. The observer integrates every sample (a
+  lost one is a longer update and a missing estimate stamp), so it queues rather than skips
+  when it falls behind.
 - ``ODOMETRY_CONTROL``: sensor data (best effort, keep last 1). The controller only wants the
-  freshest state; an old one is worse than none.
+  freshest state; an old one is worse than none. A reliable publisher serves it.
 - ``COMMAND``: reliable, keep last 1. The rudder torque must arrive, and only the newest counts.
 - ``ESTIMATE``: reliable, keep last 5. The controller pairs an estimate with the odometry of
   the same stamp, so a few stay queued.
-- ``PATH``: reliable, keep last 1, for visualisation.
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
 - ``DIAGNOSTICS``: reliable, keep last 10, as diagnostic_updater publishes.
+
+REP-2003 asks sensor sources for reliable (system default) QoS so that reliable and
+best-effort subscribers both connect, which is why odometry is published reliable.
 """
 
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -23,11 +28,10 @@ def _keep_last(depth: int, reliability: ReliabilityPolicy = ReliabilityPolicy.RE
     return QoSProfile(depth=depth, reliability=reliability, history=HistoryPolicy.KEEP_LAST)
 
 
-ODOMETRY_PUB = _keep_last(10)
-ODOMETRY_OBSERVER = _keep_last(10)
+PUBLISHER = _keep_last(100)
+ODOMETRY_OBSERVER = _keep_last(100)
 ODOMETRY_CONTROL = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)  # as qos_profile_sensor_data
 COMMAND = _keep_last(1)
 ESTIMATE = _keep_last(5)
-PATH = _keep_last(1)
 CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 DIAGNOSTICS = _keep_last(10)

@@ -9,8 +9,10 @@ hashes are read from the graph when a topic's first message arrives. SIGINT or S
 the bag with its summary and ``metadata.yaml``; after SIGKILL, ``auv-domp recover DIR``
 rebuilds them from the complete chunks.
 
-Subscriptions are reliable with a deep queue (every publisher of the loop is reliable), so
-nothing is dropped at the loop's rates.
+Subscriptions are reliable with a deep queue (every publisher of the loop is reliable and
+keeps 100 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
+(std_srvs/Trigger) succeeds once every recorded topic has a matched publisher; ``auv-domp
+run --bag`` starts the plant only then.
 """
 
 from __future__ import annotations
@@ -21,9 +23,11 @@ from pathlib import Path
 import sys
 from typing import Any
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.utilities import remove_ros_args
+from std_srvs.srv import Trigger
 
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
@@ -72,16 +76,31 @@ class RecorderNode(Node):
         super().__init__('recorder_node', **kwargs)
         self.writer = BagWriter(output, custom_data)
         self.received: dict[str, int] = {}
+        self.matched: dict[str, int] = {}
         self._types: dict[str, str] = {}
         for name, type_name in topics.items():
             resolved = self.resolve_topic_name(name)
             self._types[resolved] = type_name
             self.received[resolved] = 0
+            self.matched[resolved] = 0
+            events = SubscriptionEventCallbacks(
+                matched=lambda status, topic=resolved: self.matched.update(
+                    {topic: status.current_count}))
             self.create_subscription(
                 message_class(type_name), name,
                 lambda data, info, topic=resolved: self._on_message(topic, data, info),
-                QUEUE, raw=True)
+                QUEUE, raw=True, event_callbacks=events)
+        self.create_service(Trigger, '~/ready', self._on_ready)
         self.get_logger().info(f'recording {len(topics)} topics to {self.writer.bag_dir}')
+
+    def _on_ready(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        # Matched, not merely discovered: a publisher's samples reach this recorder from now on.
+        waiting = [topic for topic, count in self.matched.items() if count == 0]
+        response.success = not waiting
+        response.message = ('every topic has a matched publisher' if not waiting
+                            else 'no matched publisher yet on ' + ', '.join(waiting))
+        return response
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, Any]) -> None:
         if topic not in self.writer.topics:

@@ -1,10 +1,11 @@
 """replay_node: republish a recorded bag onto its topics with the original timing.
 
 Usage: ``replay_node BAG [--rate R] [--topics T ...] [--loop] [--start S] [--clock]
---ros-args ...`` (also ``auv-domp replay``). Messages go out in log-time order as the
-recorded CDR bytes, ``(log_time - first) / R`` wall seconds after the start; ``--start``
-skips the first S seconds of the bag; ``--clock`` publishes ``/clock`` with each message's
-log time, so nodes under test with ``use_sim_time`` run on the bag's time. Publishers use
+[--wait-for-subscribers N] --ros-args ...`` (also ``auv-domp replay``). Messages go out in
+log-time order as the recorded CDR bytes, ``(log_time - first) / R`` wall seconds after the
+start; ``--start`` skips the first S seconds of the bag; ``--clock`` publishes ``/clock``
+with each message's log time, so nodes under test with ``use_sim_time`` run on the bag's
+time. Publishers use
 the reliability and durability the topic was recorded with, keep last 10 (as ``ros2 bag
 play`` adapts recorded offers).
 """
@@ -19,6 +20,8 @@ import time
 from typing import Sequence
 
 import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -30,6 +33,9 @@ from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.writer import BagError
 from auv_domp.ros.conversions import to_stamp
 from auv_domp.ros.recorder_node import message_class
+
+WAIT_TIMEOUT = 30.0
+"""Longest wait for subscribers with --wait-for-subscribers, s."""
 
 
 def recorded_qos(channel_metadata: dict[str, str]) -> QoSProfile:
@@ -53,10 +59,29 @@ def load(bag: str, topics: set[str] | None, start: float) -> tuple[list[BagMessa
     return messages, reader
 
 
+def _wait_for_subscribers(node: Node, publishers: dict, matched: dict[str, int], count: int,
+                          stop: threading.Event) -> None:
+    """Spin until every publisher is matched with ``count`` subscriptions (or 30 s pass)."""
+    if count <= 0:
+        return
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    deadline = time.monotonic() + WAIT_TIMEOUT
+    while (any(matched.get(t, 0) < count for t in publishers) and not stop.is_set()
+           and time.monotonic() < deadline):
+        executor.spin_once(timeout_sec=0.05)
+    executor.remove_node(node)
+
+
 def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None,
            loop: bool = False, start: float = 0.0, clock: bool = False,
-           args: Sequence[str] | None = None, stop: threading.Event | None = None) -> int:
-    """Publish the bag; returns the number of messages sent (over all loops)."""
+           args: Sequence[str] | None = None, stop: threading.Event | None = None,
+           wait_for: int = 0) -> int:
+    """Publish the bag; returns the number of messages sent (over all loops).
+
+    ``wait_for``: before the first message, wait until each topic has that many matched
+    subscriptions, so that a subscriber started alongside misses nothing.
+    """
     wanted = {t if t.startswith('/') else '/' + t for t in topics} if topics else None
     messages, reader = load(bag, wanted, start)
     if not messages:
@@ -65,11 +90,17 @@ def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None,
     stop = stop or threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('replay_node')
+    matched: dict[str, int] = {}
     try:
-        publishers = {topic: node.create_publisher(message_class(reader.types[topic]), topic,
-                                                   recorded_qos(reader.channels[topic]))
-                      for topic in {m.topic for m in messages}}
+        publishers = {}
+        for topic in sorted({m.topic for m in messages}):
+            def on_matched(status, topic=topic) -> None:
+                matched[topic] = status.current_count
+            publishers[topic] = node.create_publisher(
+                message_class(reader.types[topic]), topic, recorded_qos(reader.channels[topic]),
+                event_callbacks=PublisherEventCallbacks(matched=on_matched))
         clock_pub = node.create_publisher(Clock, '/clock', 10) if clock else None
+        _wait_for_subscribers(node, publishers, matched, wait_for, stop)
         sent = 0
         while True:
             begin, first = time.monotonic(), messages[0].log_time
@@ -101,6 +132,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument('--start', type=float, default=0.0, metavar='S',
                         help='skip the first S seconds of the bag')
     parser.add_argument('--clock', action='store_true', help='publish /clock from log times')
+    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                        help='wait until every topic has N matched subscriptions (max 30 s)')
     return parser
 
 
@@ -116,7 +149,8 @@ def main(args=None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         sent = replay(options.bag, options.rate, options.topics, options.loop, options.start,
-                      options.clock, args=argv, stop=stop)
+                      options.clock, args=argv, stop=stop,
+                      wait_for=options.wait_for_subscribers)
     except BagError as err:
         print(f'replay_node: error: {err}', file=sys.stderr)
         return 2

@@ -1,0 +1,81 @@
+"""`auv-domp analyze` and `compare` on the sample bags, and bad input."""
+
+import json
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from auv_domp.analysis import analyze
+
+SAMPLES = Path(__file__).resolve().parents[1] / 'bags' / 'samples'
+RUN_KEYS = ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'N_max',
+            'solve_ms', 'solver_failures', 'duration')
+
+
+def auv_domp(*args):
+    exe = Path(sys.executable).with_name('auv-domp')
+    return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize('name', ['paper_A_observer', 'paper_A_no_observer'])
+def test_analyze_reproduces_the_metrics_printed_at_recording_time(name):
+    printed = json.loads((SAMPLES / name / 'run_metrics.json').read_text())
+    analyzed = analyze(SAMPLES / name)
+    for key in RUN_KEYS:
+        assert analyzed[key] == printed[key], key
+    assert not analyzed['truncated']
+
+
+def test_sample_bags_show_the_observer_effect():
+    with_observer = analyze(SAMPLES / 'paper_A_observer')
+    without = analyze(SAMPLES / 'paper_A_no_observer')
+    # Run A ends before the DO-MPC has settled (see README): a factor, not zero.
+    assert abs(without['e_ss']) > 5 * abs(with_observer['e_ss'])
+    assert with_observer['estimate_error']['w3']['rms_second_half'] < 0.01
+
+
+def test_analyze_cli_and_plots(tmp_path):
+    plot = tmp_path / 'a.png'
+    proc = auv_domp('analyze', str(SAMPLES / 'paper_A_observer'), '--plot', str(plot))
+    assert proc.returncode == 0, proc.stderr
+    assert 'estimate error' in proc.stdout and plot.is_file()
+    assert (tmp_path / 'a_estimates.png').is_file()
+    proc = auv_domp('compare', str(SAMPLES / 'paper_A_observer'),
+                    str(SAMPLES / 'paper_A_no_observer'), '--plot', str(tmp_path / 'c.png'))
+    assert proc.returncode == 0 and (tmp_path / 'c.png').is_file()
+    assert 'e_ss' in proc.stdout
+
+
+def test_bad_input_is_one_line_and_nonzero(tmp_path):
+    (tmp_path / 'notes.mcap').write_text('not a bag')
+    for path, message in ((tmp_path / 'absent', 'no such bag'),
+                          (tmp_path / 'notes.mcap', 'not an MCAP file')):
+        proc = auv_domp('analyze', str(path))
+        assert proc.returncode == 2 and message in proc.stderr
+        assert 'Traceback' not in proc.stderr and proc.stderr.count('\n') == 1
+
+
+def test_truncated_bag_is_analysed_and_said_so(tmp_path):
+    source = next((SAMPLES / 'paper_A_observer').glob('*.mcap'))
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = source.read_bytes()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) * 2 // 3])
+    shutil.copy(SAMPLES / 'paper_A_observer' / 'metadata.yaml', cut / 'metadata.yaml')
+    proc = auv_domp('analyze', str(cut))
+    assert proc.returncode == 0, proc.stderr
+    assert 'TRUNCATED' in proc.stdout
+
+
+def test_bag_without_the_loop_topics(tmp_path):
+    from test_recording import write_bag
+    from auv_domp.recording.writer import BagWriter
+    with BagWriter(tmp_path / 'other') as writer:
+        writer.add_topic('/chatter_odom', 'nav_msgs/msg/Odometry', [])
+    write_bag(tmp_path / 'odom_only', 3)
+    for bag in ('other', 'odom_only'):
+        proc = auv_domp('analyze', str(tmp_path / bag))
+        assert proc.returncode == 2 and 'no messages on' in proc.stderr

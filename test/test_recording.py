@@ -1,0 +1,151 @@
+"""Bags written by auv_domp, read back by two independent readers; truncation and recovery.
+
+Messages are serialized with rosbags' own CDR serializer, so neither the writing nor the
+checking side depends on rclpy.
+"""
+
+from pathlib import Path
+import shutil
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+import pytest
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+from auv_domp.recording import definitions
+from auv_domp.recording.metadata import qos_profile
+from auv_domp.recording.reader import BagReader
+from auv_domp.recording.recover import recover
+from auv_domp.recording.writer import BagError, BagWriter
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+TYPES = ['nav_msgs/msg/Odometry', 'geometry_msgs/msg/WrenchStamped',
+         'geometry_msgs/msg/TwistStamped', 'nav_msgs/msg/Path',
+         'diagnostic_msgs/msg/DiagnosticArray']
+
+
+def odometry(i: int) -> bytes:
+    T = STORE.types
+    header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=i // 10, nanosec=(i % 10) * 100_000_000), frame_id='odom')
+    pose = T['geometry_msgs/msg/Pose'](
+        position=T['geometry_msgs/msg/Point'](x=float(i), y=2.0 * i, z=0.0),
+        orientation=T['geometry_msgs/msg/Quaternion'](x=0.0, y=0.0, z=0.0, w=1.0))
+    import numpy as np
+    msg = T['nav_msgs/msg/Odometry'](
+        header=header, child_frame_id='base_link',
+        pose=T['geometry_msgs/msg/PoseWithCovariance'](pose=pose, covariance=np.zeros(36)),
+        twist=T['geometry_msgs/msg/TwistWithCovariance'](
+            twist=T['geometry_msgs/msg/Twist'](
+                linear=T['geometry_msgs/msg/Vector3'](x=2.5, y=0.1, z=0.0),
+                angular=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=-0.01)),
+            covariance=np.zeros(36)))
+    return bytes(STORE.serialize_cdr(msg, 'nav_msgs/msg/Odometry'))
+
+
+def write_bag(bag_dir: Path, count: int, chunk_size: int = 64 * 1024) -> None:
+    with BagWriter(bag_dir, custom_data={'note': 'test'}, chunk_size=chunk_size) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        for i in range(count):
+            writer.write('/odom', odometry(i), log_time=i * 100_000_000,
+                         publish_time=i * 100_000_000 + 5)
+
+
+@pytest.mark.parametrize('type_name', TYPES)
+def test_definitions_have_every_nested_type_once(type_name):
+    text = definitions.full_text(type_name)
+    names = [line[5:] for line in text.splitlines() if line.startswith('MSG: ')]
+    assert len(names) == len(set(names))
+    assert definitions.type_hash(type_name).startswith('RIHS01_')
+
+
+def test_rosbags_reads_the_bag_and_checks_the_type_hash(tmp_path):
+    write_bag(tmp_path / 'bag', 50)
+    with AnyReader([tmp_path / 'bag'], default_typestore=STORE) as reader:
+        assert reader.message_count == 50
+        xs = [reader.deserialize(raw, conn.msgtype).pose.pose.position.x
+              for conn, _, raw in reader.messages()]
+    assert xs == [float(i) for i in range(50)]
+
+
+def test_mcap_reader_decodes_with_the_embedded_schema(tmp_path):
+    write_bag(tmp_path / 'bag', 50)
+    with open(tmp_path / 'bag' / 'bag_0.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == 'ros2'
+        decoded = list(reader.iter_decoded_messages())
+        summary = reader.get_summary()
+    assert summary.statistics.message_count == 50
+    schema, channel, message, msg = decoded[7]
+    assert (schema.name, schema.encoding, channel.message_encoding) == (
+        'nav_msgs/msg/Odometry', 'ros2msg', 'cdr')
+    assert set(channel.metadata) == {'offered_qos_profiles', 'topic_type_hash'}
+    assert msg.pose.pose.position.y == 14.0 and message.publish_time == 700_000_005
+
+
+def test_metadata_yaml_is_rosbag2_jazzy_version_9(tmp_path):
+    write_bag(tmp_path / 'bag', 20)
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())[
+        'rosbag2_bagfile_information']
+    assert list(info) == ['version', 'storage_identifier', 'duration', 'starting_time',
+                          'message_count', 'topics_with_message_count', 'compression_format',
+                          'compression_mode', 'relative_file_paths', 'files', 'custom_data',
+                          'ros_distro']
+    assert (info['version'], info['storage_identifier'], info['ros_distro']) == (9, 'mcap',
+                                                                                 'jazzy')
+    assert info['duration'] == {'nanoseconds': 1_900_000_000}
+    assert info['message_count'] == 20
+    topic = info['topics_with_message_count'][0]
+    assert topic['message_count'] == 20
+    meta = topic['topic_metadata']
+    assert meta['name'] == '/odom' and meta['serialization_format'] == 'cdr'
+    assert meta['type_description_hash'] == definitions.type_hash('nav_msgs/msg/Odometry')
+    assert isinstance(meta['offered_qos_profiles'], list)
+    assert meta['offered_qos_profiles'][0]['deadline'] == {'sec': 9223372036, 'nsec': 854775807}
+    assert info['files'][0]['path'] == 'bag_0.mcap' and info['relative_file_paths'] == [
+        'bag_0.mcap']
+    assert info['custom_data'] == {'note': 'test'}
+
+
+def test_truncated_file_keeps_complete_chunks_and_recovers(tmp_path):
+    write_bag(tmp_path / 'full', 400, chunk_size=8 * 1024)
+    data = (tmp_path / 'full' / 'full_0.mcap').read_bytes()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])
+    reader = BagReader(cut)
+    kept = list(reader.messages())
+    assert reader.truncated and 0 < len(kept) < 400
+    assert [m.log_time for m in kept] == [i * 100_000_000 for i in range(len(kept))]
+    with pytest.raises(Exception):
+        with AnyReader([cut], default_typestore=STORE):
+            pass
+    result = recover(cut)
+    assert result == {'messages': len(kept), 'truncated': True, 'path': str(cut)}
+    with AnyReader([cut], default_typestore=STORE) as reader:
+        assert reader.message_count == len(kept)
+        assert len(list(reader.messages())) == len(kept)
+
+
+def test_writer_refuses_an_existing_bag_and_an_unwritable_path(tmp_path):
+    write_bag(tmp_path / 'bag', 1)
+    with pytest.raises(BagError, match='a bag is already there'):
+        BagWriter(tmp_path / 'bag')
+    blocker = tmp_path / 'file'
+    blocker.write_text('x')
+    with pytest.raises(BagError, match='cannot write the bag'):
+        BagWriter(blocker / 'bag')
+
+
+def test_reader_errors_name_the_path(tmp_path):
+    with pytest.raises(BagError, match='no such bag'):
+        BagReader(tmp_path / 'absent')
+    (tmp_path / 'text.mcap').write_text('hello')
+    with pytest.raises(BagError, match='not an MCAP file'):
+        BagReader(tmp_path / 'text.mcap')
+    (tmp_path / 'empty').mkdir()
+    with pytest.raises(BagError, match='no .mcap file'):
+        BagReader(tmp_path / 'empty')
+    shutil.rmtree(tmp_path / 'empty')

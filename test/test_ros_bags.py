@@ -1,0 +1,183 @@
+"""Recording, recovery and replay with real processes over real DDS."""
+
+import json
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from nav_msgs.msg import Odometry
+import pytest
+import rclpy
+import rclpy.duration
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from std_srvs.srv import Trigger
+from rosbags.typesys import get_typestore, Stores
+import yaml
+
+from auv_domp.recording.metadata import qos_profile
+from auv_domp.recording.writer import BagWriter
+
+pytestmark = pytest.mark.ros
+
+STORE = get_typestore(Stores.ROS2_JAZZY)
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+@pytest.fixture
+def ros():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = Node('bag_test', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    yield node, executor
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def spin_until(executor, condition, timeout, what):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        executor.spin_once(timeout_sec=0.05)
+
+
+def start_recorder(bag, env):
+    return subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output',
+                             str(bag), '--topics', 'odom'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env)
+
+
+def publish_odometry(node, executor, count, period=0.002):
+    matched = {'count': 0}
+    events = PublisherEventCallbacks(matched=lambda s: matched.update(count=s.current_count))
+    pub = node.create_publisher(Odometry, 'odom', RELIABLE, event_callbacks=events)
+    spin_until(executor, lambda: matched['count'] >= 1, 60, 'the recorder to subscribe')
+    # Matched on both sides: the recorder's own ~/ready says its reader knows this writer.
+    ready = node.create_client(Trigger, 'recorder_node/ready')
+    deadline = time.monotonic() + 60
+    while True:
+        spin_until(executor, ready.service_is_ready, 60, 'the recorder service')
+        future = ready.call_async(Trigger.Request())
+        spin_until(executor, future.done, 20, 'the recorder to answer')
+        if future.result().success:
+            break
+        assert time.monotonic() < deadline, future.result().message
+    for i in range(count):
+        msg = Odometry()
+        msg.header.stamp.sec, msg.header.frame_id = i, 'odom'
+        msg.pose.pose.position.x, msg.twist.twist.linear.y = float(i), 0.001 * i
+        pub.publish(msg)
+        time.sleep(period)
+    return pub
+
+
+def positions_rosbags(bag):
+    with AnyReader([bag], default_typestore=STORE) as reader:
+        return [reader.deserialize(raw, c.msgtype).pose.pose.position.x
+                for c, _, raw in reader.messages()]
+
+
+def test_recorded_odometry_equals_what_was_published(tmp_path, ros, dds_env):
+    node, executor = ros
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(bag, dds_env)
+    pub = publish_odometry(node, executor, 300)
+    assert pub.wait_for_all_acked(rclpy.duration.Duration(seconds=20))
+    recorder.send_signal(signal.SIGINT)
+    out, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 0, out
+    assert positions_rosbags(bag) == [float(i) for i in range(300)]
+    with open(next(bag.glob('*.mcap')), 'rb') as stream:
+        decoded = [m for _, _, _, m in make_reader(
+            stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages()]
+    assert [m.twist.twist.linear.y for m in decoded] == pytest.approx(
+        [0.001 * i for i in range(300)])
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['message_count'] == 300
+    qos = info['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
+    assert qos[0]['reliability'] == 'reliable'
+
+
+def test_kill_9_then_recover_keeps_all_complete_chunks(tmp_path, ros, dds_env):
+    node, executor = ros
+    bag = tmp_path / 'bag'
+    recorder = start_recorder(bag, dds_env)
+    publish_odometry(node, executor, 2000, period=0.0005)
+    mcap_file = bag / 'bag_0.mcap'
+    size, deadline = -1, time.monotonic() + 20
+    while mcap_file.stat().st_size != size and time.monotonic() < deadline:
+        size = mcap_file.stat().st_size
+        time.sleep(0.5)
+    recorder.kill()
+    recorder.communicate(timeout=30)
+    proc = subprocess.run([str(Path(sys.executable).with_name('auv-domp')), 'recover',
+                           str(bag), '--json'], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout)
+    assert result['truncated']
+    kept = positions_rosbags(bag)
+    # One 64 KiB chunk holds about 90 odometry messages: at most that much is lost.
+    assert 2000 - 100 <= len(kept) <= 2000
+    assert kept == [float(i) for i in range(len(kept))]
+
+
+@pytest.mark.parametrize('rate', [1.0, 5.0])
+def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
+    node, executor = ros
+    bag = tmp_path / 'bag'
+    from test_recording import odometry
+    with BagWriter(bag) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        for i in range(21):
+            writer.write('/odom', odometry(i), log_time=i * 100_000_000, publish_time=0)
+    received = []
+    node.create_subscription(Odometry, 'odom', lambda m: received.append(
+        (time.monotonic(), m.pose.pose.position.x)), RELIABLE)
+    replay = subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.replay_node', str(bag),
+                               '--rate', str(rate), '--wait-for-subscribers', '1'],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env=dds_env)
+    spin_until(executor, lambda: len(received) >= 21, 60, 'the replayed messages')
+    assert replay.wait(timeout=30) == 0
+    assert [x for _, x in received] == [float(i) for i in range(21)]
+    span = received[-1][0] - received[0][0]
+    assert span == pytest.approx(2.0 / rate, abs=0.1)
+
+
+def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
+    exe = str(Path(sys.executable).with_name('auv-domp'))
+    bag = tmp_path / 'run'
+    proc = subprocess.run([exe, 'run', '--duration', '40', '--speed', '20', '--bag', str(bag),
+                           '--json'], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    printed = json.loads(proc.stdout)
+    assert printed['exit_codes']['recorder_node'] == 0
+    analyzed = json.loads(subprocess.run([exe, 'analyze', str(bag), '--json'],
+                                         capture_output=True, text=True, timeout=300).stdout)
+    for key in ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'solve_ms',
+                'solver_failures', 'duration'):
+        assert analyzed[key] == printed[key], key
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in info['topics_with_message_count']}
+    assert set(counts) >= {'/odom', '/rudder_torque', '/disturbance/current',
+                           '/disturbance/wrench', '/mpc/predicted_path', '/diagnostics'}
+    with AnyReader([bag], default_typestore=STORE) as reader:
+        decoded = {}
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            decoded[connection.topic] = decoded.get(connection.topic, 0) + 1
+    assert decoded == counts
+    assert analyzed['message_counts'] == counts
