@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from auv_domp.condensed import CondensedSolver
 from auv_domp.model import discrete_model, linearise, NX, steady_state
 from auv_domp.params import MpcParams, VehicleParams
 
@@ -72,7 +73,13 @@ class Mpc:
         self.vehicle = vehicle
         self.N_max = vehicle.N_max
         self._F = discrete_model(vehicle, params.Ts, params.substeps, params.model)
-        self._solver, self._lbg, self._ubg, self._lbx, self._ubx = self._build()
+        self._condensed: CondensedSolver | None = None
+        if params.solver == 'condensed':
+            self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q, params.R,
+                                              self._terminal_weight(), self.N_max,
+                                              params.max_iter)
+        else:
+            self._solver, self._lbg, self._ubg, self._lbx, self._ubx = self._build()
         self.failures = 0
         self.reset()
 
@@ -82,6 +89,7 @@ class Mpc:
         self._lam_g: Array | None = None
         self._lam_x: Array | None = None
         self._plan: Array | None = None
+        self._U: Array | None = None
 
     def target(self, w_hat: npt.ArrayLike) -> tuple[Array, float]:
         """Tracking target (x_t, N_t): zero, or the steady state for ``w_hat`` (offset-free)."""
@@ -97,33 +105,47 @@ class Mpc:
         x = np.asarray(x, dtype=float)
         w_hat = np.asarray(w_hat, dtype=float)
         x_t, N_t = self.target(w_hat)
+        solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
+        start = time.perf_counter()
+        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t)
+        solve_time = time.perf_counter() - start
+        success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
+        if success:
+            self._plan = N_pred
+            N = float(np.clip(N_pred[0], -self.N_max, self.N_max))
+        else:
+            self.failures += 1
+            N, x_pred, N_pred = self._fallback(x, w_hat)
+        return MpcStep(N=N, success=success, status=status, fallback=not success,
+                       solve_time=solve_time, iterations=iterations, x_pred=x_pred,
+                       N_pred=N_pred)
+
+    def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: float):
         p = np.concatenate((x, w_hat, x_t, [N_t]))
-        z0 = self._initial_guess(x, w_hat)
-        args = dict(x0=z0, p=p, lbg=self._lbg, ubg=self._ubg, lbx=self._lbx, ubx=self._ubx)
+        args = dict(x0=self._initial_guess(x, w_hat), p=p, lbg=self._lbg, ubg=self._ubg,
+                    lbx=self._lbx, ubx=self._ubx)
         if self._lam_g is not None:
             args.update(lam_g0=self._lam_g, lam_x0=self._lam_x)
-        start = time.perf_counter()
         sol = self._solver(**args)
-        solve_time = time.perf_counter() - start
         stats = self._solver.stats()
         z = np.asarray(sol['x']).ravel()
-        status = str(stats.get('return_status', 'unknown'))
         success = bool(stats.get('success', False)) and bool(np.all(np.isfinite(z)))
         if success:
             self._z0 = z
             self._lam_g = np.asarray(sol['lam_g']).ravel()
             self._lam_x = np.asarray(sol['lam_x']).ravel()
-            x_pred, N_pred = self._unpack(z)
-            self._plan = N_pred
-            N = float(np.clip(N_pred[0], -self.N_max, self.N_max))
-            fallback = False
-        else:
-            self.failures += 1
-            N, x_pred, N_pred = self._fallback(x, w_hat)
-            fallback = True
-        return MpcStep(N=N, success=success, status=status, fallback=fallback,
-                       solve_time=solve_time, iterations=int(stats.get('iter_count', 0)),
-                       x_pred=x_pred, N_pred=N_pred)
+        x_pred, N_pred = self._unpack(z)
+        return (success, str(stats.get('return_status', 'unknown')),
+                int(stats.get('iter_count', 0)), x_pred, N_pred)
+
+    def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: float):
+        # Warm start: the previous inputs shifted by one period, the last one held.
+        U0 = (np.zeros(self.params.Nc) if self._U is None
+              else np.concatenate((self._U[1:], self._U[-1:])))
+        U, X, success, iterations, status = self._condensed.solve(x, w_hat, x_t, N_t, U0)
+        self._U = U if success else None
+        N_pred = U[np.minimum(np.arange(self.params.Np), self.params.Nc - 1)]
+        return success, status, iterations, X, N_pred
 
     # -- Transcription ------------------------------------------------------------------------
     # Multiple shooting: the decision vector is z = [x_0 .. x_Np, N_0 .. N_{Nc-1}]; the states
@@ -210,7 +232,7 @@ class Mpc:
             N_pred = np.concatenate((self._plan[1:], self._plan[-1:]))
         N_pred = np.clip(N_pred, -self.N_max, self.N_max)
         self._plan = N_pred
-        self._z0, self._lam_g, self._lam_x = None, None, None
+        self._z0, self._lam_g, self._lam_x, self._U = None, None, None, None
         x_pred = [x]
         for N_i in N_pred:
             x_pred.append(self._F(x_pred[-1], N_i, w_hat).full().ravel())

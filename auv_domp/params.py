@@ -215,8 +215,10 @@ class MpcParams:
                        high=100)
     offset_free: bool = _p(True, 'penalise deviations from the steady state that holds the line '
                            'under the estimated disturbance instead of from zero')
-    solver: str = _p('sqp', 'NLP solver: sqp (CasADi sqpmethod with qrqp) or ipopt',
-                     choices=('sqp', 'ipopt'))
+    solver: str = _p('condensed', 'solver: condensed (Gauss-Newton SQP on the condensed '
+                     'problem, compiled C), sqp (CasADi sqpmethod with qrqp on the multiple-'
+                     'shooting NLP) or ipopt (IPOPT on the same NLP)',
+                     choices=('condensed', 'sqp', 'ipopt'))
     max_iter: int = _p(50, 'maximum solver iterations per step', low=1, high=10000)
 
 

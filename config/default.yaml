@@ -34,7 +34,7 @@
       terminal: none
       substeps: 1
       offset_free: true
-      solver: sqp
+      solver: condensed
       max_iter: 50
     line:
       start: [0.0, 0.0]

@@ -45,7 +45,7 @@
       terminal: none
       substeps: 4
       offset_free: true
-      solver: sqp
+      solver: condensed
       max_iter: 50
     line:
       start: [0.0, 0.0]

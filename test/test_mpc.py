@@ -87,3 +87,34 @@ def test_nan_state_never_gives_a_nan_command():
 def test_lqr_terminal_cost_builds_and_solves():
     mpc = Mpc(CONFIG.replace(mpc__terminal='lqr').mpc, CONFIG.vehicle)
     assert mpc.step(X0, W).success
+
+
+@pytest.mark.parametrize('Np, Nc', [(10, 10), (12, 5), (30, 30)])
+def test_condensed_solver_agrees_with_ipopt_on_the_multiple_shooting_nlp(Np, Nc):
+    config = CONFIG.replace(mpc__Np=Np, mpc__Nc=Nc)
+    condensed = Mpc(config.mpc, config.vehicle)
+    ipopt = Mpc(config.replace(mpc__solver='ipopt').mpc, config.vehicle)
+    for x in (X0, np.array([2.0, 0.1, 0.05, 0.0]), np.array([-20.0, -0.8, 0.1, 0.05])):
+        a, b = condensed.step(x, W), ipopt.step(x, W)
+        assert a.success and b.success
+        np.testing.assert_allclose(a.N_pred, b.N_pred, atol=1e-4)
+        np.testing.assert_allclose(a.x_pred, b.x_pred, atol=1e-5)
+
+
+def test_box_qp_solves_random_problems_to_optimality():
+    # Reference: L-BFGS-B on the same bound-constrained quadratic (qrqp itself returned an
+    # infeasible point on one of these, which is why the compiled QP step is KKT-checked).
+    from scipy.optimize import minimize
+    from auv_domp.condensed import box_qp, projected_gradient
+    rng = np.random.default_rng(3)
+    for n in (5, 20, 50):
+        A = rng.normal(size=(n, n))
+        H, g = A @ A.T + 0.1 * np.eye(n), rng.normal(size=n) * 20
+        lower, upper = -rng.uniform(0, 2, n), rng.uniform(0, 2, n)
+        d, converged = box_qp(H, g, lower, upper)
+        assert converged and np.all(d >= lower) and np.all(d <= upper)
+        assert np.max(np.abs(projected_gradient(H @ d + g, d, lower, upper))) < 1e-8
+        reference = minimize(lambda z: 0.5 * z @ H @ z + g @ z, np.zeros(n),
+                             jac=lambda z: H @ z + g, bounds=list(zip(lower, upper)),
+                             method='L-BFGS-B', options={'ftol': 1e-15, 'gtol': 1e-12})
+        assert 0.5 * d @ H @ d + g @ d <= reference.fun + 1e-8

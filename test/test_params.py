@@ -46,7 +46,7 @@ def test_derived_coefficients_match_the_spec():
     ('mpc.Np', 0, r'mpc\.Np = 0 must be >= 1'),
     ('mpc.Nc', 20, r'mpc\.Nc = 20 must be <= mpc\.Np = 10'),
     ('mpc.Q', [1.0, -1.0, 0.0, 0.0], r'mpc\.Q = .* must be >= 0'),
-    ('mpc.solver', 'fmincon', r'mpc\.solver = .fmincon. must be one of sqp, ipopt'),
+    ('mpc.solver', 'fmincon', r'mpc\.solver = .fmincon. must be one of condensed, sqp, ipopt'),
     ('mpc.Np', 2.5, r'mpc\.Np = 2\.5 must be of type int'),
     ('vehicle.u', float('nan'), r'vehicle\.u = nan must be finite'),
     ('observer.rate', 2.5, r'observer\.rate = 2\.5 Hz must be a whole multiple'),

@@ -1,0 +1,308 @@
+"""Condensed Gauss-Newton SQP: the MPC problem of :mod:`auv_domp.mpc` with the states
+eliminated, compiled to C once and cached.
+
+The problem is the same (same model ``F``, cost, bounds, held inputs after ``Nc``): the states
+are a function of the inputs, ``x_{i+1} = F(x_i, N_i, what)``, so only the ``Nc`` torques
+remain, under box constraints. Writing the cost as ``0.5 |r(U)|^2`` with the stacked weighted
+residuals ``r = [sqrt(Q)(x_i - x_t); sqrt(R)(N_i - N_t); L'(x_Np - x_t)]``, each iteration
+solves the box-constrained QP with the Gauss-Newton Hessian ``J'J`` and gradient ``J'r``
+(``J = dr/dU``), then takes the step, halved until the cost decreases enough (Armijo). At a
+solution the QP step is zero, so the fixed point is a KKT point of the original problem, the
+one IPOPT finds on the multiple-shooting transcription.
+
+One compiled CasADi function returns cost, gradient, Hessian and the predicted states in a
+single call; the QP has ``Nc`` variables and is solved by a primal active-set method in NumPy.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import tempfile
+
+import casadi as ca
+import numpy as np
+import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
+
+ARMIJO = 1e-4
+"""Sufficient-decrease constant of the line search."""
+
+QP_TOLERANCE = 1e-8
+"""Largest relative KKT residual of a QP step taken from the compiled solver."""
+
+STEP_TOLERANCE = 1e-6
+"""Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
+the 1e-2 N m agreement asked of the solvers)."""
+
+
+def cache_dir() -> Path:
+    """Where compiled solvers are kept: ``$AUV_DOMP_CACHE`` or ``~/.cache/auv_domp``."""
+    return Path(os.environ.get('AUV_DOMP_CACHE') or Path.home() / '.cache' / 'auv_domp')
+
+
+def compile_function(function: ca.Function) -> ca.Function:
+    """``function`` compiled to a shared library with gcc, cached by its code; the CasADi
+    virtual machine version when no C compiler is available (same results, slower)."""
+    compiler = shutil.which('gcc') or shutil.which('cc')
+    if compiler is None or os.environ.get('AUV_DOMP_NO_CODEGEN'):
+        return function
+    with tempfile.TemporaryDirectory() as tmp:
+        # CasADi writes generated code to the working directory.
+        cwd = os.getcwd()
+        os.chdir(tmp)
+        try:
+            function.generate(f'{function.name()}.c', {'with_header': False})
+        finally:
+            os.chdir(cwd)
+        source = Path(tmp) / f'{function.name()}.c'
+        code = source.read_text()
+        digest = hashlib.sha256(code.encode()).hexdigest()[:16]
+        library = cache_dir() / f'{function.name()}_{digest}.so'
+        if not library.is_file():
+            library.parent.mkdir(parents=True, exist_ok=True)
+            partial = library.with_suffix(f'.{os.getpid()}.tmp')
+            result = subprocess.run([compiler, '-O2', '-fPIC', '-shared', str(source), '-o',
+                                     str(partial), '-lm'], capture_output=True, text=True)
+            if result.returncode != 0:
+                return function
+            partial.replace(library)  # atomic: parallel builders never load half a file
+    return ca.external(function.name(), str(library))
+
+
+def projected_gradient(gradient: Array, d: Array, lower: Array, upper: Array) -> Array:
+    """The gradient with the components that push out of the box at an active bound zeroed."""
+    out = gradient.copy()
+    out[(d <= lower) & (gradient > 0)] = 0.0
+    out[(d >= upper) & (gradient < 0)] = 0.0
+    return out
+
+
+def box_qp(H: Array, g: Array, lower: Array, upper: Array, max_iter: int = 100,
+           tolerance: float = 1e-10) -> tuple[Array, bool]:
+    """Minimise ``0.5 d'Hd + g'd`` subject to ``lower <= d <= upper`` (``lower <= 0 <=
+    upper``, ``H`` positive definite) by projected Newton steps (Bertsekas 1982).
+
+    Each iteration frees the variables that are off their bounds or pulled inwards, takes the
+    Newton step on them, and backtracks along the projection of that step onto the box, so
+    many bounds can become active or inactive at once (a saturated torque sequence of 50
+    inputs costs a few iterations, not fifty).
+
+    Returns the step and whether the projected gradient fell below the tolerance.
+    """
+    d = np.zeros_like(g)
+    scale = tolerance * (1.0 + np.max(np.abs(g)))
+    value = 0.0
+    for _ in range(max_iter):
+        gradient = H @ d + g
+        if np.max(np.abs(projected_gradient(gradient, d, lower, upper))) <= scale:
+            return d, True
+        # Binding: at a bound with the gradient pushing outwards. Newton on the others.
+        binding = ((d <= lower) & (gradient > 0)) | ((d >= upper) & (gradient < 0))
+        free = np.flatnonzero(~binding)
+        direction = np.zeros_like(d)
+        direction[free] = -np.linalg.solve(H[free[:, None], free], gradient[free])
+        alpha = 1.0
+        while True:
+            trial = np.clip(d + alpha * direction, lower, upper)
+            change = trial - d
+            trial_value = value + gradient @ change + 0.5 * change @ (H @ change)
+            if trial_value <= value + 1e-4 * (gradient @ change) or alpha < 1e-12:
+                break
+            alpha *= 0.5
+        d, value = trial, trial_value
+    return d, False
+
+
+def qp_step_function(Nc: int, N_max: float) -> ca.Function:
+    """``(hess, grad, U) -> (step, kkt)``: the box QP of one SQP iteration with qrqp, and the
+    step's KKT residual (qrqp reports no status once compiled): infeasibility and projected
+    gradient relative to the gradient's size."""
+    hess, grad, U = ca.MX.sym('hess', Nc, Nc), ca.MX.sym('grad', Nc), ca.MX.sym('U', Nc)
+    qp = ca.conic('auv_domp_box_qp', 'qrqp',
+                  {'h': ca.Sparsity.dense(Nc, Nc), 'a': ca.Sparsity(0, Nc)},
+                  {'print_iter': False, 'print_header': False, 'print_info': False,
+                   'error_on_fail': False})
+    lower, upper = -N_max - U, N_max - U
+    step = qp(h=hess, g=grad, lbx=lower, ubx=upper)['x']
+    gradient = ca.mtimes(hess, step) + grad
+    at_lower, at_upper = step <= lower + 1e-9, step >= upper - 1e-9
+    projected = ca.if_else(at_lower, ca.fmin(gradient, 0),
+                           ca.if_else(at_upper, ca.fmax(gradient, 0), gradient))
+    infeasible = ca.fmax(ca.mmax(lower - step), ca.mmax(step - upper))
+    residual = ca.fmax(ca.norm_inf(projected) / (1 + ca.norm_inf(grad)), infeasible)
+    return ca.Function('auv_domp_qp_step', [hess, grad, U], [step, residual],
+                       ['hess', 'grad', 'U'], ['step', 'kkt'])
+
+
+class _Buffered:
+    """A compiled function evaluated in place on NumPy arrays (converting arrays to CasADi
+    matrices would cost three times the evaluation itself)."""
+
+    def __init__(self, function: ca.Function, inputs: list[Array], outputs: list[Array]):
+        self.function = function
+        self.inputs, self.outputs = inputs, outputs
+        self._buffer, self._run = function.buffer()
+        for k, array in enumerate(inputs):
+            self._buffer.set_arg(k, memoryview(array.reshape(-1)))
+        for k, array in enumerate(outputs):
+            self._buffer.set_res(k, memoryview(array.reshape(-1)))
+
+    def __call__(self, *values) -> list[Array]:
+        for array, value in zip(self.inputs, values):
+            array.reshape(-1)[:] = np.ravel(value)
+        self._run()
+        return [array.copy() for array in self.outputs]
+
+
+class _FusedEvaluation:
+    """Short horizons: the whole condensed problem expanded symbolically, with the QP, in one
+    compiled function (a few microseconds; its code grows with Np * Nc, so gcc needs minutes
+    beyond about 20 x 20)."""
+
+    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
+                 N_max: float) -> None:
+        x0, w = ca.SX.sym('x0', 4), ca.SX.sym('w', 4)
+        x_t, N_t = ca.SX.sym('x_t', 4), ca.SX.sym('N_t')
+        U = ca.SX.sym('U', Nc)
+        sqrt_Q, sqrt_R = ca.DM(np.sqrt(Q)), np.sqrt(R)
+        x, states, residuals = x0, [x0], []
+        for i in range(Np):
+            N_i = U[min(i, Nc - 1)]
+            x = F(x, N_i, w)
+            states.append(x)
+            residuals += [sqrt_Q * (x - x_t), sqrt_R * (N_i - N_t)]
+        residuals.append(ca.mtimes(ca.DM(_terminal_factor(P).T), x - x_t))
+        r = ca.vertcat(*residuals)
+        J = ca.jacobian(r, U)
+        gn = ca.Function('gn', [x0, w, x_t, N_t, U],
+                         [0.5 * ca.dot(r, r), ca.densify(ca.mtimes(J.T, r)),
+                          ca.densify(ca.mtimes(J.T, J)), ca.densify(ca.horzcat(*states))])
+        args = [ca.MX.sym(name, gn.size_in(k)) for k, name in
+                enumerate(['x0', 'w', 'x_t', 'N_t', 'U'])]
+        cost, grad, hess, X = gn(*args)
+        step, kkt = qp_step_function(Nc, N_max)(hess, grad, args[-1])
+        fused = ca.Function('auv_domp_condensed_sqp', args, [cost, grad, hess, X, step, kkt])
+        self._call = _Buffered(compile_function(fused),
+                               [np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(1), np.zeros(Nc)],
+                               [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
+                                np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
+
+    def __call__(self, x0, w, x_t, N_t, U):
+        cost, grad, hess, X, step, kkt = self._call(x0, w, x_t, N_t, U)
+        # Column-major buffers: X was stored (4, Np + 1); the Hessian is symmetric.
+        return float(cost[0]), grad, hess, X, step, float(kkt[0])
+
+
+class _RolloutEvaluation:
+    """Long horizons: a compiled rollout returns the states and the stage Jacobians
+    ``A_i = dF/dx``, ``B_i = dF/dN``; NumPy builds the condensed Jacobian by the recursion
+    ``S_{i+1} = A_i S_i + B_i e_i'`` and the Gauss-Newton terms with one matrix product, and
+    solves the QP by projected Newton steps (:func:`box_qp`; the active-set qrqp needs one
+    iteration per bound that changes, milliseconds for 50 saturated inputs). Code size no
+    longer grows with the horizon."""
+
+    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
+                 N_max: float) -> None:
+        x, S, N, e, w = (ca.SX.sym('x', 4), ca.SX.sym('S', 4, Nc), ca.SX.sym('N'),
+                         ca.SX.sym('e', 1, Nc), ca.SX.sym('w', 4))
+        x_next = F(x, N, w)
+        # The sensitivity recursion runs inside the compiled loop; dense outputs, because the
+        # buffers below assume every entry is stored.
+        S_next = ca.densify(ca.mtimes(ca.jacobian(x_next, x), S)
+                            + ca.mtimes(ca.jacobian(x_next, N), e))
+        stage = ca.Function('stage', [x, S, N, e, w], [x_next, S_next])
+        rollout = stage.mapaccum('auv_domp_rollout', Np, 2)
+        self.Np, self.Nc, self.R, self.N_max = Np, Nc, R, N_max
+        self.sqrt_Q, self.L = np.sqrt(Q), _terminal_factor(P)
+        self.index = np.minimum(np.arange(Np), Nc - 1)
+        # One-hot rows e_i (column-major (1, Nc Np)): stage i moves input index[i].
+        self._selection = np.zeros((Np, Nc))
+        self._selection[np.arange(Np), self.index] = 1.0
+        self._rollout = _Buffered(compile_function(rollout),
+                                  [np.zeros(4), np.zeros((Nc, 4)), np.zeros(Np),
+                                   np.zeros((Np, Nc)), np.zeros((Np, 4))],
+                                  [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
+        self._counts = np.bincount(self.index, minlength=Nc).astype(float)
+
+    def __call__(self, x0, w, x_t, N_t, U):
+        N = U[self.index]
+        states, S = self._rollout(x0, 0.0, N, self._selection, np.tile(w, (self.Np, 1)))
+        # Column-major (4, Nc Np) output: S[i] holds S_{i+1}' = (dx_{i+1}/dU)'.
+        S = S.transpose(0, 2, 1)
+        J = np.concatenate((self.sqrt_Q[None, :, None] * S, (self.L.T @ S[-1])[None]))
+        dx = states - x_t
+        r = np.concatenate(((self.sqrt_Q * dx).ravel(), self.L.T @ dx[-1]))
+        J = J.reshape(-1, self.Nc)
+        du = N - N_t
+        grad = J.T @ r + self.R * np.bincount(self.index, du, minlength=self.Nc)
+        hess = J.T @ J + self.R * np.diag(self._counts)
+        cost = 0.5 * (r @ r + self.R * du @ du)
+        step, converged = box_qp(hess, grad, -self.N_max - U, self.N_max - U)
+        return (float(cost), grad, hess, np.vstack((x0, states)), step,
+                0.0 if converged else np.inf)
+
+
+def _terminal_factor(P: Array) -> Array:
+    """``L`` with ``L L' = P`` (zero for no terminal cost)."""
+    return np.linalg.cholesky(P + 1e-12 * np.eye(4)) if np.any(P) else np.zeros((4, 4))
+
+
+FUSED_LIMIT = 400
+"""Largest Np * Nc solved by the fully expanded (fused) evaluation."""
+
+
+class CondensedSolver:
+    """Gauss-Newton SQP on the condensed problem; built once, called every step.
+
+    Parameters
+    ----------
+    F : one control period of the prediction model, ``F(x, N, w) -> x+``.
+    Np, Nc : prediction and control horizons.
+    Q : (4,) state weights; R : input weight; P : (4, 4) terminal weight.
+    N_max : torque bound, N m.
+    max_iter : SQP iterations per solve.
+    """
+
+    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
+                 P: Array, N_max: float, max_iter: int) -> None:
+        self.Np, self.Nc, self.N_max, self.max_iter = Np, Nc, N_max, max_iter
+        kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
+        self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, N_max)
+
+    def solve(self, x0: Array, w: Array, x_t: Array, N_t: float, U0: Array
+              ) -> tuple[Array, Array, bool, int, str]:
+        """Optimal torques from the initial guess ``U0`` (Nc,).
+
+        Returns
+        -------
+        U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text.
+        """
+        U = np.clip(U0, -self.N_max, self.N_max)
+        cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U)
+        for iteration in range(1, self.max_iter + 1):
+            lower, upper = -self.N_max - U, self.N_max - U
+            if not kkt <= QP_TOLERANCE:  # also catches NaN
+                # The compiled QP reports no status: a step that fails the optimality check
+                # is recomputed with the NumPy active-set method.
+                d, qp_ok = box_qp(hess, grad, lower, upper)
+                if not qp_ok:
+                    return U, X, False, iteration, 'QP did not converge'
+            slope, alpha = float(grad @ d), 1.0
+            # Converged: no step left, or none that could lower the cost above rounding.
+            if np.max(np.abs(d)) < STEP_TOLERANCE or -slope < 1e-13 * (1.0 + cost):
+                return U, X, True, iteration, 'Solve_Succeeded'
+            while True:
+                trial = np.clip(U + alpha * d, -self.N_max, self.N_max)
+                values = self._call(x0, w, x_t, N_t, trial)
+                if values[0] <= cost + ARMIJO * alpha * slope or alpha < 1e-6:
+                    break
+                alpha *= 0.5
+            if alpha < 1e-6:
+                return U, X, False, iteration, 'line search failed'
+            U, (cost, grad, hess, X, d, kkt) = trial, values
+        return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded'
