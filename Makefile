@@ -11,7 +11,7 @@ BIN := $(VENV)/bin
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test reproduce bags clean
+.PHONY: setup run test reproduce bags bench clean
 
 setup: $(STAMP)
 
@@ -19,7 +19,7 @@ $(STAMP): setup.py setup.cfg package.xml
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found; the ROS 2 Jazzy wheels need CPython 3.11 (set PYTHON=/path/to/python3.11)"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[ros,test]'
+	$(BIN)/python -m pip install --quiet -e '.[ros,test,bench]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -34,6 +34,9 @@ bags: $(STAMP)
 
 reproduce: $(STAMP)
 	$(BIN)/auv-domp reproduce --params config/paper.yaml --out out/reproduce
+
+bench: $(STAMP)
+	$(BIN)/auv-domp bench
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -35,6 +35,9 @@ setup(
             'ros-jazzy-common-interfaces==5.3.6',
             'ros-jazzy-rmw-fastrtps-cpp==8.4.3',
         ],
+        'bench': [
+            'do-mpc>=5,<6',
+        ],
         'test': [
             'pytest>=8,<10',
             'flake8>=7,<8',

@@ -220,6 +220,28 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return replay_main(argv)
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import os
+
+    from tqdm import tqdm
+
+    from auv_domp import benchmark
+    from auv_domp.ros_env import isolated_dds_environment
+
+    # The latency run starts ROS nodes: isolated like every run.
+    os.environ.update(isolated_dds_environment(os.environ))
+    total = (len(benchmark.QUICK_HORIZONS if args.quick else benchmark.HORIZONS) + 1
+             + (0 if args.no_ros else 1))
+    with tqdm(total=total, desc='bench', file=sys.stderr, disable=None) as bar:
+        def progress(what: str) -> None:
+            bar.set_postfix_str(what)
+            bar.update(1)
+        result = benchmark.run(args.quick, progress, Path(args.params) if args.params else None,
+                               with_ros=not args.no_ros)
+    print(json.dumps(result, indent=2) if args.json else benchmark.format_table(result))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``auv-domp`` with all subcommands."""
     parser = argparse.ArgumentParser(
@@ -307,6 +329,16 @@ def build_parser() -> argparse.ArgumentParser:
                       help='wait until every topic has N matched subscriptions (max 30 s)')
     rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
     rep_.set_defaults(func=_cmd_replay)
+
+    ben = sub.add_parser('bench', help='solve-time benchmark against CasADi+IPOPT and do-mpc',
+                         description='Per-step solve time of the default NMPC, CasADi+IPOPT '
+                         'and do-mpc on the identical closed-loop problem, horizon scaling, '
+                         'simulation speed and ROS loop latency.')
+    params_option(ben)
+    ben.add_argument('--quick', action='store_true', help='50 steps, two horizons')
+    ben.add_argument('--no-ros', action='store_true', help='skip the ROS latency run')
+    ben.add_argument('--json', action='store_true', help='print one JSON object')
+    ben.set_defaults(func=_cmd_bench)
     return parser
 
 

@@ -18,6 +18,7 @@ from typing import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -33,8 +34,15 @@ DRAIN_TIME = 0.2
 """Wall time spent on callbacks already due after a stop request, s."""
 
 
-def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code."""
+def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
+             events: bool = True) -> int:
+    """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code.
+
+    ``events``: rclpy's EventsExecutor, which dispatches each message without rebuilding a
+    wait set; the SingleThreadedExecutor took about 1.5 ms per callback here, the larger part
+    of the loop's odometry-to-torque latency. The recorder keeps the SingleThreadedExecutor
+    (the EventsExecutor failed with its raw subscriptions and matched events).
+    """
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -42,7 +50,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     node = None
     try:
         node = factory()
-        executor = SingleThreadedExecutor()
+        executor = EventsExecutor() if events else SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)

@@ -153,7 +153,7 @@ def main(args=None) -> int:
         return RecorderNode(options.output, topics, custom)
 
     factory.__name__ = 'recorder_node'
-    return run_node(factory, args)
+    return run_node(factory, args, events=False)
 
 
 if __name__ == '__main__':

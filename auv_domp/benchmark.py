@@ -1,0 +1,231 @@
+"""Benchmark: per-step solve time of auv_domp's NMPC against CasADi+IPOPT and do-mpc.
+
+All three solve the identical problem: the paper's model discretised by the same RK4
+``F(x, N, w)``, the same cost, bounds, ``Np``, ``Ts``, the same closed-loop run from the paper's
+initial state on the same plant, with the disturbance known to the controller. Times are wall
+time per controller call as a user sees it (``Mpc.step``, ``do_mpc`` ``make_step``), measured in
+one process run. ``auv-domp bench`` prints a table or, with ``--json``, one object (README
+'Performance'). do-mpc is a benchmark-only dependency (``pip install -e '.[bench]'``); without it
+its column is null.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from auv_domp.geometry import Line
+from auv_domp.metrics import percentiles_ms
+from auv_domp.mpc import Mpc
+from auv_domp.params import Config, dump_config, load_config
+from auv_domp.plant import lumped_disturbance, Plant
+
+HORIZONS = ((10, 10), (20, 20), (50, 50), (100, 100), (20, 10), (50, 10), (100, 10))
+QUICK_HORIZONS = ((10, 10), (50, 50))
+SOLVERS = ('auv_domp', 'casadi_ipopt', 'do_mpc')
+
+Controller = Callable[[np.ndarray], float]
+
+
+def _do_mpc_controller(config: Config, w: np.ndarray) -> Controller | None:
+    """do-mpc set up as its documentation suggests, on a discrete model with our RK4 step."""
+    try:
+        import do_mpc
+    except ImportError:
+        return None
+    import casadi as ca
+    import warnings
+
+    from auv_domp.model import discrete_model, steady_state
+    prm, vehicle = config.mpc, config.vehicle
+    F = discrete_model(vehicle, prm.Ts, prm.substeps, prm.model)
+    x_t, N_t = steady_state(w, vehicle) if prm.offset_free else (np.zeros(4), 0.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore')
+        model = do_mpc.model.Model('discrete')
+        x = model.set_variable('_x', 'x', shape=(4, 1))
+        u = model.set_variable('_u', 'N')
+        model.set_rhs('x', F(x, u, ca.DM(w)))
+        model.setup()
+        mpc = do_mpc.controller.MPC(model)
+        mpc.settings.n_horizon = prm.Np
+        mpc.settings.t_step = prm.Ts
+        mpc.settings.store_full_solution = False
+        mpc.settings.nlpsol_opts = {'ipopt.print_level': 0, 'ipopt.sb': 'yes', 'print_time': 0,
+                                    'ipopt.tol': 1e-8}
+        Q = ca.diag(ca.DM(prm.Q))
+        dx = x - ca.DM(x_t)
+        # do-mpc sums lterm over x_0..x_{N-1} and adds mterm(x_N): with mterm = lterm's state
+        # part this is our sum over x_1..x_N plus the constant |x_0|^2.
+        mpc.set_objective(lterm=ca.bilin(Q, dx, dx) + prm.R * (u - N_t) ** 2,
+                          mterm=ca.bilin(Q, dx, dx))
+        mpc.set_rterm(N=0.0)
+        mpc.bounds['lower', '_u', 'N'] = -vehicle.N_max
+        mpc.bounds['upper', '_u', 'N'] = vehicle.N_max
+        mpc.setup()
+    state = {'first': True}
+
+    def step(x_now: np.ndarray) -> float:
+        if state['first']:
+            mpc.x0 = x_now.reshape(4, 1)
+            mpc.set_initial_guess()
+            state['first'] = False
+        return float(np.asarray(mpc.make_step(x_now.reshape(4, 1))).ravel()[0])
+
+    return step
+
+
+def _mpc_controller(config: Config, w: np.ndarray) -> Controller:
+    mpc = Mpc(config.mpc, config.vehicle)
+    return lambda x: mpc.step(x, w).N
+
+
+def closed_loop(config: Config, controller: Controller, steps: int) -> dict[str, Any]:
+    """Run ``steps`` control periods; returns per-step times (s), torques and final state."""
+    line = Line(tuple(config.line.start), tuple(config.line.end))
+    plant = Plant(config, period=config.mpc.Ts)
+    times, torques = [], []
+    for _ in range(steps):
+        x = plant.path_state(line)
+        start = time.perf_counter()
+        N = controller(x)
+        times.append(time.perf_counter() - start)
+        torques.append(N)
+        plant.advance(N)
+    return {'times': np.array(times), 'N': np.array(torques), 'final': plant.path_state(line)}
+
+
+def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
+    """The three solvers on one horizon setting; ratios and agreement as in the README."""
+    config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
+    line = Line(tuple(config.line.start), tuple(config.line.end))
+    w = lumped_disturbance(config, line)
+    builders = {
+        'auv_domp': lambda: _mpc_controller(config, w),
+        'casadi_ipopt': lambda: _mpc_controller(config.replace(mpc__solver='ipopt'), w),
+        # do-mpc has no control horizon: it is measured where Nc = Np only.
+        'do_mpc': (lambda: _do_mpc_controller(config, w)) if Nc == Np else (lambda: None),
+    }
+    runs: dict[str, dict[str, Any] | None] = {}
+    for name, build in builders.items():
+        controller = build()
+        runs[name] = None if controller is None else closed_loop(config, controller, steps)
+    solvers = {name: None if run is None else {f'{k}_ms': v for k, v in
+                                               percentiles_ms(run['times']).items()}
+               for name, run in runs.items()}
+    ours, ipopt = runs['auv_domp'], runs['casadi_ipopt']
+
+    def ratio(name: str) -> float | None:
+        peer = solvers[name]
+        return None if peer is None else peer['median_ms'] / solvers['auv_domp']['median_ms']
+
+    return {
+        'Np': Np, 'Nc': Nc, 'steps': steps, 'solvers': solvers,
+        'ratio_ipopt': ratio('casadi_ipopt'), 'ratio_do_mpc': ratio('do_mpc'),
+        'max_dN': float(np.max(np.abs(ours['N'] - ipopt['N']))),
+        'max_dfinal': float(np.max(np.abs(ours['final'] - ipopt['final']))),
+        'do_mpc_max_dN': (None if runs['do_mpc'] is None
+                          else float(np.max(np.abs(runs['do_mpc']['N'] - ipopt['N'])))),
+    }
+
+
+def realtime_factor(config: Config) -> float:
+    """Simulated seconds per wall second of the pure simulation of ``config`` (500 s)."""
+    from auv_domp.simulator import simulate
+    simulate(config.replace(sim__duration=config.mpc.Ts))  # build and cache the solver first
+    start = time.perf_counter()
+    simulate(config)
+    return config.sim.duration / (time.perf_counter() - start)
+
+
+def ros_latency(params: Path, duration: float) -> dict[str, Any] | None:
+    """Odometry publication to the torque it causes, from a recorded ROS loop (ms).
+
+    Runs ``auv-domp run`` at real time with a bag and pairs each control-step odometry with
+    the first torque stamped the same; times are the DDS source timestamps of both.
+    """
+    from auv_domp.recording.reader import BagReader
+    exe = Path(sys.executable).with_name('auv-domp')
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / 'latency'
+        proc = subprocess.run([str(exe), 'run', '--params', str(params), '--duration',
+                               str(duration), '--speed', '1', '--bag', str(bag), '--json'],
+                              capture_output=True, text=True, env=dict(os.environ))
+        if proc.returncode != 0:
+            return {'error': proc.stderr.strip().splitlines()[-1:] or ['run failed']}
+        reader = BagReader(bag)
+        odom, torque = {}, {}
+        for message in reader.messages({'/odom', '/rudder_torque'}):
+            msg = reader.decode(message)
+            stamp = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)
+            table = odom if message.topic == '/odom' else torque
+            table.setdefault(stamp, message.publish_time)
+        solve = json.loads(proc.stdout)['solve_ms']
+    Ts = load_config(params).mpc.Ts
+    instants = [t for t in sorted(odom) if t in torque and t > 0
+                and abs(t / Ts - round(t / Ts)) < 1e-6]
+    latency = np.array([torque[t] - odom[t] for t in instants]) * 1e-9
+    figures = percentiles_ms(latency)
+    return {'median': figures['median'], 'p99': figures['p99'], 'samples': len(instants),
+            'solve_median_ms': solve['median'], 'params': str(params)}
+
+
+def run(quick: bool = False, progress: Callable[[str], None] | None = None,
+        params: Path | None = None, with_ros: bool = True) -> dict[str, Any]:
+    """The whole benchmark as the JSON object of ``auv-domp bench --json``."""
+    base = load_config(params) if params else Config()
+    base = base.replace(mpc__model='nonlinear')
+    steps = 50 if quick else 250
+    problems = []
+    for Np, Nc in QUICK_HORIZONS if quick else HORIZONS:
+        if progress:
+            progress(f'Np = {Np}, Nc = {Nc}')
+        problems.append(horizon_problem(base, Np, Nc, steps))
+    if progress:
+        progress('pure simulation, 500 s')
+    result: dict[str, Any] = {'problems': problems,
+                              'sim_realtime_factor': realtime_factor(base)}
+    if with_ros:
+        if progress:
+            progress('ROS loop latency at config/default.yaml')
+        default = Path(__file__).resolve().parents[1] / 'config' / 'default.yaml'
+        if not default.is_file():
+            with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as handle:
+                default = dump_config(Config(), handle.name)
+        result['ros_latency_ms'] = ros_latency(default, 10.0 if quick else 30.0)
+    return result
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The benchmark result as a text table."""
+    def ms(entry: dict | None, key: str) -> str:
+        return 'n/a' if entry is None else f'{entry[key]:.3f}'
+
+    lines = [f'{"Np":>4} {"Nc":>4} | {"auv_domp med/p99":>17} | {"IPOPT med/p99":>15} | '
+             f'{"do-mpc med/p99":>15} | {"xIPOPT":>6} {"xdo-mpc":>7} | {"max dN":>8} '
+             f'{"max dfinal":>10}']
+    for p in result['problems']:
+        s = p['solvers']
+        cells = [f'{ms(s[n], "median_ms")}/{ms(s[n], "p99_ms")}' for n in SOLVERS]
+        ratio_do = 'n/a' if p['ratio_do_mpc'] is None else f'{p["ratio_do_mpc"]:.1f}'
+        lines.append(f'{p["Np"]:>4} {p["Nc"]:>4} | {cells[0]:>17} | {cells[1]:>15} | '
+                     f'{cells[2]:>15} | {p["ratio_ipopt"]:>6.1f} {ratio_do:>7} | '
+                     f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e}')
+    lines.append(f'pure simulation: {result["sim_realtime_factor"]:.0f} x real time (500 s '
+                 'paper scenario)')
+    latency = result.get('ros_latency_ms')
+    if latency and 'median' in latency:
+        lines.append(f'ROS loop latency odom -> torque: median {latency["median"]:.3f} ms, '
+                     f'p99 {latency["p99"]:.3f} ms ({latency["samples"]} control steps; '
+                     f'solve median {latency["solve_median_ms"]:.3f} ms)')
+    elif latency:
+        lines.append(f'ROS loop latency: not measured ({latency})')
+    return '\n'.join(lines)

@@ -1,0 +1,23 @@
+"""The benchmark runs and reports the documented fields (no timing is asserted here)."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+
+def test_bench_quick_json_has_the_fields():
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.run([str(exe), 'bench', '--quick', '--no-ros', '--json'],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout)
+    assert result['sim_realtime_factor'] > 0
+    assert [(p['Np'], p['Nc']) for p in result['problems']] == [(10, 10), (50, 50)]
+    for problem in result['problems']:
+        assert set(problem) >= {'Np', 'Nc', 'solvers', 'ratio_ipopt', 'ratio_do_mpc',
+                                'max_dN', 'max_dfinal'}
+        for name in ('auv_domp', 'casadi_ipopt', 'do_mpc'):
+            assert set(problem['solvers'][name]) == {'median_ms', 'p90_ms', 'p99_ms', 'max_ms'}
+        # The same problem: the closed loops agree to solver tolerance.
+        assert problem['max_dN'] < 1e-2 and problem['max_dfinal'] < 1e-3
