@@ -275,12 +275,12 @@ class CondensedSolver:
         self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, N_max)
 
     def solve(self, x0: Array, w: Array, x_t: Array, N_t: float, U0: Array
-              ) -> tuple[Array, Array, bool, int, str]:
+              ) -> tuple[Array, Array, bool, int, str, float]:
         """Optimal torques from the initial guess ``U0`` (Nc,).
 
         Returns
         -------
-        U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text.
+        U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text, cost.
         """
         U = np.clip(U0, -self.N_max, self.N_max)
         cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U)
@@ -291,11 +291,11 @@ class CondensedSolver:
                 # is recomputed with the NumPy active-set method.
                 d, qp_ok = box_qp(hess, grad, lower, upper)
                 if not qp_ok:
-                    return U, X, False, iteration, 'QP did not converge'
+                    return U, X, False, iteration, 'QP did not converge', cost
             slope, alpha = float(grad @ d), 1.0
             # Converged: no step left, or none that could lower the cost above rounding.
             if np.max(np.abs(d)) < STEP_TOLERANCE or -slope < 1e-13 * (1.0 + cost):
-                return U, X, True, iteration, 'Solve_Succeeded'
+                return U, X, True, iteration, 'Solve_Succeeded', cost
             while True:
                 trial = np.clip(U + alpha * d, -self.N_max, self.N_max)
                 values = self._call(x0, w, x_t, N_t, trial)
@@ -303,6 +303,6 @@ class CondensedSolver:
                     break
                 alpha *= 0.5
             if alpha < 1e-6:
-                return U, X, False, iteration, 'line search failed'
+                return U, X, False, iteration, 'line search failed', cost
             U, (cost, grad, hess, X, d, kkt) = trial, values
-        return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded'
+        return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded', cost

@@ -139,10 +139,17 @@ class Mpc:
                 int(stats.get('iter_count', 0)), x_pred, N_pred)
 
     def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: float):
-        # Warm start: the previous inputs shifted by one period, the last one held.
-        U0 = (np.zeros(self.params.Nc) if self._U is None
-              else np.concatenate((self._U[1:], self._U[-1:])))
-        U, X, success, iterations, status = self._condensed.solve(x, w_hat, x_t, N_t, U0)
+        # Warm start: the previous inputs shifted by one period, the last one held. A cold
+        # start tries zero and both saturations and keeps the cheapest converged solution: over
+        # long horizons the problem is not convex, and from a zero guess alone the paper's
+        # first step (Np = 50, Nc = 10) ended in a local minimum twice as costly as IPOPT's.
+        Nc = self.params.Nc
+        guesses = ([np.concatenate((self._U[1:], self._U[-1:]))] if self._U is not None
+                   else [np.zeros(Nc), np.full(Nc, -self.N_max), np.full(Nc, self.N_max)])
+        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0) for U0 in guesses]
+        converged = [r for r in results if r[2]] or results
+        U, X, success, _, status, _ = min(converged, key=lambda r: r[5])
+        iterations = sum(r[3] for r in results)
         self._U = U if success else None
         N_pred = U[np.minimum(np.arange(self.params.Np), self.params.Nc - 1)]
         return success, status, iterations, X, N_pred
