@@ -1,8 +1,9 @@
 # A practical setting for a vehicle: control at 5 Hz with a 10 s horizon (Np = Nc = 50 at
 # Ts = 0.2 s), offset-free tracking, observer at 20 Hz. Same vehicle and scenario as the paper.
 # Q = diag(1, 10, 1, 1), R = 0.01 settle faster than the paper's weights (about 200 s against
-# 330 s from the paper's initial state). Nc = Np: holding the input after Nc < Np couples
-# every later stage to one variable and made each solve 15 to 40 times slower here.
+# 330 s from the paper's initial state). Nc = Np keeps a free input over the whole horizon;
+# with the default condensed solver this costs 0.67 ms median, 1.2 ms p99 per step
+# (`auv-domp bench`); Nc = 10 is about three times cheaper.
 /**:
   ros__parameters:
     vehicle:
