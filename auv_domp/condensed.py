@@ -22,6 +22,7 @@ from pathlib import Path
 import shutil
 import subprocess
 import tempfile
+import time
 
 import casadi as ca
 import numpy as np
@@ -274,9 +275,10 @@ class CondensedSolver:
         kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
         self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, N_max)
 
-    def solve(self, x0: Array, w: Array, x_t: Array, N_t: float, U0: Array
-              ) -> tuple[Array, Array, bool, int, str, float]:
-        """Optimal torques from the initial guess ``U0`` (Nc,).
+    def solve(self, x0: Array, w: Array, x_t: Array, N_t: float, U0: Array,
+              deadline: float | None = None) -> tuple[Array, Array, bool, int, str, float]:
+        """Optimal torques from the initial guess ``U0`` (Nc,); iterations stop unconverged
+        once ``time.perf_counter()`` passes ``deadline``.
 
         Returns
         -------
@@ -285,6 +287,8 @@ class CondensedSolver:
         U = np.clip(U0, -self.N_max, self.N_max)
         cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U)
         for iteration in range(1, self.max_iter + 1):
+            if deadline is not None and time.perf_counter() > deadline:
+                return U, X, False, iteration, 'time budget exceeded', cost
             lower, upper = -self.N_max - U, self.N_max - U
             if not kkt <= QP_TOLERANCE:  # also catches NaN
                 # The compiled QP reports no status: a step that fails the optimality check

@@ -110,6 +110,11 @@ class Mpc:
         success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
+        budget = self.params.time_budget
+        if success and budget > 0 and solve_time > budget:
+            # The solvers stop at the budget where they can; a late answer counts as failed.
+            success, status = False, f'time budget exceeded ({solve_time * 1e3:.3f} ms)'
+            self._U = None
         if success:
             self._plan = N_pred
             N = float(np.clip(N_pred[0], -self.N_max, self.N_max))
@@ -146,7 +151,9 @@ class Mpc:
         Nc = self.params.Nc
         guesses = ([np.concatenate((self._U[1:], self._U[-1:]))] if self._U is not None
                    else [np.zeros(Nc), np.full(Nc, -self.N_max), np.full(Nc, self.N_max)])
-        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0) for U0 in guesses]
+        deadline = (time.perf_counter() + self.params.time_budget
+                    if self.params.time_budget > 0 else None)
+        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0, deadline) for U0 in guesses]
         converged = [r for r in results if r[2]] or results
         U, X, success, _, status, _ = min(converged, key=lambda r: r[5])
         iterations = sum(r[3] for r in results)
@@ -205,9 +212,11 @@ class Mpc:
     def _solver_options(self) -> dict:
         common = {'print_time': False, 'error_on_fail': False}
         if self.params.solver == 'ipopt':
-            return {**common, 'ipopt': {
-                'print_level': 0, 'sb': 'yes', 'max_iter': self.params.max_iter, 'tol': 1e-8,
-                'warm_start_init_point': 'yes', 'mu_init': 1e-3}}
+            options = {'print_level': 0, 'sb': 'yes', 'max_iter': self.params.max_iter,
+                       'tol': 1e-8, 'warm_start_init_point': 'yes', 'mu_init': 1e-3}
+            if self.params.time_budget > 0:
+                options['max_wall_time'] = self.params.time_budget
+            return {**common, 'ipopt': options}
         return {**common, 'qpsol': 'qrqp', 'max_iter': self.params.max_iter,
                 'print_header': False, 'print_iteration': False, 'print_status': False,
                 'tol_pr': 1e-8, 'tol_du': 1e-8,

@@ -29,6 +29,8 @@ from auv_domp.params import ConfigError, ObserverParams, VehicleParams
 Array = npt.NDArray[np.float64]
 
 _CHANNELS = ('e', 'psi', 'v', 'r')
+MAX_SUBSTEPS = 1 << 20
+"""Upper end of the sub-step search for an unstable Euler setting."""
 _ZERO = np.zeros(NX)
 
 
@@ -82,7 +84,8 @@ def _euler_substeps_needed(params: ObserverParams, channel: int) -> int:
     lambdas = np.linalg.eigvals(error_matrix(h1[channel], h2[channel]))
     period = 1.0 / params.rate
     substeps = 1
-    while np.max(np.abs(1.0 + lambdas * period / substeps)) >= 1.0 - 1e-9:
+    while (np.max(np.abs(1.0 + lambdas * period / substeps)) >= 1.0 - 1e-9
+           and substeps < MAX_SUBSTEPS):
         substeps *= 2
     return substeps
 
@@ -114,6 +117,20 @@ class DisturbanceObserver:
         self.x_hat = np.zeros(NX)
         self.w_hat = np.zeros(NX)
         self._initialised = False
+        self.resets = 0
+
+    def guard(self, x: npt.ArrayLike, bound: npt.ArrayLike) -> bool:
+        """Clamp a diverged estimate to the physical ``bound`` (4,) and restart the state
+        estimate from the measurement ``x``; True when that happened (counted in
+        ``resets``). A diverging observer (a bad gain change, a corrupted sample) thus never
+        feeds the MPC a disturbance beyond what the sea can produce."""
+        bound = np.asarray(bound, dtype=float)
+        if np.all(np.isfinite(self.w_hat)) and np.all(np.abs(self.w_hat) <= bound):
+            return False
+        w_hat = np.where(np.isfinite(self.w_hat), np.clip(self.w_hat, -bound, bound), 0.0)
+        self.reset(x, w_hat)
+        self.resets += 1
+        return True
 
     def reset(self, x: npt.ArrayLike, w_hat: npt.ArrayLike | None = None) -> None:
         """Start from the measured state ``x`` and a disturbance guess (zero by default)."""

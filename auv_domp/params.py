@@ -181,11 +181,11 @@ class ObserverParams:
 
     enabled: bool = _p(True, 'use the disturbance observer; false feeds what = 0 to the MPC')
     a1: list = _p([3.0, 3.0, 3.0, 3.0], 'observer gain a1 per channel (h1 = a1/eps), 1',
-                  low=0.0, low_open=True, length=4)
+                  low=0.0, low_open=True, high=1e3, length=4)
     a2: list = _p([2.0, 2.0, 2.0, 2.0], 'observer gain a2 per channel (h2 = a2/eps^2), 1',
-                  low=0.0, low_open=True, length=4)
+                  low=0.0, low_open=True, high=1e3, length=4)
     eps: list = _p([1.0, 1.0, 1.0, 1.0], 'high-gain time constant eps per channel, s',
-                   low=0.0, low_open=True, length=4)
+                   low=1e-4, high=1e3, length=4)
     rate: float = _p(20.0, 'observer update rate, Hz', low=0.0, low_open=True, high=1000.0,
                      read_only=True)
     method: str = _p('exact', 'discretisation of the observer: exact (zero-order hold, '
@@ -220,6 +220,9 @@ class MpcParams:
                      'shooting NLP) or ipopt (IPOPT on the same NLP)',
                      choices=('condensed', 'sqp', 'ipopt'))
     max_iter: int = _p(50, 'maximum solver iterations per step', low=1, high=10000)
+    time_budget: float = _p(0.0, 'wall-time budget of one solve, s (0: none); a solve that '
+                            'overruns it stops and falls back to the shifted previous plan',
+                            low=0.0, high=10.0)
 
 
 @dataclass(frozen=True)
@@ -276,6 +279,25 @@ class RosParams:
 
 
 @dataclass(frozen=True)
+class SafetyParams:
+    """Fail-safe behaviour of the nodes (README 'Faults')."""
+
+    odom_timeout: float = _p(1.0, 'odometry older than this (steady clock since the last '
+                             'accepted sample) makes the MPC publish the stale command, s',
+                             low=0.0, low_open=True, high=60.0)
+    stale_command: str = _p('zero', 'command while odometry is stale: zero torque, or hold '
+                            'the last command', choices=('zero', 'hold'))
+    estimate_timeout: float = _p(1.0, 'a disturbance estimate older than this is stale, s',
+                                 low=0.0, low_open=True, high=60.0)
+    estimate_fallback: str = _p('nominal', 'with a stale or missing estimate the MPC uses the '
+                                'nominal model (what = 0) or the last good estimate',
+                                choices=('nominal', 'last'))
+    w_bound: list = _p([2.0, 0.5, 5.0, 2.0], 'physical bound of |what| per channel [w1 m/s, '
+                       'w2 rad/s, w3 m/s^2, w4 rad/s^2]; beyond it the observer resets',
+                       low=0.0, low_open=True, length=4)
+
+
+@dataclass(frozen=True)
 class Config:
     """All parameters of auv_domp, grouped as in the YAML files."""
 
@@ -286,6 +308,7 @@ class Config:
     plant: PlantParams = field(default_factory=PlantParams)
     sim: SimParams = field(default_factory=SimParams)
     ros: RosParams = field(default_factory=RosParams)
+    safety: SafetyParams = field(default_factory=SafetyParams)
 
     def __post_init__(self) -> None:
         validate(self)

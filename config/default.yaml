@@ -37,6 +37,7 @@
       offset_free: true
       solver: condensed
       max_iter: 50
+      time_budget: 0.0
     line:
       start: [0.0, 0.0]
       end: [1000.0, 0.0]
@@ -50,3 +51,9 @@
       dt: 0.01
     sim:
       duration: 500.0
+    safety:
+      odom_timeout: 1.0
+      stale_command: zero
+      estimate_timeout: 1.0
+      estimate_fallback: nominal
+      w_bound: [2.0, 0.5, 5.0, 2.0]

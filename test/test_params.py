@@ -41,7 +41,7 @@ def test_derived_coefficients_match_the_spec():
 
 @pytest.mark.parametrize('name, value, message', [
     ('vehicle.m', -1.0, r'vehicle\.m = -1\.0 must be > 0'),
-    ('observer.eps', [1.0, 0.0, 1.0, 1.0], r'observer\.eps = .* must be > 0'),
+    ('observer.eps', [1.0, 0.0, 1.0, 1.0], r'observer\.eps = .* must be >= 0.0001'),
     ('observer.a1', [1.0, 1.0], r'observer\.a1 = .* must have 4 elements'),
     ('mpc.Np', 0, r'mpc\.Np = 0 must be >= 1'),
     ('mpc.Nc', 20, r'mpc\.Nc = 20 must be <= mpc\.Np = 10'),

@@ -20,6 +20,7 @@ import numpy.typing as npt
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
 from auv_domp.params import VehicleParams
+from auv_domp.validation import check_odometry
 
 Array = npt.NDArray[np.float64]
 
@@ -118,3 +119,12 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
         msg.poses.append(pose)
         s += Ts * (u * math.cos(psi) - v * math.sin(psi))
     return msg
+
+
+def check_odometry_message(msg: Odometry, previous_stamp: float | None, frames) -> str | None:
+    """Why an odometry message is refused (see :func:`auv_domp.validation.check_odometry`),
+    or None; ``frames`` carries ``world_frame`` and ``body_frame``."""
+    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return check_odometry(to_seconds(msg.header.stamp), previous_stamp, msg.header.frame_id,
+                          msg.child_frame_id, (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x,
+                          t.linear.y, t.angular.z, frames.world_frame, frames.body_frame)

@@ -15,18 +15,22 @@ Topics (relative names, except ``/diagnostics``):
 A control step runs every ``mpc.Ts`` of odometry time: on the first odometry whose stamp
 reaches the next control instant, once the estimate with that stamp has arrived (with the
 observer disabled it uses ``what = 0``). Parameter changes are validated as a whole and the
-solver is rebuilt before the next step. Parameters: README 'Parameters'.
+solver is rebuilt before the next step. Implausible odometry is rejected, stale inputs make it
+publish a safe command or plan with a fallback estimate (README 'Faults'). Parameters: README
+'Parameters'.
 """
 
 from __future__ import annotations
 
 from collections import deque
 import sys
+import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from auv_domp.geometry import Line
@@ -34,6 +38,7 @@ from auv_domp.metrics import percentiles_ms
 from auv_domp.mpc import Mpc, MpcStep
 from auv_domp.params import Config
 from auv_domp.ros import conversions, qos
+from auv_domp.ros.conversions import check_odometry_message
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
 
@@ -42,6 +47,9 @@ SOLVE_TIME_WINDOW = 10_000
 
 STAMP_TOLERANCE = 1e-6
 """Stamps closer than this are the same instant, s."""
+
+STALE_CHECK_PERIOD = 0.1
+"""How often the input ages are checked, steady-clock seconds."""
 
 
 class MpcNode(Node):
@@ -61,6 +69,18 @@ class MpcNode(Node):
         self._solve_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
         self.steps = 0
         self.late_estimates = 0
+        self._reported_rejections = 0
+        # Fault handling (README 'Faults'): input ages on the steady clock, because sim time
+        # stops with a dead plant.
+        self._odom_arrival: float | None = None
+        self._estimate_arrival: float | None = None
+        self._good_estimate: np.ndarray | None = None
+        self.rejected = 0
+        self.last_rejection = ''
+        self.odom_stale = False
+        self.stale_events = 0
+        self.estimate_stale = False
+        self.estimate_fallbacks = 0
 
         self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
@@ -71,6 +91,8 @@ class MpcNode(Node):
                                  lambda m: self._on_estimate_part('wrench', m), qos.ESTIMATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_CONTROL)
         self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics)
+        self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         add_validation(self, self._on_config)
         mpc = self.config.mpc
         self.get_logger().info(
@@ -94,12 +116,34 @@ class MpcNode(Node):
         parts[part] = msg
         if len(parts) == 2:
             w = conversions.disturbance(parts['current'], parts['wrench'], self.config.vehicle)
+            if not np.all(np.isfinite(w)):
+                self.get_logger().warn('non-finite disturbance estimate ignored',
+                                       throttle_duration_sec=5.0)
+                self._estimate_parts.pop(seconds, None)
+                return
             self._estimate = (seconds, w)
+            self._estimate_arrival = time.monotonic()
             self._estimate_parts = {t: p for t, p in self._estimate_parts.items() if t > seconds}
             self._try_step()
 
     def _on_odom(self, msg: Odometry) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
+        # After a stale period the source may have restarted: its clock starts again.
+        previous = None if self.odom_stale else self._last_odom_time
+        reason = check_odometry_message(msg, previous, self.config.ros)
+        if reason is not None:
+            self.rejected += 1
+            self.last_rejection = reason
+            self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
+            return
+        if self.odom_stale:
+            self.get_logger().info('odometry is back; control resumes')
+            self.odom_stale = False
+            if previous is None and self._last_odom_time is not None \
+                    and seconds < self._last_odom_time:
+                self._next_time, self._pending = None, None
+                self.mpc.reset()
+        self._odom_arrival = time.monotonic()
         self._last_odom_time = seconds
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is.
@@ -122,10 +166,46 @@ class MpcNode(Node):
         if self._pending is None:
             return
         seconds = conversions.to_seconds(self._pending.header.stamp)
-        if (not self.config.observer.enabled or (
+        if (not self.config.observer.enabled or self._estimate_is_stale() or (
                 self._estimate is not None
                 and self._estimate[0] + STAMP_TOLERANCE >= seconds)):
             self._step(self._pending)
+
+    def _estimate_is_stale(self) -> bool:
+        return (self._estimate_arrival is None or time.monotonic() - self._estimate_arrival
+                > self.config.safety.estimate_timeout)
+
+    def _disturbance(self) -> np.ndarray:
+        """The estimate to plan with: the newest, or the configured fallback when stale."""
+        if not self.config.observer.enabled:
+            return np.zeros(4)
+        self.estimate_stale = self._estimate_is_stale()
+        if not self.estimate_stale:
+            self._good_estimate = self._estimate[1]
+            return self._estimate[1]
+        self.estimate_fallbacks += 1
+        self.get_logger().warn('disturbance estimate stale; planning with the '
+                               f'{self.config.safety.estimate_fallback} fallback',
+                               throttle_duration_sec=5.0)
+        if self.config.safety.estimate_fallback == 'last' and self._good_estimate is not None:
+            return self._good_estimate
+        return np.zeros(4)
+
+    def _check_stale(self) -> None:
+        if self._odom_arrival is None:
+            return
+        if time.monotonic() - self._odom_arrival <= self.config.safety.odom_timeout:
+            return
+        if not self.odom_stale:
+            self.odom_stale = True
+            self.stale_events += 1
+            self.get_logger().error(
+                f'no odometry for {self.config.safety.odom_timeout:g} s: publishing the '
+                f'{self.config.safety.stale_command} command until it returns')
+        held = self._last_step.N if self._last_step is not None else 0.0
+        N = held if self.config.safety.stale_command == 'hold' else 0.0
+        now = self.get_clock().now().nanoseconds * 1e-9
+        self.torque_pub.publish(conversions.torque_command(N, now, self.config.ros.body_frame))
 
     # -- Control step -------------------------------------------------------------------------
 
@@ -135,8 +215,7 @@ class MpcNode(Node):
         if self._rebuild is not None:
             self.config, self._rebuild = self._rebuild, None
             self._build(self.config)
-        w_hat = (self._estimate[1] if self.config.observer.enabled and self._estimate
-                 is not None else np.zeros(4))
+        w_hat = self._disturbance()
         x = conversions.path_state(msg, self.line)
         step = self.mpc.step(x, w_hat)
         ros = self.config.ros
@@ -156,17 +235,30 @@ class MpcNode(Node):
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='auv_domp')
         step = self._last_step
-        if step is None:
+        if self.odom_stale:
+            status.level = DiagnosticStatus.ERROR
+            status.message = f'odometry stale: {self.config.safety.stale_command} command'
+        elif step is None:
             status.level, status.message = DiagnosticStatus.WARN, 'waiting for odometry'
         elif step.fallback:
             status.level, status.message = DiagnosticStatus.WARN, f'fallback: {step.status}'
+        elif self.estimate_stale:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'estimate stale: {self.config.safety.estimate_fallback} model'
+        elif self.rejected > self._reported_rejections:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'odometry rejected: {self.last_rejection}'
         else:
             status.level, status.message = DiagnosticStatus.OK, step.status
+        self._reported_rejections = self.rejected
         solve = percentiles_ms(self._solve_times)
         now = self.get_clock().now().nanoseconds * 1e-9
         values = {
             'steps': self.steps, 'solver_failures': self.mpc.failures,
-            'late_estimates': self.late_estimates,
+            'late_estimates': self.late_estimates, 'rejected_odometry': self.rejected,
+            'last_rejection': self.last_rejection, 'odometry_stale': self.odom_stale,
+            'stale_events': self.stale_events, 'estimate_stale': self.estimate_stale,
+            'estimate_fallbacks': self.estimate_fallbacks,
             'last_solve_ms': None if step is None else step.solve_time * 1e3,
             'last_iterations': None if step is None else step.iterations,
             'last_N': None if step is None else step.N,

@@ -16,7 +16,9 @@ interval), then published. Parameters: README 'Parameters'.
 from __future__ import annotations
 
 import sys
+import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -37,6 +39,9 @@ class ObserverNode(Node):
         self.config = declare_config(self)
         self._build(self.config)
         self.N = 0.0
+        self.rejected = 0
+        self.last_rejection = ''
+        self._arrival: float | None = None
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
 
@@ -46,6 +51,8 @@ class ObserverNode(Node):
                                                 qos.PUBLISHER)
         self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
+        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics)
         add_validation(self, self._on_config)
         obs = self.config.observer
         self.get_logger().info(f'observer a1 {obs.a1}, a2 {obs.a2}, eps {obs.eps} s, '
@@ -63,6 +70,21 @@ class ObserverNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
+        # After a silence longer than the odometry timeout the source may have restarted with
+        # its clock: then a stamp before the last one starts a new estimate instead of being
+        # refused.
+        silent = (self._arrival is not None
+                  and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
+        if silent:
+            self._previous = None
+        previous = None if self._previous is None else self._previous[0]
+        reason = conversions.check_odometry_message(msg, previous, self.config.ros)
+        if reason is not None:
+            self.rejected += 1
+            self.last_rejection = reason
+            self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
+            return
+        self._arrival = time.monotonic()
         x = conversions.path_state(msg, self.line)
         if self._rebuild is not None:
             self.config, w_hat = self._rebuild, self.observer.w_hat
@@ -73,12 +95,12 @@ class ObserverNode(Node):
             self.observer.reset(x)
         else:
             t_prev, x_prev = self._previous
-            if seconds < t_prev:
-                self.get_logger().warn('odometry stamp went backwards; sample ignored',
-                                       throttle_duration_sec=5.0)
-                return
             if seconds > t_prev:
                 self.observer.update(x_prev, self.N, seconds - t_prev)
+                if self.observer.guard(x, self.config.safety.w_bound):
+                    self.get_logger().error(
+                        f'estimate beyond the physical bound {self.config.safety.w_bound}: '
+                        'clamped and observer restarted', throttle_duration_sec=2.0)
         # A repeated stamp (a paused plant) republishes the estimate unchanged.
         self._previous = (seconds, x) if self._previous is None or seconds > self._previous[0] \
             else self._previous
@@ -87,6 +109,20 @@ class ObserverNode(Node):
             self.config.ros.body_frame)
         self.current_pub.publish(current)
         self.wrench_pub.publish(wrench)
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=f'{self.get_name()}: estimator', hardware_id='auv_domp')
+        status.level = DiagnosticStatus.OK
+        status.message = 'estimating'
+        if self.observer.resets:
+            status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
+        values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
+                  'resets': self.observer.resets,
+                  **{f'w{k + 1}': f'{v:.6g}' for k, v in enumerate(self.observer.w_hat)}}
+        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(msg)
 
 
 def main(args=None) -> int:

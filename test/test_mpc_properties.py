@@ -1,0 +1,58 @@
+"""Property test: over random states, disturbances and parameters the controller returns a
+finite command within the limit, or the configuration is refused with a ConfigError."""
+
+from hypothesis import given, HealthCheck, settings, strategies as st
+import numpy as np
+import pytest
+
+from auv_domp.mpc import Mpc
+from auv_domp.params import Config, ConfigError
+
+finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
+anything = st.floats(allow_nan=True, allow_infinity=True, width=64)
+STATE_BOX = (100.0, 4.0, 3.0, 2.0)
+_CONTROLLERS: dict = {}
+
+
+def controller(Np: int, Nc: int, R: float, solver: str) -> Mpc:
+    key = (Np, Nc, R, solver)
+    if key not in _CONTROLLERS:
+        config = Config().replace(mpc__Np=Np, mpc__Nc=Nc, mpc__R=R, mpc__solver=solver)
+        _CONTROLLERS[key] = Mpc(config.mpc, config.vehicle)
+    return _CONTROLLERS[key]
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(x=st.tuples(*(st.floats(-b, b) for b in STATE_BOX)),
+       w=st.tuples(st.floats(-0.5, 0.5), st.floats(-0.05, 0.05), st.floats(-1.0, 1.0),
+                   st.floats(-0.2, 0.2)),
+       horizon=st.sampled_from([(5, 5), (10, 10), (10, 3)]),
+       R=st.sampled_from([0.01, 1.0]), solver=st.sampled_from(['condensed', 'sqp']))
+def test_command_is_finite_and_bounded(x, w, horizon, R, solver):
+    mpc = controller(*horizon, R, solver)
+    step = mpc.step(np.array(x), np.array(w))
+    assert np.isfinite(step.N) and abs(step.N) <= mpc.N_max
+    assert step.success or step.fallback
+
+
+@settings(max_examples=40, deadline=None)
+@given(x=st.tuples(anything, anything, anything, anything),
+       w=st.tuples(anything, anything, anything, anything))
+def test_garbage_input_never_escapes_as_nan(x, w):
+    mpc = controller(10, 10, 1.0, 'condensed')
+    step = mpc.step(np.array(x), np.array(w))
+    assert np.isfinite(step.N) and abs(step.N) <= mpc.N_max
+
+
+@given(m=finite, eps=st.lists(finite, min_size=4, max_size=4), Np=st.integers(-5, 600))
+@settings(max_examples=60, deadline=None)
+def test_parameters_are_valid_or_refused_by_name(m, eps, Np):
+    try:
+        config = Config().replace(vehicle__m=m, observer__eps=eps, mpc__Np=Np, mpc__Nc=1)
+    except ConfigError as err:
+        assert any(name in str(err) for name in ('vehicle.m', 'observer.eps', 'mpc.Np',
+                                                 'observer.substeps'))
+        return
+    assert config.vehicle.m > 0 and config.mpc.Np >= 1
+    with pytest.raises(ConfigError, match='mpc.Nc'):
+        config.replace(mpc__Nc=config.mpc.Np + 1)

@@ -1,0 +1,177 @@
+"""Fault injection into a running mpc_node (real process, real DDS): bad odometry, stale
+inputs, forced solver failure. Commands must stay finite and within |N| <= N_max, and the
+faults must show on /diagnostics."""
+
+import math
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import pytest
+import rclpy
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from auv_domp.geometry import quaternion_from_yaw
+from auv_domp.params import Config
+
+pytestmark = pytest.mark.ros
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'default.yaml'
+N_MAX = Config().vehicle.N_max
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def odometry(k, kind='good'):
+    msg = Odometry()
+    t = 0.05 * k if kind != 'backwards' else 0.05 * (k - 40)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(t), int(round((t % 1) * 1e9))
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+    msg.pose.pose.position.x, msg.pose.pose.position.y = 2.5 * 0.05 * k, 5.0
+    q = msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(0.2)
+    msg.twist.twist.linear.x, msg.twist.twist.linear.y = 2.5, 0.05
+    if kind == 'nan':
+        msg.pose.pose.position.y = math.nan
+    elif kind == 'inf':
+        msg.twist.twist.angular.z = math.inf
+    elif kind == 'zero_quaternion':
+        q.x = q.y = q.z = q.w = 0.0
+    elif kind == 'unnormalised':
+        q.w *= 3.0
+    elif kind == 'absurd':
+        msg.twist.twist.linear.y = 40.0
+    elif kind == 'wrong_frame':
+        msg.header.frame_id = 'map'
+    return msg
+
+
+class Harness:
+    """Test-side node: publishes odometry, records commands and MPC diagnostics."""
+
+    def __init__(self):
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context)
+        self.node = Node('fault_injector', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.matched = 0
+        events = PublisherEventCallbacks(matched=lambda s: setattr(self, 'matched',
+                                                                   s.current_count))
+        self.odom = self.node.create_publisher(Odometry, 'odom', RELIABLE,
+                                               event_callbacks=events)
+        self.torques, self.statuses = [], []
+        self.node.create_subscription(WrenchStamped, 'rudder_torque',
+                                      lambda m: self.torques.append(m.wrench.torque.z),
+                                      RELIABLE)
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, RELIABLE)
+
+    def _on_diag(self, msg):
+        for status in msg.status:
+            if status.name.startswith('mpc_node'):
+                level = status.level
+                level = level[0] if isinstance(level, bytes) else int(level)  # byte field
+                self.statuses.append((level, status.message,
+                                      {kv.key: kv.value for kv in status.values}))
+
+    def spin_until(self, condition, timeout, what):
+        deadline = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < deadline, f'timed out waiting for {what}'
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def publish(self, messages, period=0.05):
+        for msg in messages:
+            self.odom.publish(msg)
+            end = time.monotonic() + period
+            while time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.005)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def start_mpc(env, *params):
+    extra = [a for p in params for a in ('-p', p)]
+    return subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
+                             '--params-file', str(CONFIG), '-p', 'ros.diagnostics_period:=0.2',
+                             '-p', 'safety.odom_timeout:=0.5', *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+
+
+@pytest.fixture
+def harness():
+    h = Harness()
+    yield h
+    h.close()
+
+
+def stop(proc):
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    return out
+
+
+def assert_bounded(torques):
+    assert torques, 'no command received'
+    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in torques)
+
+
+def test_bad_odometry_is_rejected_and_stale_inputs_fail_safe(harness, dds_env):
+    proc = start_mpc(dds_env)
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        kinds = ['nan', 'inf', 'zero_quaternion', 'unnormalised', 'absurd', 'wrong_frame',
+                 'backwards']
+        stream = []
+        for k in range(1, 71):
+            stream.append(odometry(k, kinds[(k // 10) - 1] if k % 10 == 0 else 'good'))
+        harness.publish(stream)
+        harness.spin_until(lambda: harness.statuses and int(
+            harness.statuses[-1][2]['rejected_odometry']) >= len(kinds), 10, 'rejections')
+        assert_bounded(harness.torques)
+        level, message, values = harness.statuses[-1]
+        assert int(values['rejected_odometry']) == len(kinds)
+        assert values['estimate_stale'] == 'True' and int(values['estimate_fallbacks']) > 0
+        assert 'timestamp went backwards' in values['last_rejection']
+        # Odometry stops: a zero command and ERROR, by the steady clock.
+        harness.spin_until(lambda: harness.statuses and harness.statuses[-1][0] == 2, 5,
+                           'stale odometry ERROR')
+        assert 'odometry stale' in harness.statuses[-1][1]
+        count = len(harness.torques)
+        harness.spin_until(lambda: len(harness.torques) > count + 2, 5, 'stale commands')
+        assert harness.torques[-1] == 0.0
+        # It comes back: control resumes by itself.
+        harness.publish([odometry(k) for k in range(71, 101)])
+        harness.spin_until(lambda: harness.statuses[-1][0] != 2, 5, 'recovery')
+        assert harness.statuses[-1][2]['odometry_stale'] == 'False'
+        assert harness.torques[-1] != 0.0
+        assert_bounded(harness.torques)
+    finally:
+        out = stop(proc)
+    assert 'odometry rejected' in out and 'no odometry for 0.5 s' in out
+
+
+def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):
+    proc = start_mpc(dds_env, 'mpc.time_budget:=0.000001')
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.publish([odometry(k) for k in range(1, 41)])
+        harness.spin_until(lambda: harness.statuses and int(
+            harness.statuses[-1][2]['solver_failures']) >= 5, 10, 'solver failures')
+        assert_bounded(harness.torques)
+        level, message, values = harness.statuses[-1]
+        assert 'time budget exceeded' in message and level == 1
+        assert int(values['solver_failures']) == int(values['steps'])
+    finally:
+        stop(proc)
