@@ -274,8 +274,8 @@ class RosParams:
                              read_only=True)
     start_paused: bool = _p(False, 'plant waits for a call of its ~/start service before '
                             'simulating', read_only=True)
-    diagnostics_period: float = _p(1.0, 'period of /diagnostics messages, s', low=0.01,
-                                   high=60.0, read_only=True)
+    diagnostics_period: float = _p(1.0, 'period of /diagnostics messages (steady clock), s',
+                                   low=0.01, high=60.0, read_only=True)
 
 
 @dataclass(frozen=True)

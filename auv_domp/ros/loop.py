@@ -94,11 +94,13 @@ def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
 
 def run_loop(config: Config, duration: float, speed: float,
              progress: Callable[[float], None] | None = None,
-             bag: str | Path | None = None) -> LoopTrace:
+             bag: str | Path | None = None,
+             on_diagnostics: Callable[[dict[str, str]], None] | None = None) -> LoopTrace:
     """Run the three nodes for ``duration`` simulated seconds at ``speed`` times real time.
 
     With ``bag``, a ``recorder_node`` records the loop's topics there; it is started first and
     stopped last, so the bag holds the whole run, and it stores the run's parameters.
+    ``on_diagnostics`` receives each MPC diagnostics status (key/values) as it arrives.
 
     Raises
     ------
@@ -125,7 +127,7 @@ def run_loop(config: Config, duration: float, speed: float,
                 procs[name] = subprocess.Popen(
                     node_command(name, params_file, '-p', f'use_sim_time:={sim_time}'),
                     stdout=logs[name], stderr=subprocess.STDOUT, env=dict(os.environ))
-            trace = _follow(config, duration, procs, logs, progress)
+            trace = _follow(config, duration, procs, logs, progress, on_diagnostics)
         finally:
             # The recorder goes last, so that it has every message of the run.
             exit_codes = _stop({n: p for n, p in procs.items() if n != RECORDER})
@@ -139,7 +141,8 @@ def run_loop(config: Config, duration: float, speed: float,
 
 
 def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
-            logs: dict[str, Any], progress: Callable[[float], None] | None) -> LoopTrace:
+            logs: dict[str, Any], progress: Callable[[float], None] | None,
+            on_diagnostics: Callable[[dict[str, str]], None] | None = None) -> LoopTrace:
     line = Line(tuple(config.line.start), tuple(config.line.end))
     odometry: list[tuple[float, ...]] = []
     torques: list[tuple[float, float]] = []
@@ -152,9 +155,12 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     def on_torque(msg: WrenchStamped) -> None:
         torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
 
-    def on_diagnostics(msg: DiagnosticArray) -> None:
-        statuses.extend({kv.key: kv.value for kv in status.values} for status in msg.status
-                        if status.name.startswith('mpc_node'))
+    def diagnostics_arrived(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.startswith('mpc_node'):
+                statuses.append({kv.key: kv.value for kv in status.values})
+                if on_diagnostics is not None:
+                    on_diagnostics(statuses[-1])
 
     context = rclpy.context.Context()
     rclpy.init(context=context)
@@ -165,7 +171,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     try:
         node.create_subscription(Odometry, 'odom', on_odom, every)
         node.create_subscription(WrenchStamped, 'rudder_torque', on_torque, every)
-        node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, every)
+        node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics_arrived, every)
         start = node.create_client(Trigger, 'plant_node/start')
         recorder_ready = node.create_client(Trigger, f'{RECORDER}/ready')
 

@@ -90,7 +90,9 @@ class MpcNode(Node):
         self.create_subscription(WrenchStamped, 'disturbance/wrench',
                                  lambda m: self._on_estimate_part('wrench', m), qos.ESTIMATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_CONTROL)
-        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics)
+        # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
+        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         add_validation(self, self._on_config)

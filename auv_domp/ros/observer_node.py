@@ -21,6 +21,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from auv_domp.geometry import Line
@@ -52,7 +53,9 @@ class ObserverNode(Node):
         self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
-        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics)
+        # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
+        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         add_validation(self, self._on_config)
         obs = self.config.observer
         self.get_logger().info(f'observer a1 {obs.a1}, a2 {obs.a2}, eps {obs.eps} s, '

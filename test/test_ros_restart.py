@@ -1,0 +1,82 @@
+"""Killing (SIGKILL) and restarting the observer and the MPC of a running loop: the loop
+recovers by itself."""
+
+import math
+import signal
+import subprocess
+
+from nav_msgs.msg import Odometry
+import pytest
+
+from auv_domp.params import Config, dump_config
+from auv_domp.ros.loop import node_command
+from test_ros_faults import Harness, N_MAX, RELIABLE
+
+pytestmark = pytest.mark.ros
+
+NODES = ('plant_node', 'observer_node', 'mpc_node')
+
+
+class Loop:
+    def __init__(self, params, env):
+        self.params, self.env, self.procs = params, env, {}
+        for name in NODES:
+            self.start(name)
+
+    def start(self, name):
+        sim_time = 'false' if name == 'plant_node' else 'true'
+        self.procs[name] = subprocess.Popen(
+            node_command(name, self.params, '-p', f'use_sim_time:={sim_time}'),
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=self.env)
+
+    def kill(self, name, sig=signal.SIGKILL):
+        self.procs[name].send_signal(sig)
+        self.procs[name].wait(timeout=10)
+
+    def stop(self):
+        for proc in self.procs.values():
+            proc.send_signal(signal.SIGINT)
+        return {name: proc.wait(timeout=30) for name, proc in self.procs.items()}
+
+
+def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
+    # Start near the line, in a current but without the paper's sway force (which leaves
+    # almost no rudder authority to recover), so that "keeps tracking" shows within seconds.
+    config = Config().replace(plant__initial_pose=[0.0, 0.5, -0.04], ros__speed=2.0,
+                              plant__sway_force=0.0,
+                              ros__diagnostics_period=0.2, safety__odom_timeout=0.5,
+                              safety__estimate_timeout=0.5)
+    params = dump_config(config, tmp_path / 'params.yaml')
+    harness = Harness()
+    odometry = []
+    harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
+        (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
+    loop = Loop(params, dds_env)
+    try:
+        def flowing(extra=20):
+            count = len(harness.torques)
+            return lambda: len(harness.torques) >= count + extra
+
+        harness.spin_until(flowing(), 60, 'commands')
+        loop.kill('observer_node')
+        harness.spin_until(lambda: harness.statuses and harness.statuses[-1][2].get(
+            'estimate_stale') == 'True', 10, 'the MPC to notice the missing estimate')
+        loop.start('observer_node')
+        harness.spin_until(lambda: harness.statuses[-1][2].get('estimate_stale') == 'False',
+                           60, 'estimates to return')
+        loop.kill('mpc_node')
+        loop.start('mpc_node')
+        harness.spin_until(flowing(), 60, 'commands from the restarted MPC')
+        restarted = len(odometry)
+        # A restarted plant is not covered: in some runs its new participant was not matched
+        # by all running ones (no odometry at the test node, or no commands at the plant).
+        harness.spin_until(flowing(300), 120, 'tracking after the restarts')
+    finally:
+        codes = loop.stop()
+        harness.close()
+    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in harness.torques)
+    # Keeps tracking: after the restarts (each about 2 s of wall time, 4 s of sim time without
+    # a working observer or controller) the vehicle is brought back to the line.
+    after = [abs(y) for _, y in odometry[restarted:]]
+    assert after[-1] < 1.0 and after[-1] < 0.9 * max(after), (after[::20], after[-1])
+    assert codes == {name: 0 for name in NODES}
