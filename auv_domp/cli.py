@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from auv_domp.params import Config, ConfigError, load_config
+from auv_domp.recording.replay_options import add_replay_arguments
 from auv_domp.recording.writer import BagError
 
 EXIT_USAGE = 2
@@ -209,15 +210,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from auv_domp.ros_env import isolated_dds_environment
 
     os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
-    from auv_domp.ros.replay_node import main as replay_main
+    from auv_domp.ros.replay_node import run as replay_run
 
-    argv = ['replay_node', args.bag, '--rate', str(args.rate), '--start', str(args.start)]
-    argv += ['--topics', *args.topics] if args.topics else []
-    argv += ['--loop'] if args.loop else []
-    argv += ['--clock'] if args.clock else []
-    argv += ['--wait-for-subscribers', str(args.wait_for_subscribers)]
     print(f'auv-domp replay: ROS domain {os.environ["ROS_DOMAIN_ID"]}', file=sys.stderr)
-    return replay_main(argv)
+    return replay_run(args)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -318,15 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep_ = sub.add_parser('replay', help='republish a bag onto its topics',
                           description='Replay a bag with its recorded timing, in an isolated '
                           'DDS domain unless --domain-id says otherwise.')
-    rep_.add_argument('bag', help='bag directory or .mcap file')
-    rep_.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
-    rep_.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
-    rep_.add_argument('--loop', action='store_true', help='start again at the end')
-    rep_.add_argument('--start', type=float, default=0.0, metavar='S',
-                      help='skip the first S seconds')
-    rep_.add_argument('--clock', action='store_true', help='publish /clock from log times')
-    rep_.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
-                      help='wait until every topic has N matched subscriptions (max 30 s)')
+    add_replay_arguments(rep_)
     rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
     rep_.set_defaults(func=_cmd_replay)
 

@@ -24,6 +24,18 @@ PANELS = (
 )
 
 
+def _save(fig, path: str | Path, title: str) -> Path:
+    """Title, layout, write the PNG (creating its folder) and free the figure."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
               path: str | Path, title: str = '', N_max: float | None = None) -> Path:
     """Overlay runs on the five panels of the paper's figures and write a PNG.
@@ -48,14 +60,7 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
             axes[-1].axhline(bound, color='k', linestyle='--', linewidth=0.8)
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time [s]')
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_estimates(t_hat: npt.ArrayLike, w_hat: npt.ArrayLike, t_true: npt.ArrayLike,
@@ -72,11 +77,4 @@ def plot_estimates(t_hat: npt.ArrayLike, w_hat: npt.ArrayLike, t_true: npt.Array
         ax.grid(True, alpha=0.3)
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time [s]')
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)

@@ -61,6 +61,8 @@ def test_bad_parameter_is_one_line_and_exit_2(tmp_path):
 
 
 def test_help_on_every_command():
-    for args in (['--help'], ['simulate', '--help'], ['reproduce', '--help']):
+    commands = ('simulate', 'reproduce', 'run', 'analyze', 'compare', 'recover', 'replay',
+                'bench')
+    for args in (['--help'], *([command, '--help'] for command in commands)):
         proc = auv_domp(*args)
         assert proc.returncode == 0 and 'usage: auv-domp' in proc.stdout

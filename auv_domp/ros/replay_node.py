@@ -30,6 +30,7 @@ from rosgraph_msgs.msg import Clock
 import yaml
 
 from auv_domp.recording.reader import BagMessage, BagReader
+from auv_domp.recording.replay_options import add_replay_arguments
 from auv_domp.recording.writer import BagError
 from auv_domp.ros.conversions import to_stamp
 from auv_domp.ros.recorder_node import message_class
@@ -122,25 +123,15 @@ def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None,
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """Arguments of ``replay_node`` and ``auv-domp replay``."""
+    """Arguments of ``replay_node``."""
     parser = argparse.ArgumentParser(prog='replay_node', description='Replay a bag onto its '
                                      'topics with the recorded timing.')
-    parser.add_argument('bag', help='bag directory or .mcap file')
-    parser.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1)')
-    parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
-    parser.add_argument('--loop', action='store_true', help='start again at the end')
-    parser.add_argument('--start', type=float, default=0.0, metavar='S',
-                        help='skip the first S seconds of the bag')
-    parser.add_argument('--clock', action='store_true', help='publish /clock from log times')
-    parser.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
-                        help='wait until every topic has N matched subscriptions (max 30 s)')
+    add_replay_arguments(parser)
     return parser
 
 
-def main(args=None) -> int:
-    """Entry point of ``replay_node``."""
-    argv = list(args if args is not None else sys.argv)
-    options = build_parser().parse_args(remove_ros_args(argv)[1:])
+def run(options: argparse.Namespace, ros_args: list[str] | None = None) -> int:
+    """Replay with parsed options until the end (or SIGINT/SIGTERM); the exit code."""
     if options.rate <= 0:
         print(f'replay_node: error: --rate = {options.rate:g} must be > 0', file=sys.stderr)
         return 2
@@ -149,13 +140,19 @@ def main(args=None) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         sent = replay(options.bag, options.rate, options.topics, options.loop, options.start,
-                      options.clock, args=argv, stop=stop,
+                      options.clock, args=ros_args, stop=stop,
                       wait_for=options.wait_for_subscribers)
     except BagError as err:
         print(f'replay_node: error: {err}', file=sys.stderr)
         return 2
     print(f'replay_node: {sent} messages replayed', file=sys.stderr)
     return 0
+
+
+def main(args=None) -> int:
+    """Entry point of ``replay_node``."""
+    argv = list(args if args is not None else sys.argv)
+    return run(build_parser().parse_args(remove_ros_args(argv)[1:]), argv)
 
 
 if __name__ == '__main__':
