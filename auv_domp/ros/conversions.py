@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -128,3 +129,14 @@ def check_odometry_message(msg: Odometry, previous_stamp: float | None, frames) 
     return check_odometry(to_seconds(msg.header.stamp), previous_stamp, msg.header.frame_id,
                           msg.child_frame_id, (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x,
                           t.linear.y, t.angular.z, frames.world_frame, frames.body_frame)
+
+
+def diagnostics(status: DiagnosticStatus, values: dict, stamp: Time) -> DiagnosticArray:
+    """A one-status DiagnosticArray; ``values`` become key/value strings (floats with six
+    significant digits, None as an empty string)."""
+    status.values = [KeyValue(key=key, value='' if value is None else f'{value:.6g}'
+                              if isinstance(value, float) else str(value))
+                     for key, value in values.items()]
+    msg = DiagnosticArray(status=[status])
+    msg.header.stamp = stamp
+    return msg

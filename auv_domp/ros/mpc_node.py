@@ -26,7 +26,7 @@ from collections import deque
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
@@ -271,12 +271,8 @@ class MpcNode(Node):
             'odom_age_s': None if self._last_odom_time is None else now - self._last_odom_time,
             'estimate_age_s': None if self._estimate is None else now - self._estimate[0],
         }
-        status.values = [KeyValue(key=k, value='' if v is None else f'{v:.6g}'
-                                  if isinstance(v, float) else str(v))
-                         for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+        self.diag_pub.publish(conversions.diagnostics(status, values,
+                                                      self.get_clock().now().to_msg()))
 
 
 def main(args=None) -> int:

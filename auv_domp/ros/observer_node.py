@@ -18,7 +18,7 @@ from __future__ import annotations
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -121,11 +121,9 @@ class ObserverNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
         values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
                   'resets': self.observer.resets,
-                  **{f'w{k + 1}': f'{v:.6g}' for k, v in enumerate(self.observer.w_hat)}}
-        status.values = [KeyValue(key=k, value=str(v)) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.diag_pub.publish(msg)
+                  **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
+        self.diag_pub.publish(conversions.diagnostics(status, values,
+                                                      self.get_clock().now().to_msg()))
 
 
 def main(args=None) -> int:
