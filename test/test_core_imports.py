@@ -8,12 +8,15 @@ PACKAGE = Path(__file__).resolve().parents[1] / 'auv_domp'
 
 
 def core_modules():
-    return sorted(f'auv_domp.{p.stem}' for p in PACKAGE.glob('*.py') if p.stem != '__init__')
+    top = [f'auv_domp.{p.stem}' for p in PACKAGE.glob('*.py') if p.stem != '__init__']
+    recording = [f'auv_domp.recording.{p.stem}' for p in (PACKAGE / 'recording').glob('*.py')
+                 if p.stem != '__init__']
+    return sorted(top + recording)
 
 
 def test_core_modules_import_no_ros():
     modules = core_modules()
-    assert 'auv_domp.mpc' in modules and 'auv_domp.simulator' in modules
+    assert 'auv_domp.mpc' in modules and 'auv_domp.recording.writer' in modules
     code = ('import sys\n' + ''.join(f'import {m}\n' for m in modules)
             + 'bad = [m for m in sys.modules if m.split(".")[0] in '
               '("rclpy", "rosidl_runtime_py", "nav_msgs", "geometry_msgs", "std_msgs")]\n'
