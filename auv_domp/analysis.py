@@ -17,11 +17,10 @@ import numpy.typing as npt
 import yaml
 
 from auv_domp.geometry import Line, yaw_from_quaternion
-from auv_domp.metrics import compute_metrics
 from auv_domp.params import Config, config_from_text
 from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError
-from auv_domp.trace import build_trace, final_diagnostics
+from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 
 Array = npt.NDArray[np.float64]
 
@@ -155,21 +154,13 @@ def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
     return out
 
 
-def _number(text: str | None) -> float | None:
-    return float(text) if text else None
-
-
 def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
     """The metrics of ``auv-domp simulate`` for a bag, with estimate errors and timing.
 
     Solver figures come from the MPC's last diagnostics, as in ``auv-domp run``.
     """
     run = read_run(bag, config)
-    metrics = compute_metrics(run.t, run.x, run.N, run.config.vehicle.N_max)
-    diag = run.diagnostics
-    metrics['solve_ms'] = {k: _number(diag.get(f'solve_ms_{k}'))
-                           for k in ('median', 'p90', 'p99', 'max')}
-    metrics['solver_failures'] = int(diag.get('solver_failures') or 0)
+    metrics = trace_metrics(run.t, run.x, run.N, run.config.vehicle.N_max, run.diagnostics)
     metrics['estimate_error'] = estimate_errors(run)
     metrics['truncated'] = run.truncated
     metrics['message_counts'] = run.counts

@@ -9,12 +9,13 @@ before it (zero-order hold; zero before the first command).
 from __future__ import annotations
 
 import bisect
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
 from auv_domp.geometry import Line
+from auv_domp.metrics import compute_metrics
 
 Array = npt.NDArray[np.float64]
 
@@ -58,3 +59,15 @@ def final_diagnostics(statuses: Sequence[dict[str, str]], end: float, Ts: float
         if stamp and float(stamp) >= end - Ts:
             return dict(status)
     return dict(statuses[-1]) if statuses else {}
+
+
+def trace_metrics(t: Array, x: Array, N: Array, N_max: float,
+                  diagnostics: dict[str, str]) -> dict[str, Any]:
+    """The metrics of ``auv-domp simulate`` for a trace from ROS, with the solver figures
+    (``solve_ms``, ``solver_failures``) taken from the MPC's diagnostics status."""
+    metrics = compute_metrics(t, x, N, N_max)
+    metrics['solve_ms'] = {k: float(diagnostics[f'solve_ms_{k}'])
+                           if diagnostics.get(f'solve_ms_{k}') else None
+                           for k in ('median', 'p90', 'p99', 'max')}
+    metrics['solver_failures'] = int(diagnostics.get('solver_failures') or 0)
+    return metrics

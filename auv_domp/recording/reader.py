@@ -70,6 +70,7 @@ class BagReader:
     Attributes (valid after iterating)
     ----------
     truncated : the file ended before its summary (a killed recorder).
+    error : what stopped the reading of a truncated file ('' otherwise).
     channels : topic -> channel metadata (``offered_qos_profiles``, ``topic_type_hash``).
     types : topic -> message type.
     metadata : MCAP metadata records by name.
@@ -78,6 +79,7 @@ class BagReader:
     def __init__(self, path: str | Path) -> None:
         self.path = resolve(path)
         self.truncated = False
+        self.error = ''
         self.channels: dict[str, dict[str, str]] = {}
         self.types: dict[str, str] = {}
         self.metadata: dict[str, dict[str, str]] = {}

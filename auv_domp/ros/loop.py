@@ -32,8 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from auv_domp.geometry import Line
-from auv_domp.metrics import compute_metrics
-from auv_domp.trace import build_trace, final_diagnostics
+from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 from auv_domp.params import Config, dump_config
 from auv_domp.ros import conversions
 
@@ -74,16 +73,7 @@ class LoopTrace:
 
     def metrics(self) -> dict[str, Any]:
         """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics."""
-        metrics = compute_metrics(self.t, self.x, self.N, self.N_max)
-        diag = self.diagnostics
-        metrics['solve_ms'] = {k: _float(diag.get(f'solve_ms_{k}'))
-                               for k in ('median', 'p90', 'p99', 'max')}
-        metrics['solver_failures'] = int(diag.get('solver_failures') or 0)
-        return metrics
-
-
-def _float(text: str | None) -> float | None:
-    return float(text) if text else None
+        return trace_metrics(self.t, self.x, self.N, self.N_max, self.diagnostics)
 
 
 def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
