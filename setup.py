@@ -38,6 +38,10 @@ setup(
         'bench': [
             'do-mpc>=5,<6',
         ],
+        # auv-domp sweep --scheduler: a Dask cluster through distributed's executor.
+        'sweep': [
+            'distributed>=2024.1',
+        ],
         'test': [
             'pytest>=8,<10',
             'flake8>=7,<8',
@@ -46,6 +50,7 @@ setup(
             'colcon-core>=0.17,<1',
             'colcon-python-setup-py>=0.2.8,<1',
             'colcon-ros>=0.5,<1',
+            'distributed>=2024.1',
         ],
     },
     zip_safe=True,

@@ -16,10 +16,11 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
-from auv_domp.geometry import Line, yaw_from_quaternion
+from auv_domp.geometry import yaw_from_quaternion
 from auv_domp.params import Config, config_from_text
 from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError
+from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 
 Array = npt.NDArray[np.float64]
@@ -126,10 +127,10 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
                        f'{", ".join(sorted(counts)) or "no messages"}')
     custom = custom_data(bag, reader)
     config = _config(bag, custom, config)
-    line = Line(tuple(config.line.start), tuple(config.line.end))
+    route = Route.from_config(config)
     # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
     end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
-    t, x, N = build_trace(odometry, torques, line, end=end)
+    t, x, N = build_trace(odometry, torques, route, end=end)
     return BagRun(t=t, x=x, N=N, w_hat=_disturbances(estimates, config),
                   w_true=_disturbances(truths, config),
                   diagnostics=final_diagnostics(statuses, t[-1], config.mpc.Ts), config=config,

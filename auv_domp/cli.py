@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Any, Sequence
@@ -27,7 +28,9 @@ def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
     overrides: dict[str, Any] = {}
     if getattr(args, 'no_observer', False):
         overrides['observer__enabled'] = False
-    if getattr(args, 'controller', None):
+    if getattr(args, 'controller', None) == 'ilos':
+        overrides['guidance__controller'] = 'ilos'
+    elif getattr(args, 'controller', None):
         overrides['mpc__model'] = {'nmpc': 'nonlinear', 'lmpc': 'linear'}[args.controller]
     if getattr(args, 'duration', None) is not None:
         overrides['sim__duration'] = args.duration
@@ -37,9 +40,12 @@ def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    import numpy as np
+
     from auv_domp.metrics import format_table
-    from auv_domp.plots import plot_runs
+    from auv_domp.plots import plot_route, plot_runs
     from auv_domp.simulator import simulate
+    from auv_domp.guidance import controller_label
 
     config = _config(args)
     with tqdm(total=100, desc='simulate', unit='%', disable=args.json or None,
@@ -47,17 +53,29 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         result = simulate(config, progress=lambda f: bar.update(round(100 * f) - bar.n))
     metrics = result.metrics()
     if args.plot:
-        label = 'DO-MPC' if config.observer.enabled else 'MPC without observer'
-        plot_runs([(label, result.t, result.x, result.N)], args.plot,
-                  f'{label}, {config.mpc.model} model', N_max=result.N_max)
+        label = controller_label(config)
+        if result.route.is_single_line:
+            plot_runs([(label, result.t, result.x, result.N)], args.plot, label,
+                      N_max=result.N_max)
+        else:
+            waypoints = np.array(config.guidance.waypoints).reshape(-1, 2)
+            plot_route([(label, result.t, result.pose, result.x[:, 0], result.N)], waypoints,
+                       args.plot, f'{label} on a {len(waypoints) - 1}-leg route',
+                       current=(result.t, result.current))
         metrics['plot'] = str(args.plot)
     if args.json:
         print(json.dumps(metrics, indent=2))
     else:
         title = (f'auv-domp simulate: {args.params or "embedded paper defaults"}, '
-                 f'{config.sim.duration:g} s, {config.mpc.model} model, observer '
-                 f'{"on" if config.observer.enabled else "off"}')
+                 f'{config.sim.duration:g} s, {controller_label(config)}')
         print(format_table(metrics, title))
+        for leg in metrics.get('legs', []):
+            print(f'  leg {leg["leg"]}: {leg["start"]:7.1f} .. {leg["end"]:7.1f} s, max |e| '
+                  f'{leg["max_abs_e"]:6.2f} m, rms e (second half) {leg["rms_e"]:6.2f} m')
+        if 'route_deviation' in metrics:
+            dev = metrics['route_deviation']
+            print(f'  distance from the route: rms {dev["rms"]:.2f} m, p95 {dev["p95"]:.2f} m, '
+                  f'max {dev["max"]:.2f} m')
         if args.plot:
             print(f'  plot written to {args.plot}')
     return 0
@@ -238,6 +256,70 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from auv_domp import sweep
+    from auv_domp.plots import plot_sweep, plot_worst_cases
+    from auv_domp.simulator import simulate
+
+    config = _config(args)
+    if args.n < 1 or args.jobs < 1:
+        raise ConfigError(f'--n = {args.n} and --jobs = {args.jobs} must be >= 1')
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise ConfigError('--scheduler needs dask.distributed: pip install '
+                              "'auv_domp[sweep]'") from None
+        try:
+            client = Client(args.scheduler, timeout=args.connect_timeout)
+        except (OSError, TimeoutError) as err:
+            raise ConfigError(f'--scheduler {args.scheduler}: cannot connect ({err})') from None
+        executor = client.get_executor()
+    else:
+        executor = sweep.local_executor(args.jobs)
+    total = args.n * len(sweep.CONTROLLERS)
+    with tqdm(total=total, desc='sweep', unit='run', disable=args.json or None,
+              file=sys.stderr) as bar:
+        try:
+            rows = sweep.run_sweep(config, args.n, args.seed, args.duration, executor,
+                                   progress=lambda done, _: bar.update(done - bar.n))
+        finally:
+            executor.shutdown()
+            if client is not None:
+                client.close()
+    summary = sweep.summarise(rows)
+    out = Path(args.out)
+    meta = {'params': args.params, 'n': args.n, 'seed': args.seed, 'duration': args.duration,
+            'executor': 'dask ' + args.scheduler if args.scheduler else f'{args.jobs} processes'}
+    files = sweep.write_outputs(rows, summary, out, meta)
+    if not args.no_plots:
+        files['boxplots'] = str(plot_sweep(rows, out / 'boxplots.png',
+                                           f'{args.n} scenarios, seed {args.seed}'))
+        worst = []
+        for controller in sweep.CONTROLLERS:
+            row = max((r for r in rows if r['controller'] == controller),
+                      key=lambda r: r['rms_final'])
+            case = sweep.scenario(config, args.seed, row['scenario'])
+            run_config, vehicle = sweep.scenario_config(config, case, controller, args.duration)
+            result = simulate(run_config, plant_vehicle=vehicle)
+            worst.append((f'{controller}: scenario {row["scenario"]}, {row["reason"] or "held"}',
+                          result.t, result.x[:, 0], result.N))
+        files['worst_cases'] = str(plot_worst_cases(worst, out / 'worst_cases.png',
+                                                    'worst run of each controller'))
+    if args.json:
+        print(json.dumps({**meta, 'summary': summary, 'files': files}, indent=2))
+    else:
+        print(f'auv-domp sweep: {args.n} scenarios x {len(sweep.CONTROLLERS)} controllers, '
+              f'seed {args.seed}, {args.duration:g} s each, {meta["executor"]}')
+        print(sweep.markdown_table(summary))
+        for name, path in files.items():
+            print(f'  {name}: {path}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``auv-domp`` with all subcommands."""
     parser = argparse.ArgumentParser(
@@ -252,7 +334,8 @@ def build_parser() -> argparse.ArgumentParser:
                          description='Run the pure-Python closed loop (plant, observer, MPC).')
     params_option(sim)
     sim.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
-    sim.add_argument('--controller', choices=('nmpc', 'lmpc'), help='override mpc.model')
+    sim.add_argument('--controller', choices=('nmpc', 'lmpc', 'ilos'),
+                     help='override mpc.model (nmpc, lmpc) or use the ILOS baseline')
     sim.add_argument('--duration', type=float, metavar='S', help='override sim.duration, s')
     sim.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
     sim.add_argument('--json', action='store_true', help='print one JSON object')
@@ -275,7 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--speed', type=float, default=10.0, metavar='K',
                      help='real-time factor of the plant (default 10)')
     run.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
-    run.add_argument('--controller', choices=('nmpc', 'lmpc'), help='override mpc.model')
+    run.add_argument('--controller', choices=('nmpc', 'lmpc', 'ilos'),
+                     help='override mpc.model (nmpc, lmpc) or use the ILOS baseline')
     run.add_argument('--domain-id', type=int, metavar='ID',
                      help='ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else derived from the '
                           'process id, 1..100)')
@@ -317,6 +401,29 @@ def build_parser() -> argparse.ArgumentParser:
     add_replay_arguments(rep_)
     rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
     rep_.set_defaults(func=_cmd_replay)
+
+    swp = sub.add_parser('sweep', help='robustness sweep over randomised scenarios and all '
+                         'controllers', description='Run N randomised scenarios (initial pose, '
+                         'current, forces, model mismatch, noise) with DO-MPC, MPC without '
+                         'observer, DO-LMPC and ILOS in parallel; write a table, CSV, box '
+                         'plots and the worst trajectories.')
+    params_option(swp)
+    swp.add_argument('--n', type=int, default=200, metavar='N',
+                     help='number of scenarios (default 200)')
+    swp.add_argument('--jobs', type=int, default=os.cpu_count() or 1, metavar='J',
+                     help='local worker processes (default: one per core)')
+    swp.add_argument('--scheduler', metavar='ADDRESS',
+                     help='run on a Dask cluster, for example tcp://10.0.0.5:8786')
+    swp.add_argument('--connect-timeout', type=float, default=10.0, metavar='S',
+                     help='seconds to wait for the Dask scheduler (default 10)')
+    swp.add_argument('--seed', type=int, default=0, help='scenario seed (default 0)')
+    swp.add_argument('--duration', type=float, default=500.0, metavar='S',
+                     help='simulated seconds per run (default 500)')
+    swp.add_argument('--out', default='out/sweep', metavar='DIR',
+                     help='output folder (default: out/sweep)')
+    swp.add_argument('--no-plots', action='store_true', help='skip the figures')
+    swp.add_argument('--json', action='store_true', help='print one JSON object')
+    swp.set_defaults(func=_cmd_sweep)
 
     ben = sub.add_parser('bench', help='solve-time benchmark against CasADi+IPOPT and do-mpc',
                          description='Per-step solve time of the default NMPC, CasADi+IPOPT '

@@ -168,7 +168,8 @@ class _FusedEvaluation:
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
                  N_max: float) -> None:
         x0, w = ca.SX.sym('x0', 4), ca.SX.sym('w', 4)
-        x_t, N_t = ca.SX.sym('x_t', 4), ca.SX.sym('N_t')
+        # One target per stage (a route's next leg may enter the horizon).
+        x_t, N_t = ca.SX.sym('x_t', 4, Np), ca.SX.sym('N_t', Np)
         U = ca.SX.sym('U', Nc)
         sqrt_Q, sqrt_R = ca.DM(np.sqrt(Q)), np.sqrt(R)
         x, states, residuals = x0, [x0], []
@@ -176,8 +177,8 @@ class _FusedEvaluation:
             N_i = U[min(i, Nc - 1)]
             x = F(x, N_i, w)
             states.append(x)
-            residuals += [sqrt_Q * (x - x_t), sqrt_R * (N_i - N_t)]
-        residuals.append(ca.mtimes(ca.DM(_terminal_factor(P).T), x - x_t))
+            residuals += [sqrt_Q * (x - x_t[:, i]), sqrt_R * (N_i - N_t[i])]
+        residuals.append(ca.mtimes(ca.DM(_terminal_factor(P).T), x - x_t[:, Np - 1]))
         r = ca.vertcat(*residuals)
         J = ca.jacobian(r, U)
         gn = ca.Function('gn', [x0, w, x_t, N_t, U],
@@ -189,7 +190,8 @@ class _FusedEvaluation:
         step, kkt = qp_step_function(Nc, N_max)(hess, grad, args[-1])
         fused = ca.Function('auv_domp_condensed_sqp', args, [cost, grad, hess, X, step, kkt])
         self._call = _Buffered(compile_function(fused),
-                               [np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(1), np.zeros(Nc)],
+                               [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np),
+                                np.zeros(Nc)],
                                [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
                                 np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
 
@@ -275,10 +277,11 @@ class CondensedSolver:
         kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
         self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, N_max)
 
-    def solve(self, x0: Array, w: Array, x_t: Array, N_t: float, U0: Array,
+    def solve(self, x0: Array, w: Array, x_t: Array, N_t: Array, U0: Array,
               deadline: float | None = None) -> tuple[Array, Array, bool, int, str, float]:
-        """Optimal torques from the initial guess ``U0`` (Nc,); iterations stop unconverged
-        once ``time.perf_counter()`` passes ``deadline``.
+        """Optimal torques from the initial guess ``U0`` (Nc,) for the stage targets ``x_t``
+        (Np, 4) and ``N_t`` (Np,); iterations stop unconverged once ``time.perf_counter()``
+        passes ``deadline``.
 
         Returns
         -------

@@ -80,6 +80,21 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
     }
 
 
+def leg_metrics(t: npt.ArrayLike, e: npt.ArrayLike, leg: npt.ArrayLike) -> list[dict[str, Any]]:
+    """Per-leg figures of a route run: for each leg entered, ``leg``, ``start`` and ``end``
+    (s), ``max_abs_e`` (m, the whole leg, turn included) and ``rms_e`` (m, the second half
+    of the time on the leg, where the turn is over)."""
+    t, e, leg = np.asarray(t, dtype=float), np.asarray(e, dtype=float), np.asarray(leg)
+    rows = []
+    for index in np.unique(leg):
+        on = np.flatnonzero(leg == index)
+        second = on[len(on) // 2:]
+        rows.append({'leg': int(index), 'start': float(t[on[0]]), 'end': float(t[on[-1]]),
+                     'max_abs_e': float(np.max(np.abs(e[on]))),
+                     'rms_e': float(np.sqrt(np.mean(e[second] ** 2)))})
+    return rows
+
+
 def format_table(metrics: dict[str, Any], title: str = '') -> str:
     """The metrics as an aligned text table for the terminal."""
     final, solve = metrics['final'], metrics['solve_ms']
@@ -103,6 +118,8 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
                                      f'{ms(solve["max"])}', 'ms'),
         ('solver failures', str(metrics['solver_failures']), ''),
     ]
+    if 'infeasible_steps' in metrics:
+        rows.append(('steps the line could not be held', str(metrics['infeasible_steps']), ''))
     width = max(len(name) for name, _, _ in rows)
     lines = [title] if title else []
     lines += [f'  {name:<{width}}  {value:>22} {unit}' for name, value, unit in rows]

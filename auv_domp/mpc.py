@@ -8,12 +8,14 @@ the NMPC (RK4 on the nonlinear model), ``model: linear`` the LMPC on the lineari
 
 Problem at each step, with the estimate ``what`` held over the horizon::
 
-    min  sum_{i=1..Np} |x_i - x_t|_Q^2 + sum_{i=0..Np-1} R (N_i - N_t)^2 + |x_Np - x_t|_P^2
+    min  sum_{i=1..Np} |x_i - x_t,i|_Q^2 + sum_{i=0..Np-1} R (N_i - N_t,i)^2
+         + |x_Np - x_t,Np|_P^2
     s.t. x_0 = x(k),  x_{i+1} = F(x_i, N_i, what),  |N_i| <= N_max,  N_i = N_{Nc-1} for i >= Nc
 
 ``(x_t, N_t)`` is zero, or with ``offset_free`` the steady state that holds the line under
 ``what`` (:func:`auv_domp.model.steady_state`), which removes the offset that penalising
-``psi, v`` towards zero leaves. ``P`` is zero or the discrete LQR cost-to-go.
+``psi, v`` towards zero leaves; on a route the stages past a corner take the next leg's
+target instead (:mod:`auv_domp.guidance`). ``P`` is zero or the discrete LQR cost-to-go.
 """
 
 from __future__ import annotations
@@ -100,11 +102,20 @@ class Mpc:
         except ValueError:
             return np.zeros(NX), 0.0
 
-    def step(self, x: npt.ArrayLike, w_hat: npt.ArrayLike) -> MpcStep:
-        """Solve for the measured state ``x`` (4,) and disturbance estimate ``w_hat`` (4,)."""
+    def step(self, x: npt.ArrayLike, w_hat: npt.ArrayLike,
+             targets: tuple[Array, Array] | None = None) -> MpcStep:
+        """Solve for the measured state ``x`` (4,) and disturbance estimate ``w_hat`` (4,).
+
+        ``targets`` are per-stage ``(x_t (Np, 4), N_t (Np,))`` for stages 1..Np, for example
+        a route's next leg in this leg's frame (:mod:`auv_domp.guidance`); by default every
+        stage has :meth:`target`.
+        """
         x = np.asarray(x, dtype=float)
         w_hat = np.asarray(w_hat, dtype=float)
-        x_t, N_t = self.target(w_hat)
+        if targets is None:
+            x_t, N_t = self.target(w_hat)
+            targets = np.tile(x_t, (self.params.Np, 1)), np.full(self.params.Np, N_t)
+        x_t, N_t = (np.asarray(a, dtype=float) for a in targets)
         solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
         start = time.perf_counter()
         success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t)
@@ -125,8 +136,8 @@ class Mpc:
                        solve_time=solve_time, iterations=iterations, x_pred=x_pred,
                        N_pred=N_pred)
 
-    def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: float):
-        p = np.concatenate((x, w_hat, x_t, [N_t]))
+    def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: Array):
+        p = np.concatenate((x, w_hat, x_t.ravel(), N_t))
         args = dict(x0=self._initial_guess(x, w_hat), p=p, lbg=self._lbg, ubg=self._ubg,
                     lbx=self._lbx, ubx=self._ubx)
         if self._lam_g is not None:
@@ -143,7 +154,7 @@ class Mpc:
         return (success, str(stats.get('return_status', 'unknown')),
                 int(stats.get('iter_count', 0)), x_pred, N_pred)
 
-    def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: float):
+    def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: Array):
         # Warm start: the previous inputs shifted by one period, the last one held. A cold
         # start tries zero and both saturations and keeps the cheapest converged solution: over
         # long horizons the problem is not convex, and from a zero guess alone the paper's
@@ -172,7 +183,7 @@ class Mpc:
         X = ca.SX.sym('X', nx, Np + 1)
         U = ca.SX.sym('U', Nc)
         x0, w = ca.SX.sym('x0', nx), ca.SX.sym('w', nx)
-        x_t, N_t = ca.SX.sym('x_t', nx), ca.SX.sym('N_t')
+        x_t, N_t = ca.SX.sym('x_t', nx, Np), ca.SX.sym('N_t', Np)
         Q = ca.diag(ca.DM(prm.Q))
         P = ca.DM(self._terminal_weight())
 
@@ -181,14 +192,14 @@ class Mpc:
         for i in range(Np):
             N_i = U[min(i, Nc - 1)]
             constraints.append(X[:, i + 1] - self._F(X[:, i], N_i, w))
-            dx = X[:, i + 1] - x_t
-            cost += ca.bilin(Q, dx, dx) + prm.R * (N_i - N_t) ** 2
-        dx = X[:, Np] - x_t
+            dx = X[:, i + 1] - x_t[:, i]
+            cost += ca.bilin(Q, dx, dx) + prm.R * (N_i - N_t[i]) ** 2
+        dx = X[:, Np] - x_t[:, Np - 1]
         cost += ca.bilin(P, dx, dx)
 
         z = ca.vertcat(ca.vec(X), U)
         nlp = {'x': z, 'f': cost, 'g': ca.vertcat(*constraints),
-               'p': ca.vertcat(x0, w, x_t, N_t)}
+               'p': ca.vertcat(x0, w, ca.vec(x_t), N_t)}
         solver = ca.nlpsol('mpc', self._solver_name(), nlp, self._solver_options())
         n_g = nx * (Np + 1)
         lbx = np.concatenate((np.full(nx * (Np + 1), -np.inf), np.full(Nc, -self.N_max)))

@@ -236,6 +236,34 @@ class LineParams:
 
 
 @dataclass(frozen=True)
+class GuidanceParams:
+    """What the vehicle follows and which controller steers it."""
+
+    controller: str = _p('mpc', 'controller: mpc (the DO-MPC of the mpc and observer groups) '
+                         'or ilos (integral line-of-sight guidance with a PD heading '
+                         'controller, the ilos group)', choices=('mpc', 'ilos'))
+    waypoints: list = _p([], 'route waypoints [x0, y0, x1, y1, ...] in the world frame, m; '
+                         'empty: the single line line.start -> line.end', read_only=True)
+    acceptance_radius: float = _p(10.0, 'leg switching distance, m (see guidance.switch)',
+                                  low=0.0, low_open=True)
+    switch: str = _p('progress', 'leg switching rule: progress (the along-track distance left '
+                     'to the leg end is below acceptance_radius) or radius (within '
+                     'acceptance_radius of the waypoint, or past it along the leg)',
+                     choices=('progress', 'radius'))
+
+
+@dataclass(frozen=True)
+class IlosParams:
+    """Integral line-of-sight guidance with a PD heading controller (Borhaug, Pavlov and
+    Pettersen 2008), the classic baseline (README 'Baseline')."""
+
+    lookahead: float = _p(20.0, 'lookahead distance Delta, m', low=0.0, low_open=True)
+    kappa: float = _p(0.3, 'integral gain kappa of the cross-track integral, 1', low=0.0)
+    Kp: float = _p(20.0, 'heading proportional gain, N m/rad', low=0.0)
+    Kd: float = _p(60.0, 'yaw-rate derivative gain, N m s/rad', low=0.0)
+
+
+@dataclass(frozen=True)
 class PlantParams:
     """Simulated vehicle and environment in the world frame (odom, ENU)."""
 
@@ -250,6 +278,26 @@ class PlantParams:
     yaw_rate_disturbance: float = _p(0.0, 'heading-rate disturbance w2, rad/s')
     dt: float = _p(0.01, 'plant integration step (RK4), s', low=0.0, low_open=True, high=1.0,
                    read_only=True)
+    current_model: str = _p('constant', 'sea current model (README \'Currents\'): constant '
+                            '(plant.current), sinusoidal in time, gauss_markov (first-order '
+                            'random around the mean) or field (varies with position)',
+                            choices=('constant', 'sinusoidal', 'gauss_markov', 'field'),
+                            read_only=True)
+    current_amplitude: list = _p([0.0, 0.0], 'current variation [a_x, a_y], m/s: sinusoid '
+                                 'amplitude, Gauss-Markov standard deviation or field '
+                                 'amplitude per world axis', length=2, low=0.0, high=5.0,
+                                 read_only=True)
+    current_period: float = _p(300.0, 'period of the sinusoidal current, s', low=0.0,
+                               low_open=True, read_only=True)
+    current_tau: float = _p(120.0, 'correlation time of the Gauss-Markov current, s', low=0.0,
+                            low_open=True, read_only=True)
+    current_wavelength: float = _p(400.0, 'wavelength of the spatial current field, m',
+                                   low=0.0, low_open=True, read_only=True)
+    noise_std: list = _p([0.0, 0.0, 0.0, 0.0, 0.0], 'odometry noise standard deviation '
+                         '[X m, Y m, yaw rad, v m/s, r rad/s] (white, Gaussian)', length=5,
+                         low=0.0, read_only=True)
+    seed: int = _p(0, 'seed of the random current and the odometry noise', low=0,
+                   high=2 ** 31 - 1, read_only=True)
 
 
 @dataclass(frozen=True)
@@ -305,6 +353,8 @@ class Config:
     observer: ObserverParams = field(default_factory=ObserverParams)
     mpc: MpcParams = field(default_factory=MpcParams)
     line: LineParams = field(default_factory=LineParams)
+    guidance: GuidanceParams = field(default_factory=GuidanceParams)
+    ilos: IlosParams = field(default_factory=IlosParams)
     plant: PlantParams = field(default_factory=PlantParams)
     sim: SimParams = field(default_factory=SimParams)
     ros: RosParams = field(default_factory=RosParams)
@@ -403,16 +453,32 @@ def validate(config: Config) -> None:
     start, end = config.line.start, config.line.end
     if math.hypot(end[0] - start[0], end[1] - start[1]) < 1e-6:
         raise ConfigError(f'line.end = {end} must differ from line.start = {start}')
+    _check_waypoints(config.guidance.waypoints)
     # Observer discrete stability is a property of gains and rate together; imported here
     # lazily because observer.py depends on this module.
     from auv_domp.observer import check_discrete_stability
     check_discrete_stability(obs)
 
 
+def _check_waypoints(values: list) -> None:
+    if not values:
+        return
+    if len(values) % 2 or len(values) < 4:
+        raise ConfigError(f'guidance.waypoints has {len(values)} values; it takes pairs '
+                          '[x0, y0, x1, y1, ...] of at least two waypoints, m')
+    points = list(zip(values[0::2], values[1::2]))
+    for k, (a, b) in enumerate(zip(points, points[1:])):
+        if math.hypot(b[0] - a[0], b[1] - a[1]) < 1e-6:
+            raise ConfigError(f'guidance.waypoints: waypoint {k + 1} {list(b)} repeats '
+                              f'waypoint {k} {list(a)} (a leg needs a length)')
+
+
 def dump_config(config: Config, path: str | Path) -> Path:
     """Write ``config`` as a ROS 2 params file that applies to every node (``/**``)."""
     nested: dict[str, dict[str, Any]] = {}
     for name, value in flatten(config).items():
+        if value == []:
+            continue  # ROS params files cannot hold an empty array; empty is the default
         group, key = name.split('.', 1)
         nested.setdefault(group, {})[key] = value
     path = Path(path)

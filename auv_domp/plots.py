@@ -78,3 +78,88 @@ def plot_estimates(t_hat: npt.ArrayLike, w_hat: npt.ArrayLike, t_true: npt.Array
     axes[0].legend(loc='upper right')
     axes[-1].set_xlabel('time [s]')
     return _save(fig, path, title)
+
+
+def plot_route(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
+               waypoints: npt.ArrayLike, path: str | Path, title: str = '',
+               current: tuple[npt.ArrayLike, npt.ArrayLike] | None = None) -> Path:
+    """Route runs: the track over the waypoints (world frame, x east, y north, m), the
+    cross-track error to the active leg and the torque; writes a PNG.
+
+    Parameters
+    ----------
+    runs : (label, t (n,) s, pose (n, 3) [X, Y, yaw], e (n,) m, N (n,) N m) for each run.
+    waypoints : (k, 2) route waypoints, m.
+    current : optional (t (n,) s, (n, 2) world current m/s) drawn as a third panel.
+    """
+    panels = 3 if current is not None else 2
+    fig = plt.figure(figsize=(10, 10))
+    grid = fig.add_gridspec(2, panels, height_ratios=(1.6, 1.0))
+    ax_map = fig.add_subplot(grid[0, :])
+    points = np.asarray(waypoints, dtype=float)
+    ax_map.plot(points[:, 0], points[:, 1], 'k--', linewidth=0.9, label='route')
+    ax_map.plot(points[:, 0], points[:, 1], 'ko', markersize=4)
+    ax_e, ax_N = fig.add_subplot(grid[1, 0]), fig.add_subplot(grid[1, 1])
+    for label, t, pose, e, N in runs:
+        pose = np.asarray(pose)
+        ax_map.plot(pose[:, 0], pose[:, 1], linewidth=1.2, label=label)
+        ax_e.plot(t, e, linewidth=1.0, label=label)
+        ax_N.plot(t, N, linewidth=0.8, label=label)
+    ax_map.set_aspect('equal')
+    ax_map.set_xlabel('x (east) [m]')
+    ax_map.set_ylabel('y (north) [m]')
+    ax_map.legend(loc='best')
+    ax_e.set_ylabel('cross-track error to the active leg e [m]')
+    ax_N.set_ylabel('rudder torque N [N m]')
+    for ax in (ax_e, ax_N):
+        ax.set_xlabel('time [s]')
+    if current is not None:
+        ax_c = fig.add_subplot(grid[1, 2])
+        t_c, c = current
+        c = np.asarray(c)
+        ax_c.plot(t_c, c[:, 0], label='c_x (east)')
+        ax_c.plot(t_c, c[:, 1], label='c_y (north)')
+        ax_c.set_xlabel('time [s]')
+        ax_c.set_ylabel('sea current [m/s]')
+        ax_c.legend(loc='best')
+    for ax in fig.axes:
+        ax.grid(True, alpha=0.3)
+    return _save(fig, path, title)
+
+
+def plot_sweep(rows: Sequence[dict], path: str | Path, title: str = '') -> Path:
+    """Box plots of a robustness sweep per controller: |e_ss| (log scale), IAE and settling
+    time (settled runs only); writes a PNG."""
+    controllers = list(dict.fromkeys(row['controller'] for row in rows))
+    panels = (('|e_ss| [m]', lambda r: abs(r['e_ss']), True),
+              ('IAE [m s]', lambda r: r['iae'], True),
+              ('settling time, |e| < 0.5 m [s]', lambda r: r['settling_time'], False))
+    fig, axes = plt.subplots(1, len(panels), figsize=(13, 5))
+    for ax, (name, value, log) in zip(axes, panels):
+        data = [[value(r) for r in rows if r['controller'] == c and value(r) is not None]
+                for c in controllers]
+        ax.boxplot([d if d else [np.nan] for d in data], tick_labels=controllers)
+        ax.set_ylabel(name)
+        if log:
+            ax.set_yscale('log')
+        ax.tick_params(axis='x', labelrotation=20)
+        ax.grid(True, alpha=0.3)
+    return _save(fig, path, title)
+
+
+def plot_worst_cases(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
+                     path: str | Path, title: str = '') -> Path:
+    """One panel per controller with its worst run's cross-track error (and torque on a
+    second axis); ``runs`` holds (label, t s, e m, N N m)."""
+    fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.6 * len(runs)), sharex=True,
+                             squeeze=False)
+    for ax, (label, t, e, N) in zip(axes[:, 0], runs):
+        ax.plot(t, e, linewidth=1.1, label='e')
+        ax.set_ylabel('e [m]')
+        ax.set_title(label, fontsize=10)
+        ax.grid(True, alpha=0.3)
+        twin = ax.twinx()
+        twin.plot(t, N, color='tab:orange', linewidth=0.6, alpha=0.7)
+        twin.set_ylabel('N [N m]', color='tab:orange')
+    axes[-1, 0].set_xlabel('time [s]')
+    return _save(fig, path, title)

@@ -14,8 +14,8 @@ from typing import Any, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.geometry import Line
 from auv_domp.metrics import compute_metrics
+from auv_domp.route import LegTracker, Route
 
 Array = npt.NDArray[np.float64]
 
@@ -36,16 +36,24 @@ def held_values(stamps: Sequence[float], samples: Sequence[tuple[float, float]])
 
 
 def build_trace(odometry: Sequence[tuple[float, float, float, float, float, float]],
-                torques: Sequence[tuple[float, float]], line: Line,
+                torques: Sequence[tuple[float, float]], route: Route,
                 end: float | None = None) -> tuple[Array, Array, Array]:
-    """(t (n,), x (n, 4) path-frame states, N (n,) held torque) up to ``end`` seconds."""
+    """(t (n,), x (n, 4) path-frame states, N (n,) held torque) up to ``end`` seconds.
+
+    The states are taken against the active leg of ``route``, switched by its rule along the
+    samples as the nodes switch it."""
     unique = {}
     for sample in odometry:
         if end is None or sample[0] <= end + STAMP_TOLERANCE:
             unique[sample[0]] = sample
     samples = [unique[t] for t in sorted(unique)]
     t = np.array([s[0] for s in samples])
-    x = np.array([line.path_state(*s[1:]) for s in samples]).reshape(-1, 4)
+    tracker = LegTracker(route)
+    states = []
+    for sample in samples:
+        tracker.update(sample[1], sample[2])
+        states.append(tracker.leg.path_state(*sample[1:]))
+    x = np.array(states).reshape(-1, 4)
     return t, x, held_values(t, torques)
 
 
@@ -64,10 +72,12 @@ def final_diagnostics(statuses: Sequence[dict[str, str]], end: float, Ts: float
 def trace_metrics(t: Array, x: Array, N: Array, N_max: float,
                   diagnostics: dict[str, str]) -> dict[str, Any]:
     """The metrics of ``auv-domp simulate`` for a trace from ROS, with the solver figures
-    (``solve_ms``, ``solver_failures``) taken from the MPC's diagnostics status."""
+    (``solve_ms``, ``solver_failures``) and the feasibility monitor's ``infeasible_steps``
+    taken from the MPC's diagnostics status."""
     metrics = compute_metrics(t, x, N, N_max)
     metrics['solve_ms'] = {k: float(diagnostics[f'solve_ms_{k}'])
                            if diagnostics.get(f'solve_ms_{k}') else None
                            for k in ('median', 'p90', 'p99', 'max')}
     metrics['solver_failures'] = int(diagnostics.get('solver_failures') or 0)
+    metrics['infeasible_steps'] = int(diagnostics.get('infeasible_steps') or 0)
     return metrics

@@ -59,4 +59,4 @@ def test_valid_runtime_change_rebuilds_the_solver_between_steps(graph):
     result = set_remote(client, executor, 'mpc.Np', 20)
     assert result.successful, result.reason
     assert node._rebuild is not None and node._rebuild.mpc.Np == 20
-    assert node.mpc.params.Np == 10  # applied at the next step, not inside the callback
+    assert node.guidance.mpc.params.Np == 10  # applied at the next step, not inside the callback

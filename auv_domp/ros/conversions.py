@@ -4,8 +4,9 @@
   (``base_link``, FLU): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r`` (rad/s).
 - ``geometry_msgs/WrenchStamped`` rudder torque: ``torque.z = N`` (N m), body frame.
 - Disturbance: ``TwistStamped`` in the path frame with ``linear.y = w1`` (m/s) and
-  ``angular.z = w2`` (rad/s); ``WrenchStamped`` in the body frame with ``force.y = m22 w3``
-  (N) and ``torque.z = m33 w4`` (N m).
+  ``angular.z = w2`` (rad/s); on a route the path frame of leg ``k`` is ``<path_frame>_<k>``
+  (:func:`leg_frame`), so a consumer knows which leg ``w1`` is across; ``WrenchStamped`` in
+  the body frame with ``force.y = m22 w3`` (N) and ``torque.z = m33 w4`` (N m).
 """
 
 from __future__ import annotations
@@ -64,6 +65,21 @@ def pose_twist(msg: Odometry) -> tuple[float, float, float, float, float]:
 def path_state(msg: Odometry, line: Line) -> Array:
     """Path-frame state [e, psi, v, r] of an odometry message with respect to ``line``."""
     return line.path_state(*pose_twist(msg))
+
+
+def leg_frame(path_frame: str, leg: int, single_line: bool) -> str:
+    """Frame id of the path frame of leg ``leg``: ``path_frame`` itself for a single line,
+    ``path_frame_<leg>`` on a route."""
+    return path_frame if single_line else f'{path_frame}_{leg}'
+
+
+def leg_from_frame(frame_id: str, path_frame: str) -> int | None:
+    """The leg index in a frame id made by :func:`leg_frame`; None for the plain path frame
+    or an unknown frame."""
+    prefix = f'{path_frame}_'
+    if frame_id.startswith(prefix) and frame_id[len(prefix):].isdigit():
+        return int(frame_id[len(prefix):])
+    return None
 
 
 def torque_command(N: float, seconds: float, body_frame: str) -> WrenchStamped:

@@ -31,10 +31,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from auv_domp.geometry import Line
-from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 from auv_domp.params import Config, dump_config
 from auv_domp.ros import conversions
+from auv_domp.route import Route
+from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
@@ -133,7 +133,7 @@ def run_loop(config: Config, duration: float, speed: float,
 def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             logs: dict[str, Any], progress: Callable[[float], None] | None,
             on_diagnostics: Callable[[dict[str, str]], None] | None = None) -> LoopTrace:
-    line = Line(tuple(config.line.start), tuple(config.line.end))
+    route = Route.from_config(config)
     odometry: list[tuple[float, ...]] = []
     torques: list[tuple[float, float]] = []
     statuses: list[dict[str, str]] = []
@@ -200,7 +200,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         node.destroy_node()
         rclpy.try_shutdown(context=context)
 
-    t, x, N = build_trace(odometry, torques, line, end=duration)
+    t, x, N = build_trace(odometry, torques, route, end=duration)
     return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max,
                      diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts))
 

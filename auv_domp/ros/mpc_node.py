@@ -2,7 +2,8 @@
 
 Topics (relative names, except ``/diagnostics``):
 - in ``odom`` (nav_msgs/Odometry): world pose, body twist; ``[e, psi, v, r]`` is computed
-  against the line ``line.start -> line.end``.
+  against the active leg of the route (``guidance.waypoints``, or the line ``line.start ->
+  line.end``), switched by the route's rule at every accepted odometry.
 - in ``disturbance/current`` (geometry_msgs/TwistStamped, ``linear.y = w1`` m/s,
   ``angular.z = w2`` rad/s) and ``disturbance/wrench`` (geometry_msgs/WrenchStamped,
   ``force.y = m22 w3`` N, ``torque.z = m33 w4`` N m).
@@ -12,7 +13,10 @@ Topics (relative names, except ``/diagnostics``):
 - out ``mpc/predicted_path`` (nav_msgs/Path, world frame) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
 
-A control step runs every ``mpc.Ts`` of odometry time: on the first odometry whose stamp
+The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
+feasibility monitor reports on ``/diagnostics`` (WARN, and a log line) when the estimated
+disturbance needs more than ``N_max`` to hold the line. A control step runs every ``mpc.Ts``
+of odometry time: on the first odometry whose stamp
 reaches the next control instant, once the estimate with that stamp has arrived (with the
 observer disabled it uses ``what = 0``). Parameter changes are validated as a whole and the
 solver is rebuilt before the next step. Implausible odometry is rejected, stale inputs make it
@@ -33,9 +37,9 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from auv_domp.geometry import Line
+from auv_domp.guidance import Feasibility, Guidance
 from auv_domp.metrics import percentiles_ms
-from auv_domp.mpc import Mpc, MpcStep
+from auv_domp.mpc import MpcStep
 from auv_domp.params import Config
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.conversions import check_odometry_message
@@ -66,6 +70,8 @@ class MpcNode(Node):
         self._estimate: tuple[float, np.ndarray] | None = None
         self._last_odom_time: float | None = None
         self._last_step: MpcStep | None = None
+        self._feasibility: Feasibility | None = None
+        self.infeasible_steps = 0
         self._solve_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
         self.steps = 0
         self.late_estimates = 0
@@ -97,15 +103,24 @@ class MpcNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         add_validation(self, self._on_config)
         mpc = self.config.mpc
+        route = self.guidance.route
         self.get_logger().info(
-            f'{mpc.model} MPC, Ts {mpc.Ts:g} s, Np {mpc.Np}, Nc {mpc.Nc}, solver {mpc.solver}, '
-            f'offset-free {mpc.offset_free}, observer {self.config.observer.enabled}, '
-            f'N_max {self.mpc.N_max:.3f} N m, line {self.config.line.start} -> '
-            f'{self.config.line.end}')
+            f'{self.config.guidance.controller}: {mpc.model} MPC, Ts {mpc.Ts:g} s, Np '
+            f'{mpc.Np}, Nc {mpc.Nc}, solver {mpc.solver}, offset-free {mpc.offset_free}, '
+            f'observer {self.config.observer.enabled}, N_max {self.guidance.N_max:.3f} N m, '
+            + (f'line {self.config.line.start} -> {self.config.line.end}'
+               if route.is_single_line else f'route of {len(route.legs)} legs'))
 
     def _build(self, config: Config) -> None:
-        self.line = Line(tuple(config.line.start), tuple(config.line.end))
-        self.mpc = Mpc(config.mpc, config.vehicle)
+        previous = getattr(self, 'guidance', None)
+        self.guidance = Guidance(config)
+        if previous is not None:
+            self.guidance.continue_from(previous)
+
+    @property
+    def failures(self) -> int:
+        """Solver steps that fell back since the controller was built."""
+        return 0 if self.guidance.mpc is None else self.guidance.mpc.failures
 
     def _on_config(self, config: Config) -> None:
         self._rebuild = config
@@ -123,7 +138,9 @@ class MpcNode(Node):
                                        throttle_duration_sec=5.0)
                 self._estimate_parts.pop(seconds, None)
                 return
-            self._estimate = (seconds, w)
+            leg = conversions.leg_from_frame(parts['current'].header.frame_id,
+                                             self.config.ros.path_frame)
+            self._estimate = (seconds, w, leg)
             self._estimate_arrival = time.monotonic()
             self._estimate_parts = {t: p for t, p in self._estimate_parts.items() if t > seconds}
             self._try_step()
@@ -144,9 +161,14 @@ class MpcNode(Node):
             if previous is None and self._last_odom_time is not None \
                     and seconds < self._last_odom_time:
                 self._next_time, self._pending = None, None
-                self.mpc.reset()
+                if self.guidance.mpc is not None:
+                    self.guidance.mpc.reset()
         self._odom_arrival = time.monotonic()
         self._last_odom_time = seconds
+        X, Y, _, _, _ = conversions.pose_twist(msg)
+        if self.guidance.track(X, Y):
+            self.get_logger().info(f'leg {self.guidance.tracker.index} of '
+                                   f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is.
             self.late_estimates += 1
@@ -177,21 +199,22 @@ class MpcNode(Node):
         return (self._estimate_arrival is None or time.monotonic() - self._estimate_arrival
                 > self.config.safety.estimate_timeout)
 
-    def _disturbance(self) -> np.ndarray:
-        """The estimate to plan with: the newest, or the configured fallback when stale."""
+    def _disturbance(self) -> tuple[np.ndarray, int | None]:
+        """The estimate to plan with and the leg it was made on (None: the active one): the
+        newest, or the configured fallback when stale."""
         if not self.config.observer.enabled:
-            return np.zeros(4)
+            return np.zeros(4), None
         self.estimate_stale = self._estimate_is_stale()
         if not self.estimate_stale:
             self._good_estimate = self._estimate[1]
-            return self._estimate[1]
+            return self._estimate[1], self._estimate[2]
         self.estimate_fallbacks += 1
         self.get_logger().warn('disturbance estimate stale; planning with the '
                                f'{self.config.safety.estimate_fallback} fallback',
                                throttle_duration_sec=5.0)
         if self.config.safety.estimate_fallback == 'last' and self._good_estimate is not None:
-            return self._good_estimate
-        return np.zeros(4)
+            return self._good_estimate, self._estimate[2]
+        return np.zeros(4), None
 
     def _check_stale(self) -> None:
         if self._odom_arrival is None:
@@ -217,15 +240,18 @@ class MpcNode(Node):
         if self._rebuild is not None:
             self.config, self._rebuild = self._rebuild, None
             self._build(self.config)
-        w_hat = self._disturbance()
-        x = conversions.path_state(msg, self.line)
-        step = self.mpc.step(x, w_hat)
+        w_hat, estimate_leg = self._disturbance()
+        decision = self.guidance.step(conversions.pose_twist(msg), w_hat, estimate_leg)
+        step = decision.mpc
         ros = self.config.ros
         self.torque_pub.publish(conversions.torque_command(step.N, seconds, ros.body_frame))
-        X, Y, _, _, _ = conversions.pose_twist(msg)
-        self.path_pub.publish(conversions.predicted_path(
-            step.x_pred, self.line, self.line.along_track(X, Y), self.config.vehicle.u,
-            self.config.mpc.Ts, seconds, ros.world_frame))
+        self._report_feasibility(decision.feasibility)
+        if self.guidance.mpc is not None:
+            X, Y, _, _, _ = conversions.pose_twist(msg)
+            leg = self.guidance.leg
+            self.path_pub.publish(conversions.predicted_path(
+                step.x_pred, leg, leg.along_track(X, Y), self.config.vehicle.u,
+                self.config.mpc.Ts, seconds, ros.world_frame))
         self._last_step = step
         self._solve_times.append(step.solve_time)
         self.steps += 1
@@ -233,6 +259,14 @@ class MpcNode(Node):
         self._next_time = self._next_time + Ts
         if self._next_time <= seconds:
             self._next_time = seconds + Ts
+
+    def _report_feasibility(self, verdict: Feasibility) -> None:
+        if not verdict.feasible:
+            self.infeasible_steps += 1
+            self.get_logger().warn(verdict.reason, throttle_duration_sec=10.0)
+        elif self._feasibility is not None and not self._feasibility.feasible:
+            self.get_logger().info(f'the line can be held again (N_ss {verdict.N_ss:.2f} N m)')
+        self._feasibility = verdict
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='auv_domp')
@@ -244,6 +278,8 @@ class MpcNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'waiting for odometry'
         elif step.fallback:
             status.level, status.message = DiagnosticStatus.WARN, f'fallback: {step.status}'
+        elif self._feasibility is not None and not self._feasibility.feasible:
+            status.level, status.message = DiagnosticStatus.WARN, self._feasibility.reason
         elif self.estimate_stale:
             status.level = DiagnosticStatus.WARN
             status.message = f'estimate stale: {self.config.safety.estimate_fallback} model'
@@ -256,7 +292,12 @@ class MpcNode(Node):
         solve = percentiles_ms(self._solve_times)
         now = self.get_clock().now().nanoseconds * 1e-9
         values = {
-            'steps': self.steps, 'solver_failures': self.mpc.failures,
+            'steps': self.steps, 'solver_failures': self.failures,
+            'controller': self.config.guidance.controller,
+            'leg': self.guidance.tracker.index, 'legs': len(self.guidance.route.legs),
+            'feasible': None if self._feasibility is None else self._feasibility.feasible,
+            'N_ss': None if self._feasibility is None else self._feasibility.N_ss,
+            'infeasible_steps': self.infeasible_steps,
             'late_estimates': self.late_estimates, 'rejected_odometry': self.rejected,
             'last_rejection': self.last_rejection, 'odometry_stale': self.odom_stale,
             'stale_events': self.stale_events, 'estimate_stale': self.estimate_stale,

@@ -3,14 +3,17 @@
 Topics (relative names):
 - in ``odom`` (nav_msgs/Odometry, world pose, body twist) and ``rudder_torque``
   (geometry_msgs/WrenchStamped, ``torque.z = N`` in N m).
-- out ``disturbance/current`` (geometry_msgs/TwistStamped, ``ros.path_frame``):
-  ``linear.y = w1`` (m/s), ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
+- out ``disturbance/current`` (geometry_msgs/TwistStamped, ``ros.path_frame``, or
+  ``<ros.path_frame>_<leg>`` on a route): ``linear.y = w1`` (m/s) across the active leg,
+  ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
   (geometry_msgs/WrenchStamped, ``ros.body_frame``): ``force.y = m22 w3`` (N),
   ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they follow.
 
 On each odometry message the estimate is propagated over the interval since the previous one
 from the previous measurement and the newest torque (the one the plant applied over that
-interval), then published. Parameters: README 'Parameters'.
+interval), then published. On a route the node follows the same legs as the MPC (same rule,
+same odometry) and moves its estimate to the new leg at a switch. Parameters: README
+'Parameters'.
 """
 
 from __future__ import annotations
@@ -24,9 +27,9 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
-from auv_domp.geometry import Line
 from auv_domp.observer import DisturbanceObserver
 from auv_domp.params import Config
+from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
@@ -62,7 +65,13 @@ class ObserverNode(Node):
                                f'{obs.method} at {obs.rate:g} Hz')
 
     def _build(self, config: Config) -> None:
-        self.line = Line(tuple(config.line.start), tuple(config.line.end))
+        previous = getattr(self, 'tracker', None)
+        self.route = Route.from_config(config)
+        self.tracker = LegTracker(self.route)
+        if previous is not None:
+            self.tracker.index = min(previous.index, len(self.route.legs) - 1)
+        else:
+            self.memory = CurrentMemory()
         self.observer = DisturbanceObserver(config.observer, config.vehicle)
 
     def _on_config(self, config: Config) -> None:
@@ -88,14 +97,27 @@ class ObserverNode(Node):
             self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
             return
         self._arrival = time.monotonic()
-        x = conversions.path_state(msg, self.line)
+        X, Y, _, _, _ = conversions.pose_twist(msg)
+        old_leg = self.tracker.leg
+        switched = self.tracker.update(X, Y)
+        if switched:
+            # The estimate moves to the new leg's frame (README 'Routes'): the state from this
+            # measurement, the current across the new leg from the memory of earlier legs.
+            self.memory.observe(old_leg, self.observer.w_hat[0])
+            w_hat = self.observer.w_hat.copy()
+            w_hat[0] = self.memory.across(self.tracker.leg)
+            self.observer.reset(conversions.path_state(msg, self.tracker.leg), w_hat)
+            self._previous = None
+            self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
+        x = conversions.path_state(msg, self.tracker.leg)
         if self._rebuild is not None:
             self.config, w_hat = self._rebuild, self.observer.w_hat
             self._build(self.config)
             self.observer.reset(x, w_hat)
             self._rebuild = None
         if self._previous is None:
-            self.observer.reset(x)
+            if not switched:
+                self.observer.reset(x)
         else:
             t_prev, x_prev = self._previous
             if seconds > t_prev:
@@ -107,8 +129,10 @@ class ObserverNode(Node):
         # A repeated stamp (a paused plant) republishes the estimate unchanged.
         self._previous = (seconds, x) if self._previous is None or seconds > self._previous[0] \
             else self._previous
+        frame = conversions.leg_frame(self.config.ros.path_frame, self.tracker.index,
+                                      self.route.is_single_line)
         current, wrench = conversions.disturbance_messages(
-            self.observer.w_hat, self.config.vehicle, seconds, self.config.ros.path_frame,
+            self.observer.w_hat, self.config.vehicle, seconds, frame,
             self.config.ros.body_frame)
         self.current_pub.publish(current)
         self.wrench_pub.publish(wrench)
@@ -120,7 +144,7 @@ class ObserverNode(Node):
         if self.observer.resets:
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
         values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
-                  'resets': self.observer.resets,
+                  'resets': self.observer.resets, 'leg': self.tracker.index,
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))

@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType, SetParametersResult)
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -53,17 +53,27 @@ def declare_config(node: Node) -> Config:
     """
     values: dict[str, Any] = {}
     for name, spec in SPECS.items():
+        # rclpy cannot tell the type of an empty list: such parameters are declared by type
+        # and stay uninitialised unless a params file or -p sets them.
+        default = Parameter.Type.DOUBLE_ARRAY if spec.default == [] else spec.default
         try:
-            param = node.declare_parameter(name, spec.default, descriptor(spec))
+            param = node.declare_parameter(name, default, descriptor(spec))
         except ParameterException as err:
             raise ConfigError(_rclpy_reason(name, err)) from None
-        values[name] = _value(param.value)
+        values[name] = [] if param.value is None else _value(param.value)
     return config_from_flat(values)
+
+
+def _get(node: Node, name: str) -> Any:
+    try:
+        return _value(node.get_parameter(name).value)
+    except ParameterUninitializedException:
+        return []
 
 
 def current_config(node: Node) -> Config:
     """The node's present parameter values as a validated Config."""
-    return config_from_flat({name: _value(node.get_parameter(name).value) for name in SPECS})
+    return config_from_flat({name: _get(node, name) for name in SPECS})
 
 
 def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
@@ -73,7 +83,7 @@ def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
     (for example mark the solver for a rebuild between steps), not act at once.
     """
     def validate(params: list[Parameter]) -> SetParametersResult:
-        candidate = {name: _value(node.get_parameter(name).value) for name in SPECS}
+        candidate = {name: _get(node, name) for name in SPECS}
         candidate.update({p.name: _value(p.value) for p in params if p.name in SPECS})
         try:
             config_from_flat(candidate)

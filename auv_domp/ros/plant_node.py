@@ -13,7 +13,9 @@ Topics (names relative, so namespaces and remapping work):
 
 The plant steps on a steady wall-clock timer, ``1 / observer.rate`` simulated seconds per tick,
 ``ros.speed`` times faster than real time. Each tick integrates the last period with the
-newest torque (RK4 at ``plant.dt``) and publishes the state. Parameters: README 'Parameters'.
+newest torque (RK4 at ``plant.dt``) and publishes the state, with the odometry noise of
+``plant.noise_std``; the current follows ``plant.current_model`` (README 'Currents').
+Parameters: README 'Parameters'.
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_srvs.srv import Trigger
 
-from auv_domp.geometry import Line
 from auv_domp.plant import lumped_disturbance, Plant
+from auv_domp.route import Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import declare_config
@@ -42,8 +44,7 @@ class PlantNode(Node):
         self.config = config = declare_config(self)
         self.period = 1.0 / config.observer.rate
         self.plant = Plant(config, self.period)
-        line = Line(tuple(config.line.start), tuple(config.line.end))
-        self.truth = lumped_disturbance(config, line)
+        self.line = Route.from_config(config).legs[0]
         self.N = 0.0
         self.ticks = 0
         self.commanded = False
@@ -100,10 +101,14 @@ class PlantNode(Node):
         if self.clock_pub is not None:
             self.clock_pub.publish(ClockMsg(clock=stamp))
         ros = self.config.ros
-        self.odom_pub.publish(conversions.odometry(self.plant.s, self.config.vehicle.u, seconds,
+        self.odom_pub.publish(conversions.odometry(self.plant.measured(),
+                                                   self.config.vehicle.u, seconds,
                                                    ros.world_frame, ros.body_frame))
+        # Truth across the first leg (the line), with the current of the present period.
+        truth = lumped_disturbance(self.config, self.line)
+        truth[0] = self.line.normal_current(tuple(self.plant.current))
         for pub, msg in zip(self.truth_pubs, conversions.disturbance_messages(
-                self.truth, self.config.vehicle, seconds, ros.path_frame, ros.body_frame)):
+                truth, self.config.vehicle, seconds, ros.path_frame, ros.body_frame)):
             pub.publish(msg)
 
 

@@ -1,0 +1,190 @@
+"""Guidance: from the vehicle's world state and the disturbance estimate to the rudder torque.
+
+One object for the simulator and the MPC node. Per control period :meth:`Guidance.step`
+
+1. switches legs by the route's rule (:mod:`auv_domp.route`),
+2. turns the estimate into the active leg's ``w`` (the current across a new leg comes from
+   the :class:`~auv_domp.route.CurrentMemory` until the observer has seen it),
+3. checks feasibility: the steady-state torque that holds the leg under ``w`` against
+   ``N_max`` (:func:`feasibility`),
+4. runs the controller: the MPC with per-stage targets that follow the route around the next
+   corner, or the ILOS baseline.
+
+Across a corner: the reference point of stage ``i`` lies ``i Ts u`` metres ahead along the
+route. On the active leg its target is the leg's steady state; on a later leg it is that
+leg's steady state expressed in the active leg's frame, ``e_t`` the point's cross-track
+offset and ``psi_t`` the leg's relative direction plus its crab angle, so the MPC starts the
+turn before the switch instead of after it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import time
+
+import numpy as np
+import numpy.typing as npt
+
+from auv_domp.geometry import wrap_angle
+from auv_domp.ilos import Ilos
+from auv_domp.model import steady_state
+from auv_domp.mpc import Mpc, MpcStep
+from auv_domp.params import Config, VehicleParams
+from auv_domp.route import CurrentMemory, LegTracker, Route
+
+Array = npt.NDArray[np.float64]
+
+
+def controller_label(config: Config) -> str:
+    """Name of the configured controller for tables and figures: DO-MPC, DO-LMPC, MPC
+    without observer, LMPC without observer, or ILOS."""
+    if config.guidance.controller == 'ilos':
+        return 'ILOS'
+    kind = 'MPC' if config.mpc.model == 'nonlinear' else 'LMPC'
+    return f'DO-{kind}' if config.observer.enabled else f'{kind} without observer'
+
+
+@dataclass(frozen=True)
+class Feasibility:
+    """Whether the active line can be held in the estimated disturbance.
+
+    Attributes
+    ----------
+    feasible : the steady-state torque is within the limit.
+    N_ss : steady-state torque that holds the line, N m (nan when no heading holds it).
+    N_max : torque limit, N m.
+    reason : empty when feasible, else why the line cannot be held.
+    """
+
+    feasible: bool
+    N_ss: float
+    N_max: float
+    reason: str
+
+
+def feasibility(w: npt.ArrayLike, vehicle: VehicleParams) -> Feasibility:
+    """The feasibility monitor: can the line be held under the lumped disturbance ``w``?"""
+    N_max = vehicle.N_max
+    try:
+        _, N_ss = steady_state(w, vehicle)
+    except ValueError as err:
+        return Feasibility(False, float('nan'), N_max, str(err))
+    if abs(N_ss) > N_max:
+        return Feasibility(False, N_ss, N_max,
+                           f'holding the line needs {N_ss:.2f} N m of rudder torque, beyond '
+                           f'N_max = {N_max:.2f} N m: the line cannot be held in this current')
+    return Feasibility(True, N_ss, N_max, '')
+
+
+@dataclass(frozen=True)
+class GuidanceStep:
+    """One control period's decision.
+
+    Attributes
+    ----------
+    N : torque to apply, N m, within [-N_max, N_max].
+    x : (4,) path-frame state [e, psi, v, r] on the active leg.
+    w : (4,) disturbance used, for the active leg.
+    leg : active leg index.
+    feasibility : the monitor's verdict for the active leg.
+    mpc : the controller's step: the MPC's, or for ILOS one with status ``ilos``, zero
+        iterations and its computing time as ``solve_time``.
+    """
+
+    N: float
+    x: Array
+    w: Array
+    leg: int
+    feasibility: Feasibility
+    mpc: MpcStep
+
+
+class Guidance:
+    """Route following with the configured controller (``guidance.controller``).
+
+    Parameters
+    ----------
+    config : validated configuration.
+    """
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.route = Route.from_config(config)
+        self.tracker = LegTracker(self.route)
+        self.memory = CurrentMemory()
+        self.mpc = Mpc(config.mpc, config.vehicle) if config.guidance.controller == 'mpc' \
+            else None
+        self.ilos = Ilos(config.ilos, config.vehicle.N_max, config.mpc.Ts) \
+            if config.guidance.controller == 'ilos' else None
+        self.N_max = config.vehicle.N_max
+
+    @property
+    def leg(self):
+        """The active leg (a :class:`~auv_domp.geometry.Line`)."""
+        return self.tracker.leg
+
+    def track(self, X: float, Y: float) -> bool:
+        """Apply the switching rule at world position (X, Y), m; True when the leg changed."""
+        switched = self.tracker.update(X, Y)
+        if switched and self.ilos is not None:
+            self.ilos.reset()
+        return switched
+
+    def leg_disturbance(self, w_hat: npt.ArrayLike, estimate_leg: int | None = None) -> Array:
+        """``w_hat`` estimated in the frame of leg ``estimate_leg`` (default: the active one)
+        as the active leg's ``w``; the estimate's ``w1`` updates the current memory."""
+        w = np.array(w_hat, dtype=float)
+        legs = self.route.legs
+        source = legs[self.tracker.index if estimate_leg is None else estimate_leg]
+        self.memory.observe(source, w[0])
+        w[0] = self.memory.across(self.leg)
+        return w
+
+    def step(self, s: npt.ArrayLike, w_hat: npt.ArrayLike,
+             estimate_leg: int | None = None) -> GuidanceStep:
+        """Torque for the world state ``s = [X, Y, yaw, v, r]`` (m, m, rad, m/s, rad/s) and the
+        estimate ``w_hat`` (4,) made on leg ``estimate_leg`` (default: the active leg)."""
+        X, Y, yaw, v, r = (float(a) for a in s)
+        self.track(X, Y)
+        w = self.leg_disturbance(w_hat, estimate_leg)
+        x = self.leg.path_state(X, Y, yaw, v, r)
+        verdict = feasibility(w, self.config.vehicle)
+        if self.mpc is None:
+            start = time.perf_counter()
+            N = self.ilos.step(x)
+            step = MpcStep(N=N, success=True, status='ilos', fallback=False,
+                           solve_time=time.perf_counter() - start, iterations=0,
+                           x_pred=x[None, :], N_pred=np.array([N]))
+            return GuidanceStep(N, x, w, self.tracker.index, verdict, step)
+        targets = None if self.route.is_single_line else self.stage_targets(X, Y, w)
+        step = self.mpc.step(x, w, targets)
+        return GuidanceStep(step.N, x, w, self.tracker.index, verdict, step)
+
+    def continue_from(self, other: 'Guidance') -> None:
+        """Take over the active leg and the current memory of ``other`` (a rebuild after a
+        parameter change must not restart the route)."""
+        self.tracker.index = min(other.tracker.index, len(self.route.legs) - 1)
+        self.tracker.switches = other.tracker.switches
+        self.memory.c = other.memory.c.copy()
+
+    def stage_targets(self, X: float, Y: float, w: Array) -> tuple[Array, Array]:
+        """Per-stage MPC targets (x_t (Np, 4), N_t (Np,)) along the route from (X, Y), in the
+        active leg's frame (module docstring)."""
+        mpc, legs, index = self.config.mpc, self.route.legs, self.tracker.index
+        leg = legs[index]
+        along = leg.along_track(X, Y)
+        x_t, N_t = np.empty((mpc.Np, 4)), np.empty(mpc.Np)
+        cache: dict[int, tuple[Array, float]] = {}
+        for i in range(mpc.Np):
+            px, py, j = self.route.point_ahead(index, along, (i + 1) * mpc.Ts
+                                               * self.config.vehicle.u)
+            if j not in cache:
+                w_j = w.copy()
+                w_j[0] = w[0] if j == index else self.memory.across(legs[j])
+                cache[j] = self.mpc.target(w_j)
+            target, N_t[i] = cache[j]
+            x_t[i] = target
+            if j != index:
+                x_t[i, 0] = leg.cross_track(px, py)
+                x_t[i, 1] += wrap_angle(legs[j].angle - leg.angle)
+        return x_t, N_t

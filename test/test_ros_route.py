@@ -1,0 +1,57 @@
+"""Issue 7 features in the ROS loop (three node processes, real DDS): a two-leg route, the
+ILOS controller in mpc_node, and the feasibility monitor on /diagnostics."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from auv_domp.params import Config, dump_config
+from auv_domp.simulator import simulate
+
+pytestmark = pytest.mark.ros
+
+TURN = Config().replace(guidance__waypoints=[0.0, 0.0, 200.0, 0.0, 200.0, 200.0],
+                        guidance__acceptance_radius=5.0, plant__initial_pose=[0.0, 0.0, 0.0],
+                        plant__sway_force=0.0, plant__current=[0.0, 0.1], mpc__Np=20,
+                        mpc__Nc=5, sim__duration=220.0)
+
+
+def run(config, tmp_path, *args):
+    params = dump_config(config, tmp_path / 'params.yaml')
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.run([str(exe), 'run', '--params', str(params), '--speed', '20', '--json',
+                           *args], capture_output=True, text=True, timeout=600,
+                          env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    result = json.loads(proc.stdout)
+    assert set(result['exit_codes'].values()) == {0}
+    return result
+
+
+def test_the_loop_follows_a_route_around_the_corner_as_the_simulation(tmp_path):
+    ros = run(TURN, tmp_path)
+    sim = simulate(TURN)
+    # At the end both are on the second (north-bound) leg, near its line.
+    assert np.flatnonzero(sim.leg == 1).size > 0
+    assert abs(ros['final']['e']) < 0.5
+    assert ros['final']['e'] == pytest.approx(sim.metrics()['final']['e'], abs=0.1)
+    assert ros['final']['psi'] == pytest.approx(sim.metrics()['final']['psi'], abs=0.02)
+    assert ros['max_abs_e'] == pytest.approx(sim.metrics()['max_abs_e'], rel=0.1)
+
+
+def test_mpc_node_runs_the_ilos_baseline(tmp_path):
+    config = Config().replace(sim__duration=60.0)
+    ros = run(config, tmp_path, '--controller', 'ilos')
+    sim = simulate(config.replace(guidance__controller='ilos')).metrics()
+    assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.1)
+    assert ros['max_abs_N'] <= ros['N_max'] + 1e-12
+
+
+def test_the_feasibility_monitor_reports_a_line_that_cannot_be_held(tmp_path):
+    ros = run(Config().replace(sim__duration=30.0, plant__sway_force=40.0), tmp_path)
+    assert ros['infeasible_steps'] >= 15

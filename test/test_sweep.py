@@ -1,0 +1,79 @@
+"""The robustness sweep: deterministic scenarios, the CLI as a user runs it, and identical
+results from the local process pool and a Dask cluster (a LocalCluster on this machine)."""
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+from auv_domp import sweep
+from auv_domp.params import Config
+
+N, DURATION = 2, 40.0
+
+
+def run_cli(*args, timeout=600):
+    return subprocess.run([sys.executable, '-m', 'auv_domp.cli', 'sweep', *args],
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def test_scenarios_are_a_function_of_seed_and_index_only():
+    base = Config()
+    assert sweep.scenario(base, 4, 7) == sweep.scenario(base, 4, 7)
+    assert sweep.scenario(base, 4, 7) != sweep.scenario(base, 4, 8)
+    case = sweep.scenario(base, 0, 3)
+    config, vehicle = sweep.scenario_config(base, case, 'ILOS', 10.0)
+    assert config.guidance.controller == 'ilos' and config.sim.duration == 10.0
+    assert 0.8 * base.vehicle.Y_v >= vehicle.Y_v >= 1.2 * base.vehicle.Y_v  # Y_v < 0
+    assert config.vehicle == base.vehicle   # the controller keeps the nominal model
+
+
+def test_failure_reasons_name_the_cause():
+    assert sweep.failure_reason(True, 5.0, 0.1, 0.0, True, 1.0, 10.0) == ''
+    assert 'infeasible' in sweep.failure_reason(False, 50.0, 30.0, 30.0, False, 13.0, 10.0)
+    assert sweep.failure_reason(False, 50.0, 5.0, 5.0, True, 1.0, 10.0) == 'steady offset'
+    assert 'lost' in sweep.failure_reason(False, 900.0, 5.0, 0.0, True, 1.0, 10.0)
+
+
+@pytest.fixture(scope='module')
+def local_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp('local')
+    result = run_cli('--n', str(N), '--duration', str(DURATION), '--jobs', '2', '--seed', '11',
+                     '--out', str(out), '--json')
+    assert result.returncode == 0, result.stderr
+    return out, json.loads(result.stdout)
+
+
+def test_cli_writes_the_table_csv_and_figures(local_run):
+    out, report = local_run
+    assert [s['controller'] for s in report['summary']] == list(sweep.CONTROLLERS)
+    for entry in report['summary']:
+        assert entry['runs'] == N and 0.0 <= entry['success_rate'] <= 1.0
+        assert set(entry['iae']) == {'median', 'p90', 'max'}
+    for name in ('results.csv', 'summary.json', 'table.md', 'boxplots.png', 'worst_cases.png'):
+        assert (out / name).stat().st_size > 0
+    rows = (out / 'results.csv').read_text().splitlines()
+    assert len(rows) == 1 + N * len(sweep.CONTROLLERS)
+    assert (out / 'table.md').read_text().startswith('| controller | runs | held the line')
+
+
+def test_a_dask_cluster_gives_identical_results(local_run, tmp_path):
+    distributed = pytest.importorskip('distributed')
+    out, _ = local_run
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host='127.0.0.1', dashboard_address=None) as cluster:
+        result = run_cli('--n', str(N), '--duration', str(DURATION), '--seed', '11',
+                         '--scheduler', cluster.scheduler_address, '--out', str(tmp_path),
+                         '--no-plots')
+    assert result.returncode == 0, result.stderr
+    assert 'dask tcp://127.0.0.1' in result.stdout
+    assert (tmp_path / 'results.csv').read_text() == (out / 'results.csv').read_text()
+
+
+def test_an_unreachable_scheduler_is_a_user_error():
+    result = run_cli('--n', '1', '--scheduler', 'tcp://127.0.0.1:9', '--connect-timeout', '2',
+                     '--out', str(Path('/nonexistent')))
+    assert result.returncode == 2
+    assert 'tcp://127.0.0.1:9' in result.stderr and 'Traceback' not in result.stderr
