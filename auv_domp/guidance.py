@@ -6,7 +6,8 @@ One object for the simulator and the MPC node. Per control period :meth:`Guidanc
 2. turns the estimate into the active leg's ``w`` (the current across a new leg comes from
    the :class:`~auv_domp.route.CurrentMemory` until the observer has seen it),
 3. checks feasibility: the steady-state torque that holds the leg under ``w`` against
-   ``N_max`` (:func:`feasibility`),
+   ``N_max`` (:func:`feasibility`), reported once it has held for
+   ``safety.feasibility_delay``,
 4. runs the controller: the MPC with per-stage targets that follow the route around the next
    corner, or the ILOS baseline.
 
@@ -19,6 +20,7 @@ turn before the switch instead of after it.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 import time
 
@@ -117,6 +119,7 @@ class Guidance:
         self.ilos = Ilos(config.ilos, config.vehicle.N_max, config.mpc.Ts) \
             if config.guidance.controller == 'ilos' else None
         self.N_max = config.vehicle.N_max
+        self._infeasible_for = 0.0  # s the raw verdict has been 'cannot hold'
 
     @property
     def leg(self):
@@ -148,7 +151,7 @@ class Guidance:
         self.track(X, Y)
         w = self.leg_disturbance(w_hat, estimate_leg)
         x = self.leg.path_state(X, Y, yaw, v, r)
-        verdict = feasibility(w, self.config.vehicle)
+        verdict = self._monitor(feasibility(w, self.config.vehicle))
         if self.mpc is None:
             start = time.perf_counter()
             N = self.ilos.step(x)
@@ -159,6 +162,15 @@ class Guidance:
         targets = None if self.route.is_single_line else self.stage_targets(X, Y, w)
         step = self.mpc.step(x, w, targets)
         return GuidanceStep(step.N, x, w, self.tracker.index, verdict, step)
+
+    def _monitor(self, verdict: Feasibility) -> Feasibility:
+        """The verdict once it has held for ``safety.feasibility_delay``; before that an
+        infeasible verdict is reported feasible (with its ``N_ss``)."""
+        self._infeasible_for = 0.0 if verdict.feasible else self._infeasible_for + \
+            self.config.mpc.Ts
+        if verdict.feasible or self._infeasible_for > self.config.safety.feasibility_delay:
+            return verdict
+        return dataclasses.replace(verdict, feasible=True, reason='')
 
     def continue_from(self, other: 'Guidance') -> None:
         """Take over the active leg and the current memory of ``other`` (a rebuild after a

@@ -340,6 +340,10 @@ class SafetyParams:
     estimate_fallback: str = _p('nominal', 'with a stale or missing estimate the MPC uses the '
                                 'nominal model (what = 0) or the last good estimate',
                                 choices=('nominal', 'last'))
+    feasibility_delay: float = _p(5.0, 'the feasibility monitor reports a line that cannot be '
+                                  'held once the estimate has said so for this long (estimate '
+                                  'transients in turns are not reported), s', low=0.0,
+                                  high=600.0)
     w_bound: list = _p([2.0, 0.5, 5.0, 2.0], 'physical bound of |what| per channel [w1 m/s, '
                        'w2 rad/s, w3 m/s^2, w4 rad/s^2]; beyond it the observer resets',
                        low=0.0, low_open=True, length=4)

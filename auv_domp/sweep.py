@@ -14,7 +14,9 @@ base params file (its line, vehicle and controller settings):
 
 Each scenario runs with each controller of :data:`CONTROLLERS`. A run *holds the line* when
 the RMS cross-track error over the final 20 % of the run is below :data:`HOLD_RMS`; a run
-that does not is classified (:func:`failure_reason`). Runs are independent, deterministic
+that does not is classified (:func:`failure_reason`): infeasible (the true mean disturbance
+needs more than ``N_max``), marginal authority (less than :data:`MARGIN` left), lost, steady
+offset, or not settled. Runs are independent, deterministic
 tasks (seeded, no time budget), so any executor gives identical results: a local process
 pool by default, or a Dask cluster through ``distributed.Client(address).get_executor()``.
 """
@@ -54,6 +56,10 @@ FINAL_FRACTION = 0.2
 
 DIVERGED = 200.0
 """|e| beyond which a run counts as lost, m."""
+
+MARGIN = 2.0
+"""Rudder torque left beyond the steady-state need below which a failure is put down to
+marginal authority, N m (a fifth of N_max)."""
 
 NOISE_REFERENCE = (0.2, 0.2, math.radians(0.5), 0.01, math.radians(0.2))
 """Odometry noise standard deviations scaled by U(0, 1) per scenario."""
@@ -106,19 +112,25 @@ def scenario_config(base: Config, case: dict[str, Any], controller: str,
 
 
 def failure_reason(held: bool, max_abs_e: float, rms_final: float, e_final_mean: float,
-                   feasible: bool, needed: float, N_max: float) -> str:
-    """Why a run did not hold the line ('' when it did): lost, infeasible, offset or
-    oscillating."""
+                   N_ss: float, N_max: float) -> str:
+    """Why a run did not hold the line ('' when it did). ``N_ss`` is the torque that holds the
+    line in the scenario's true mean disturbance (nan: no heading holds it). The text before
+    the first ':' is the category the table counts."""
     if held:
         return ''
+    if not math.isfinite(N_ss):
+        return 'infeasible: the current across the line is faster than the vehicle'
+    if abs(N_ss) > N_max:
+        return (f'infeasible: holding the line needs {abs(N_ss):.1f} N m, N_max is '
+                f'{N_max:.1f} N m')
+    if N_max - abs(N_ss) < MARGIN:
+        return (f'marginal authority: holding the line needs {abs(N_ss):.1f} of '
+                f'{N_max:.1f} N m, too little is left to turn')
     if not math.isfinite(max_abs_e) or max_abs_e > DIVERGED:
-        return 'lost the line (|e| > 200 m)'
-    if not feasible:
-        return (f'infeasible: holding the line needs {needed:.1f} N m > N_max {N_max:.1f}'
-                if math.isfinite(needed) else 'infeasible: current faster than the vehicle')
+        return f'lost the line: e beyond {DIVERGED:.0f} m'
     if abs(e_final_mean) > 0.7 * rms_final:
         return 'steady offset'
-    return 'not settled (oscillating or still converging)'
+    return 'not settled: oscillating or still converging'
 
 
 def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
@@ -140,8 +152,7 @@ def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
     return {
         'scenario': case['index'], 'controller': controller, 'held': held,
         'reason': failure_reason(held, metrics['max_abs_e'], rms_final,
-                                 float(np.mean(e[final])), verdict.feasible, verdict.N_ss,
-                                 verdict.N_max),
+                                 float(np.mean(e[final])), verdict.N_ss, verdict.N_max),
         'e_ss': metrics['e_ss'], 'rms_final': rms_final, 'iae': metrics['iae'],
         'max_abs_e': metrics['max_abs_e'], 'settling_time': metrics['settling_time'],
         'max_abs_N': metrics['max_abs_N'], 'N_ss_true': verdict.N_ss,

@@ -31,4 +31,4 @@
       noise_std: [0.2, 0.2, 0.0087, 0.01, 0.0035]
       seed: 7
     sim:
-      duration: 1100.0
+      duration: 1000.0

@@ -31,10 +31,14 @@ def test_scenarios_are_a_function_of_seed_and_index_only():
 
 
 def test_failure_reasons_name_the_cause():
-    assert sweep.failure_reason(True, 5.0, 0.1, 0.0, True, 1.0, 10.0) == ''
-    assert 'infeasible' in sweep.failure_reason(False, 50.0, 30.0, 30.0, False, 13.0, 10.0)
-    assert sweep.failure_reason(False, 50.0, 5.0, 5.0, True, 1.0, 10.0) == 'steady offset'
-    assert 'lost' in sweep.failure_reason(False, 900.0, 5.0, 0.0, True, 1.0, 10.0)
+    assert sweep.failure_reason(True, 5.0, 0.1, 0.0, 1.0, 10.0) == ''
+    assert sweep.failure_reason(False, 50.0, 30.0, 30.0, -13.0, 10.0).startswith(
+        'infeasible: holding the line needs 13.0 N m')
+    assert sweep.failure_reason(False, 900.0, 30.0, 30.0, 9.0, 10.0).startswith('marginal')
+    assert sweep.failure_reason(False, 900.0, 5.0, 0.0, 1.0, 10.0).startswith('lost')
+    assert sweep.failure_reason(False, 50.0, 5.0, 5.0, 1.0, 10.0) == 'steady offset'
+    assert sweep.failure_reason(False, 50.0, 5.0, 0.1, 1.0, 10.0).startswith('not settled')
+    assert '|' not in sweep.failure_reason(False, 900.0, 5.0, 0.0, 1.0, 10.0)  # table-safe
 
 
 @pytest.fixture(scope='module')
