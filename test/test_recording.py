@@ -149,3 +149,50 @@ def test_reader_errors_name_the_path(tmp_path):
     with pytest.raises(BagError, match='no .mcap file'):
         BagReader(tmp_path / 'empty')
     shutil.rmtree(tmp_path / 'empty')
+
+
+class FillingDisk:
+    """A file that takes ``room`` bytes and then fails like a full disk (ENOSPC), writing
+    the part of the last call that still fits, as a real file system does."""
+
+    def __init__(self, path, room):
+        self._file, self.room = open(path, 'wb'), room
+
+    def write(self, data):
+        data = bytes(data)
+        if len(data) > self.room:
+            self._file.write(data[:self.room])
+            self._file.flush()
+            self.room = 0
+            import errno
+            raise OSError(errno.ENOSPC, 'No space left on device')
+        self.room -= len(data)
+        return self._file.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._file, name)
+
+
+def test_a_full_disk_stops_the_writer_with_a_readable_recoverable_bag(tmp_path, monkeypatch):
+    import auv_domp.recording.writer as writer_module
+    monkeypatch.setattr(writer_module, 'open',
+                        lambda path, mode: FillingDisk(path, 200_000), raising=False)
+    bag = tmp_path / 'full'
+    writer = BagWriter(bag, chunk_size=16 * 1024)
+    writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+    written = 0
+    with pytest.raises(BagError, match='No space left on device') as err:
+        for i in range(100_000):
+            writer.write('/odom', odometry(i), log_time=i * 100_000_000, publish_time=i)
+            written += 1
+    assert 'auv-domp recover' in str(err.value) and str(bag) in str(err.value)
+    with pytest.raises(BagError):  # and it stays stopped
+        writer.write('/odom', odometry(0), log_time=0, publish_time=0)
+    writer.close()                 # never raises
+    monkeypatch.undo()
+    reader = BagReader(bag)
+    kept = [m.data for m in reader.messages()]
+    assert reader.truncated and 0.8 * written < len(kept) <= written
+    assert kept == [odometry(i) for i in range(len(kept))]   # every kept message intact
+    assert recover(bag)['messages'] == len(kept)
+    assert len(list(BagReader(bag).messages())) == len(kept)

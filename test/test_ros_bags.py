@@ -3,6 +3,7 @@
 import json
 import os
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
@@ -130,6 +131,57 @@ def test_kill_9_then_recover_keeps_all_complete_chunks(tmp_path, ros, dds_env):
     # One 64 KiB chunk holds about 90 odometry messages: at most that much is lost.
     assert 2000 - 100 <= len(kept) <= 2000
     assert kept == [float(i) for i in range(len(kept))]
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 64 KiB tmpfs, to fill up for real (needs root; skipped where mounting is refused)."""
+    mount = tmp_path / 'small_disk'
+    mount.mkdir()
+    if os.geteuid() != 0 or subprocess.run(['mount', '-t', 'tmpfs', '-o', 'size=64k', 'tmpfs',
+                                            str(mount)], capture_output=True).returncode:
+        pytest.skip('mounting a small tmpfs needs root')
+    yield mount
+    subprocess.run(['umount', '-l', str(mount)], capture_output=True)
+
+
+def test_a_full_disk_stops_the_recorder_at_once_and_the_bag_stays_readable(
+        tmp_path, ros, dds_env, small_disk):
+    node, executor = ros
+    bag = small_disk / 'bag'
+    recorder = start_recorder(bag, dds_env)
+    publish_odometry(node, executor, 400, period=0.0005)
+    deadline = time.monotonic() + 60
+    while recorder.poll() is None:   # the disk fills: keep publishing until it gives up
+        assert time.monotonic() < deadline, 'the recorder did not notice the full disk'
+        publish_odometry_more(node, executor)
+    out, _ = recorder.communicate(timeout=30)
+    assert recorder.returncode == 2, out
+    assert 'No space left on device' in out and 'auv-domp recover' in out
+    assert 'Traceback' not in out
+    copy = tmp_path / 'copy'
+    shutil.copytree(bag, copy)
+    from auv_domp.recording.reader import BagReader
+    kept = [m.data for m in BagReader(copy).messages()]
+    assert len(kept) > 100
+    proc = subprocess.run([str(Path(sys.executable).with_name('auv-domp')), 'recover',
+                           str(copy), '--json'], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    positions = positions_rosbags(copy)   # rosbags reads the recovered bag, every message
+    assert len(positions) == len(kept) > 400
+    assert positions[:400] == [float(i) for i in range(400)]
+    assert set(positions[400:]) == {-1.0}
+
+
+def publish_odometry_more(node, executor, count=200):
+    pub = next(p for p in node.publishers if p.topic_name == '/odom')
+    for i in range(count):
+        msg = Odometry()
+        msg.header.frame_id = 'odom'
+        msg.pose.pose.position.x = -1.0
+        pub.publish(msg)
+        time.sleep(0.0005)
+    executor.spin_once(timeout_sec=0.0)
 
 
 @pytest.mark.parametrize('rate', [1.0, 5.0])

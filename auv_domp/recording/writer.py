@@ -4,7 +4,8 @@
 schemas (full concatenated text), ``cdr`` channels carrying ``offered_qos_profiles`` and
 ``topic_type_hash``, small zstd chunks (so a killed recorder keeps all but its last chunk),
 and on :meth:`BagWriter.close` the summary, the embedded ``rosbag2`` metadata record and
-``metadata.yaml`` beside the file.
+``metadata.yaml`` beside the file. When the disk fills up, :meth:`BagWriter.write` raises
+:class:`BagError` and the file keeps its complete chunks (readable, recoverable).
 """
 
 from __future__ import annotations
@@ -69,6 +70,7 @@ class BagWriter:
         self._start: int | None = None
         self._end = 0
         self.closed = False
+        self.failed: str | None = None  # why writing stopped (disk full), else None
 
     def add_topic(self, topic: str, type_name: str,
                   offered_qos_profiles: list[dict[str, Any]], definition: str | None = None,
@@ -94,9 +96,26 @@ class BagWriter:
         self.topics[topic] = info
 
     def write(self, topic: str, data: bytes, log_time: int, publish_time: int) -> None:
-        """Add one serialized message; times in nanoseconds."""
-        self._writer.add_message(self._channels[topic], log_time=log_time, data=data,
-                                 publish_time=publish_time, sequence=0)
+        """Add one serialized message; times in nanoseconds.
+
+        Raises
+        ------
+        BagError
+            when the file cannot take more (disk full, I/O error). The bag then keeps every
+            chunk completed before; :meth:`close` finishes what it can without raising, and
+            ``auv-domp recover`` rebuilds the summary when it could not be written.
+        """
+        if self.failed is not None:
+            raise BagError(self.failed)
+        try:
+            self._writer.add_message(self._channels[topic], log_time=log_time, data=data,
+                                     publish_time=publish_time, sequence=0)
+        except OSError as err:
+            count = sum(t.message_count for t in self.topics.values())
+            self.failed = (f'{self.path}: writing failed ({err.strerror or err}) after {count} '
+                           f'messages; the complete chunks before it are kept: run '
+                           f'"auv-domp recover {self.bag_dir}"')
+            raise BagError(self.failed) from None
         self.topics[topic].message_count += 1
         self._start = log_time if self._start is None else min(self._start, log_time)
         self._end = max(self._end, log_time)
@@ -114,11 +133,21 @@ class BagWriter:
             return self.information()
         self.closed = True
         information = self.information()
-        self._writer.add_metadata('rosbag2', {
-            'serialized_metadata': yaml.safe_dump(information, sort_keys=False)})
-        self._writer.finish()
-        self._stream.close()
-        (self.bag_dir / 'metadata.yaml').write_text(metadata_yaml(information))
+        try:
+            if self.failed is None:
+                self._writer.add_metadata('rosbag2', {
+                    'serialized_metadata': yaml.safe_dump(information, sort_keys=False)})
+                self._writer.finish()
+            self._stream.close()
+            (self.bag_dir / 'metadata.yaml').write_text(metadata_yaml(information))
+        except OSError as err:
+            # Disk full at the end: the chunks already in the file stay readable; the summary
+            # and metadata.yaml can be rebuilt by recover once there is room.
+            self.failed = self.failed or f'{self.path}: closing failed ({err.strerror or err})'
+            try:
+                self._stream.close()
+            except OSError:
+                pass
         return information
 
     def __enter__(self) -> 'BagWriter':

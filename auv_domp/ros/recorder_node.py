@@ -7,7 +7,9 @@ at reception (sim time under ``use_sim_time``), publish time the DDS source time
 clock, ns), which keeps end-to-end latencies measurable from the bag. Offered QoS and type
 hashes are read from the graph when a topic's first message arrives. SIGINT or SIGTERM close
 the bag with its summary and ``metadata.yaml``; after SIGKILL, ``auv-domp recover DIR``
-rebuilds them from the complete chunks.
+rebuilds them from the complete chunks. A full disk (or any write error) stops the recorder
+at once: one line on stderr naming the bag and the error, exit code 2, the chunks written
+before it kept.
 
 Subscriptions are reliable with a deep queue (every publisher of the loop is reliable and
 keeps 100 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
@@ -126,6 +128,9 @@ class RecorderNode(Node):
     def destroy_node(self) -> None:
         """Close the bag (summary, metadata) before the node goes."""
         information = self.writer.close()
+        if self.writer.failed:
+            self.get_logger().error(f'{self.writer.bag_dir} is incomplete: '
+                                    f'{self.writer.failed}')
         self.get_logger().info(f'closed {self.writer.bag_dir}: {information["message_count"]} '
                                f'messages, received {self.received}')
         super().destroy_node()
