@@ -7,13 +7,15 @@ Topics (relative names):
   ``<ros.path_frame>_<leg>`` on a route): ``linear.y = w1`` (m/s) across the active leg,
   ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
   (geometry_msgs/WrenchStamped, ``ros.body_frame``): ``force.y = m22 w3`` (N),
-  ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they follow.
+  ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they are for.
 
 On each odometry message the estimate is propagated over the interval since the previous one
 from the previous measurement and the newest torque (the one the plant applied over that
-interval), then published. On a route the node follows the same legs as the MPC (same rule,
-same odometry) and moves its estimate to the new leg at a switch. Parameters: README
-'Parameters'.
+interval), then published. As soon as the torque answering a sample arrives, the estimate for
+the next sample (one nominal period on) is computed and published ahead, so the MPC does not
+wait for this node at its control instants; the next sample confirms it or replaces it. On
+a route the node follows the same legs as the MPC (same rule, same odometry) and moves its
+estimate to the new leg at a switch. Parameters: README 'Parameters'.
 """
 
 from __future__ import annotations
@@ -35,6 +37,10 @@ from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
 
 
+STAMP_TOLERANCE = 1e-6
+"""Stamps closer than this are the same instant, s."""
+
+
 class ObserverNode(Node):
     """Disturbance observer; a Node subclass so tests can compose it with the others."""
 
@@ -43,6 +49,10 @@ class ObserverNode(Node):
         self.config = declare_config(self)
         self._build(self.config)
         self.N = 0.0
+        self._N_stamp: float | None = None  # stamp of the odometry the newest torque answers
+        # The estimate already published for the next stamp: (stamp, state before it, torque).
+        self._ahead: tuple[float, tuple, float] | None = None
+        self.predictions = 0
         self.rejected = 0
         self.last_rejection = ''
         self._arrival: float | None = None
@@ -79,6 +89,26 @@ class ObserverNode(Node):
 
     def _on_torque(self, msg: WrenchStamped) -> None:
         self.N = msg.wrench.torque.z
+        self._N_stamp = conversions.to_seconds(msg.header.stamp)
+        self._predict()
+
+    def _predict(self) -> None:
+        """Publish the estimate for the next odometry stamp as soon as the torque over the
+        interval is known (the command answering the last sample): the update over
+        ``[t, t + 1/rate]`` needs only ``x(t)`` and that torque, so the MPC finds the estimate
+        for its control instant already there when the odometry arrives, instead of waiting
+        for this node's answer to the same odometry. The next sample confirms it, or (other
+        interval, newer torque, guard, leg switch) replaces it."""
+        if (self._previous is None or self._ahead is not None or self._N_stamp is None
+                or self._rebuild is not None
+                or abs(self._N_stamp - self._previous[0]) > STAMP_TOLERANCE):
+            return
+        t_prev, x_prev = self._previous
+        t_next = t_prev + self.observer.period
+        self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy()), self.N)
+        self.observer.update(x_prev, self.N)
+        self.predictions += 1
+        self._publish(t_next)
 
     def _on_odom(self, msg: Odometry) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
@@ -106,29 +136,53 @@ class ObserverNode(Node):
             self.memory.observe(old_leg, self.observer.w_hat[0])
             w_hat = self.observer.w_hat.copy()
             w_hat[0] = self.memory.across(self.tracker.leg)
+            if self._ahead is not None:  # the prediction was made in the old leg's frame
+                self._ahead = None
             self.observer.reset(conversions.path_state(msg, self.tracker.leg), w_hat)
             self._previous = None
             self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
         x = conversions.path_state(msg, self.tracker.leg)
+        confirmed = False
         if self._rebuild is not None:
             self.config, w_hat = self._rebuild, self.observer.w_hat
             self._build(self.config)
             self.observer.reset(x, w_hat)
             self._rebuild = None
+            self._ahead = None
         if self._previous is None:
+            self._ahead = None
             if not switched:
                 self.observer.reset(x)
         else:
             t_prev, x_prev = self._previous
-            if seconds > t_prev:
+            confirmed = self._confirm(seconds)
+            if not confirmed and seconds > t_prev:
                 self.observer.update(x_prev, self.N, seconds - t_prev)
-                if self.observer.guard(x, self.config.safety.w_bound):
-                    self.get_logger().error(
-                        f'estimate beyond the physical bound {self.config.safety.w_bound}: '
-                        'clamped and observer restarted', throttle_duration_sec=2.0)
+            if seconds > t_prev and self.observer.guard(x, self.config.safety.w_bound):
+                confirmed = False
+                self.get_logger().error(
+                    f'estimate beyond the physical bound {self.config.safety.w_bound}: '
+                    'clamped and observer restarted', throttle_duration_sec=2.0)
         # A repeated stamp (a paused plant) republishes the estimate unchanged.
         self._previous = (seconds, x) if self._previous is None or seconds > self._previous[0] \
             else self._previous
+        if not confirmed:
+            self._publish(seconds)
+        self._predict()
+
+    def _confirm(self, seconds: float) -> bool:
+        """Whether the estimate published ahead is the one for this sample; if not, the
+        observer goes back to the state before it."""
+        if self._ahead is None:
+            return False
+        stamp, (x_hat, w_hat), N = self._ahead
+        self._ahead = None
+        if abs(stamp - seconds) <= STAMP_TOLERANCE and N == self.N:
+            return True
+        self.observer.x_hat, self.observer.w_hat = x_hat, w_hat
+        return False
+
+    def _publish(self, seconds: float) -> None:
         frame = conversions.leg_frame(self.config.ros.path_frame, self.tracker.index,
                                       self.route.is_single_line)
         current, wrench = conversions.disturbance_messages(
@@ -145,6 +199,7 @@ class ObserverNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
         values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
                   'resets': self.observer.resets, 'leg': self.tracker.index,
+                  'predictions': self.predictions,
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))
