@@ -246,6 +246,8 @@ class GuidanceParams:
                          'empty: the single line line.start -> line.end', read_only=True)
     acceptance_radius: float = _p(10.0, 'leg switching distance, m (see guidance.switch)',
                                   low=0.0, low_open=True)
+    predict_corners: bool = _p(True, 'the MPC targets follow the route around the next corner '
+                               'within the horizon; false: only the active leg')
     switch: str = _p('progress', 'leg switching rule: progress (the along-track distance left '
                      'to the leg end is below acceptance_radius) or radius (within '
                      'acceptance_radius of the waypoint, or past it along the leg)',
@@ -322,6 +324,10 @@ class RosParams:
                              read_only=True)
     start_paused: bool = _p(False, 'plant waits for a call of its ~/start service before '
                             'simulating', read_only=True)
+    command_wait: int = _p(4, 'ticks the plant waits for the command answering its last '
+                           'odometry before integrating with the held one (keeps a loop run '
+                           'faster than real time in step with the controller; 0: never '
+                           'waits)', low=0, high=1000, read_only=True)
     diagnostics_period: float = _p(1.0, 'period of /diagnostics messages (steady clock), s',
                                    low=0.01, high=60.0, read_only=True)
 

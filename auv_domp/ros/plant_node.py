@@ -14,7 +14,9 @@ Topics (names relative, so namespaces and remapping work):
 The plant steps on a steady wall-clock timer, ``1 / observer.rate`` simulated seconds per tick,
 ``ros.speed`` times faster than real time. Each tick integrates the last period with the
 newest torque (RK4 at ``plant.dt``) and publishes the state, with the odometry noise of
-``plant.noise_std``; the current follows ``plant.current_model`` (README 'Currents').
+``plant.noise_std``; the current follows ``plant.current_model`` (README 'Currents and
+noise'). A tick waits (up to ``ros.command_wait`` ticks) for the command that answers the
+last odometry, so that a run faster than real time stays in step with the controller.
 Parameters: README 'Parameters'.
 """
 
@@ -46,6 +48,9 @@ class PlantNode(Node):
         self.plant = Plant(config, self.period)
         self.line = Route.from_config(config).legs[0]
         self.N = 0.0
+        self._N_stamp = -1.0  # stamp of the odometry the newest command answers, s
+        self._waited = 0
+        self.waits = 0
         self.ticks = 0
         self.commanded = False
         self.running = not config.ros.start_paused
@@ -84,6 +89,7 @@ class PlantNode(Node):
 
     def _on_torque(self, msg: WrenchStamped) -> None:
         self.N = msg.wrench.torque.z
+        self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
         self.commanded = True
 
     def _on_timer(self) -> None:
@@ -92,6 +98,15 @@ class PlantNode(Node):
         # integrates the period just ended with the newest torque, which answers the
         # previous odometry.
         if self.running:
+            # Faster than real time a tick can come before the controller has answered the
+            # last odometry: wait up to ros.command_wait ticks for it, then go on with the
+            # held command (a dead controller slows the simulation, it does not stop it).
+            answered = self._N_stamp >= self.sim_time - 1e-6
+            if not answered and self._waited < self.config.ros.command_wait:
+                self._waited += 1
+                self.waits += 1
+                return
+            self._waited = 0
             self.plant.advance(self.N)
             self.ticks += 1
         self._publish(self.sim_time)
