@@ -41,6 +41,9 @@ RECORDER = 'recorder_node'
 READY_TIMEOUT = 60.0
 """Wall seconds allowed for the nodes to start and match their endpoints."""
 
+CALL_TIMEOUT = 2.0
+"""Wall seconds to wait for one service answer before calling again."""
+
 STOP_GRACE = (5.0, 3.0)
 """Wall seconds to wait after SIGINT, then after SIGTERM, before the next escalation."""
 
@@ -207,18 +210,27 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
 
 def _call_until_success(node: Node, executor, service: str,
                         procs: dict[str, subprocess.Popen], logs: dict[str, Any]) -> None:
-    """Call a Trigger service until it answers success (READY_TIMEOUT at most)."""
+    """Call a Trigger service until it answers success (READY_TIMEOUT at most).
+
+    The services called here are idempotent, so a call whose answer does not come within
+    CALL_TIMEOUT is made again: Fast DDS drops a response whose writer has not yet matched
+    the client ("failed to send response (timeout)"), seen right after discovery."""
     client = node.create_client(Trigger, service)
     deadline = time.monotonic() + READY_TIMEOUT
-    while True:
+    message = 'no answer'
+    while time.monotonic() < deadline:
         _spin_until(executor, client.service_is_ready, READY_TIMEOUT, procs, logs, service)
         future = client.call_async(Trigger.Request())
-        _spin_until(executor, future.done, 10.0, procs, logs, f'{service} to answer')
-        if future.result().success:
-            return
-        if time.monotonic() > deadline:
-            raise LoopError(f'{service} did not succeed: {future.result().message}')
+        _spin_until(executor, future.done, CALL_TIMEOUT, procs, logs, f'{service} to answer',
+                    required=False)
+        if future.done():
+            if future.result().success:
+                return
+            message = future.result().message
+        else:
+            client.remove_pending_request(future)
         _spin_until(executor, lambda: False, 0.1, procs, logs, '', required=False)
+    raise LoopError(f'{service} did not succeed within {READY_TIMEOUT:g} s: {message}')
 
 
 def _spin_until(executor, condition: Callable[[], bool], timeout: float,

@@ -10,6 +10,7 @@ The handlers below only set a flag; the loop leaves ``spin_once`` and then clean
 
 from __future__ import annotations
 
+import faulthandler
 import signal
 import sys
 import threading
@@ -33,6 +34,10 @@ SPIN_PERIOD = 0.1
 DRAIN_TIME = 0.2
 """Wall time spent on callbacks already due after a stop request, s."""
 
+STOP_TIMEOUT = 4.0
+"""Wall time allowed from a stop request to the end of the process, s (``auv-domp run``
+escalates to SIGTERM after 5 s)."""
+
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
              events: bool = True) -> int:
@@ -54,6 +59,9 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
+        # A stop that hangs (seen once in the suite, cause unknown) prints every thread's
+        # stack to the log and exits, instead of waiting for SIGKILL without a trace.
+        faulthandler.dump_traceback_later(STOP_TIMEOUT, exit=True)
         # Take what has already arrived (a recorder must not drop its queue on the way out).
         deadline = time.monotonic() + DRAIN_TIME
         while rclpy.ok() and time.monotonic() < deadline:
