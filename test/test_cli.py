@@ -33,7 +33,7 @@ def test_simulate_json_has_the_documented_fields(tmp_path):
 def test_simulate_prints_a_table_without_observer():
     proc = auv_domp('simulate', '--no-observer', '--controller', 'lmpc', '--duration', '20')
     assert proc.returncode == 0, proc.stderr
-    assert 'observer off' in proc.stdout and 'linear model' in proc.stdout
+    assert 'LMPC without observer' in proc.stdout
     assert 'e_ss (last 10 %)' in proc.stdout
 
 

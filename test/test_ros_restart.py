@@ -1,14 +1,17 @@
 """Killing (SIGKILL) and restarting the observer and the MPC of a running loop: the loop
-recovers by itself."""
+recovers by itself, and a recorder running throughout keeps what it had and goes on."""
 
 import math
 import signal
 import subprocess
+import sys
 
 from nav_msgs.msg import Odometry
+import numpy as np
 import pytest
 
 from auv_domp.params import Config, dump_config
+from auv_domp.recording.reader import BagReader
 from auv_domp.ros.loop import node_command
 from test_ros_faults import Harness, N_MAX, RELIABLE
 
@@ -18,8 +21,14 @@ NODES = ('plant_node', 'observer_node', 'mpc_node')
 
 
 class Loop:
-    def __init__(self, params, env):
+    def __init__(self, params, env, bag=None):
         self.params, self.env, self.procs = params, env, {}
+        self.recorder = None
+        if bag is not None:
+            self.recorder = subprocess.Popen(
+                [sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output', str(bag),
+                 '--ros-args', '-p', 'use_sim_time:=true'], stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT, text=True, env=env)
         for name in NODES:
             self.start(name)
 
@@ -36,7 +45,12 @@ class Loop:
     def stop(self):
         for proc in self.procs.values():
             proc.send_signal(signal.SIGINT)
-        return {name: proc.wait(timeout=30) for name, proc in self.procs.items()}
+        codes = {name: proc.wait(timeout=30) for name, proc in self.procs.items()}
+        if self.recorder is not None:   # last, so that it has every message
+            self.recorder.send_signal(signal.SIGINT)
+            self.recorder.communicate(timeout=30)
+            codes['recorder_node'] = self.recorder.returncode
+        return codes
 
 
 def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
@@ -47,11 +61,12 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
                               ros__diagnostics_period=0.2, safety__odom_timeout=0.5,
                               safety__estimate_timeout=0.5)
     params = dump_config(config, tmp_path / 'params.yaml')
+    bag = tmp_path / 'bag'
     harness = Harness()
     odometry = []
     harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
         (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
-    loop = Loop(params, dds_env)
+    loop = Loop(params, dds_env, bag)
     try:
         def flowing(extra=20):
             count = len(harness.torques)
@@ -79,4 +94,54 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
     # a working observer or controller) the vehicle is brought back to the line.
     after = [abs(y) for _, y in odometry[restarted:]]
     assert after[-1] < 1.0 and after[-1] < 0.9 * max(after), (after[::20], after[-1])
+    assert codes == {name: 0 for name in (*NODES, 'recorder_node')}
+    # The recorder, running throughout, kept everything: odometry without a gap, estimates
+    # and commands from before each kill and from the restarted nodes after it.
+    stamps = {}
+    for message in BagReader(bag).messages():
+        stamps.setdefault(message.topic, []).append(message.log_time * 1e-9)
+    odom = np.array(stamps['/odom'])
+    assert np.max(np.diff(odom)) < 0.2   # sim time: 0.05 s per sample
+    for topic in ('/disturbance/current', '/rudder_torque'):
+        times = np.array(stamps[topic])
+        # The plant slows down while nobody answers (ros.command_wait): a gap of a few
+        # samples of sim time, where the topic otherwise has one per odometry sample.
+        gaps = np.flatnonzero(np.diff(times) > 0.3)
+        assert gaps.size >= 1, topic            # the kill shows as a gap ...
+        assert times[-1] > times[gaps[-1]] + 10.0, topic   # ... and recording went on
+
+
+def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
+    # A restarted simulator starts its clock and its vehicle again; the observer and the MPC
+    # take the new clock after the odometry timeout, and the loop runs on.
+    config = Config().replace(plant__initial_pose=[0.0, 0.5, -0.04], ros__speed=2.0,
+                              plant__sway_force=0.0, ros__diagnostics_period=0.2,
+                              safety__odom_timeout=0.5, safety__estimate_timeout=0.5)
+    params = dump_config(config, tmp_path / 'params.yaml')
+    harness = Harness()
+    odometry = []
+    harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
+        (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
+    loop = Loop(params, dds_env)
+    try:
+        harness.spin_until(lambda: len(odometry) > 100, 60, 'odometry')
+        loop.kill('plant_node')
+        harness.spin_until(lambda: harness.statuses and harness.statuses[-1][0] == 2, 10,
+                           'the MPC to report stale odometry')
+        before = len(odometry)
+        loop.start('plant_node')
+        harness.spin_until(lambda: len(odometry) > before + 100, 60,
+                           'odometry from the restarted plant')
+        count = len(harness.torques)
+        harness.spin_until(lambda: len(harness.torques) > count + 100, 60,
+                           'commands for the restarted plant')
+        harness.spin_until(lambda: harness.statuses[-1][0] != 2, 10, 'the MPC to resume')
+    finally:
+        codes = loop.stop()
+        harness.close()
+    # The new plant's clock started again (its first samples may reach this test node a
+    # discovery announcement later, 3 s of wall time).
+    assert odometry[before][0] < odometry[before - 1][0]
+    assert abs(odometry[-1][1]) < 1.0
+    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in harness.torques)
     assert codes == {name: 0 for name in NODES}
