@@ -159,7 +159,8 @@ class Guidance:
                            solve_time=time.perf_counter() - start, iterations=0,
                            x_pred=x[None, :], N_pred=np.array([N]))
             return GuidanceStep(N, x, w, self.tracker.index, verdict, step)
-        targets = None if self.route.is_single_line else self.stage_targets(X, Y, w)
+        corners = self.config.guidance.predict_corners and not self.route.is_single_line
+        targets = self.stage_targets(X, Y, w) if corners else None
         step = self.mpc.step(x, w, targets)
         return GuidanceStep(step.N, x, w, self.tracker.index, verdict, step)
 

@@ -112,10 +112,9 @@ def test_the_mpc_turns_before_the_switch_and_follows_the_next_leg(turn_runs):
     assert metrics['route_deviation']['max'] < 35.0
 
 
-def test_without_corner_prediction_the_turn_starts_only_at_the_switch(turn_runs, monkeypatch):
+def test_without_corner_prediction_the_turn_starts_only_at_the_switch(turn_runs):
     config, with_corner = turn_runs
-    monkeypatch.setattr(Guidance, 'stage_targets', lambda self, X, Y, w: None)
-    without = simulate(config)
+    without = simulate(config.replace(guidance__predict_corners=False))
     first_switch = np.flatnonzero(without.leg == 1)[0]
     assert abs(without.x[first_switch - 1, 1]) < 0.05
     assert (without.metrics()['route_deviation']['rms']
