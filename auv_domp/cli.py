@@ -264,8 +264,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from auv_domp.simulator import simulate
 
     config = _config(args)
-    if args.n < 1 or args.jobs < 1:
-        raise ConfigError(f'--n = {args.n} and --jobs = {args.jobs} must be >= 1')
+    for option, value in (('--n', args.n), ('--jobs', args.jobs)):
+        if value < 1:
+            raise ConfigError(f'{option} = {value} must be >= 1')
     client = None
     if args.scheduler:
         try:
