@@ -136,12 +136,8 @@ class Guidance:
     def leg_disturbance(self, w_hat: npt.ArrayLike, estimate_leg: int | None = None) -> Array:
         """``w_hat`` estimated in the frame of leg ``estimate_leg`` (default: the active one)
         as the active leg's ``w``; the estimate's ``w1`` updates the current memory."""
-        w = np.array(w_hat, dtype=float)
-        legs = self.route.legs
-        source = legs[self.tracker.index if estimate_leg is None else estimate_leg]
-        self.memory.observe(source, w[0])
-        w[0] = self.memory.across(self.leg)
-        return w
+        source = self.route.legs[self.tracker.index if estimate_leg is None else estimate_leg]
+        return self.memory.carry(w_hat, source, self.leg)
 
     def step(self, s: npt.ArrayLike, w_hat: npt.ArrayLike,
              estimate_leg: int | None = None) -> GuidanceStep:

@@ -155,3 +155,12 @@ class CurrentMemory:
     def across(self, leg: Line) -> float:
         """The remembered current across ``leg``, m/s (``w1`` for that leg)."""
         return float(np.array(leg.normal) @ self.c)
+
+    def carry(self, w: npt.ArrayLike, source: Line, target: Line) -> Array:
+        """The lumped disturbance ``w`` (4,) estimated across ``source`` as seen across
+        ``target``: ``w1`` is recorded for ``source`` and replaced by the remembered current
+        across ``target``; ``w2, w3, w4`` (body-frame terms) stay."""
+        w = np.array(w, dtype=float)
+        self.observe(source, w[0])
+        w[0] = self.across(target)
+        return w

@@ -77,6 +77,10 @@ def test_current_memory_carries_the_current_to_a_new_leg():
     memory.observe(north, 0.2)                    # 0.2 m/s across north-bound: towards west
     np.testing.assert_allclose(memory.c, [-0.2, 0.3])
     assert memory.across(east) == pytest.approx(0.3)
+    # An estimate carried from the north-bound leg to the west-bound one.
+    np.testing.assert_allclose(memory.carry([0.25, 0.01, 0.4, 0.0], north, west),
+                               [-0.3, 0.01, 0.4, 0.0])
+    np.testing.assert_allclose(memory.c, [-0.25, 0.3])
 
 
 def test_stage_targets_follow_the_next_leg_in_this_legs_frame():

@@ -133,11 +133,8 @@ class ObserverNode(Node):
         if switched:
             # The estimate moves to the new leg's frame (README 'Routes'): the state from this
             # measurement, the current across the new leg from the memory of earlier legs.
-            self.memory.observe(old_leg, self.observer.w_hat[0])
-            w_hat = self.observer.w_hat.copy()
-            w_hat[0] = self.memory.across(self.tracker.leg)
-            if self._ahead is not None:  # the prediction was made in the old leg's frame
-                self._ahead = None
+            w_hat = self.memory.carry(self.observer.w_hat, old_leg, self.tracker.leg)
+            self._ahead = None  # a prediction made in the old leg's frame
             self.observer.reset(conversions.path_state(msg, self.tracker.leg), w_hat)
             self._previous = None
             self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
