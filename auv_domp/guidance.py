@@ -134,9 +134,12 @@ class Guidance:
         return switched
 
     def leg_disturbance(self, w_hat: npt.ArrayLike, estimate_leg: int | None = None) -> Array:
-        """``w_hat`` estimated in the frame of leg ``estimate_leg`` (default: the active one)
-        as the active leg's ``w``; the estimate's ``w1`` updates the current memory."""
-        source = self.route.legs[self.tracker.index if estimate_leg is None else estimate_leg]
+        """``w_hat`` estimated in the frame of leg ``estimate_leg`` (default, or a leg this
+        route does not have: the active one) as the active leg's ``w``; the estimate's ``w1``
+        updates the current memory."""
+        legs = self.route.legs
+        known = estimate_leg is not None and 0 <= estimate_leg < len(legs)
+        source = legs[estimate_leg] if known else self.leg
         return self.memory.carry(w_hat, source, self.leg)
 
     def step(self, s: npt.ArrayLike, w_hat: npt.ArrayLike,

@@ -123,3 +123,9 @@ def test_without_corner_prediction_the_turn_starts_only_at_the_switch(turn_runs)
     assert abs(without.x[first_switch - 1, 1]) < 0.05
     assert (without.metrics()['route_deviation']['rms']
             > 1.5 * with_corner.metrics()['route_deviation']['rms'])
+
+
+def test_an_estimate_from_an_unknown_leg_is_taken_for_the_active_one():
+    guidance = Guidance(Config().replace(guidance__waypoints=L_ROUTE))
+    np.testing.assert_allclose(guidance.leg_disturbance([0.2, 0.0, 0.0, 0.0], 7),
+                               [0.2, 0.0, 0.0, 0.0])
