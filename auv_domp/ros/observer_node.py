@@ -10,12 +10,13 @@ Topics (relative names):
   ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they are for.
 
 On each odometry message the estimate is propagated over the interval since the previous one
-from the previous measurement and the newest torque (the one the plant applied over that
-interval), then published. As soon as the torque answering a sample arrives, the estimate for
-the next sample (one nominal period on) is computed and published ahead, so the MPC does not
-wait for this node at its control instants; the next sample confirms it or replaces it. On
-a route the node follows the same legs as the MPC (same rule, same odometry) and moves its
-estimate to the new leg at a switch. Parameters: README 'Parameters'.
+from the previous measurement and the torque the plant applied over that interval (the
+command stamped with the previous sample; a sample whose command has not come yet waits for
+it, until the next sample at most), then published. As soon as that command arrives, the
+estimate for the next sample (one nominal period on) is computed and published ahead, so the
+MPC does not wait for this node at its control instants; the next sample confirms it or
+replaces it. On a route the node follows the same legs as the MPC (same rule, same odometry)
+and moves its estimate to the new leg at a switch. Parameters: README 'Parameters'.
 """
 
 from __future__ import annotations
@@ -40,6 +41,14 @@ from auv_domp.ros.parameters import add_validation, declare_config
 STAMP_TOLERANCE = 1e-6
 """Stamps closer than this are the same instant, s."""
 
+TORQUE_HISTORY = 50
+"""Commands kept by stamp, to find the one applied over an interval."""
+
+
+def _ns(seconds: float) -> int:
+    """A stamp in seconds as integer nanoseconds (a dictionary key)."""
+    return round(seconds * 1e9)
+
 
 class ObserverNode(Node):
     """Disturbance observer; a Node subclass so tests can compose it with the others."""
@@ -49,9 +58,10 @@ class ObserverNode(Node):
         self.config = declare_config(self)
         self._build(self.config)
         self.N = 0.0
-        self._N_stamp: float | None = None  # stamp of the odometry the newest torque answers
-        # The estimate already published for the next stamp: (stamp, state before it, torque).
-        self._ahead: tuple[float, tuple, float] | None = None
+        self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
+        # The estimate already published for the next stamp: (stamp, state before it).
+        self._ahead: tuple[float, tuple] | None = None
+        self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
         self.predictions = 0
         self.rejected = 0
         self.last_rejection = ''
@@ -89,8 +99,18 @@ class ObserverNode(Node):
 
     def _on_torque(self, msg: WrenchStamped) -> None:
         self.N = msg.wrench.torque.z
-        self._N_stamp = conversions.to_seconds(msg.header.stamp)
-        self._predict()
+        self._torques[_ns(conversions.to_seconds(msg.header.stamp))] = self.N
+        while len(self._torques) > TORQUE_HISTORY:
+            self._torques.pop(next(iter(self._torques)))
+        if self._deferred is not None and self._interval_torque() is not None:
+            self._complete(*self._deferred)
+        else:
+            self._predict()
+
+    def _interval_torque(self) -> float | None:
+        """The torque the plant applies after the last accepted sample: the command stamped
+        with that sample (the controller answers every odometry), None until it has come."""
+        return None if self._previous is None else self._torques.get(_ns(self._previous[0]))
 
     def _predict(self) -> None:
         """Publish the estimate for the next odometry stamp as soon as the torque over the
@@ -98,15 +118,14 @@ class ObserverNode(Node):
         ``[t, t + 1/rate]`` needs only ``x(t)`` and that torque, so the MPC finds the estimate
         for its control instant already there when the odometry arrives, instead of waiting
         for this node's answer to the same odometry. The next sample confirms it, or (other
-        interval, newer torque, guard, leg switch) replaces it."""
-        if (self._previous is None or self._ahead is not None or self._N_stamp is None
-                or self._rebuild is not None
-                or abs(self._N_stamp - self._previous[0]) > STAMP_TOLERANCE):
+        interval, guard, leg switch) replaces it."""
+        N = self._interval_torque()
+        if self._ahead is not None or self._rebuild is not None or N is None:
             return
         t_prev, x_prev = self._previous
         t_next = t_prev + self.observer.period
-        self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy()), self.N)
-        self.observer.update(x_prev, self.N)
+        self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy()))
+        self.observer.update(x_prev, N)
         self.predictions += 1
         self._publish(t_next)
 
@@ -127,6 +146,8 @@ class ObserverNode(Node):
             self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
             return
         self._arrival = time.monotonic()
+        if self._deferred is not None:   # its command never came: go on with the newest
+            self._complete(*self._deferred)
         X, Y, _, _, _ = conversions.pose_twist(msg)
         old_leg = self.tracker.leg
         switched = self.tracker.update(X, Y)
@@ -139,7 +160,6 @@ class ObserverNode(Node):
             self._previous = None
             self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
         x = conversions.path_state(msg, self.tracker.leg)
-        confirmed = False
         if self._rebuild is not None:
             self.config, w_hat = self._rebuild, self.observer.w_hat
             self._build(self.config)
@@ -150,31 +170,57 @@ class ObserverNode(Node):
             self._ahead = None
             if not switched:
                 self.observer.reset(x)
-        else:
-            t_prev, x_prev = self._previous
-            confirmed = self._confirm(seconds)
-            if not confirmed and seconds > t_prev:
-                self.observer.update(x_prev, self.N, seconds - t_prev)
-            if seconds > t_prev and self.observer.guard(x, self.config.safety.w_bound):
-                confirmed = False
-                self.get_logger().error(
-                    f'estimate beyond the physical bound {self.config.safety.w_bound}: '
-                    'clamped and observer restarted', throttle_duration_sec=2.0)
-        # A repeated stamp (a paused plant) republishes the estimate unchanged.
-        self._previous = (seconds, x) if self._previous is None or seconds > self._previous[0] \
-            else self._previous
-        if not confirmed:
+            self._accept(seconds, x, publish=True)
+            return
+        t_prev, _ = self._previous
+        if seconds <= t_prev:
+            # A repeated stamp (a paused plant) republishes the estimate unchanged.
+            self._confirm(seconds)
+            self._publish(seconds)
+            self._predict()
+            return
+        if self._confirm(seconds):
+            self._accept(seconds, x, publish=self._guard(x))
+            return
+        if self._interval_torque() is None and self._torques:
+            # The command over the interval has not come yet (it answers the previous
+            # sample): finish this sample when it does, or at the next sample at the latest.
+            self._deferred = (seconds, x)
+            return
+        self._complete(seconds, x)
+
+    def _complete(self, seconds: float, x) -> None:
+        """Propagate the estimate from the last sample to this one and publish it."""
+        self._deferred = None
+        t_prev, x_prev = self._previous
+        N = self._interval_torque()
+        self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev)
+        self._guard(x)
+        self._accept(seconds, x, publish=True)
+
+    def _accept(self, seconds: float, x, publish: bool) -> None:
+        self._previous = (seconds, x)
+        if publish:
             self._publish(seconds)
         self._predict()
+
+    def _guard(self, x) -> bool:
+        """Clamp and restart a diverged estimate (True when it did)."""
+        if not self.observer.guard(x, self.config.safety.w_bound):
+            return False
+        self.get_logger().error(
+            f'estimate beyond the physical bound {self.config.safety.w_bound}: clamped and '
+            'observer restarted', throttle_duration_sec=2.0)
+        return True
 
     def _confirm(self, seconds: float) -> bool:
         """Whether the estimate published ahead is the one for this sample; if not, the
         observer goes back to the state before it."""
         if self._ahead is None:
             return False
-        stamp, (x_hat, w_hat), N = self._ahead
+        stamp, (x_hat, w_hat) = self._ahead
         self._ahead = None
-        if abs(stamp - seconds) <= STAMP_TOLERANCE and N == self.N:
+        if abs(stamp - seconds) <= STAMP_TOLERANCE:
             return True
         self.observer.x_hat, self.observer.w_hat = x_hat, w_hat
         return False

@@ -100,8 +100,10 @@ def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
 
 
 def overrides(config: Config) -> list[Parameter]:
-    """Parameters reproducing ``config``, for ``Node(parameter_overrides=...)`` in tests."""
-    return [Parameter(name, value=value) for name, value in flatten(config).items()]
+    """Parameters reproducing ``config``, for ``Node(parameter_overrides=...)`` in tests.
+    Empty lists are left out: rclpy would type them as byte arrays, and empty is the default."""
+    return [Parameter(name, value=value) for name, value in flatten(config).items()
+            if value != []]
 
 
 def _value(value: Any) -> Any:

@@ -1,0 +1,92 @@
+"""observer_node's timing logic, driven by calling its callbacks in order (one process, no
+message exchange): estimates published ahead, confirmed, deferred until the command over the
+interval arrives, all equal to the core observer fed the same samples and torques."""
+
+import numpy as np
+import pytest
+import rclpy
+
+from auv_domp.observer import DisturbanceObserver
+from auv_domp.params import Config
+from auv_domp.ros import conversions
+from auv_domp.ros.observer_node import ObserverNode
+from auv_domp.ros.parameters import overrides
+
+pytestmark = pytest.mark.ros
+
+CONFIG = Config()
+PERIOD = 1.0 / CONFIG.observer.rate
+
+
+@pytest.fixture
+def node():
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = ObserverNode(context=context, parameter_overrides=overrides(CONFIG))
+    published = []
+    node._publish = lambda seconds: published.append((round(seconds, 9),
+                                                      node.observer.w_hat.copy()))
+    yield node, published
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
+
+
+def state(k):
+    """World state of sample k: a vehicle drifting off the line and turning."""
+    return np.array([2.5 * PERIOD * k, 10.0 + 0.01 * k, 0.5 - 0.002 * k, 0.1, -0.01])
+
+
+def odom(k):
+    return conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link')
+
+
+def torque(k, N):
+    return conversions.torque_command(N, k * PERIOD, 'base_link')
+
+
+def reference(torques):
+    """The core observer over samples 0..len(torques): sample k's interval uses torques[k]."""
+    observer = DisturbanceObserver(CONFIG.observer, CONFIG.vehicle)
+    line = conversions.Line((0.0, 0.0), (1000.0, 0.0))
+    observer.reset(line.path_state(*state(0)))
+    out = []
+    for k, N in enumerate(torques):
+        out.append(observer.update(line.path_state(*state(k)), N).copy())
+    return out
+
+
+def test_estimates_go_out_ahead_and_are_confirmed(node):
+    node, published = node
+    N = [5.0, 5.0, -3.0, -3.0]
+    node._on_odom(odom(0))
+    for k, value in enumerate(N):
+        node._on_torque(torque(k, value))          # the answer to sample k ...
+        node._on_odom(odom(k + 1))                 # ... comes before sample k + 1
+    stamps = [t for t, _ in published]
+    assert stamps == [round(k * PERIOD, 9) for k in range(len(N) + 1)]  # each stamp once
+    assert node.predictions == len(N)
+    for (_, w), expected in zip(published[1:], reference(N)):
+        np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_a_sample_waits_for_the_command_over_its_interval(node):
+    node, published = node
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 5.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # the command answering sample 1 is late
+    assert [t for t, _ in published] == [0.0, round(PERIOD, 9)]
+    node._on_torque(torque(1, -4.0))       # it comes: sample 2 completes with it
+    assert published[-1][0] == round(2 * PERIOD, 9)
+    np.testing.assert_allclose(published[-1][1], reference([5.0, -4.0])[-1], rtol=1e-12)
+
+
+def test_a_command_that_never_comes_is_replaced_by_the_newest_at_the_next_sample(node):
+    node, published = node
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 2.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # no answer to sample 1 ...
+    node._on_odom(odom(3))                 # ... sample 2 goes on with the newest command
+    assert [t for t, _ in published][:3] == [0.0, round(PERIOD, 9), round(2 * PERIOD, 9)]
+    np.testing.assert_allclose(published[2][1], reference([2.0, 2.0])[-1], rtol=1e-12)
