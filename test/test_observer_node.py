@@ -90,3 +90,16 @@ def test_a_command_that_never_comes_is_replaced_by_the_newest_at_the_next_sample
     node._on_odom(odom(3))                 # ... sample 2 goes on with the newest command
     assert [t for t, _ in published][:3] == [0.0, round(PERIOD, 9), round(2 * PERIOD, 9)]
     np.testing.assert_allclose(published[2][1], reference([2.0, 2.0])[-1], rtol=1e-12)
+
+
+def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node):
+    import time
+    node, published = node
+    node.config = node.config.replace(safety__odom_timeout=0.05)
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 2.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # waits for the answer to sample 1
+    time.sleep(0.1)                        # silence, then the source starts again at 0
+    node._on_odom(odom(0))
+    assert published[-1][0] == 0.0 and node._deferred is None

@@ -137,7 +137,10 @@ class ObserverNode(Node):
         silent = (self._arrival is not None
                   and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
         if silent:
-            self._previous = None
+            # Everything tied to the old clock goes: the last sample, a sample waiting for its
+            # command, an estimate published ahead, and the commands by stamp.
+            self._previous, self._deferred, self._ahead = None, None, None
+            self._torques.clear()
         previous = None if self._previous is None else self._previous[0]
         reason = conversions.check_odometry_message(msg, previous, self.config.ros)
         if reason is not None:
