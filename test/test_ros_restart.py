@@ -5,10 +5,12 @@ import math
 import signal
 import subprocess
 import sys
+import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
+from std_srvs.srv import Trigger
 
 from auv_domp.params import Config, dump_config
 from auv_domp.recording.reader import BagReader
@@ -53,6 +55,19 @@ class Loop:
         return codes
 
 
+def wait_for_recorder(harness, timeout=60):
+    """Call recorder_node/ready until every recorded topic has a matched publisher."""
+    client = harness.node.create_client(Trigger, 'recorder_node/ready')
+    deadline = time.monotonic() + timeout
+    while True:
+        harness.spin_until(client.service_is_ready, timeout, 'the recorder service')
+        future = client.call_async(Trigger.Request())
+        harness.spin_until(future.done, 10, 'the recorder to answer')
+        if future.result().success:
+            return
+        assert time.monotonic() < deadline, future.result().message
+
+
 def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
     # Start near the line, in a current but without the paper's sway force (which leaves
     # almost no rudder authority to recover), so that "keeps tracking" shows within seconds.
@@ -73,6 +88,7 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
             return lambda: len(harness.torques) >= count + extra
 
         harness.spin_until(flowing(), 60, 'commands')
+        wait_for_recorder(harness)   # it has matched every publisher before the first kill
         loop.kill('observer_node')
         harness.spin_until(lambda: harness.statuses and harness.statuses[-1][2].get(
             'estimate_stale') == 'True', 10, 'the MPC to notice the missing estimate')
@@ -97,13 +113,18 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
     assert codes == {name: 0 for name in (*NODES, 'recorder_node')}
     # The recorder, running throughout, kept everything: odometry without a gap, estimates
     # and commands from before each kill and from the restarted nodes after it.
+    # Header stamps (sim time of the sample each message is for), not the recorder's log
+    # times: those follow its own /clock subscription, which may lag.
     stamps = {}
-    for message in BagReader(bag).messages():
-        stamps.setdefault(message.topic, []).append(message.log_time * 1e-9)
-    odom = np.array(stamps['/odom'])
-    assert np.max(np.diff(odom)) < 0.2   # sim time: 0.05 s per sample
+    reader = BagReader(bag)
+    topics = {'/odom', '/disturbance/current', '/rudder_torque'}
+    for message in reader.messages(topics):
+        stamp = reader.decode(message).header.stamp
+        stamps.setdefault(message.topic, set()).add(round(stamp.sec + stamp.nanosec * 1e-9, 6))
+    odom = np.array(sorted(stamps['/odom']))
+    np.testing.assert_allclose(np.diff(odom), 0.05, atol=1e-6)   # every sample, none missing
     for topic in ('/disturbance/current', '/rudder_torque'):
-        times = np.array(stamps[topic])
+        times = np.array(sorted(stamps[topic]))
         # The plant slows down while nobody answers (ros.command_wait): a gap of a few
         # samples of sim time, where the topic otherwise has one per odometry sample.
         gaps = np.flatnonzero(np.diff(times) > 0.3)
