@@ -20,12 +20,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
-from std_srvs.srv import Trigger
 from rosbags.typesys import get_typestore, Stores
 import yaml
 
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
+from ros_calls import call_until_success
 
 pytestmark = pytest.mark.ros
 
@@ -53,10 +53,27 @@ def spin_until(executor, condition, timeout, what):
         executor.spin_once(timeout_sec=0.05)
 
 
+STARTED: list[subprocess.Popen] = []
+
+
+@pytest.fixture(autouse=True)
+def no_stray_processes():
+    """A test that fails half-way must not leave its recorder running: it would answer the
+    next test's ``recorder_node/ready`` in the same domain."""
+    yield
+    while STARTED:
+        proc = STARTED.pop()
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate(timeout=30)
+
+
 def start_recorder(bag, env):
-    return subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output',
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output',
                              str(bag), '--topics', 'odom'], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, env=env)
+    STARTED.append(proc)
+    return proc
 
 
 def publish_odometry(node, executor, count, period=0.002):
@@ -65,15 +82,7 @@ def publish_odometry(node, executor, count, period=0.002):
     pub = node.create_publisher(Odometry, 'odom', RELIABLE, event_callbacks=events)
     spin_until(executor, lambda: matched['count'] >= 1, 60, 'the recorder to subscribe')
     # Matched on both sides: the recorder's own ~/ready says its reader knows this writer.
-    ready = node.create_client(Trigger, 'recorder_node/ready')
-    deadline = time.monotonic() + 60
-    while True:
-        spin_until(executor, ready.service_is_ready, 60, 'the recorder service')
-        future = ready.call_async(Trigger.Request())
-        spin_until(executor, future.done, 20, 'the recorder to answer')
-        if future.result().success:
-            break
-        assert time.monotonic() < deadline, future.result().message
+    call_until_success(node, executor, 'recorder_node/ready')
     for i in range(count):
         msg = Odometry()
         msg.header.stamp.sec, msg.header.frame_id = i, 'odom'
@@ -200,6 +209,7 @@ def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
                                '--rate', str(rate), '--wait-for-subscribers', '1'],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                               env=dds_env)
+    STARTED.append(replay)
     spin_until(executor, lambda: len(received) >= 21, 60, 'the replayed messages')
     assert replay.wait(timeout=30) == 0
     assert [x for _, x in received] == [float(i) for i in range(21)]

@@ -5,16 +5,15 @@ import math
 import signal
 import subprocess
 import sys
-import time
 
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
-from std_srvs.srv import Trigger
 
 from auv_domp.params import Config, dump_config
 from auv_domp.recording.reader import BagReader
 from auv_domp.ros.loop import node_command
+from ros_calls import call_until_success
 from test_ros_faults import Harness, N_MAX, RELIABLE
 
 pytestmark = pytest.mark.ros
@@ -23,26 +22,37 @@ NODES = ('plant_node', 'observer_node', 'mpc_node')
 
 
 class Loop:
-    def __init__(self, params, env, bag=None):
-        self.params, self.env, self.procs = params, env, {}
+    """The three nodes (and a recorder) as processes, each logging to a file in ``logs``."""
+
+    def __init__(self, params, env, logs, bag=None):
+        self.params, self.env, self.logs, self.procs = params, env, logs, {}
         self.recorder = None
         if bag is not None:
-            self.recorder = subprocess.Popen(
-                [sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output', str(bag),
-                 '--ros-args', '-p', 'use_sim_time:=true'], stdout=subprocess.PIPE,
-                stderr=subprocess.STDOUT, text=True, env=env)
+            self.recorder = self._popen('recorder_node', [
+                sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output', str(bag),
+                '--ros-args', '-p', 'use_sim_time:=true'])
         for name in NODES:
             self.start(name)
 
+    def _popen(self, name, command):
+        log = open(self.logs / f'{name}_{len(list(self.logs.iterdir()))}.log', 'w')
+        return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=self.env)
+
     def start(self, name):
         sim_time = 'false' if name == 'plant_node' else 'true'
-        self.procs[name] = subprocess.Popen(
-            node_command(name, self.params, '-p', f'use_sim_time:={sim_time}'),
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=self.env)
+        self.procs[name] = self._popen(name, node_command(name, self.params, '-p',
+                                                          f'use_sim_time:={sim_time}'))
 
     def kill(self, name, sig=signal.SIGKILL):
+        # A node that died by itself before the kill is a failure of its own.
+        assert self.procs[name].poll() is None, (name, self.procs[name].returncode,
+                                                 self.tail(name))
         self.procs[name].send_signal(sig)
         self.procs[name].wait(timeout=10)
+
+    def tail(self, name):
+        path = max(self.logs.glob(f'{name}_*.log'), key=lambda p: p.stat().st_mtime)
+        return path.read_text()[-3000:]
 
     def stop(self):
         for proc in self.procs.values():
@@ -50,22 +60,8 @@ class Loop:
         codes = {name: proc.wait(timeout=30) for name, proc in self.procs.items()}
         if self.recorder is not None:   # last, so that it has every message
             self.recorder.send_signal(signal.SIGINT)
-            self.recorder.communicate(timeout=30)
-            codes['recorder_node'] = self.recorder.returncode
+            codes['recorder_node'] = self.recorder.wait(timeout=30)
         return codes
-
-
-def wait_for_recorder(harness, timeout=60):
-    """Call recorder_node/ready until every recorded topic has a matched publisher."""
-    client = harness.node.create_client(Trigger, 'recorder_node/ready')
-    deadline = time.monotonic() + timeout
-    while True:
-        harness.spin_until(client.service_is_ready, timeout, 'the recorder service')
-        future = client.call_async(Trigger.Request())
-        harness.spin_until(future.done, 10, 'the recorder to answer')
-        if future.result().success:
-            return
-        assert time.monotonic() < deadline, future.result().message
 
 
 def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
@@ -81,14 +77,15 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
     odometry = []
     harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
         (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
-    loop = Loop(params, dds_env, bag)
+    loop = Loop(params, dds_env, tmp_path, bag)
     try:
         def flowing(extra=20):
             count = len(harness.torques)
             return lambda: len(harness.torques) >= count + extra
 
         harness.spin_until(flowing(), 60, 'commands')
-        wait_for_recorder(harness)   # it has matched every publisher before the first kill
+        # The recorder has matched every publisher before the first kill.
+        call_until_success(harness.node, harness.executor, 'recorder_node/ready')
         loop.kill('observer_node')
         harness.spin_until(lambda: harness.statuses and harness.statuses[-1][2].get(
             'estimate_stale') == 'True', 10, 'the MPC to notice the missing estimate')
@@ -143,7 +140,7 @@ def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
     odometry = []
     harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
         (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
-    loop = Loop(params, dds_env)
+    loop = Loop(params, dds_env, tmp_path)
     try:
         harness.spin_until(lambda: len(odometry) > 100, 60, 'odometry')
         loop.kill('plant_node')
