@@ -84,8 +84,10 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
             return lambda: len(harness.torques) >= count + extra
 
         harness.spin_until(flowing(), 60, 'commands')
-        # The recorder has matched every publisher before the first kill.
+        # The recorder has matched every publisher, and has had a second of sim time to
+        # record them, before the first kill.
         call_until_success(harness.node, harness.executor, 'recorder_node/ready')
+        harness.spin_until(flowing(), 60, 'commands while the recorder records')
         loop.kill('observer_node')
         harness.spin_until(lambda: harness.statuses and harness.statuses[-1][2].get(
             'estimate_stale') == 'True', 10, 'the MPC to notice the missing estimate')
