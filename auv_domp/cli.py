@@ -261,7 +261,6 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     from auv_domp import sweep
     from auv_domp.plots import plot_sweep, plot_worst_cases
-    from auv_domp.simulator import simulate
 
     config = _config(args)
     for option, value in (('--n', args.n), ('--jobs', args.jobs)):
@@ -304,8 +303,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             row = max((r for r in rows if r['controller'] == controller),
                       key=lambda r: r['rms_final'])
             case = sweep.scenario(config, args.seed, row['scenario'])
-            run_config, vehicle = sweep.scenario_config(config, case, controller, args.duration)
-            result = simulate(run_config, plant_vehicle=vehicle)
+            _, _, result = sweep.simulate_case(config, case, controller, args.duration)
             worst.append((f'{controller}: scenario {row["scenario"]}, {row["reason"] or "held"}',
                           result.t, result.x[:, 0], result.N))
         files['worst_cases'] = str(plot_worst_cases(worst, out / 'worst_cases.png',

@@ -133,15 +133,22 @@ def failure_reason(held: bool, max_abs_e: float, rms_final: float, e_final_mean:
     return 'not settled: oscillating or still converging'
 
 
+def simulate_case(base: Config, case: dict[str, Any], controller: str, duration: float):
+    """The simulated run of ``case`` with ``controller``: (config, plant vehicle, SimResult)."""
+    from auv_domp.simulator import simulate
+
+    config, vehicle = scenario_config(base, case, controller, duration)
+    return config, vehicle, simulate(config, plant_vehicle=vehicle)
+
+
 def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
     """One run: ``(base config as flat values, scenario, controller, duration)`` to a row of
     figures. A module-level function, so process pools and Dask can ship it."""
     from auv_domp.params import config_from_flat
-    from auv_domp.simulator import simulate
 
     base_values, case, controller, duration = task
-    config, vehicle = scenario_config(config_from_flat(base_values), case, controller, duration)
-    result = simulate(config, plant_vehicle=vehicle)
+    config, vehicle, result = simulate_case(config_from_flat(base_values), case, controller,
+                                            duration)
     metrics = result.metrics()
     e = result.x[:, 0]
     final = result.t >= result.t[-1] * (1.0 - FINAL_FRACTION)
