@@ -241,16 +241,16 @@ class MpcNode(Node):
             self.config, self._rebuild = self._rebuild, None
             self._build(self.config)
         w_hat, estimate_leg = self._disturbance()
-        decision = self.guidance.step(conversions.pose_twist(msg), w_hat, estimate_leg)
+        pose = conversions.pose_twist(msg)
+        decision = self.guidance.step(pose, w_hat, estimate_leg)
         step = decision.mpc
         ros = self.config.ros
         self.torque_pub.publish(conversions.torque_command(step.N, seconds, ros.body_frame))
         self._report_feasibility(decision.feasibility)
         if self.guidance.mpc is not None:
-            X, Y, _, _, _ = conversions.pose_twist(msg)
             leg = self.guidance.leg
             self.path_pub.publish(conversions.predicted_path(
-                step.x_pred, leg, leg.along_track(X, Y), self.config.vehicle.u,
+                step.x_pred, leg, leg.along_track(pose[0], pose[1]), self.config.vehicle.u,
                 self.config.mpc.Ts, seconds, ros.world_frame))
         self._last_step = step
         self._solve_times.append(step.solve_time)

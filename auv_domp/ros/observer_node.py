@@ -154,15 +154,15 @@ class ObserverNode(Node):
         X, Y, _, _, _ = conversions.pose_twist(msg)
         old_leg = self.tracker.leg
         switched = self.tracker.update(X, Y)
+        x = conversions.path_state(msg, self.tracker.leg)
         if switched:
             # The estimate moves to the new leg's frame (README 'Routes'): the state from this
             # measurement, the current across the new leg from the memory of earlier legs.
             w_hat = self.memory.carry(self.observer.w_hat, old_leg, self.tracker.leg)
             self._ahead = None  # a prediction made in the old leg's frame
-            self.observer.reset(conversions.path_state(msg, self.tracker.leg), w_hat)
+            self.observer.reset(x, w_hat)
             self._previous = None
             self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
-        x = conversions.path_state(msg, self.tracker.leg)
         if self._rebuild is not None:
             self.config, w_hat = self._rebuild, self.observer.w_hat
             self._build(self.config)
