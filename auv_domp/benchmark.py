@@ -53,7 +53,7 @@ def _do_mpc_controller(config: Config, w: np.ndarray) -> Controller | None:
         model = do_mpc.model.Model('discrete')
         x = model.set_variable('_x', 'x', shape=(4, 1))
         u = model.set_variable('_u', 'N')
-        model.set_rhs('x', F(x, u, ca.DM(w)))
+        model.set_rhs('x', F(x, u, ca.DM(w), vehicle.u))
         model.setup()
         mpc = do_mpc.controller.MPC(model)
         mpc.settings.n_horizon = prm.Np

@@ -12,6 +12,8 @@ one IPOPT finds on the multiple-shooting transcription.
 
 One compiled CasADi function returns cost, gradient, Hessian and the predicted states in a
 single call; the QP has ``Nc`` variables and is solved by a primal active-set method in NumPy.
+The surge speed ``u`` and the torque bound ``N_max`` are inputs of the compiled code, so a
+change of speed (measured, with ``N_max(u)`` following it) needs no new compilation.
 """
 
 from __future__ import annotations
@@ -119,11 +121,12 @@ def box_qp(H: Array, g: Array, lower: Array, upper: Array, max_iter: int = 100,
     return d, False
 
 
-def qp_step_function(Nc: int, N_max: float) -> ca.Function:
-    """``(hess, grad, U) -> (step, kkt)``: the box QP of one SQP iteration with qrqp, and the
-    step's KKT residual (qrqp reports no status once compiled): infeasibility and projected
-    gradient relative to the gradient's size."""
+def qp_step_function(Nc: int) -> ca.Function:
+    """``(hess, grad, U, N_max) -> (step, kkt)``: the box QP of one SQP iteration with qrqp,
+    and the step's KKT residual (qrqp reports no status once compiled): infeasibility and
+    projected gradient relative to the gradient's size."""
     hess, grad, U = ca.MX.sym('hess', Nc, Nc), ca.MX.sym('grad', Nc), ca.MX.sym('U', Nc)
+    N_max = ca.MX.sym('N_max')
     qp = ca.conic('auv_domp_box_qp', 'qrqp',
                   {'h': ca.Sparsity.dense(Nc, Nc), 'a': ca.Sparsity(0, Nc)},
                   {'print_iter': False, 'print_header': False, 'print_info': False,
@@ -136,8 +139,8 @@ def qp_step_function(Nc: int, N_max: float) -> ca.Function:
                            ca.if_else(at_upper, ca.fmax(gradient, 0), gradient))
     infeasible = ca.fmax(ca.mmax(lower - step), ca.mmax(step - upper))
     residual = ca.fmax(ca.norm_inf(projected) / (1 + ca.norm_inf(grad)), infeasible)
-    return ca.Function('auv_domp_qp_step', [hess, grad, U], [step, residual],
-                       ['hess', 'grad', 'U'], ['step', 'kkt'])
+    return ca.Function('auv_domp_qp_step', [hess, grad, U, N_max], [step, residual],
+                       ['hess', 'grad', 'U', 'N_max'], ['step', 'kkt'])
 
 
 class _Buffered:
@@ -165,9 +168,9 @@ class _FusedEvaluation:
     compiled function (a few microseconds; its code grows with Np * Nc, so gcc needs minutes
     beyond about 20 x 20)."""
 
-    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
-                 N_max: float) -> None:
-        x0, w = ca.SX.sym('x0', 4), ca.SX.sym('w', 4)
+    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array
+                 ) -> None:
+        x0, w, u = ca.SX.sym('x0', 4), ca.SX.sym('w', 4), ca.SX.sym('u')
         # One target per stage (a route's next leg may enter the horizon).
         x_t, N_t = ca.SX.sym('x_t', 4, Np), ca.SX.sym('N_t', Np)
         U = ca.SX.sym('U', Nc)
@@ -175,28 +178,30 @@ class _FusedEvaluation:
         x, states, residuals = x0, [x0], []
         for i in range(Np):
             N_i = U[min(i, Nc - 1)]
-            x = F(x, N_i, w)
+            x = F(x, N_i, w, u)
             states.append(x)
             residuals += [sqrt_Q * (x - x_t[:, i]), sqrt_R * (N_i - N_t[i])]
         residuals.append(ca.mtimes(ca.DM(_terminal_factor(P).T), x - x_t[:, Np - 1]))
         r = ca.vertcat(*residuals)
         J = ca.jacobian(r, U)
-        gn = ca.Function('gn', [x0, w, x_t, N_t, U],
+        gn = ca.Function('gn', [x0, w, x_t, N_t, U, u],
                          [0.5 * ca.dot(r, r), ca.densify(ca.mtimes(J.T, r)),
                           ca.densify(ca.mtimes(J.T, J)), ca.densify(ca.horzcat(*states))])
         args = [ca.MX.sym(name, gn.size_in(k)) for k, name in
-                enumerate(['x0', 'w', 'x_t', 'N_t', 'U'])]
+                enumerate(['x0', 'w', 'x_t', 'N_t', 'U', 'u'])]
+        N_max = ca.MX.sym('N_max')
         cost, grad, hess, X = gn(*args)
-        step, kkt = qp_step_function(Nc, N_max)(hess, grad, args[-1])
-        fused = ca.Function('auv_domp_condensed_sqp', args, [cost, grad, hess, X, step, kkt])
+        step, kkt = qp_step_function(Nc)(hess, grad, args[4], N_max)
+        fused = ca.Function('auv_domp_condensed_sqp', [*args, N_max],
+                            [cost, grad, hess, X, step, kkt])
         self._call = _Buffered(compile_function(fused),
                                [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np),
-                                np.zeros(Nc)],
+                                np.zeros(Nc), np.zeros(1), np.zeros(1)],
                                [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
                                 np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
 
-    def __call__(self, x0, w, x_t, N_t, U):
-        cost, grad, hess, X, step, kkt = self._call(x0, w, x_t, N_t, U)
+    def __call__(self, x0, w, x_t, N_t, U, u, N_max):
+        cost, grad, hess, X, step, kkt = self._call(x0, w, x_t, N_t, U, u, N_max)
         # Column-major buffers: X was stored (4, Np + 1); the Hessian is symmetric.
         return float(cost[0]), grad, hess, X, step, float(kkt[0])
 
@@ -209,18 +214,18 @@ class _RolloutEvaluation:
     iteration per bound that changes, milliseconds for 50 saturated inputs). Code size no
     longer grows with the horizon."""
 
-    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
-                 N_max: float) -> None:
-        x, S, N, e, w = (ca.SX.sym('x', 4), ca.SX.sym('S', 4, Nc), ca.SX.sym('N'),
-                         ca.SX.sym('e', 1, Nc), ca.SX.sym('w', 4))
-        x_next = F(x, N, w)
+    def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array
+                 ) -> None:
+        x, S, N, e, w, u = (ca.SX.sym('x', 4), ca.SX.sym('S', 4, Nc), ca.SX.sym('N'),
+                            ca.SX.sym('e', 1, Nc), ca.SX.sym('w', 4), ca.SX.sym('u'))
+        x_next = F(x, N, w, u)
         # The sensitivity recursion runs inside the compiled loop; dense outputs, because the
         # buffers below assume every entry is stored.
         S_next = ca.densify(ca.mtimes(ca.jacobian(x_next, x), S)
                             + ca.mtimes(ca.jacobian(x_next, N), e))
-        stage = ca.Function('stage', [x, S, N, e, w], [x_next, S_next])
+        stage = ca.Function('stage', [x, S, N, e, w, u], [x_next, S_next])
         rollout = stage.mapaccum('auv_domp_rollout', Np, 2)
-        self.Np, self.Nc, self.R, self.N_max = Np, Nc, R, N_max
+        self.Np, self.Nc, self.R = Np, Nc, R
         self.sqrt_Q, self.L = np.sqrt(Q), _terminal_factor(P)
         self.index = np.minimum(np.arange(Np), Nc - 1)
         # One-hot rows e_i (column-major (1, Nc Np)): stage i moves input index[i].
@@ -228,13 +233,14 @@ class _RolloutEvaluation:
         self._selection[np.arange(Np), self.index] = 1.0
         self._rollout = _Buffered(compile_function(rollout),
                                   [np.zeros(4), np.zeros((Nc, 4)), np.zeros(Np),
-                                   np.zeros((Np, Nc)), np.zeros((Np, 4))],
+                                   np.zeros((Np, Nc)), np.zeros((Np, 4)), np.zeros(Np)],
                                   [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
         self._counts = np.bincount(self.index, minlength=Nc).astype(float)
 
-    def __call__(self, x0, w, x_t, N_t, U):
+    def __call__(self, x0, w, x_t, N_t, U, u, N_max):
         N = U[self.index]
-        states, S = self._rollout(x0, 0.0, N, self._selection, np.tile(w, (self.Np, 1)))
+        states, S = self._rollout(x0, 0.0, N, self._selection, np.tile(w, (self.Np, 1)),
+                                  np.full(self.Np, u))
         # Column-major (4, Nc Np) output: S[i] holds S_{i+1}' = (dx_{i+1}/dU)'.
         S = S.transpose(0, 2, 1)
         J = np.concatenate((self.sqrt_Q[None, :, None] * S, (self.L.T @ S[-1])[None]))
@@ -245,7 +251,7 @@ class _RolloutEvaluation:
         grad = J.T @ r + self.R * np.bincount(self.index, du, minlength=self.Nc)
         hess = J.T @ J + self.R * np.diag(self._counts)
         cost = 0.5 * (r @ r + self.R * du @ du)
-        step, converged = box_qp(hess, grad, -self.N_max - U, self.N_max - U)
+        step, converged = box_qp(hess, grad, -N_max - U, N_max - U)
         return (float(cost), grad, hess, np.vstack((x0, states)), step,
                 0.0 if converged else np.inf)
 
@@ -267,32 +273,32 @@ class CondensedSolver:
     F : one control period of the prediction model, ``F(x, N, w) -> x+``.
     Np, Nc : prediction and control horizons.
     Q : (4,) state weights; R : input weight; P : (4, 4) terminal weight.
-    N_max : torque bound, N m.
     max_iter : SQP iterations per solve.
     """
 
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
-                 P: Array, N_max: float, max_iter: int) -> None:
-        self.Np, self.Nc, self.N_max, self.max_iter = Np, Nc, N_max, max_iter
+                 P: Array, max_iter: int) -> None:
+        self.Np, self.Nc, self.max_iter = Np, Nc, max_iter
         kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
-        self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, N_max)
+        self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P)
 
-    def solve(self, x0: Array, w: Array, x_t: Array, N_t: Array, U0: Array,
-              deadline: float | None = None) -> tuple[Array, Array, bool, int, str, float]:
+    def solve(self, x0: Array, w: Array, x_t: Array, N_t: Array, U0: Array, u: float,
+              N_max: float, deadline: float | None = None
+              ) -> tuple[Array, Array, bool, int, str, float]:
         """Optimal torques from the initial guess ``U0`` (Nc,) for the stage targets ``x_t``
-        (Np, 4) and ``N_t`` (Np,); iterations stop unconverged once ``time.perf_counter()``
-        passes ``deadline``.
+        (Np, 4) and ``N_t`` (Np,), at surge speed ``u`` (m/s) within ``|N| <= N_max`` (N m);
+        iterations stop unconverged once ``time.perf_counter()`` passes ``deadline``.
 
         Returns
         -------
         U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text, cost.
         """
-        U = np.clip(U0, -self.N_max, self.N_max)
-        cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U)
+        U = np.clip(U0, -N_max, N_max)
+        cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U, u, N_max)
         for iteration in range(1, self.max_iter + 1):
             if deadline is not None and time.perf_counter() > deadline:
                 return U, X, False, iteration, 'time budget exceeded', cost
-            lower, upper = -self.N_max - U, self.N_max - U
+            lower, upper = -N_max - U, N_max - U
             if not kkt <= QP_TOLERANCE:  # also catches NaN
                 # The compiled QP reports no status: a step that fails the optimality check
                 # is recomputed with the NumPy active-set method.
@@ -304,8 +310,8 @@ class CondensedSolver:
             if np.max(np.abs(d)) < STEP_TOLERANCE or -slope < 1e-13 * (1.0 + cost):
                 return U, X, True, iteration, 'Solve_Succeeded', cost
             while True:
-                trial = np.clip(U + alpha * d, -self.N_max, self.N_max)
-                values = self._call(x0, w, x_t, N_t, trial)
+                trial = np.clip(U + alpha * d, -N_max, N_max)
+                values = self._call(x0, w, x_t, N_t, trial, u, N_max)
                 if values[0] <= cost + ARMIJO * alpha * slope or alpha < 1e-6:
                     break
                 alpha *= 0.5

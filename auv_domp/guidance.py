@@ -9,7 +9,13 @@ One object for the simulator and the MPC node. Per control period :meth:`Guidanc
    ``N_max`` (:func:`feasibility`), reported once it has held for
    ``safety.feasibility_delay``,
 4. runs the controller: the MPC with per-stage targets that follow the route around the next
-   corner, or the ILOS baseline.
+   corner, the ILOS baseline, or an excitation manoeuvre (:mod:`auv_domp.excitation`) that
+   records identification data.
+
+Everything speed-dependent (the prediction model, ``N_max(u)``, the target, the stage points
+ahead) takes the surge speed of the step: the measured one when the caller gives it, else the
+nominal ``vehicle.u``. Below ``safety.min_speed`` the rudder has no authority: the step
+commands zero torque and says so in its status.
 
 Across a corner: the reference point of stage ``i`` lies ``i Ts u`` metres ahead along the
 route. On the active leg its target is the leg's steady state; on a later leg it is that
@@ -27,6 +33,7 @@ import time
 import numpy as np
 import numpy.typing as npt
 
+from auv_domp.excitation import Excitation, KINDS as EXCITATIONS
 from auv_domp.geometry import wrap_angle
 from auv_domp.ilos import Ilos
 from auv_domp.model import steady_state
@@ -39,9 +46,10 @@ Array = npt.NDArray[np.float64]
 
 def controller_label(config: Config) -> str:
     """Name of the configured controller for tables and figures: DO-MPC, DO-LMPC, MPC
-    without observer, LMPC without observer, or ILOS."""
-    if config.guidance.controller == 'ilos':
-        return 'ILOS'
+    without observer, LMPC without observer, ILOS, zig-zag or PRBS."""
+    labels = {'ilos': 'ILOS', 'zigzag': 'zig-zag', 'prbs': 'PRBS'}
+    if config.guidance.controller in labels:
+        return labels[config.guidance.controller]
     kind = 'MPC' if config.mpc.model == 'nonlinear' else 'LMPC'
     return f'DO-{kind}' if config.observer.enabled else f'{kind} without observer'
 
@@ -64,11 +72,13 @@ class Feasibility:
     reason: str
 
 
-def feasibility(w: npt.ArrayLike, vehicle: VehicleParams) -> Feasibility:
-    """The feasibility monitor: can the line be held under the lumped disturbance ``w``?"""
-    N_max = vehicle.N_max
+def feasibility(w: npt.ArrayLike, vehicle: VehicleParams, u: float | None = None
+                ) -> Feasibility:
+    """The feasibility monitor: can the line be held under the lumped disturbance ``w`` at
+    surge speed ``u`` (m/s, default the nominal one)?"""
+    N_max = vehicle.N_max if u is None else vehicle.n_max_at(u)
     try:
-        _, N_ss = steady_state(w, vehicle)
+        _, N_ss = steady_state(w, vehicle, u)
     except ValueError as err:
         return Feasibility(False, float('nan'), N_max, str(err))
     if abs(N_ss) > N_max:
@@ -89,8 +99,10 @@ class GuidanceStep:
     w : (4,) disturbance used, for the active leg.
     leg : active leg index.
     feasibility : the monitor's verdict for the active leg.
-    mpc : the controller's step: the MPC's, or for ILOS one with status ``ilos``, zero
-        iterations and its computing time as ``solve_time``.
+    mpc : the controller's step: the MPC's, or for ILOS and the excitations one with the
+        controller's name as status, zero iterations and its computing time as
+        ``solve_time``.
+    u : surge speed of the step, m/s.
     """
 
     N: float
@@ -99,6 +111,7 @@ class GuidanceStep:
     leg: int
     feasibility: Feasibility
     mpc: MpcStep
+    u: float = float('nan')
 
 
 class Guidance:
@@ -114,10 +127,12 @@ class Guidance:
         self.route = Route.from_config(config)
         self.tracker = LegTracker(self.route)
         self.memory = CurrentMemory()
-        self.mpc = Mpc(config.mpc, config.vehicle) if config.guidance.controller == 'mpc' \
-            else None
+        controller = config.guidance.controller
+        self.mpc = Mpc(config.mpc, config.vehicle) if controller == 'mpc' else None
         self.ilos = Ilos(config.ilos, config.vehicle.N_max, config.mpc.Ts) \
-            if config.guidance.controller == 'ilos' else None
+            if controller == 'ilos' else None
+        self.excitation = Excitation(config.excitation, controller, config.vehicle,
+                                     config.mpc.Ts) if controller in EXCITATIONS else None
         self.N_max = config.vehicle.N_max
         self._infeasible_for = 0.0  # s the raw verdict has been 'cannot hold'
 
@@ -143,25 +158,43 @@ class Guidance:
         return self.memory.carry(w_hat, source, self.leg)
 
     def step(self, s: npt.ArrayLike, w_hat: npt.ArrayLike,
-             estimate_leg: int | None = None) -> GuidanceStep:
+             estimate_leg: int | None = None, u: float | None = None) -> GuidanceStep:
         """Torque for the world state ``s = [X, Y, yaw, v, r]`` (m, m, rad, m/s, rad/s) and the
-        estimate ``w_hat`` (4,) made on leg ``estimate_leg`` (default: the active leg)."""
+        estimate ``w_hat`` (4,) made on leg ``estimate_leg`` (default: the active leg), at the
+        surge speed ``u`` (m/s; default the nominal ``vehicle.u``)."""
         X, Y, yaw, v, r = (float(a) for a in s)
+        u = self.config.vehicle.u if u is None else float(u)
         self.track(X, Y)
         w = self.leg_disturbance(w_hat, estimate_leg)
         x = self.leg.path_state(X, Y, yaw, v, r)
-        verdict = self._monitor(feasibility(w, self.config.vehicle))
+        if not u >= self.config.safety.min_speed:
+            step = self._simple_step(x, 0.0, f'surge speed {u:.2f} m/s below safety.min_speed '
+                                     f'= {self.config.safety.min_speed:g} m/s: no rudder '
+                                     'authority, zero torque', 0.0, u, success=False)
+            verdict = Feasibility(True, float('nan'), 0.0, '')
+            return GuidanceStep(0.0, x, w, self.tracker.index, verdict, step, u)
+        verdict = self._monitor(feasibility(w, self.config.vehicle, u))
+        N_max = self.config.vehicle.n_max_at(u)
         if self.mpc is None:
             start = time.perf_counter()
-            N = self.ilos.step(x)
-            step = MpcStep(N=N, success=True, status='ilos', fallback=False,
-                           solve_time=time.perf_counter() - start, iterations=0,
-                           x_pred=x[None, :], N_pred=np.array([N]))
-            return GuidanceStep(N, x, w, self.tracker.index, verdict, step)
+            if self.ilos is not None:
+                N = float(np.clip(self.ilos.step(x), -N_max, N_max))
+            else:
+                N = self.excitation.step(x, u)
+            step = self._simple_step(x, N, self.config.guidance.controller,
+                                     time.perf_counter() - start, u)
+            return GuidanceStep(N, x, w, self.tracker.index, verdict, step, u)
         corners = self.config.guidance.predict_corners and not self.route.is_single_line
-        targets = self.stage_targets(X, Y, w) if corners else None
-        step = self.mpc.step(x, w, targets)
-        return GuidanceStep(step.N, x, w, self.tracker.index, verdict, step)
+        targets = self.stage_targets(X, Y, w, u) if corners else None
+        step = self.mpc.step(x, w, targets, u)
+        return GuidanceStep(step.N, x, w, self.tracker.index, verdict, step, u)
+
+    def _simple_step(self, x: Array, N: float, status: str, seconds: float, u: float,
+                     success: bool = True) -> MpcStep:
+        """The step record of a controller without a prediction (ILOS, excitation, none)."""
+        return MpcStep(N=N, success=success, status=status, fallback=not success,
+                       solve_time=seconds, iterations=0, x_pred=x[None, :],
+                       N_pred=np.array([N]), u=u, N_max=self.config.vehicle.n_max_at(u))
 
     def _monitor(self, verdict: Feasibility) -> Feasibility:
         """The verdict once it has held for ``safety.feasibility_delay``; before that an
@@ -179,21 +212,22 @@ class Guidance:
         self.tracker.switches = other.tracker.switches
         self.memory.c = other.memory.c.copy()
 
-    def stage_targets(self, X: float, Y: float, w: Array) -> tuple[Array, Array]:
+    def stage_targets(self, X: float, Y: float, w: Array, u: float | None = None
+                      ) -> tuple[Array, Array]:
         """Per-stage MPC targets (x_t (Np, 4), N_t (Np,)) along the route from (X, Y), in the
-        active leg's frame (module docstring)."""
+        active leg's frame (module docstring), at surge speed ``u`` (m/s, default nominal)."""
+        u = self.config.vehicle.u if u is None else u
         mpc, legs, index = self.config.mpc, self.route.legs, self.tracker.index
         leg = legs[index]
         along = leg.along_track(X, Y)
         x_t, N_t = np.empty((mpc.Np, 4)), np.empty(mpc.Np)
         cache: dict[int, tuple[Array, float]] = {}
         for i in range(mpc.Np):
-            px, py, j = self.route.point_ahead(index, along, (i + 1) * mpc.Ts
-                                               * self.config.vehicle.u)
+            px, py, j = self.route.point_ahead(index, along, (i + 1) * mpc.Ts * u)
             if j not in cache:
                 w_j = w.copy()
                 w_j[0] = w[0] if j == index else self.memory.across(legs[j])
-                cache[j] = self.mpc.target(w_j)
+                cache[j] = self.mpc.target(w_j, u)
             target, N_t[i] = cache[j]
             x_t[i] = target
             if j != index:

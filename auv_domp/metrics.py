@@ -18,6 +18,9 @@ SETTLING_BAND = 0.5
 STEADY_FRACTION = 0.1
 """Final fraction of the run averaged for the steady-state error."""
 
+SATURATED = 0.99
+"""A torque at or beyond this fraction of its limit counts as saturated."""
+
 
 def percentiles_ms(seconds: npt.ArrayLike) -> dict[str, float | None]:
     """Median, p90, p99 and max of durations given in seconds, in milliseconds."""
@@ -40,8 +43,8 @@ def settling_time(t: npt.ArrayLike, e: npt.ArrayLike, band: float = SETTLING_BAN
 
 
 def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max: float,
-                    solve_times: npt.ArrayLike = (), solver_failures: int = 0
-                    ) -> dict[str, Any]:
+                    solve_times: npt.ArrayLike = (), solver_failures: int = 0,
+                    N_limit: npt.ArrayLike | None = None) -> dict[str, Any]:
     """Metrics of one run.
 
     Parameters
@@ -52,17 +55,22 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
     N_max : torque limit, N m.
     solve_times : per-step solver wall times, s.
     solver_failures : number of steps that fell back.
+    N_limit : (n,) the torque limit at each sample when it changes with the speed, N m;
+        default ``N_max`` throughout.
 
     Returns
     -------
     dict with ``final`` (e, psi, v, r, N), ``e_ss`` (mean e over the last 10 %, m),
     ``max_abs_e`` (m), ``iae`` (integral of |e|, m s), ``settling_time`` (s or None),
-    ``max_abs_N``, ``N_max`` (N m), ``solve_ms`` (median, p90, p99, max), ``solver_failures``
-    and ``duration`` (s).
+    ``max_abs_N``, ``N_max`` (N m), ``N_std_ss`` (torque standard deviation over the last
+    10 %, N m: rudder activity), ``saturated_ss`` (share of the last 10 % at the limit),
+    ``limit_violations`` (samples beyond the limit, or non-finite), ``solve_ms`` (median, p90,
+    p99, max), ``solver_failures`` and ``duration`` (s).
     """
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     N = np.asarray(N, dtype=float)
+    limit = np.full(N.shape, float(N_max)) if N_limit is None else np.asarray(N_limit, float)
     e = x[:, 0]
     steady = t >= t[0] + (1.0 - STEADY_FRACTION) * (t[-1] - t[0])
     return {
@@ -74,6 +82,9 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
         'settling_time': settling_time(t, e),
         'max_abs_N': float(np.max(np.abs(N))),
         'N_max': float(N_max),
+        'N_std_ss': float(np.std(N[steady])),
+        'saturated_ss': float(np.mean(np.abs(N[steady]) >= SATURATED * limit[steady])),
+        'limit_violations': int(np.sum(~(np.abs(N) <= limit * (1 + 1e-9) + 1e-12))),
         'solve_ms': percentiles_ms(solve_times),
         'solver_failures': int(solver_failures),
         'duration': float(t[-1] - t[0]),
@@ -114,6 +125,8 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
         ('IAE', f'{metrics["iae"]:.1f}', 'm s'),
         ('settling time (|e| < 0.5 m)', 'never' if settle is None else f'{settle:.1f}', 's'),
         ('max |N| / N_max', f'{metrics["max_abs_N"]:.3f} / {metrics["N_max"]:.3f}', 'N m'),
+        ('N std / saturated (last 10 %)', f'{metrics["N_std_ss"]:.3f} / '
+                                          f'{100 * metrics["saturated_ss"]:.0f} %', 'N m'),
         ('solve median / p99 / max', f'{ms(solve["median"])} / {ms(solve["p99"])} / '
                                      f'{ms(solve["max"])}', 'ms'),
         ('solver failures', str(metrics['solver_failures']), ''),

@@ -8,14 +8,20 @@ State ``x = [e, psi, v, r]``:
 - ``v``   sway velocity (body y), m/s
 - ``r``   yaw rate, rad/s
 
-Input: the rudder yaw torque ``N``, N m, with ``|N| <= N_max``. Lumped disturbance
+Input: the rudder yaw torque ``N``, N m, with ``|N| <= N_max(u)``. Lumped disturbance
 ``w = [w1, w2, w3, w4]``: current normal to the line (m/s), heading-rate disturbance (rad/s),
 sway force / m22 (m/s^2), yaw moment / m33 (rad/s^2). The model (spec 'Model')::
 
     de/dt   = u sin(psi) + v cos(psi) + w1
     dpsi/dt = r + w2
-    dv/dt   = (-d22 v - m11 u r) / m22 + w3
-    dr/dt   = ((m22 - m11) u v - d33 r + N) / m33 + w4
+    dv/dt   = (-d22 v - c_r u r) / m22 + w3
+    dr/dt   = (c_v u v - d33 r - d33q |r| r + N) / m33 + w4
+
+with the paper's coupling ``c_r = m11`` and Munk coefficient ``c_v = m22 - m11`` unless the
+vehicle gives them directly (:class:`~auv_domp.params.VehicleParams`), and ``d33q = 0`` unless
+set. ``u`` is the surge speed through the water, m/s: the vehicle's nominal ``u`` or, where a
+function takes it, the measured one, so that a compiled solver follows speed changes without
+being rebuilt. ``v`` and ``r`` are relative to the water (the current enters through ``w1``).
 
 Every function here takes NumPy arrays or CasADi symbols alike; :func:`discrete_model` wraps
 the RK4 discretisation in a CasADi ``Function`` for the MPC, and :func:`plant_step_function`
@@ -46,7 +52,7 @@ def _vector(items: list, symbolic: bool):
     return ca.vertcat(*items) if symbolic else np.array(items, dtype=float)
 
 
-def dynamics(x, N, w, p: VehicleParams):
+def dynamics(x, N, w, p: VehicleParams, u=None):
     """Continuous-time cross-track model ``dx/dt = f(x, N) + w`` (spec 'Model').
 
     Parameters
@@ -55,46 +61,63 @@ def dynamics(x, N, w, p: VehicleParams):
     N : rudder torque, N m.
     w : (4,) lumped disturbance [w1, w2, w3, w4].
     p : vehicle parameters.
+    u : surge speed, m/s (a number or a CasADi symbol); default the nominal ``p.u``.
 
     Returns
     -------
     (4,) time derivative of the state, same library as the inputs.
     """
-    symbolic = _is_symbolic(x, N, w)
-    sin, cos = (ca.sin, ca.cos) if symbolic else (np.sin, np.cos)
+    symbolic = _is_symbolic(x, N, w, u)
+    sin, cos, fabs = (ca.sin, ca.cos, ca.fabs) if symbolic else (np.sin, np.cos, np.abs)
     _, psi, v, r = x[0], x[1], x[2], x[3]
-    u = p.u
+    u = p.u if u is None else u
     return _vector([
         u * sin(psi) + v * cos(psi) + w[0],
         r + w[1],
-        (-p.d22 * v - p.m11 * u * r) / p.m22 + w[2],
-        ((p.m22 - p.m11) * u * v - p.d33 * r + N) / p.m33 + w[3],
+        (-p.d22 * v - p.c_r * u * r) / p.m22 + w[2],
+        (p.c_v * u * v - p.d33 * r - p.yaw_damping_quadratic * fabs(r) * r + N) / p.m33
+        + w[3],
     ], symbolic)
 
 
-def plant_dynamics(s, N, d, p: VehicleParams):
-    """World-frame vehicle for simulation: the same model with the line along the world x axis.
+def plant_dynamics(s, delta, d, p: VehicleParams, u=None):
+    """World-frame vehicle for simulation: the same model with the line along the world x axis,
+    driven by the fin through a first-order lag.
 
     Parameters
     ----------
-    s : (5,) state [X, Y, yaw, v, r]: position in the world frame (m), yaw (rad), sway
-        velocity (m/s), yaw rate (rad/s).
-    N : rudder torque, N m.
+    s : (6,) state [X, Y, yaw, v, r, delta_f]: position in the world frame (m), yaw (rad),
+        sway velocity (m/s), yaw rate (rad/s), fin angle (rad).
+    delta : commanded fin angle, rad, within +-delta_max.
     d : (5,) environment [c_x, c_y, w2, w3, w4]: world current (m/s), heading-rate
         disturbance (rad/s), sway force / m22 (m/s^2), yaw moment / m33 (rad/s^2).
+    u : surge speed through the water, m/s; default ``p.u``.
 
     Returns
     -------
-    (5,) time derivative. ``Y, yaw, v, r`` follow :func:`dynamics` with ``e = Y`` and
-    ``w1 = c_y``; ``X`` adds the along-line kinematics ``u cos(yaw) - v sin(yaw) + c_x``.
+    (6,) time derivative. ``Y, yaw, v, r`` follow :func:`dynamics` with ``e = Y``,
+    ``w1 = c_y`` and the torque ``N = k u^2 delta_f`` (capped at ``torque_limit``); ``X``
+    adds the along-line kinematics ``u cos(yaw) - v sin(yaw) + c_x``; ``delta_f`` follows
+    ``(delta - delta_f) / fin_time_constant``, or is the command itself without a lag (its
+    derivative is then zero and the torque comes from ``delta``).
     """
-    symbolic = _is_symbolic(s, N, d)
+    symbolic = _is_symbolic(s, delta, d, u)
     cos, sin = (ca.cos, ca.sin) if symbolic else (np.cos, np.sin)
+    u = p.u if u is None else u
     x = s[1:5] if symbolic else np.asarray(s)[1:5]
     w = _vector([d[1], d[2], d[3], d[4]], symbolic)
-    rate = dynamics(x, N, w, p)
-    along = p.u * cos(s[2]) - s[3] * sin(s[2]) + d[0]
-    return ca.vertcat(along, rate) if symbolic else np.concatenate(([along], rate))
+    lag = p.fin_time_constant
+    fin = s[5] if lag > 0.0 else delta
+    N = p.rudder_gain * u ** 2 * fin
+    if p.torque_limit > 0.0:
+        fmin, fmax = (ca.fmin, ca.fmax) if symbolic else (np.minimum, np.maximum)
+        N = fmin(fmax(N, -p.torque_limit), p.torque_limit)
+    rate = dynamics(x, N, w, p, u)
+    along = u * cos(s[2]) - s[3] * sin(s[2]) + d[0]
+    fin_rate = (delta - s[5]) / lag if lag > 0.0 else 0.0 * s[5]
+    if symbolic:
+        return ca.vertcat(along, rate, fin_rate)
+    return np.concatenate(([along], rate, [fin_rate]))
 
 
 def rk4(f: Callable, x, h: float, substeps: int):
@@ -108,34 +131,47 @@ def rk4(f: Callable, x, h: float, substeps: int):
     return x
 
 
-def linearise(p: VehicleParams, Ts: float) -> tuple[Array, Array]:
-    """Forward-Euler linear model ``x+ = A0 x + B0 N`` at ``sin psi = psi, cos psi = 1``.
+def linearise(p: VehicleParams, Ts: float, u=None):
+    """Forward-Euler linear model ``x+ = A0 x + B0 N`` at ``sin psi = psi, cos psi = 1``,
+    ``r = 0`` (the quadratic yaw damping has no slope there).
+
+    ``u`` is the surge speed (m/s, a number or a CasADi symbol), default ``p.u``.
 
     Returns
     -------
-    A0 : (4, 4) and B0 : (4, 1), exactly the matrices of spec 'Nonlinear MPC'.
+    A0 : (4, 4) and B0 : (4, 1), exactly the matrices of spec 'Nonlinear MPC' (NumPy for a
+    numeric ``u``, CasADi for a symbolic one).
     """
-    u = p.u
-    A0 = np.array([
+    if _is_symbolic(u):
+        return _linear_matrices(p, Ts, u, lambda rows: ca.vertcat(*[ca.horzcat(*r)
+                                                                      for r in rows]))
+    return _linear_matrices(p, Ts, p.u if u is None else u, np.array)
+
+
+def _linear_matrices(p: VehicleParams, Ts: float, u, matrix):
+    A0 = matrix([
         [1.0, u * Ts, Ts, 0.0],
         [0.0, 1.0, 0.0, Ts],
-        [0.0, 0.0, 1.0 - p.d22 * Ts / p.m22, -p.m11 * u * Ts / p.m22],
-        [0.0, 0.0, (p.m22 - p.m11) * u * Ts / p.m33, 1.0 - p.d33 * Ts / p.m33],
+        [0.0, 0.0, 1.0 - p.d22 * Ts / p.m22, -p.c_r * u * Ts / p.m22],
+        [0.0, 0.0, p.c_v * u * Ts / p.m33, 1.0 - p.d33 * Ts / p.m33],
     ])
-    B0 = np.array([[0.0], [0.0], [0.0], [Ts / p.m33]])
+    B0 = matrix([[0.0], [0.0], [0.0], [Ts / p.m33]])
     return A0, B0
 
 
-def n_max(p: VehicleParams) -> float:
-    """Rudder torque limit ``N_max = k u^2 delta_max``, N m (about 10.06 N m for REMUS)."""
-    return p.N_max
+def n_max(p: VehicleParams, u: float | None = None) -> float:
+    """Rudder torque limit ``N_max(u) = k u^2 delta_max`` (capped at ``torque_limit``), N m;
+    about 10.06 N m for REMUS at its nominal 2.5 m/s."""
+    return p.N_max if u is None else p.n_max_at(u)
 
 
-def steady_state(w: npt.ArrayLike, p: VehicleParams) -> tuple[Array, float]:
+def steady_state(w: npt.ArrayLike, p: VehicleParams, u: float | None = None
+                 ) -> tuple[Array, float]:
     """State and torque that hold the vehicle on the line under a constant disturbance.
 
     Solves ``f(x, N) + w = 0`` with ``e = 0``: ``r = -w2``, ``v`` from the sway equation,
-    ``N`` from the yaw equation and ``psi`` from ``u sin psi + v cos psi = -w1``.
+    ``N`` from the yaw equation and ``psi`` from ``u sin psi + v cos psi = -w1``, at the surge
+    speed ``u`` (m/s, default the nominal ``p.u``).
 
     Returns
     -------
@@ -148,10 +184,10 @@ def steady_state(w: npt.ArrayLike, p: VehicleParams) -> tuple[Array, float]:
         when the current across the line is faster than the vehicle can crab against.
     """
     w1, w2, w3, w4 = np.asarray(w, dtype=float)
-    u = p.u
+    u = p.u if u is None else u
     r = -w2
-    v = (p.m22 * w3 - p.m11 * u * r) / p.d22
-    N = -(p.m22 - p.m11) * u * v + p.d33 * r - p.m33 * w4
+    v = (p.m22 * w3 - p.c_r * u * r) / p.d22
+    N = -p.c_v * u * v + p.d33 * r + p.yaw_damping_quadratic * abs(r) * r - p.m33 * w4
     speed = np.hypot(u, v)
     if abs(w1) >= speed:
         raise ValueError(f'current across the line {w1:g} m/s is not below the vehicle speed '
@@ -162,7 +198,8 @@ def steady_state(w: npt.ArrayLike, p: VehicleParams) -> tuple[Array, float]:
 
 def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonlinear'
                    ) -> ca.Function:
-    """One control period of the prediction model as a CasADi Function ``F(x, N, w) -> x+``.
+    """One control period of the prediction model as a CasADi Function
+    ``F(x, N, w, u) -> x+`` with the surge speed ``u`` (m/s) an input.
 
     ``kind='nonlinear'``: RK4 with ``substeps`` steps on :func:`dynamics` (zero-order hold on N
     and w). ``kind='linear'``: forward Euler on the linearisation, composed over the same
@@ -172,23 +209,27 @@ def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonl
     x = ca.SX.sym('x', NX)
     N = ca.SX.sym('N')
     w = ca.SX.sym('w', NX)
+    u = ca.SX.sym('u')
     h = Ts / substeps
     if kind == 'nonlinear':
-        x_next = rk4(lambda xi: dynamics(xi, N, w, p), x, h, substeps)
+        x_next = rk4(lambda xi: dynamics(xi, N, w, p, u), x, h, substeps)
     elif kind == 'linear':
-        A0, B0 = linearise(p, h)
+        A0, B0 = linearise(p, h, u)
         x_next = x
         for _ in range(substeps):
-            x_next = ca.mtimes(ca.DM(A0), x_next) + ca.DM(B0) * N + h * w
+            x_next = ca.mtimes(A0, x_next) + B0 * N + h * w
     else:
         raise ValueError(f'kind = {kind!r} must be nonlinear or linear')
-    return ca.Function('F', [x, N, w], [x_next], ['x', 'N', 'w'], ['x_next'])
+    return ca.Function('F', [x, N, w, u], [x_next], ['x', 'N', 'w', 'u'], ['x_next'])
 
 
 def plant_step_function(p: VehicleParams, dt: float, substeps: int) -> ca.Function:
-    """World-frame plant over ``dt * substeps`` seconds: ``G(s, N, d) -> s+`` (RK4, ZOH on N)."""
-    s = ca.SX.sym('s', 5)
-    N = ca.SX.sym('N')
+    """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u) -> s+`` on the
+    state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on the fin
+    command, the environment and the surge speed)."""
+    s = ca.SX.sym('s', 6)
+    delta = ca.SX.sym('delta')
     d = ca.SX.sym('d', 5)
-    s_next = rk4(lambda si: plant_dynamics(si, N, d, p), s, dt, substeps)
-    return ca.Function('G', [s, N, d], [s_next], ['s', 'N', 'd'], ['s_next'])
+    u = ca.SX.sym('u')
+    s_next = rk4(lambda si: plant_dynamics(si, delta, d, p, u), s, dt, substeps)
+    return ca.Function('G', [s, delta, d, u], [s_next], ['s', 'delta', 'd', 'u'], ['s_next'])

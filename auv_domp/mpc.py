@@ -10,12 +10,16 @@ Problem at each step, with the estimate ``what`` held over the horizon::
 
     min  sum_{i=1..Np} |x_i - x_t,i|_Q^2 + sum_{i=0..Np-1} R (N_i - N_t,i)^2
          + |x_Np - x_t,Np|_P^2
-    s.t. x_0 = x(k),  x_{i+1} = F(x_i, N_i, what),  |N_i| <= N_max,  N_i = N_{Nc-1} for i >= Nc
+    s.t. x_0 = x(k),  x_{i+1} = F(x_i, N_i, what, u),  |N_i| <= N_max(u),
+         N_i = N_{Nc-1} for i >= Nc
 
 ``(x_t, N_t)`` is zero, or with ``offset_free`` the steady state that holds the line under
 ``what`` (:func:`auv_domp.model.steady_state`), which removes the offset that penalising
 ``psi, v`` towards zero leaves; on a route the stages past a corner take the next leg's
-target instead (:mod:`auv_domp.guidance`). ``P`` is zero or the discrete LQR cost-to-go.
+target instead (:mod:`auv_domp.guidance`). ``P`` is zero or the discrete LQR cost-to-go (at
+the nominal speed). The surge speed ``u`` of a step (the measured one, or the nominal
+``vehicle.u``) is an input of the built problem: the model, ``N_max(u)`` and the target follow
+it without a rebuild.
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ class MpcStep:
 
     Attributes
     ----------
-    N : torque to apply, N m; always finite and within [-N_max, N_max].
+    N : torque to apply, N m; always finite and within [-N_max(u), N_max(u)].
     success : the solver reported success and its solution was used.
     status : the solver's return status text (or the reason for a fallback).
     fallback : the command came from the shifted previous plan, not from this solve.
@@ -49,6 +53,8 @@ class MpcStep:
     iterations : solver iterations.
     x_pred : (Np + 1, 4) predicted states [e, psi, v, r].
     N_pred : (Np,) predicted torques, N m.
+    u : surge speed the step planned with, m/s (nan where no speed applies).
+    N_max : torque limit at that speed, N m.
     """
 
     N: float
@@ -59,6 +65,8 @@ class MpcStep:
     iterations: int
     x_pred: Array
     N_pred: Array
+    u: float = float('nan')
+    N_max: float = float('nan')
 
 
 class Mpc:
@@ -78,10 +86,9 @@ class Mpc:
         self._condensed: CondensedSolver | None = None
         if params.solver == 'condensed':
             self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q, params.R,
-                                              self._terminal_weight(), self.N_max,
-                                              params.max_iter)
+                                              self._terminal_weight(), params.max_iter)
         else:
-            self._solver, self._lbg, self._ubg, self._lbx, self._ubx = self._build()
+                self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0
         self.reset()
 
@@ -93,18 +100,20 @@ class Mpc:
         self._plan: Array | None = None
         self._U: Array | None = None
 
-    def target(self, w_hat: npt.ArrayLike) -> tuple[Array, float]:
-        """Tracking target (x_t, N_t): zero, or the steady state for ``w_hat`` (offset-free)."""
+    def target(self, w_hat: npt.ArrayLike, u: float | None = None) -> tuple[Array, float]:
+        """Tracking target (x_t, N_t): zero, or the steady state for ``w_hat`` at surge speed
+        ``u`` (m/s, default nominal) (offset-free)."""
         if not self.params.offset_free:
             return np.zeros(NX), 0.0
         try:
-            return steady_state(w_hat, self.vehicle)
+            return steady_state(w_hat, self.vehicle, u)
         except ValueError:
             return np.zeros(NX), 0.0
 
     def step(self, x: npt.ArrayLike, w_hat: npt.ArrayLike,
-             targets: tuple[Array, Array] | None = None) -> MpcStep:
-        """Solve for the measured state ``x`` (4,) and disturbance estimate ``w_hat`` (4,).
+             targets: tuple[Array, Array] | None = None, u: float | None = None) -> MpcStep:
+        """Solve for the measured state ``x`` (4,) and disturbance estimate ``w_hat`` (4,) at
+        surge speed ``u`` (m/s; default the nominal ``vehicle.u``).
 
         ``targets`` are per-stage ``(x_t (Np, 4), N_t (Np,))`` for stages 1..Np, for example
         a route's next leg in this leg's frame (:mod:`auv_domp.guidance`); by default every
@@ -112,13 +121,15 @@ class Mpc:
         """
         x = np.asarray(x, dtype=float)
         w_hat = np.asarray(w_hat, dtype=float)
+        u = self.vehicle.u if u is None else float(u)
+        N_max = self.vehicle.n_max_at(u)
         if targets is None:
-            x_t, N_t = self.target(w_hat)
+            x_t, N_t = self.target(w_hat, u)
             targets = np.tile(x_t, (self.params.Np, 1)), np.full(self.params.Np, N_t)
         x_t, N_t = (np.asarray(a, dtype=float) for a in targets)
         solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
         start = time.perf_counter()
-        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t)
+        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
         budget = self.params.time_budget
@@ -128,18 +139,21 @@ class Mpc:
             self._U = None
         if success:
             self._plan = N_pred
-            N = float(np.clip(N_pred[0], -self.N_max, self.N_max))
+            N = float(np.clip(N_pred[0], -N_max, N_max))
         else:
             self.failures += 1
-            N, x_pred, N_pred = self._fallback(x, w_hat)
+            N, x_pred, N_pred = self._fallback(x, w_hat, u, N_max)
         return MpcStep(N=N, success=success, status=status, fallback=not success,
                        solve_time=solve_time, iterations=iterations, x_pred=x_pred,
-                       N_pred=N_pred)
+                       N_pred=N_pred, u=u, N_max=N_max)
 
-    def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: Array):
-        p = np.concatenate((x, w_hat, x_t.ravel(), N_t))
-        args = dict(x0=self._initial_guess(x, w_hat), p=p, lbg=self._lbg, ubg=self._ubg,
-                    lbx=self._lbx, ubx=self._ubx)
+    def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: Array, u: float,
+                   N_max: float):
+        prm, nx = self.params, NX
+        p = np.concatenate((x, w_hat, x_t.ravel(), N_t, [u]))
+        lbx = np.concatenate((np.full(nx * (prm.Np + 1), -np.inf), np.full(prm.Nc, -N_max)))
+        args = dict(x0=self._initial_guess(x, w_hat, u), p=p, lbg=self._lbg, ubg=self._ubg,
+                    lbx=lbx, ubx=-lbx)
         if self._lam_g is not None:
             args.update(lam_g0=self._lam_g, lam_x0=self._lam_x)
         sol = self._solver(**args)
@@ -154,17 +168,19 @@ class Mpc:
         return (success, str(stats.get('return_status', 'unknown')),
                 int(stats.get('iter_count', 0)), x_pred, N_pred)
 
-    def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: Array):
+    def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: Array, u: float,
+                         N_max: float):
         # Warm start: the previous inputs shifted by one period, the last one held. A cold
         # start tries zero and both saturations and keeps the cheapest converged solution: over
         # long horizons the problem is not convex, and from a zero guess alone the paper's
         # first step (Np = 50, Nc = 10) ended in a local minimum twice as costly as IPOPT's.
         Nc = self.params.Nc
         guesses = ([np.concatenate((self._U[1:], self._U[-1:]))] if self._U is not None
-                   else [np.zeros(Nc), np.full(Nc, -self.N_max), np.full(Nc, self.N_max)])
+                   else [np.zeros(Nc), np.full(Nc, -N_max), np.full(Nc, N_max)])
         deadline = (time.perf_counter() + self.params.time_budget
                     if self.params.time_budget > 0 else None)
-        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0, deadline) for U0 in guesses]
+        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0, u, N_max, deadline)
+                   for U0 in guesses]
         converged = [r for r in results if r[2]] or results
         U, X, success, _, status, _ = min(converged, key=lambda r: r[5])
         iterations = sum(r[3] for r in results)
@@ -182,7 +198,7 @@ class Mpc:
         Np, Nc = prm.Np, prm.Nc
         X = ca.SX.sym('X', nx, Np + 1)
         U = ca.SX.sym('U', Nc)
-        x0, w = ca.SX.sym('x0', nx), ca.SX.sym('w', nx)
+        x0, w, u = ca.SX.sym('x0', nx), ca.SX.sym('w', nx), ca.SX.sym('u')
         x_t, N_t = ca.SX.sym('x_t', nx, Np), ca.SX.sym('N_t', Np)
         Q = ca.diag(ca.DM(prm.Q))
         P = ca.DM(self._terminal_weight())
@@ -191,7 +207,7 @@ class Mpc:
         constraints = [X[:, 0] - x0]
         for i in range(Np):
             N_i = U[min(i, Nc - 1)]
-            constraints.append(X[:, i + 1] - self._F(X[:, i], N_i, w))
+            constraints.append(X[:, i + 1] - self._F(X[:, i], N_i, w, u))
             dx = X[:, i + 1] - x_t[:, i]
             cost += ca.bilin(Q, dx, dx) + prm.R * (N_i - N_t[i]) ** 2
         dx = X[:, Np] - x_t[:, Np - 1]
@@ -199,12 +215,10 @@ class Mpc:
 
         z = ca.vertcat(ca.vec(X), U)
         nlp = {'x': z, 'f': cost, 'g': ca.vertcat(*constraints),
-               'p': ca.vertcat(x0, w, ca.vec(x_t), N_t)}
+               'p': ca.vertcat(x0, w, ca.vec(x_t), N_t, u)}
         solver = ca.nlpsol('mpc', self._solver_name(), nlp, self._solver_options())
         n_g = nx * (Np + 1)
-        lbx = np.concatenate((np.full(nx * (Np + 1), -np.inf), np.full(Nc, -self.N_max)))
-        ubx = np.concatenate((np.full(nx * (Np + 1), np.inf), np.full(Nc, self.N_max)))
-        return solver, np.zeros(n_g), np.zeros(n_g), lbx, ubx
+        return solver, np.zeros(n_g), np.zeros(n_g)
 
     def _terminal_weight(self) -> Array:
         if self.params.terminal == 'none':
@@ -239,30 +253,32 @@ class Mpc:
     # the measurement and the new last state is the old last state propagated with the held
     # input. After a failed solve the failed iterate is never reused (it may hold NaN).
 
-    def _initial_guess(self, x: Array, w_hat: Array) -> Array:
+    def _initial_guess(self, x: Array, w_hat: Array, u: float) -> Array:
         prm, nx = self.params, NX
         if self._z0 is None:
             X = np.tile(x, prm.Np + 1)
             return np.concatenate((X, np.zeros(prm.Nc)))
         X_prev, _ = self._unpack(self._z0)
         U_prev = self._z0[nx * (prm.Np + 1):]
-        X = np.vstack((X_prev[1:], self._F(X_prev[-1], U_prev[-1], w_hat).full().ravel()))
+        X = np.vstack((X_prev[1:], self._F(X_prev[-1], U_prev[-1], w_hat, u).full().ravel()))
         X[0] = x
         U = np.concatenate((U_prev[1:], U_prev[-1:]))
         return np.concatenate((X.ravel(), U))
 
-    def _fallback(self, x: Array, w_hat: Array) -> tuple[float, Array, Array]:
-        """Next input of the previous plan, saturated (zero when there is none)."""
+    def _fallback(self, x: Array, w_hat: Array, u: float, N_max: float
+                  ) -> tuple[float, Array, Array]:
+        """Next input of the previous plan, saturated at ``N_max`` (zero when there is
+        none)."""
         if self._plan is None or not np.all(np.isfinite(self._plan)):
             N_pred = np.zeros(self.params.Np)
         else:
             N_pred = np.concatenate((self._plan[1:], self._plan[-1:]))
-        N_pred = np.clip(N_pred, -self.N_max, self.N_max)
+        N_pred = np.clip(N_pred, -N_max, N_max)
         self._plan = N_pred
         self._z0, self._lam_g, self._lam_x, self._U = None, None, None, None
         x_pred = [x]
         for N_i in N_pred:
-            x_pred.append(self._F(x_pred[-1], N_i, w_hat).full().ravel())
+            x_pred.append(self._F(x_pred[-1], N_i, w_hat, u).full().ravel())
         return float(N_pred[0]), np.array(x_pred), N_pred
 
     def _unpack(self, z: Array) -> tuple[Array, Array]:

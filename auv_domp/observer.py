@@ -138,15 +138,19 @@ class DisturbanceObserver:
         self.w_hat = np.zeros(NX) if w_hat is None else np.array(w_hat, dtype=float)
         self._initialised = True
 
-    def update(self, x: npt.ArrayLike, N: float, dt: float | None = None) -> Array:
+    def update(self, x: npt.ArrayLike, N: float, dt: float | None = None,
+               u: float | None = None) -> Array:
         """Propagate the estimate over one period from measurement ``x`` and applied torque N.
 
         Parameters
         ----------
         x : (4,) measured state [e, psi, v, r] at the start of the period.
-        N : rudder torque held over the period, N m.
+        N : rudder torque held over the period, N m; saturated at the actuator limit
+            ``N_max(u)`` first, since a command beyond it never reaches the water (a larger
+            one would be booked as a yaw-moment disturbance).
         dt : length of the period, s; default the nominal ``period``. Other lengths (late or
             missing samples in a ROS graph) are discretised on demand, exactly.
+        u : surge speed over the period, m/s; default the nominal ``vehicle.u``.
 
         Returns
         -------
@@ -155,7 +159,9 @@ class DisturbanceObserver:
         x = np.asarray(x, dtype=float)
         if not self._initialised:
             self.reset(x)
-        f = dynamics(x, N, _ZERO, self.vehicle)
+        u = self.vehicle.u if u is None else u
+        limit = self.vehicle.n_max_at(u)
+        f = dynamics(x, min(max(N, -limit), limit), _ZERO, self.vehicle, u)
         if dt is None or abs(dt - self.period) < 1e-9:
             (a11, a12, a21, a22), (b11, b12, b21, b22) = self._Ad_c, self._Bd_c
         else:

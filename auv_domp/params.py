@@ -127,8 +127,20 @@ def _p(default: Any, description: str, *, low: float | None = None, high: float 
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """REMUS-class vehicle in the horizontal plane (spec 'Model'; Fossen notation)."""
+    """The vehicle in the horizontal plane (spec 'Model'; Fossen notation).
 
+    The model's coefficients come from the masses and hydrodynamic derivatives
+    (``coefficients: masses``, the paper's form: the sway-yaw coupling is ``m11`` and the Munk
+    coefficient ``m22 - m11``), or are given one by one (``coefficients: direct``, for an
+    identified vehicle: ``auv-domp identify`` writes this form), so that a coupling and a Munk
+    moment that do not come from one pair of masses can be expressed.
+    """
+
+    coefficients: str = _p('masses', 'how the model coefficients are given: masses (m, X_udot, '
+                           'Y_vdot, Z_wdot or m33_override, Y_v, N_r; coupling m11, Munk '
+                           'coefficient m22 - m11) or direct (sway_mass, yaw_inertia, '
+                           'sway_damping, yaw_damping, sway_coupling, munk)',
+                           choices=('masses', 'direct'))
     m: float = _p(30.5, 'vehicle mass m, kg', low=0.0, low_open=True)
     X_udot: float = _p(-0.930, 'surge added mass X_udot, kg', high=0.0)
     Y_vdot: float = _p(-35.5, 'sway added mass Y_vdot, kg', high=0.0)
@@ -138,11 +150,32 @@ class VehicleParams:
                              low=0.0)
     Y_v: float = _p(-262.0, 'sway damping Y_v (d22 = -Y_v), kg/s', high=0.0)
     N_r: float = _p(-188.0, 'yaw damping N_r (d33 = -N_r), kg m^2/s', high=0.0)
-    u: float = _p(2.5, 'constant surge speed u, m/s', low=0.0, low_open=True, high=10.0)
+    sway_mass: float = _p(66.0, 'coefficients direct: sway mass m22 (rigid body and added), '
+                          'kg', low=0.0, low_open=True)
+    yaw_inertia: float = _p(66.0, 'coefficients direct: yaw inertia m33 (rigid body and '
+                            'added), kg m^2', low=0.0, low_open=True)
+    sway_damping: float = _p(262.0, 'coefficients direct: linear sway damping d22, kg/s',
+                             low=0.0)
+    yaw_damping: float = _p(188.0, 'coefficients direct: linear yaw damping d33, kg m^2/s',
+                            low=0.0)
+    sway_coupling: float = _p(31.43, 'coefficients direct: sway-yaw coupling c_r in dv/dt = '
+                              '(-d22 v - c_r u r) / m22, kg')
+    munk: float = _p(34.57, 'coefficients direct: Munk coefficient c_v in dr/dt = (c_v u v - '
+                     'd33 r + N) / m33, kg')
+    yaw_damping_quadratic: float = _p(0.0, 'quadratic yaw damping d33q: the yaw equation '
+                                      'gains -d33q |r| r, kg m^2/rad', low=0.0)
+    u: float = _p(2.5, 'nominal surge speed u (the plant\'s speed, and the controller\'s '
+                  'until odometry reports one), m/s', low=0.0, low_open=True, high=10.0)
     delta_max: float = _p(0.2617993877991494, 'rudder limit delta_max, rad', low=0.0,
                           low_open=True, high=math.pi / 2)
-    rudder_gain: float = _p(6.15, 'rudder torque coefficient k in N_max = k u^2 delta_max, '
+    rudder_gain: float = _p(6.15, 'rudder torque coefficient k in N = k u^2 delta, '
                             'N m s^2/(m^2 rad)', low=0.0, low_open=True)
+    torque_limit: float = _p(0.0, 'actuator torque limit, N m; the limit is N_max(u) = '
+                             'min(k u^2 delta_max, torque_limit); 0: no limit beyond the fin',
+                             low=0.0)
+    fin_time_constant: float = _p(0.0, 'first-order lag of the fin angle, s (0: none); the '
+                                  'plant simulates it, the prediction model does not',
+                                  low=0.0, high=10.0)
 
     @property
     def m11(self) -> float:
@@ -151,28 +184,53 @@ class VehicleParams:
 
     @property
     def m22(self) -> float:
-        """Sway mass m22 = m - Y_vdot, kg."""
-        return self.m - self.Y_vdot
+        """Sway mass m22 = m - Y_vdot, kg (``sway_mass`` when direct)."""
+        return self.sway_mass if self.coefficients == 'direct' else self.m - self.Y_vdot
 
     @property
     def m33(self) -> float:
-        """Yaw inertia m33 = m - Z_wdot (paper) unless overridden, kg m^2."""
+        """Yaw inertia m33 = m - Z_wdot (paper) unless overridden, kg m^2 (``yaw_inertia``
+        when direct)."""
+        if self.coefficients == 'direct':
+            return self.yaw_inertia
         return self.m33_override if self.m33_override > 0.0 else self.m - self.Z_wdot
 
     @property
     def d22(self) -> float:
-        """Sway damping d22 = -Y_v, kg/s."""
-        return -self.Y_v
+        """Sway damping d22 = -Y_v, kg/s (``sway_damping`` when direct)."""
+        return self.sway_damping if self.coefficients == 'direct' else -self.Y_v
 
     @property
     def d33(self) -> float:
-        """Yaw damping d33 = -N_r, kg m^2/s."""
-        return -self.N_r
+        """Yaw damping d33 = -N_r, kg m^2/s (``yaw_damping`` when direct)."""
+        return self.yaw_damping if self.coefficients == 'direct' else -self.N_r
+
+    @property
+    def c_r(self) -> float:
+        """Sway-yaw coupling c_r of the sway equation, kg: m11, or ``sway_coupling``."""
+        return self.sway_coupling if self.coefficients == 'direct' else self.m11
+
+    @property
+    def c_v(self) -> float:
+        """Munk coefficient c_v of the yaw equation, kg: m22 - m11, or ``munk``."""
+        return self.munk if self.coefficients == 'direct' else self.m22 - self.m11
+
+    def n_max_at(self, u: float) -> float:
+        """Rudder torque limit at surge speed ``u`` (m/s): ``min(k u^2 delta_max,
+        torque_limit)``, N m (spec 'Model')."""
+        fin = self.rudder_gain * u ** 2 * self.delta_max
+        return min(fin, self.torque_limit) if self.torque_limit > 0.0 else fin
 
     @property
     def N_max(self) -> float:
-        """Rudder torque limit N_max = k u^2 delta_max, N m (spec 'Model')."""
-        return self.rudder_gain * self.u ** 2 * self.delta_max
+        """Rudder torque limit at the nominal speed, N m (about 10.06 N m for REMUS)."""
+        return self.n_max_at(self.u)
+
+    def fin_angle(self, N: float, u: float) -> float:
+        """Fin angle that produces torque ``N`` (N m) at speed ``u`` (m/s): ``N / (k u^2)``,
+        saturated at ``delta_max``, rad."""
+        delta = N / (self.rudder_gain * max(u, 1e-6) ** 2)
+        return float(min(max(delta, -self.delta_max), self.delta_max))
 
 
 @dataclass(frozen=True)
@@ -223,6 +281,12 @@ class MpcParams:
     time_budget: float = _p(0.0, 'wall-time budget of one solve, s (0: none); a solve that '
                             'overruns it stops and falls back to the shifted previous plan',
                             low=0.0, high=10.0)
+    speed_source: str = _p('measured', 'surge speed of the prediction model, the torque limit '
+                           'N_max(u) and the offset-free target: measured (odometry '
+                           'twist.linear.x, low-pass filtered; vehicle.u until the first '
+                           'sample) or nominal (always vehicle.u)', choices=('measured', 'nominal'))
+    speed_filter: float = _p(1.0, 'time constant of the low-pass filter on the measured surge '
+                             'speed, s (0: none)', low=0.0, high=60.0)
 
 
 @dataclass(frozen=True)
@@ -239,9 +303,11 @@ class LineParams:
 class GuidanceParams:
     """What the vehicle follows and which controller steers it."""
 
-    controller: str = _p('mpc', 'controller: mpc (the DO-MPC of the mpc and observer groups) '
-                         'or ilos (integral line-of-sight guidance with a PD heading '
-                         'controller, the ilos group)', choices=('mpc', 'ilos'))
+    controller: str = _p('mpc', 'controller: mpc (the DO-MPC of the mpc and observer groups), '
+                         'ilos (integral line-of-sight guidance with a PD heading '
+                         'controller, the ilos group), or an excitation manoeuvre for '
+                         'identification: zigzag or prbs (the excitation group)',
+                         choices=('mpc', 'ilos', 'zigzag', 'prbs'))
     waypoints: list = _p([], 'route waypoints [x0, y0, x1, y1, ...] in the world frame, m; '
                          'empty: the single line line.start -> line.end', read_only=True)
     acceptance_radius: float = _p(10.0, 'leg switching distance, m (see guidance.switch)',
@@ -263,6 +329,29 @@ class IlosParams:
     kappa: float = _p(0.3, 'integral gain kappa of the cross-track integral, 1', low=0.0)
     Kp: float = _p(20.0, 'heading proportional gain, N m/rad', low=0.0)
     Kd: float = _p(60.0, 'yaw-rate derivative gain, N m s/rad', low=0.0)
+
+
+@dataclass(frozen=True)
+class ExcitationParams:
+    """Excitation manoeuvres that record identification data (README 'On your vehicle').
+
+    Both command the fin angle +-amplitude about a base heading that points back towards the
+    line once the vehicle leaves the corridor: ``zigzag`` is the ship-manoeuvring zig-zag test
+    (the rudder reverses when the heading passes +-heading_switch about the base heading),
+    ``prbs`` reverses it at random multiples of prbs_period, within the same heading band.
+    """
+
+    amplitude: float = _p(0.15, 'fin angle of the manoeuvre, rad (clipped to '
+                          'vehicle.delta_max)', low=0.0, low_open=True, high=math.pi / 2)
+    heading_switch: float = _p(0.35, 'heading about the base heading at which the zig-zag '
+                               'reverses the rudder (and the band the PRBS stays in), rad',
+                               low=0.0, low_open=True, high=math.pi / 2)
+    corridor: float = _p(20.0, 'half-width of the corridor about the line, m: at its edge the '
+                         'base heading points back at heading_switch', low=0.0,
+                         low_open=True)
+    prbs_period: float = _p(2.0, 'PRBS: shortest time between reversals, s', low=0.0,
+                            low_open=True, high=600.0)
+    seed: int = _p(0, 'PRBS: seed of the random sequence', low=0, high=2 ** 31 - 1)
 
 
 @dataclass(frozen=True)
@@ -300,6 +389,15 @@ class PlantParams:
                          low=0.0, read_only=True)
     seed: int = _p(0, 'seed of the random current and the odometry noise', low=0,
                    high=2 ** 31 - 1, read_only=True)
+    own_vehicle: bool = _p(False, 'the plant simulates the plant_vehicle group (a vehicle the '
+                           'controller does not know); false: the controller\'s vehicle group',
+                           read_only=True)
+    input: str = _p('torque', 'what the plant takes: torque (rudder_torque, N m) or fin '
+                    '(rudder_angle, rad; N = k u^2 delta through the fin lag)',
+                    choices=('torque', 'fin'), read_only=True)
+    surge_steps: list = _p([], 'surge speed schedule [t0, u0, t1, u1, ...]: from time t_k (s) '
+                           'the plant moves at u_k (m/s); empty: the vehicle\'s u throughout',
+                           read_only=True)
 
 
 @dataclass(frozen=True)
@@ -350,6 +448,9 @@ class SafetyParams:
                                   'held once the estimate has said so for this long (estimate '
                                   'transients in turns are not reported), s', low=0.0,
                                   high=600.0)
+    min_speed: float = _p(0.3, 'below this measured surge speed the rudder has no authority: '
+                          'the controller publishes the stale command and reports WARN, m/s',
+                          low=0.0, high=10.0)
     w_bound: list = _p([2.0, 0.5, 5.0, 2.0], 'physical bound of |what| per channel [w1 m/s, '
                        'w2 rad/s, w3 m/s^2, w4 rad/s^2]; beyond it the observer resets',
                        low=0.0, low_open=True, length=4)
@@ -365,13 +466,21 @@ class Config:
     line: LineParams = field(default_factory=LineParams)
     guidance: GuidanceParams = field(default_factory=GuidanceParams)
     ilos: IlosParams = field(default_factory=IlosParams)
+    excitation: ExcitationParams = field(default_factory=ExcitationParams)
     plant: PlantParams = field(default_factory=PlantParams)
+    plant_vehicle: VehicleParams = field(default_factory=VehicleParams)
     sim: SimParams = field(default_factory=SimParams)
     ros: RosParams = field(default_factory=RosParams)
     safety: SafetyParams = field(default_factory=SafetyParams)
 
     def __post_init__(self) -> None:
         validate(self)
+
+    @property
+    def simulated_vehicle(self) -> VehicleParams:
+        """The vehicle the plant simulates: ``plant_vehicle`` when ``plant.own_vehicle``,
+        else the controller's ``vehicle``."""
+        return self.plant_vehicle if self.plant.own_vehicle else self.vehicle
 
     def replace(self, **flat: Any) -> 'Config':
         """Return a copy with dotted parameters changed, for example ``mpc__Np=20``.
@@ -464,6 +573,7 @@ def validate(config: Config) -> None:
     if math.hypot(end[0] - start[0], end[1] - start[1]) < 1e-6:
         raise ConfigError(f'line.end = {end} must differ from line.start = {start}')
     _check_waypoints(config.guidance.waypoints)
+    _check_surge_steps(config.plant.surge_steps)
     # Observer discrete stability is a property of gains and rate together; imported here
     # lazily because observer.py depends on this module.
     from auv_domp.observer import check_discrete_stability
@@ -481,6 +591,19 @@ def _check_waypoints(values: list) -> None:
         if math.hypot(b[0] - a[0], b[1] - a[1]) < 1e-6:
             raise ConfigError(f'guidance.waypoints: waypoint {k + 1} {list(b)} repeats '
                               f'waypoint {k} {list(a)} (a leg needs a length)')
+
+
+def _check_surge_steps(values: list) -> None:
+    if not values:
+        return
+    if len(values) % 2:
+        raise ConfigError(f'plant.surge_steps has {len(values)} values; it takes pairs '
+                          '[t0, u0, t1, u1, ...] (s, m/s)')
+    times, speeds = values[0::2], values[1::2]
+    if any(b <= a for a, b in zip(times, times[1:])) or times[0] < 0.0:
+        raise ConfigError(f'plant.surge_steps times {times} must be >= 0 and increasing, s')
+    if any(not 0.0 < u <= 10.0 for u in speeds):
+        raise ConfigError(f'plant.surge_steps speeds {speeds} must be > 0 and <= 10, m/s')
 
 
 def dump_config(config: Config, path: str | Path) -> Path:

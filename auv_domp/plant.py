@@ -1,9 +1,13 @@
 """Simulated vehicle in the world frame, shared by the pure simulator and the plant node.
 
 The plant integrates :func:`auv_domp.model.plant_dynamics` (the cross-track model with the
-world x axis as its line) with RK4 at ``plant.dt`` and a zero-order hold on the torque. Its
-environment is given as the ROS plant takes it: a world-frame current, an external sway force
-and yaw moment, and a heading-rate disturbance.
+world x axis as its line) with RK4 at ``plant.dt`` and a zero-order hold on the command. Its
+vehicle is :attr:`~auv_domp.params.Config.simulated_vehicle` (the controller's, or the
+``plant_vehicle`` group for a vehicle the controller does not know), driven through its fin:
+a torque command becomes the fin angle ``N / (k u^2)`` of the plant's own rudder gain,
+saturated at its ``delta_max``, lagged by its ``fin_time_constant``. Its surge speed follows
+``plant.surge_steps``. The environment is given as the ROS plant takes it: a world-frame
+current, an external sway force and yaw moment, and a heading-rate disturbance.
 """
 
 from __future__ import annotations
@@ -20,14 +24,26 @@ Array = npt.NDArray[np.float64]
 
 
 def lumped_disturbance(config: Config, line: Line) -> Array:
-    """The plant's environment as the model's lumped ``w = [w1, w2, w3, w4]`` for ``line``."""
-    plant, vehicle = config.plant, config.vehicle
+    """The plant's environment as the model's lumped ``w = [w1, w2, w3, w4]`` for ``line``
+    (forces divided by the simulated vehicle's masses)."""
+    plant, vehicle = config.plant, config.simulated_vehicle
     return np.array([line.normal_current(tuple(plant.current)), plant.yaw_rate_disturbance,
                      plant.sway_force / vehicle.m22, plant.yaw_moment / vehicle.m33])
 
 
 NOISE_STREAM = 2
 """Random stream of the odometry noise, ``default_rng([plant.seed, NOISE_STREAM])``."""
+
+
+def surge_speed(config: Config, t: float) -> float:
+    """The plant's surge speed at time ``t`` (s): the last ``plant.surge_steps`` entry whose
+    time has come, else the simulated vehicle's ``u``, m/s."""
+    steps = config.plant.surge_steps
+    u = config.simulated_vehicle.u
+    for t_k, u_k in zip(steps[0::2], steps[1::2]):
+        if t + 1e-9 >= t_k:
+            u = u_k
+    return u
 
 
 class Plant:
@@ -38,20 +54,24 @@ class Plant:
     config : vehicle and plant parameters.
     period : time advanced by one :meth:`advance` call, s; a whole multiple of ``plant.dt``.
     vehicle : the plant's own vehicle coefficients when they differ from the controller's
-        (model mismatch); default ``config.vehicle``.
+        (model mismatch); default ``config.simulated_vehicle``.
 
     Attributes
     ----------
     s : (5,) state [X, Y, yaw, v, r] in m, m, rad, m/s, rad/s (yaw not wrapped).
+    fin : fin angle acting now, rad.
+    u : surge speed of the period being integrated, m/s.
     t : simulated time, s.
     current : (2,) world current of the period being integrated, m/s.
     """
 
     def __init__(self, config: Config, period: float, vehicle: VehicleParams | None = None
                  ) -> None:
-        vehicle = config.vehicle if vehicle is None else vehicle
+        vehicle = config.simulated_vehicle if vehicle is None else vehicle
         substeps = max(1, round(period / config.plant.dt))
         self.period = period
+        self.vehicle = vehicle
+        self._config = config
         self._step = plant_step_function(vehicle, period / substeps, substeps)
         self._steps: dict = {}
         plant = config.plant
@@ -59,39 +79,62 @@ class Plant:
         self._d = np.array([plant.current[0], plant.current[1], plant.yaw_rate_disturbance,
                             plant.sway_force / vehicle.m22, plant.yaw_moment / vehicle.m33])
         self.s = np.array([*plant.initial_pose, *plant.initial_twist], dtype=float)
+        self.fin = 0.0
         self.t = 0.0
+        self.u = surge_speed(config, 0.0)
         self._k = 0
         self.current = self.currents.at(0, self.s[0], self.s[1])
         self._noise_std = np.array(plant.noise_std, dtype=float)
         self._noise = np.random.default_rng([plant.seed, NOISE_STREAM])
 
     def advance(self, N: float, periods: int = 1) -> Array:
-        """Integrate ``periods`` periods with torque ``N`` (N m) held; a varying current is
-        sampled at the start of each period (at the vehicle's position).
+        """Integrate ``periods`` periods with torque command ``N`` (N m) held: the fin angle
+        that produces it at the present speed; see :meth:`advance_fin`."""
+        self.u = surge_speed(self._config, self.t)
+        return self.advance_fin(self.vehicle.fin_angle(N, self.u), periods)
+
+    def advance_fin(self, delta: float, periods: int = 1) -> Array:
+        """Integrate ``periods`` periods with the fin command ``delta`` (rad, saturated at the
+        plant's ``delta_max``) held; a varying current and the surge schedule are sampled at
+        the start of each period (the current at the vehicle's position).
 
         Returns
         -------
         (periods, 5) state at the end of each period; the last row is the new ``s``.
         """
-        if not self.currents.is_constant:
+        limit = self.vehicle.delta_max
+        delta = min(max(float(delta), -limit), limit)
+        if not self.currents.is_constant or self._config.plant.surge_steps:
             states = np.empty((periods, 5))
             for k in range(periods):
-                states[k] = self._integrate(N, 1)[-1]
+                states[k] = self._integrate(delta, 1)[-1]
             return states
-        return self._integrate(N, periods)
+        return self._integrate(delta, periods)
 
-    def _integrate(self, N: float, periods: int) -> Array:
+    @property
+    def torque(self) -> float:
+        """Torque the fin produces now, N m: ``k u^2 delta_f``, capped at ``torque_limit``."""
+        N = self.vehicle.rudder_gain * self.u ** 2 * self.fin
+        limit = self.vehicle.torque_limit
+        return min(max(N, -limit), limit) if limit > 0.0 else N
+
+    def _integrate(self, delta: float, periods: int) -> Array:
         self.current = self.currents.at(self._k, self.s[0], self.s[1])
+        self.u = surge_speed(self._config, self.t)
         self._d[:2] = self.current
         step = self._steps.get(periods)
         if step is None:
             step = self._steps[periods] = self._step.mapaccum(periods)
-        states = step(self.s, np.full((1, periods), N), np.tile(self._d[:, None], periods))
+        s = np.append(self.s, self.fin)
+        states = step(s, np.full((1, periods), delta), np.tile(self._d[:, None], periods),
+                      self.u)
         states = states.full().T
-        self.s = states[-1].copy()
+        self.s = states[-1, :5].copy()
+        # Without a lag the fin is the command itself (plant_dynamics).
+        self.fin = float(states[-1, 5]) if self.vehicle.fin_time_constant > 0.0 else delta
         self.t += self.period * periods
         self._k += periods
-        return states
+        return states[:, :5]
 
     def noise(self, samples: int = 1) -> Array:
         """(samples, 5) odometry noise to add to states: white Gaussian with standard

@@ -2,9 +2,12 @@
 
 Per control period ``Ts`` the guidance (:mod:`auv_domp.guidance`: route, feasibility monitor,
 MPC or ILOS) takes the measured state and the latest estimate and returns the torque, held
-over the period (zero-order hold). Within the period the observer runs at ``observer.rate``
-from the measured state (odometry noise added when configured), the leg-switching rule is
-applied at every sample, and the plant integrates at ``plant.dt``. Samples are logged at the
+over the period (zero-order hold); a plant that takes the fin angle (``plant.input: fin``)
+gets ``delta = N / (k u^2)`` of the controller's rudder gain, as mpc_node publishes it.
+Within the period the observer runs at ``observer.rate`` from the measured state (odometry
+noise added when configured), the leg-switching rule is applied at every sample, and the plant
+integrates at ``plant.dt``. The controller and the observer see the plant's surge speed as
+odometry reports it (:class:`~auv_domp.speed.SurgeSpeed`). Samples are logged at the
 observer rate, with the true (noise-free) state.
 """
 
@@ -20,8 +23,9 @@ from auv_domp.guidance import Guidance
 from auv_domp.metrics import compute_metrics, leg_metrics
 from auv_domp.observer import DisturbanceObserver
 from auv_domp.params import Config, VehicleParams
-from auv_domp.plant import lumped_disturbance, Plant
+from auv_domp.plant import lumped_disturbance, Plant, surge_speed
 from auv_domp.route import Route
+from auv_domp.speed import SurgeSpeed
 
 Array = npt.NDArray[np.float64]
 
@@ -34,7 +38,7 @@ class SimResult:
     ----------
     t : (n,) sample times at the observer rate, s.
     x : (n, 4) true states [e, psi, v, r] with respect to the active leg.
-    N : (n,) applied torque, N m.
+    N : (n,) commanded torque, N m.
     w_hat : (n, 4) disturbance estimate used by the controller at that time (active leg).
     w_true : (4,) the plant's mean lumped disturbance for the first leg.
     pose : (n, 3) true world pose [X, Y, yaw], m, m, rad.
@@ -45,8 +49,11 @@ class SimResult:
     fallbacks : (K,) True where the step fell back to the previous plan.
     infeasible : (K,) True where the feasibility monitor said the line cannot be held.
     N_ss : (K,) steady-state torque the monitor computed, N m.
-    N_max : torque limit, N m.
+    N_max : torque limit at the nominal speed, N m.
     route : the route followed.
+    u : (n,) the plant's surge speed, m/s.
+    N_limit : (n,) the controller's torque limit N_max(u) at the speed it planned with, N m.
+    delta : (n,) commanded fin angle N / (k u^2), rad.
     """
 
     t: Array
@@ -64,6 +71,9 @@ class SimResult:
     N_ss: Array
     N_max: float
     route: Route
+    u: Array | None = None
+    N_limit: Array | None = None
+    delta: Array | None = None
 
     def metrics(self) -> dict[str, Any]:
         """Metrics of the run (see :func:`auv_domp.metrics.compute_metrics`), with
@@ -71,7 +81,7 @@ class SimResult:
         and ``route_deviation`` (max, rms, p95 distance from the route's polyline until its
         end, m)."""
         metrics = compute_metrics(self.t, self.x, self.N, self.N_max, self.solve_times,
-                                  int(self.fallbacks.sum()))
+                                  int(self.fallbacks.sum()), self.N_limit)
         metrics['infeasible_steps'] = int(self.infeasible.sum())
         if not self.route.is_single_line:
             metrics['legs'] = leg_metrics(self.t, self.x[:, 0], self.leg)
@@ -104,6 +114,9 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     plant = Plant(config, period=period, vehicle=plant_vehicle)
     observer = DisturbanceObserver(config.observer, config.vehicle)
     guidance = Guidance(config)
+    speed = SurgeSpeed(config)
+    fin_input = config.plant.input == 'fin'
+
     steps = int(np.ceil(config.sim.duration / config.mpc.Ts - 1e-9))
 
     n = steps * ticks + 1
@@ -113,16 +126,21 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     solve_times, iterations = np.zeros(steps), np.zeros(steps, dtype=int)
     fallbacks, infeasible = np.zeros(steps, dtype=bool), np.zeros(steps, dtype=bool)
     N_ss = np.empty(steps)
+    u_log, limit_log, delta_log = np.empty(n), np.empty(n), np.empty(n)
     w_hat = np.zeros(4)
     observer.reset(guidance.leg.path_state(*plant.measured()))
     i = 0
     for k in range(steps):
         noise = plant.noise(ticks)
-        step = guidance.step(plant.s + noise[0], w_hat)
+        speed.update(surge_speed(config, plant.t), period)
+        step = guidance.step(plant.s + noise[0], w_hat, u=speed.value)
         infeasible[k], N_ss[k] = not step.feasibility.feasible, step.feasibility.N_ss
         solve_times[k], iterations[k], fallbacks[k] = (step.mpc.solve_time,
                                                        step.mpc.iterations, step.mpc.fallback)
-        states = np.vstack((plant.s, plant.advance(step.N, ticks)[:-1]))
+        delta = config.vehicle.fin_angle(step.N, step.u)
+        start = plant.s
+        advanced = plant.advance_fin(delta, ticks) if fin_input else plant.advance(step.N, ticks)
+        states = np.vstack((start, advanced[:-1]))
         measured = states + noise
         for j in range(ticks):
             if guidance.track(*measured[j, :2]):
@@ -134,7 +152,12 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
             t[i], N_log[i], w_log[i] = (k * ticks + j) * period, step.N, w_hat
             x_log[i], pose[i] = guidance.leg.path_state(*states[j]), states[j, :3]
             legs[i], currents[i] = guidance.tracker.index, plant.current
-            estimate = observer.update(guidance.leg.path_state(*measured[j]), step.N)
+            u_log[i], limit_log[i] = surge_speed(config, t[i]), step.mpc.N_max
+            delta_log[i] = delta
+            if j:
+                speed.update(u_log[i], period)
+            estimate = observer.update(guidance.leg.path_state(*measured[j]), step.N,
+                                       u=speed.value)
             if config.observer.enabled:
                 w_hat = estimate
             i += 1
@@ -143,8 +166,10 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     t[i], x_log[i], N_log[i], w_log[i], pose[i] = (plant.t, guidance.leg.path_state(*plant.s),
                                                    N_log[i - 1], w_hat, plant.s[:3])
     legs[i], currents[i] = guidance.tracker.index, plant.current
+    u_log[i], limit_log[i], delta_log[i] = plant.u, limit_log[i - 1], delta_log[i - 1]
     return SimResult(t=t, x=x_log, N=N_log, w_hat=w_log,
                      w_true=lumped_disturbance(config, guidance.route.legs[0]), pose=pose,
                      leg=legs, current=currents, solve_times=solve_times,
                      iterations=iterations, fallbacks=fallbacks, infeasible=infeasible,
-                     N_ss=N_ss, N_max=guidance.N_max, route=guidance.route)
+                     N_ss=N_ss, N_max=guidance.N_max, route=guidance.route, u=u_log,
+                     N_limit=limit_log, delta=delta_log)

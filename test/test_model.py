@@ -59,11 +59,24 @@ def test_numpy_and_casadi_evaluations_agree():
 
 
 def test_plant_dynamics_is_the_model_in_world_axes():
-    s = np.array([5.0, 3.0, 0.3, 0.05, -0.01])
+    s = np.array([5.0, 3.0, 0.3, 0.05, -0.01, 0.0])
     d = np.array([0.2, 0.1, 0.0, 0.4, 0.01])
-    rate = plant_dynamics(s, 2.0, d, VEHICLE)
-    np.testing.assert_allclose(rate[1:], dynamics(s[1:], 2.0, [0.1, 0.0, 0.4, 0.01], VEHICLE))
+    delta = 2.0 / (VEHICLE.rudder_gain * VEHICLE.u ** 2)  # the fin angle of 2 N m
+    rate = plant_dynamics(s, delta, d, VEHICLE)
+    np.testing.assert_allclose(rate[1:5], dynamics(s[1:5], 2.0, [0.1, 0.0, 0.4, 0.01],
+                                                   VEHICLE))
     assert rate[0] == pytest.approx(2.5 * np.cos(0.3) - 0.05 * np.sin(0.3) + 0.2)
+    assert rate[5] == 0.0  # no fin lag: the fin is the command
+
+
+def test_plant_fin_lag_and_torque_limit():
+    vehicle = Config().replace(vehicle__fin_time_constant=0.1,
+                               vehicle__torque_limit=1.0).vehicle
+    s = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.05])
+    rate = plant_dynamics(s, 0.15, np.zeros(5), vehicle)
+    assert rate[5] == pytest.approx((0.15 - 0.05) / 0.1)
+    # k u^2 delta_f = 6.15 * 6.25 * 0.05 = 1.92 N m, capped at 1 N m
+    assert rate[4] == pytest.approx(1.0 / vehicle.m33)
 
 
 def test_linearisation_is_the_euler_jacobian_at_zero():
@@ -93,6 +106,6 @@ def test_discrete_models_agree_near_the_origin():
     nonlinear = discrete_model(VEHICLE, 1.0, 40, 'nonlinear')
     linear = discrete_model(VEHICLE, 1.0, 40, 'linear')
     x = np.array([0.1, 0.001, 0.0, 0.0])
-    a = nonlinear(x, 0.1, np.zeros(4)).full().ravel()
-    b = linear(x, 0.1, np.zeros(4)).full().ravel()
+    a = nonlinear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
+    b = linear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
     np.testing.assert_allclose(a, b, atol=5e-4)
