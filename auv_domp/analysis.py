@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -22,11 +22,16 @@ from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
+from auv_domp.validation import fin_position
+
+if TYPE_CHECKING:
+    from auv_domp.identification import Recording
 
 Array = npt.NDArray[np.float64]
 
 CHANNELS = ('w1', 'w2', 'w3', 'w4')
 ODOM, TORQUE, DIAGNOSTICS = '/odom', '/rudder_torque', '/diagnostics'
+FIN = '/rudder_angle'
 ESTIMATE = ('/disturbance/current', '/disturbance/wrench')
 TRUTH = ('/truth/disturbance/current', '/truth/disturbance/wrench')
 
@@ -166,3 +171,53 @@ def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
     metrics['truncated'] = run.truncated
     metrics['message_counts'] = run.counts
     return metrics
+
+
+def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'auto'
+                   ) -> tuple[Recording, Config]:
+    """Odometry and commands of a bag for :func:`auv_domp.identification.identify`, and the
+    run's parameters (``config``, else the bag's stored ones, else the defaults).
+
+    ``kind`` picks the command: ``fin`` (``rudder_angle``), ``torque`` (``rudder_torque``) or
+    ``auto``: what the simulated plant took (``plant.input``) when the bag stores parameters,
+    else the fin angle when the bag has one.
+
+    Raises
+    ------
+    BagError
+        for a missing or non-MCAP path, or a bag without odometry or the chosen command.
+    """
+    from auv_domp.identification import Recording
+
+    bag = Path(bag)
+    reader = BagReader(bag)
+    odometry, commands = [], {'fin': [], 'torque': []}
+    for message in reader.messages():
+        if message.topic not in (ODOM, TORQUE, FIN):
+            continue
+        msg = reader.decode(message)
+        if message.topic == ODOM:
+            p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+            odometry.append((_stamp(msg), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
+                             tw.linear.x, tw.linear.y, tw.angular.z))
+        elif message.topic == TORQUE:
+            commands['torque'].append((_stamp(msg), msg.wrench.torque.z))
+        else:
+            delta = fin_position(msg.name, msg.position)
+            if delta is not None:
+                commands['fin'].append((_stamp(msg), delta))
+    custom = custom_data(bag, reader)
+    stored = 'auv_domp.params' in custom
+    config = _config(bag, custom, config)
+    if kind == 'auto':
+        kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
+    topic = FIN if kind == 'fin' else TORQUE
+    if not odometry or not commands[kind]:
+        missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
+                            if not have)
+        raise BagError(f'{bag}: no messages on {missing}; identification needs odometry and '
+                       f'the {kind} commands')
+    odom = np.array(odometry)
+    command = np.array(commands[kind])
+    return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
+                     command_t=command[:, 0], command=command[:, 1], kind=kind), config

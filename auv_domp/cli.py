@@ -34,7 +34,24 @@ def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
         overrides['mpc__model'] = {'nmpc': 'nonlinear', 'lmpc': 'linear'}[args.controller]
     if getattr(args, 'duration', None) is not None:
         overrides['sim__duration'] = args.duration
+    for item in getattr(args, 'set', None) or []:
+        name, value = _assignment(item)
+        overrides[name.replace('.', '__')] = value
     return config.replace(**overrides) if overrides else config
+
+
+def _assignment(item: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` of ``--set``, the value read as YAML (``[0.0, 0.5]``, ``2.0``, ``true``)."""
+    import yaml
+
+    name, sep, text = item.partition('=')
+    if not sep or not name:
+        raise ConfigError(f'--set {item!r} must be NAME=VALUE, for example '
+                          'plant.current=[0.0,0.5]')
+    try:
+        return name.strip(), yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        raise ConfigError(f'--set {item!r}: the value is not YAML ({err})') from None
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -209,6 +226,52 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from auv_domp.analysis import read_recording
+    from auv_domp.identification import identify, IdentificationError, write_params
+    from auv_domp.plots import plot_identification
+
+    recording, prior = read_recording(args.bag, _bag_config(args), args.input)
+    try:
+        result = identify(recording, prior)
+    except IdentificationError as err:
+        raise ConfigError(f'{args.bag}: {err}') from None
+    summary = result.summary()
+    if args.out:
+        summary['params_file'] = str(write_params(result, args.out, args.bag))
+    if args.plot:
+        summary['plot'] = str(plot_identification(
+            result.traces['windows'], args.plot, f'{args.bag}: identified model against '
+            'held-out data'))
+    if args.json:
+        print(json.dumps(summary, indent=2))
+        return 0
+    print(f'auv-domp identify: {args.bag} ({recording.kind} commands, {recording.t.size} '
+          'odometry samples)')
+    for name, c in result.coefficients.items():
+        source = '(prior: not identifiable from this data)' if c.prior else f'+- {c.ci:.3g}'
+        print(f'  {name:<20} {c.value:>12.5g} {source:<14} {c.unit}')
+    print(f'  {"fin time constant":<20} {result.fin_time_constant:>12.3g} s')
+    for k, d in enumerate(result.disturbances):
+        print(f'  segment {k}: current [{d["current"][0]:+.3f}, {d["current"][1]:+.3f}] m/s, '
+              f'w3 {d["w3"]:+.3g} m/s^2, w4 {d["w4"]:+.3g} rad/s^2')
+    cond, fit = result.condition, result.fit
+    print(f'  conditioning: sway {cond["sway"]:.3g}, yaw {cond["yaw"]:.3g}; R^2 sway '
+          f'{fit["sway_r2"]:.4f}, yaw {fit["yaw_r2"]:.4f}')
+    val = result.validation
+    print(f'  held-out prediction over {val["horizon_s"]:g} s ({val["windows"]} windows): '
+          f'position {val["position_m"]["median"]:.3f} m median, {val["position_m"]["p95"]:.3f}'
+          f' m p95; heading {val["heading_rad"]["median"]:.4f} rad median, '
+          f'{val["heading_rad"]["p95"]:.4f} rad p95')
+    print('  settings:')
+    for reason in result.reasons:
+        print(f'    {reason}')
+    for key in ('params_file', 'plot'):
+        if key in summary:
+            print(f'  {key.replace("_", " ")} written: {summary[key]}')
+    return 0
+
+
 def _cmd_recover(args: argparse.Namespace) -> int:
     from auv_domp.recording.recover import recover
 
@@ -325,6 +388,11 @@ def build_parser() -> argparse.ArgumentParser:
         prog='auv-domp', description='Disturbance-observer-based MPC for AUV cross tracking.')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
+    def set_option(p: argparse.ArgumentParser) -> None:
+        p.add_argument('--set', action='append', metavar='NAME=VALUE',
+                       help='override one parameter, the value as YAML (repeatable), for '
+                       'example --set plant.current=[0.0,0.5]')
+
     def params_option(p: argparse.ArgumentParser) -> None:
         p.add_argument('--params', metavar='FILE',
                        help='ROS 2 params file (default: embedded paper scenario)')
@@ -336,6 +404,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--controller', choices=('nmpc', 'lmpc', 'ilos'),
                      help='override mpc.model (nmpc, lmpc) or use the ILOS baseline')
     sim.add_argument('--duration', type=float, metavar='S', help='override sim.duration, s')
+    set_option(sim)
     sim.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
     sim.add_argument('--json', action='store_true', help='print one JSON object')
     sim.set_defaults(func=_cmd_simulate)
@@ -354,6 +423,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'and print the metrics of simulate.')
     params_option(run)
     run.add_argument('--duration', type=float, metavar='S', help='sim seconds to run')
+    set_option(run)
     run.add_argument('--speed', type=float, default=10.0, metavar='K',
                      help='real-time factor of the plant (default 10)')
     run.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
@@ -386,6 +456,26 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument('--plot', required=True, metavar='FILE.png', help='figure to write')
     cmp_.add_argument('--json', action='store_true', help='print one JSON object')
     cmp_.set_defaults(func=_cmd_compare)
+
+    idn = sub.add_parser('identify', help='fit the prediction model to a recorded run and '
+                         'write a params file for the vehicle',
+                         description='Identify the coefficients of the prediction model (damping, '
+                         'coupling, Munk coefficient, rudder gain, fin lag) from the odometry '
+                         'and commands of a bag, with confidence intervals, validated on '
+                         'held-out data; choose mpc.Ts, Np and the observer rate from the '
+                         'identified time constants. Record the bag with a zig-zag or PRBS '
+                         'manoeuvre (guidance.controller: zigzag | prbs).')
+    idn.add_argument('bag', help='bag directory or .mcap file')
+    idn.add_argument('--params', metavar='FILE', help='prior parameters (default: the ones '
+                     'stored in the bag): the sway mass, with fin commands the yaw inertia, '
+                     'the limits and every setting not identified')
+    idn.add_argument('--input', choices=('auto', 'fin', 'torque'), default='auto',
+                     help='the command the vehicle took: rudder_angle (fin) or rudder_torque; '
+                     'auto: plant.input of the stored parameters, else fin when recorded')
+    idn.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
+    idn.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
+    idn.add_argument('--json', action='store_true', help='print one JSON object')
+    idn.set_defaults(func=_cmd_identify)
 
     rec = sub.add_parser('recover', help='rebuild summary and metadata of a killed recording',
                          description='Rewrite a bag whose recorder died: keeps every complete '

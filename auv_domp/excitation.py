@@ -6,7 +6,10 @@ Both command the fin angle ``+-amplitude`` (rad) about a base heading, in the pa
     psi_b = -heading_switch * sat(e / corridor)          base heading, rad
     zigzag: the rudder reverses when wrap(psi - psi_b) passes +-heading_switch
     prbs:   the rudder reverses with probability 1/2 every prbs_period, and is forced
-            back when wrap(psi - psi_b) leaves +-heading_switch
+            back when wrap(psi - psi_b) leaves +-heading_switch; each reversal draws a new
+            level between a quarter of the amplitude and the amplitude (a multi-level
+            sequence: at one level the turn rate only takes two values, and the linear
+            and quadratic yaw damping cannot be told apart)
 
 Near the line ``psi_b`` is the line's direction and the zig-zag is the standard
 ship-manoeuvring test (ITTC, Fossen 2021 section 13.1); at the corridor's edge the base
@@ -56,6 +59,7 @@ class Excitation:
         self.params, self.kind, self.vehicle = params, kind, vehicle
         self.hold = max(1, round(params.prbs_period / Ts))
         self.sign = 1.0
+        self.level = 1.0
         self.reversals = 0
         self._rng = np.random.default_rng([params.seed, PRBS_STREAM])
         self._k = 0
@@ -80,10 +84,13 @@ class Excitation:
             sign = -1.0
         elif relative <= -p.heading_switch:
             sign = 1.0
-        self.reversals += sign != self.sign
+        if sign != self.sign:
+            self.reversals += 1
+            if self.kind == 'prbs':
+                self.level = self._rng.uniform(0.25, 1.0)
         self.sign = sign
         self._k += 1
-        return sign * min(p.amplitude, self.vehicle.delta_max)
+        return sign * self.level * min(p.amplitude, self.vehicle.delta_max)
 
     def step(self, x: npt.ArrayLike, u: float) -> float:
         """Torque (N m) that the fin angle of :meth:`fin_angle` gives at speed ``u`` (m/s),

@@ -143,8 +143,8 @@ def linearise(p: VehicleParams, Ts: float, u=None):
     numeric ``u``, CasADi for a symbolic one).
     """
     if _is_symbolic(u):
-        return _linear_matrices(p, Ts, u, lambda rows: ca.vertcat(*[ca.horzcat(*r)
-                                                                      for r in rows]))
+        return _linear_matrices(p, Ts, u,
+                                lambda rows: ca.vertcat(*[ca.horzcat(*r) for r in rows]))
     return _linear_matrices(p, Ts, p.u if u is None else u, np.array)
 
 

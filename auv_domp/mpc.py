@@ -88,7 +88,7 @@ class Mpc:
             self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q, params.R,
                                               self._terminal_weight(), params.max_iter)
         else:
-                self._solver, self._lbg, self._ubg = self._build()
+            self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0
         self.reset()
 

@@ -284,7 +284,8 @@ class MpcParams:
     speed_source: str = _p('measured', 'surge speed of the prediction model, the torque limit '
                            'N_max(u) and the offset-free target: measured (odometry '
                            'twist.linear.x, low-pass filtered; vehicle.u until the first '
-                           'sample) or nominal (always vehicle.u)', choices=('measured', 'nominal'))
+                           'sample) or nominal (always vehicle.u)',
+                           choices=('measured', 'nominal'))
     speed_filter: float = _p(1.0, 'time constant of the low-pass filter on the measured surge '
                              'speed, s (0: none)', low=0.0, high=60.0)
 

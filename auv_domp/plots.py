@@ -163,3 +163,31 @@ def plot_worst_cases(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt
         twin.set_ylabel('N [N m]', color='tab:orange')
     axes[-1, 0].set_xlabel('time [s]')
     return _save(fig, path, title)
+
+
+def plot_identification(windows: Sequence[dict], path: str | Path, title: str = '') -> Path:
+    """Measured against predicted on held-out data: each validation window of
+    :func:`auv_domp.identification.validate` (``t`` s, ``meas`` and ``pred`` (n, 3) world
+    [X, Y, yaw]) as the track, the heading and the position error over the horizon."""
+    fig, (track, heading, error) = plt.subplots(3, 1, figsize=(9, 11))
+    for k, window in enumerate(windows):
+        meas, pred, t = np.asarray(window['meas']), np.asarray(window['pred']), window['t']
+        label = (('measured', 'predicted (open loop)') if k == 0 else (None, None))
+        track.plot(meas[:, 0], meas[:, 1], color='k', linewidth=1.0, label=label[0])
+        track.plot(pred[:, 0], pred[:, 1], color='C1', linestyle='--', linewidth=1.0,
+                   label=label[1])
+        heading.plot(t, meas[:, 2], color='k', linewidth=1.0, label=label[0])
+        heading.plot(t, pred[:, 2], color='C1', linestyle='--', linewidth=1.0, label=label[1])
+        error.plot(t - t[0], np.hypot(*(pred[:, :2] - meas[:, :2]).T), color='C0',
+                   linewidth=0.8, alpha=0.6)
+    track.set_xlabel('X [m]')
+    track.set_ylabel('Y [m]')
+    track.set_aspect('equal', adjustable='datalim')
+    heading.set_xlabel('time [s]')
+    heading.set_ylabel('yaw [rad]')
+    error.set_xlabel('time into the prediction [s]')
+    error.set_ylabel('position error [m]')
+    for ax in (track, heading, error):
+        ax.grid(True, alpha=0.3)
+    track.legend(loc='best')
+    return _save(fig, path, title)

@@ -62,3 +62,21 @@ def check_odometry(stamp: float, previous_stamp: float | None, frame_id: str,
     if previous_stamp is not None and stamp < previous_stamp:
         return f'timestamp went backwards ({stamp:.3f} s after {previous_stamp:.3f} s)'
     return None
+
+
+RUDDER_JOINT = 'rudder'
+"""Joint name of the fin in a ``rudder_angle`` JointState."""
+
+
+def fin_position(names: list[str], positions: list[float]) -> float | None:
+    """The fin angle (rad) of a JointState's ``name`` and ``position`` lists: the ``rudder``
+    joint, or the only position of an unnamed one; None when it holds neither or the value
+    is not finite."""
+    names, positions = list(names), list(positions)
+    if RUDDER_JOINT in names and names.index(RUDDER_JOINT) < len(positions):
+        value = positions[names.index(RUDDER_JOINT)]
+    elif not names and len(positions) == 1:
+        value = positions[0]
+    else:
+        return None
+    return float(value) if math.isfinite(value) else None

@@ -3,6 +3,8 @@
 - ``nav_msgs/Odometry``: pose in the world frame (``odom``), twist in the body frame
   (``base_link``, FLU): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r`` (rad/s).
 - ``geometry_msgs/WrenchStamped`` rudder torque: ``torque.z = N`` (N m), body frame.
+- ``sensor_msgs/JointState`` fin command: one joint ``rudder`` with ``position = delta``
+  (rad), positive turning the vehicle to port (a positive yaw torque), body frame.
 - Disturbance: ``TwistStamped`` in the path frame with ``linear.y = w1`` (m/s) and
   ``angular.z = w2`` (rad/s); on a route the path frame of leg ``k`` is ``<path_frame>_<k>``
   (:func:`leg_frame`), so a consumer knows which leg ``w1`` is across; ``WrenchStamped`` in
@@ -19,10 +21,11 @@ from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import numpy.typing as npt
+from sensor_msgs.msg import JointState
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
 from auv_domp.params import VehicleParams
-from auv_domp.validation import check_odometry
+from auv_domp.validation import check_odometry, fin_position, RUDDER_JOINT
 
 Array = npt.NDArray[np.float64]
 
@@ -89,6 +92,22 @@ def torque_command(N: float, seconds: float, body_frame: str) -> WrenchStamped:
     msg.header.frame_id = body_frame
     msg.wrench.torque.z = float(N)
     return msg
+
+
+def fin_command(delta: float, seconds: float, body_frame: str) -> JointState:
+    """Fin angle command: joint ``rudder`` at ``position = delta`` (rad)."""
+    msg = JointState()
+    msg.header.stamp = to_stamp(seconds)
+    msg.header.frame_id = body_frame
+    msg.name = [RUDDER_JOINT]
+    msg.position = [float(delta)]
+    return msg
+
+
+def fin_angle(msg: JointState) -> float | None:
+    """The fin angle (rad) of a ``rudder_angle`` message (:func:`auv_domp.validation.
+    fin_position`)."""
+    return fin_position(msg.name, msg.position)
 
 
 def disturbance_messages(w: npt.ArrayLike, vehicle: VehicleParams, seconds: float,

@@ -169,11 +169,14 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         recorder_ready = node.create_client(Trigger, f'{RECORDER}/ready')
 
         recorder = 1 if RECORDER in procs else 0
+        # The plant listens to the torque or to the fin angle (plant.input).
+        fin = 1 if config.plant.input == 'fin' else 0
 
         def ready() -> bool:
             return (node.count_subscribers('odom') >= 3 + recorder
                     and node.count_publishers('rudder_torque') >= 1
-                    and node.count_subscribers('rudder_torque') >= 3 + recorder
+                    and node.count_subscribers('rudder_torque') >= 3 - fin + recorder
+                    and node.count_subscribers('rudder_angle') >= fin * (1 + recorder)
                     and node.count_subscribers('disturbance/current') >= 1 + recorder
                     and start.service_is_ready()
                     and (not recorder or recorder_ready.service_is_ready()))

@@ -1,15 +1,19 @@
 """mpc_node: the DO-MPC cross-track controller.
 
 Topics (relative names, except ``/diagnostics``):
-- in ``odom`` (nav_msgs/Odometry): world pose, body twist; ``[e, psi, v, r]`` is computed
-  against the active leg of the route (``guidance.waypoints``, or the line ``line.start ->
-  line.end``), switched by the route's rule at every accepted odometry.
+- in ``odom`` (nav_msgs/Odometry): world pose, body twist relative to the water;
+  ``[e, psi, v, r]`` is computed against the active leg of the route (``guidance.waypoints``,
+  or the line ``line.start -> line.end``), switched by the route's rule at every accepted
+  odometry. ``twist.linear.x`` is the measured surge speed (``mpc.speed_source``).
 - in ``disturbance/current`` (geometry_msgs/TwistStamped, ``linear.y = w1`` m/s,
   ``angular.z = w2`` rad/s) and ``disturbance/wrench`` (geometry_msgs/WrenchStamped,
   ``force.y = m22 w3`` N, ``torque.z = m33 w4`` N m).
 - out ``rudder_torque`` (geometry_msgs/WrenchStamped, ``torque.z = N`` in N m, body frame),
   stamped with the odometry it answers, and repeated with each later odometry stamp until
   the next control step (zero-order hold).
+- out ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, ``position = delta`` in
+  rad, body frame): the same command as a fin angle ``delta = N / (k u^2)`` at the measured
+  speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
 - out ``mpc/predicted_path`` (nav_msgs/Path, world frame) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
 
@@ -36,6 +40,7 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 from auv_domp.guidance import Feasibility, Guidance
 from auv_domp.metrics import percentiles_ms
@@ -45,6 +50,7 @@ from auv_domp.ros import conversions, qos
 from auv_domp.ros.conversions import check_odometry_message
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.speed import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
 """Solve times kept for the diagnostics percentiles (bounded memory on long missions)."""
@@ -89,6 +95,7 @@ class MpcNode(Node):
         self.estimate_fallbacks = 0
 
         self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
+        self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
         self.create_subscription(TwistStamped, 'disturbance/current',
@@ -114,8 +121,19 @@ class MpcNode(Node):
     def _build(self, config: Config) -> None:
         previous = getattr(self, 'guidance', None)
         self.guidance = Guidance(config)
+        speed = getattr(self, 'speed', None)
+        self.speed = SurgeSpeed(config)
         if previous is not None:
             self.guidance.continue_from(previous)
+            if speed is not None and speed.measured is not None:
+                self.speed.update(speed.measured, 0.0)
+
+    def _publish_command(self, N: float, seconds: float, u: float) -> None:
+        """The command as torque and as the fin angle that gives it at speed ``u`` (m/s)."""
+        frame = self.config.ros.body_frame
+        self.torque_pub.publish(conversions.torque_command(N, seconds, frame))
+        self.fin_pub.publish(conversions.fin_command(self.config.vehicle.fin_angle(N, u),
+                                                     seconds, frame))
 
     @property
     def failures(self) -> int:
@@ -164,6 +182,8 @@ class MpcNode(Node):
                 if self.guidance.mpc is not None:
                     self.guidance.mpc.reset()
         self._odom_arrival = time.monotonic()
+        dt = 0.0 if self._last_odom_time is None else seconds - self._last_odom_time
+        self.speed.update(msg.twist.twist.linear.x, dt)
         self._last_odom_time = seconds
         X, Y, _, _, _ = conversions.pose_twist(msg)
         if self.guidance.track(X, Y):
@@ -183,8 +203,7 @@ class MpcNode(Node):
         elif self._last_step is not None:
             # Between control instants the held command is repeated at the odometry rate, so
             # a consumer that joined late or dropped one still gets the current command.
-            self.torque_pub.publish(conversions.torque_command(
-                self._last_step.N, seconds, self.config.ros.body_frame))
+            self._publish_command(self._last_step.N, seconds, self._last_step.u)
 
     def _try_step(self) -> None:
         if self._pending is None:
@@ -209,6 +228,10 @@ class MpcNode(Node):
             self._good_estimate = self._estimate[1]
             return self._estimate[1], self._estimate[2]
         self.estimate_fallbacks += 1
+        if self._estimate is None:
+            self.get_logger().warn('no disturbance estimate received yet: planning with the '
+                                   'nominal model (what = 0)', throttle_duration_sec=5.0)
+            return np.zeros(4), None
         self.get_logger().warn('disturbance estimate stale; planning with the '
                                f'{self.config.safety.estimate_fallback} fallback',
                                throttle_duration_sec=5.0)
@@ -230,7 +253,7 @@ class MpcNode(Node):
         held = self._last_step.N if self._last_step is not None else 0.0
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
-        self.torque_pub.publish(conversions.torque_command(N, now, self.config.ros.body_frame))
+        self._publish_command(N, now, self.speed.value)
 
     # -- Control step -------------------------------------------------------------------------
 
@@ -242,15 +265,15 @@ class MpcNode(Node):
             self._build(self.config)
         w_hat, estimate_leg = self._disturbance()
         pose = conversions.pose_twist(msg)
-        decision = self.guidance.step(pose, w_hat, estimate_leg)
+        decision = self.guidance.step(pose, w_hat, estimate_leg, u=self.speed.value)
         step = decision.mpc
         ros = self.config.ros
-        self.torque_pub.publish(conversions.torque_command(step.N, seconds, ros.body_frame))
+        self._publish_command(step.N, seconds, decision.u)
         self._report_feasibility(decision.feasibility)
         if self.guidance.mpc is not None:
             leg = self.guidance.leg
             self.path_pub.publish(conversions.predicted_path(
-                step.x_pred, leg, leg.along_track(pose[0], pose[1]), self.config.vehicle.u,
+                step.x_pred, leg, leg.along_track(pose[0], pose[1]), decision.u,
                 self.config.mpc.Ts, seconds, ros.world_frame))
         self._last_step = step
         self._solve_times.append(step.solve_time)
@@ -305,6 +328,9 @@ class MpcNode(Node):
             'last_solve_ms': None if step is None else step.solve_time * 1e3,
             'last_iterations': None if step is None else step.iterations,
             'last_N': None if step is None else step.N,
+            'last_delta': None if step is None else self.config.vehicle.fin_angle(step.N,
+                                                                                  step.u),
+            'surge_speed': self.speed.value, 'N_max': None if step is None else step.N_max,
             **{f'solve_ms_{k}': v for k, v in solve.items()},
             'odom_stamp': self._last_odom_time,
             'estimate_stamp': None if self._estimate is None else self._estimate[0],

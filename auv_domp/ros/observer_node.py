@@ -36,6 +36,7 @@ from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.speed import SurgeSpeed
 
 
 STAMP_TOLERANCE = 1e-6
@@ -93,6 +94,8 @@ class ObserverNode(Node):
         else:
             self.memory = CurrentMemory()
         self.observer = DisturbanceObserver(config.observer, config.vehicle)
+        self.speed = SurgeSpeed(config)
+        self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
 
     def _on_config(self, config: Config) -> None:
         self._rebuild = config
@@ -125,7 +128,7 @@ class ObserverNode(Node):
         t_prev, x_prev = self._previous
         t_next = t_prev + self.observer.period
         self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy()))
-        self.observer.update(x_prev, N)
+        self.observer.update(x_prev, N, u=self._u_prev)
         self.predictions += 1
         self._publish(t_next)
 
@@ -149,6 +152,8 @@ class ObserverNode(Node):
             self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
             return
         self._arrival = time.monotonic()
+        self.speed.update(msg.twist.twist.linear.x,
+                          0.0 if previous is None else seconds - previous)
         if self._deferred is not None:   # its command never came: go on with the newest
             self._complete(*self._deferred)
         X, Y, _, _, _ = conversions.pose_twist(msg)
@@ -197,12 +202,14 @@ class ObserverNode(Node):
         self._deferred = None
         t_prev, x_prev = self._previous
         N = self._interval_torque()
-        self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev)
+        self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
+                             u=self._u_prev)
         self._guard(x)
         self._accept(seconds, x, publish=True)
 
     def _accept(self, seconds: float, x, publish: bool) -> None:
         self._previous = (seconds, x)
+        self._u_prev = self.speed.value
         if publish:
             self._publish(seconds)
         self._predict()

@@ -2,12 +2,16 @@
 
 Topics (names relative, so namespaces and remapping work):
 - out ``odom`` (nav_msgs/Odometry): pose in ``ros.world_frame`` (odom), twist in
-  ``ros.body_frame`` (base_link): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r``.
+  ``ros.body_frame`` (base_link) relative to the water: ``linear.x = u`` (the surge speed of
+  ``plant.surge_steps``), ``linear.y = v`` (m/s), ``angular.z = r``.
 - out ``truth/disturbance/current`` (geometry_msgs/TwistStamped) and
   ``truth/disturbance/wrench`` (geometry_msgs/WrenchStamped): the true lumped disturbance
   for the reference line, in the layout of the observer's estimate.
 - out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
-- in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held.
+- in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held; or, with
+  ``plant.input: fin``, ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, rad).
+  Either drives the simulated vehicle's fin (``plant.own_vehicle``: the ``plant_vehicle``
+  group, else ``vehicle``) through its lag and limits.
 - service ``~/start`` (std_srvs/Trigger) when ``ros.start_paused``: refused until a first
   ``rudder_torque`` has arrived; until then the initial state is published every tick.
 
@@ -29,6 +33,7 @@ from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from auv_domp.plant import lumped_disturbance, Plant
@@ -48,6 +53,7 @@ class PlantNode(Node):
         self.plant = Plant(config, self.period)
         self.line = Route.from_config(config).legs[0]
         self.N = 0.0
+        self.delta = 0.0  # fin command (plant.input: fin), rad
         self._N_stamp = -1.0  # stamp of the odometry the newest command answers, s
         self._waited = 0
         self.waits = 0
@@ -61,7 +67,11 @@ class PlantNode(Node):
             self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.PUBLISHER))
         self.clock_pub = (self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
                           if config.ros.publish_clock else None)
-        self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
+        if config.plant.input == 'fin':
+            self.create_subscription(JointState, 'rudder_angle', self._on_fin, qos.COMMAND)
+        else:
+            self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque,
+                                     qos.COMMAND)
         self.create_service(Trigger, '~/start', self._on_start)
         # The plant is the clock source: its timer runs on the steady wall clock.
         self.timer = self.create_timer(self.period / config.ros.speed, self._on_timer,
@@ -81,7 +91,7 @@ class PlantNode(Node):
         # Starting before the controller is heard would run the first periods uncontrolled.
         if not self.commanded:
             response.success = False
-            response.message = 'no rudder_torque received yet; call again when the MPC runs'
+            response.message = 'no rudder command received yet; call again when the MPC runs'
             return response
         self.running = True
         response.success, response.message = True, f'running from t = {self.sim_time:g} s'
@@ -89,6 +99,16 @@ class PlantNode(Node):
 
     def _on_torque(self, msg: WrenchStamped) -> None:
         self.N = msg.wrench.torque.z
+        self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
+        self.commanded = True
+
+    def _on_fin(self, msg: JointState) -> None:
+        delta = conversions.fin_angle(msg)
+        if delta is None:
+            self.get_logger().warn('rudder_angle without a finite "rudder" position ignored',
+                                   throttle_duration_sec=5.0)
+            return
+        self.delta = delta
         self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
         self.commanded = True
 
@@ -107,7 +127,10 @@ class PlantNode(Node):
                 self.waits += 1
                 return
             self._waited = 0
-            self.plant.advance(self.N)
+            if self.config.plant.input == 'fin':
+                self.plant.advance_fin(self.delta)
+            else:
+                self.plant.advance(self.N)
             self.ticks += 1
         self._publish(self.sim_time)
 
@@ -116,14 +139,14 @@ class PlantNode(Node):
         if self.clock_pub is not None:
             self.clock_pub.publish(ClockMsg(clock=stamp))
         ros = self.config.ros
-        self.odom_pub.publish(conversions.odometry(self.plant.measured(),
-                                                   self.config.vehicle.u, seconds,
+        self.odom_pub.publish(conversions.odometry(self.plant.measured(), self.plant.u, seconds,
                                                    ros.world_frame, ros.body_frame))
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
         truth[0] = self.line.normal_current(tuple(self.plant.current))
         for pub, msg in zip(self.truth_pubs, conversions.disturbance_messages(
-                truth, self.config.vehicle, seconds, ros.path_frame, ros.body_frame)):
+                truth, self.config.simulated_vehicle, seconds, ros.path_frame,
+                ros.body_frame)):
             pub.publish(msg)
 
 

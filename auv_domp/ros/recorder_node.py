@@ -38,6 +38,7 @@ from auv_domp.ros.node_main import run_node
 DEFAULT_TOPICS = {
     'odom': 'nav_msgs/msg/Odometry',
     'rudder_torque': 'geometry_msgs/msg/WrenchStamped',
+    'rudder_angle': 'sensor_msgs/msg/JointState',
     'disturbance/current': 'geometry_msgs/msg/TwistStamped',
     'disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
     'truth/disturbance/current': 'geometry_msgs/msg/TwistStamped',

@@ -1,0 +1,597 @@
+"""System identification of the prediction model from a recorded run (``auv-domp identify``).
+
+The model of :mod:`auv_domp.model` is linear in its coefficients once the states and their
+rates are measured, so each equation is a least-squares fit of the measured rate
+(equation-error method, Ljung 1999 section 7.3; Fossen 2021 section 13.1)::
+
+    dv/dt = -(d22/m22) v - (c_r/m22) u r + w3
+    dr/dt = (c_v/m33) u v - (d33/m33) r - (d33q/m33) |r| r + (k/m33) u^2 delta_f + w4
+    dX/dt - (u cos yaw - v sin yaw) = c_x,   dY/dt - (u sin yaw + v cos yaw) = c_y
+
+with the rates from a Savitzky-Golay derivative of the odometry, the fin angle ``delta_f`` the
+commanded one through a first-order lag whose time constant is found by a line search, and
+the constant disturbances (``w3``, ``w4``, the current ``c``) estimated per segment of the
+recording beside the coefficients instead of being folded into them. With a torque command
+the input column is ``N`` and its coefficient ``1/m33``.
+
+What the data cannot tell apart: the sway mass only scales the sway force (no input acts on
+sway), and with a fin-angle command the rudder gain and the yaw inertia appear only as
+``k/m33``. Those are taken from the prior parameters (the file the recording was made with);
+the controller behaves the same for any such split, since the torque it plans is converted
+back to the fin angle with the same ``k``.
+
+The fit is validated on held-out data: from start points along the last part of each
+segment the identified model is simulated open loop over the MPC horizon with the recorded
+fin commands, and its position and heading are compared with the odometry.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import scipy.signal
+
+from auv_domp.geometry import wrap_angle
+from auv_domp.model import plant_step_function
+from auv_domp.params import Config, ConfigError, dump_config, VehicleParams
+
+Array = npt.NDArray[np.float64]
+
+Z95 = 1.959963984540054
+"""Two-sided 95 % quantile of the normal distribution (confidence intervals)."""
+
+MIN_DURATION = 30.0
+"""Shortest usable recording, s."""
+
+MIN_REVERSALS = 4
+"""Fewest rudder reversals that excite the yaw dynamics."""
+
+MIN_YAW_RATE_STD = 0.01
+"""Yaw-rate standard deviation below which the vehicle went straight, rad/s."""
+
+MAX_CONDITION = 1e6
+"""Largest condition number of the (column-scaled) regressors that is still a fit."""
+
+HOLDOUT = 0.3
+"""Final fraction of each segment kept for validation."""
+
+GAP = 1.0
+"""An odometry gap longer than this starts a new segment, s."""
+
+LAGS = np.concatenate(([0.0], np.geomspace(0.01, 1.0, 41)))
+"""Fin time constants tried, s."""
+
+CONTROL_PERIODS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
+"""Control periods the settings choose from, s."""
+
+
+class IdentificationError(ValueError):
+    """The recording cannot identify the model; the message says what is missing."""
+
+
+@dataclass(frozen=True)
+class Recording:
+    """Odometry and commands of a run, as arrays.
+
+    Attributes
+    ----------
+    t : (n,) odometry stamps, s.
+    pose : (n, 3) world pose [X, Y, yaw], m, m, rad.
+    twist : (n, 3) body velocities [u, v, r] through the water, m/s, m/s, rad/s.
+    command_t : (m,) command stamps, s.
+    command : (m,) commands: fin angle (rad) or torque (N m).
+    kind : ``fin`` or ``torque``.
+    """
+
+    t: Array
+    pose: Array
+    twist: Array
+    command_t: Array
+    command: Array
+    kind: str
+
+
+@dataclass
+class Coefficient:
+    """One identified coefficient with its 95 % confidence interval (delta method)."""
+
+    value: float
+    ci: float
+    unit: str
+    prior: bool = False
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON form."""
+        return {'value': self.value, 'ci95': self.ci, 'unit': self.unit,
+                'from_prior': self.prior}
+
+
+@dataclass
+class Identification:
+    """Result of :func:`identify`.
+
+    Attributes
+    ----------
+    vehicle : the identified vehicle, ``coefficients: direct``.
+    coefficients : name to :class:`Coefficient` (d22, c_r, m33, d33, c_v, d33q, k, ...).
+    disturbances : per segment, the current [c_x, c_y] (m/s), w3 (m/s^2) and w4 (rad/s^2).
+    fin_time_constant : the fin lag found, s.
+    condition : condition numbers of the sway and yaw regressors (columns scaled).
+    fit : residual standard deviations and R^2 of both equations.
+    validation : open-loop prediction errors on held-out data (see :func:`validate`).
+    config : a configuration with the identified vehicle and settings chosen from its time
+        constants; ``reasons`` says why.
+    """
+
+    vehicle: VehicleParams
+    coefficients: dict[str, Coefficient]
+    disturbances: list[dict[str, Any]]
+    fin_time_constant: float
+    condition: dict[str, float]
+    fit: dict[str, float]
+    validation: dict[str, Any]
+    config: Config
+    reasons: list[str] = field(default_factory=list)
+    traces: dict[str, Any] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON form of everything but the traces."""
+        return {'coefficients': {k: c.as_dict() for k, c in self.coefficients.items()},
+                'fin_time_constant': self.fin_time_constant,
+                'disturbances': self.disturbances, 'condition': self.condition,
+                'fit': self.fit, 'validation': self.validation,
+                'settings': {'mpc.Ts': self.config.mpc.Ts, 'mpc.Np': self.config.mpc.Np,
+                             'mpc.Nc': self.config.mpc.Nc, 'mpc.R': self.config.mpc.R,
+                             'mpc.substeps': self.config.mpc.substeps,
+                             'observer.rate': self.config.observer.rate,
+                             'N_max': self.vehicle.N_max},
+                'reasons': self.reasons}
+
+
+# -- Preparing the data --------------------------------------------------------------------
+# Odometry is resampled nowhere: the rates come from a Savitzky-Golay derivative on each
+# segment's own (uniform) stamps, and the command is held from its stamp to the next one
+# (the controller answers an odometry sample with a command of that stamp).
+
+def segments(t: Array, gap: float = GAP) -> list[slice]:
+    """Index ranges of ``t`` without a gap longer than ``gap`` seconds."""
+    breaks = np.flatnonzero(np.diff(t) > gap) + 1
+    edges = [0, *breaks.tolist(), len(t)]
+    return [slice(a, b) for a, b in zip(edges, edges[1:]) if b - a > 0]
+
+
+def held_command(t: Array, command_t: Array, command: Array) -> Array:
+    """The newest command stamped at or before each time of ``t`` (zero before the first)."""
+    order = np.argsort(command_t, kind='stable')
+    stamps, values = command_t[order], command[order]
+    index = np.searchsorted(stamps, t + 1e-6, side='right') - 1
+    return np.where(index >= 0, values[np.maximum(index, 0)], 0.0)
+
+
+def lagged(values: Array, dt: float, tau: float) -> Array:
+    """``values`` through a first-order lag of time constant ``tau`` (s), sampled every
+    ``dt``, exact for a held input; the input itself for ``tau = 0``."""
+    if tau <= 0.0:
+        return values.copy()
+    a = math.exp(-dt / tau)
+    return scipy.signal.lfilter([0.0, 1.0 - a], [1.0, -a], values, zi=[a * values[0]])[0]
+
+
+@dataclass
+class _Segment:
+    dt: float
+    t: Array
+    X: Array
+    Y: Array
+    yaw: Array
+    u: Array
+    v: Array
+    r: Array
+    command: Array
+
+
+def _prepare(recording: Recording) -> list[_Segment]:
+    t, pose, twist = recording.t, recording.pose, recording.twist
+    order = np.argsort(t, kind='stable')
+    t, pose, twist = t[order], pose[order], twist[order]
+    keep = np.concatenate(([True], np.diff(t) > 1e-9))
+    t, pose, twist = t[keep], pose[keep], twist[keep]
+    command = held_command(t, recording.command_t, recording.command)
+    out = []
+    for part in segments(t):
+        ts = t[part]
+        if ts.size < 20:
+            continue
+        out.append(_Segment(dt=float(np.median(np.diff(ts))), t=ts, X=pose[part, 0],
+                            Y=pose[part, 1], yaw=np.unwrap(pose[part, 2]), u=twist[part, 0],
+                            v=twist[part, 1], r=twist[part, 2], command=command[part]))
+    return out
+
+
+# The integral form: over a window of L samples, x(t_k+L) - x(t_k) equals the integral of the
+# right-hand side, which is linear in the coefficients. Integrals of measured signals are
+# trapezoids; the held (and lagged) input is integrated exactly. No derivative of a measured
+# signal is taken, so a rudder reversal does not smear into the rates.
+
+WINDOW = 0.25
+"""Integration window of the equation error, s."""
+
+
+def _trapezoids(values: Array, dt: float) -> Array:
+    """Per-interval integrals (n - 1,) of samples ``values`` (n,)."""
+    return 0.5 * (values[1:] + values[:-1]) * dt
+
+
+def _lagged_integrals(command: Array, dt: float, tau: float) -> Array:
+    """Per-interval integrals (n - 1,) of the held ``command`` through a first-order lag of
+    ``tau`` seconds (the command itself for ``tau = 0``), exact."""
+    if tau <= 0.0:
+        return command[:-1] * dt
+    fin = lagged(command, dt, tau)
+    a = math.exp(-dt / tau)
+    return command[:-1] * dt + (fin[:-1] - command[:-1]) * tau * (1.0 - a)
+
+
+def _windows(per_interval: Array, L: int) -> Array:
+    """Integrals over windows of ``L`` intervals, one per start sample: (n - L,)."""
+    total = np.concatenate(([0.0], np.cumsum(per_interval)))
+    return total[L:] - total[:-L]
+
+
+def _window_length(part: _Segment) -> int:
+    return max(1, int(round(WINDOW / part.dt)))
+
+
+def check_excitation(recording: Recording, limit: float) -> None:
+    """Refuse a recording that cannot identify the model.
+
+    Raises
+    ------
+    IdentificationError
+        naming what is missing: duration, rudder reversals, turning, unsaturated input.
+    """
+    t = recording.t
+    duration = float(t.max() - t.min()) if t.size else 0.0
+    if t.size < 200 or duration < MIN_DURATION:
+        raise IdentificationError(
+            f'the recording is too short: {duration:.1f} s of odometry ({t.size} samples); '
+            f'identification needs at least {MIN_DURATION:g} s with the rudder moving '
+            '(record a zig-zag: guidance.controller: zigzag)')
+    if recording.command.size == 0:
+        raise IdentificationError('the recording holds no commands (rudder_angle or '
+                                  'rudder_torque): nothing to relate the motion to')
+    command = held_command(t, recording.command_t, recording.command)
+    signs = np.sign(command[np.abs(command) > 1e-3 * max(limit, 1e-9)])
+    reversals = int(np.sum(signs[1:] != signs[:-1])) if signs.size else 0
+    saturated = np.mean(np.abs(command) >= 0.99 * limit) if limit > 0 else 0.0
+    if reversals < MIN_REVERSALS:
+        what = ('the rudder was saturated throughout' if saturated > 0.95 else
+                'the rudder never moved' if np.ptp(command) < 1e-6 * max(limit, 1e-9) else
+                f'the rudder reversed only {reversals} times')
+        raise IdentificationError(
+            f'{what}; identification needs at least {MIN_REVERSALS} reversals (record a '
+            'zig-zag or PRBS manoeuvre: guidance.controller: zigzag | prbs)')
+    if float(np.std(recording.twist[:, 2])) < MIN_YAW_RATE_STD:
+        raise IdentificationError(
+            f'the vehicle went straight (yaw-rate standard deviation '
+            f'{np.std(recording.twist[:, 2]):.4f} rad/s < {MIN_YAW_RATE_STD} rad/s): the yaw '
+            'dynamics were not excited')
+
+
+# -- Least squares -------------------------------------------------------------------------
+
+def _least_squares(A: Array, b: Array) -> tuple[Array, Array, float, float]:
+    """Coefficients, their covariance, the residual standard deviation and the condition
+    number of the column-scaled regressors."""
+    scale = np.linalg.norm(A, axis=0)
+    scale[scale == 0.0] = 1.0
+    As = A / scale
+    theta_s, *_ = np.linalg.lstsq(As, b, rcond=None)
+    theta = theta_s / scale
+    residual = b - A @ theta
+    dof = max(1, A.shape[0] - A.shape[1])
+    sigma2 = float(residual @ residual) / dof
+    gram_inv = np.linalg.pinv(As.T @ As)
+    cov = sigma2 * gram_inv / np.outer(scale, scale)
+    return theta, cov, math.sqrt(sigma2), float(np.linalg.cond(As))
+
+
+def _yaw_fit(parts, masks, kind: str, tau: float, quadratic: bool):
+    cols, rises = [], []
+    for part, mask in zip(parts, masks):
+        L, dt = _window_length(part), part.dt
+        drive = _lagged_integrals(part.command, dt, tau)
+        if kind == 'fin':
+            drive = drive * (0.5 * (part.u[1:] + part.u[:-1])) ** 2
+        terms = [part.u * part.v, -part.r] + ([-np.abs(part.r) * part.r] if quadratic else [])
+        columns = [_windows(_trapezoids(term, dt), L) for term in terms]
+        columns.append(_windows(drive, L))
+        columns.append(np.full(part.t.size - L, L * dt))
+        cols.append(np.column_stack(columns)[mask[:-L]])
+        rises.append((part.r[L:] - part.r[:-L])[mask[:-L]])
+    return _stack_segments(cols, rises)
+
+
+def _sway_fit(parts, masks):
+    cols, rises = [], []
+    for part, mask in zip(parts, masks):
+        L, dt = _window_length(part), part.dt
+        columns = [_windows(_trapezoids(term, dt), L) for term in (-part.v, -part.u * part.r)]
+        columns.append(np.full(part.t.size - L, L * dt))
+        cols.append(np.column_stack(columns)[mask[:-L]])
+        rises.append((part.v[L:] - part.v[:-L])[mask[:-L]])
+    return _stack_segments(cols, rises)
+
+
+def _stack_segments(cols: list[Array], rises: list[Array]):
+    """One regression over all segments, the last column (the constant disturbance)
+    separate per segment; returns the fit of :func:`_least_squares`, A and b."""
+    shared = np.vstack([c[:, :-1] for c in cols])
+    constants = np.zeros((shared.shape[0], len(cols)))
+    row = 0
+    for k, c in enumerate(cols):
+        constants[row:row + c.shape[0], k] = c[:, -1]
+        row += c.shape[0]
+    A = np.hstack((shared, constants))
+    b = np.concatenate(rises)
+    return (*_least_squares(A, b), A, b)
+
+
+def _current(part: _Segment) -> list[float]:
+    """The segment's mean world current [c_x, c_y], m/s: what the position gained beyond the
+    vehicle's own velocity through the water, over the segment's duration."""
+    along = part.u * np.cos(part.yaw) - part.v * np.sin(part.yaw)
+    across = part.u * np.sin(part.yaw) + part.v * np.cos(part.yaw)
+    duration = part.t[-1] - part.t[0]
+    return [float((part.X[-1] - part.X[0] - np.sum(_trapezoids(along, part.dt))) / duration),
+            float((part.Y[-1] - part.Y[0] - np.sum(_trapezoids(across, part.dt))) / duration)]
+
+
+def _r2(b: Array, sigma: float, n_params: int) -> float:
+    total = float(np.var(b)) * b.size
+    return 1.0 - sigma ** 2 * max(1, b.size - n_params) / total if total > 0 else 0.0
+
+
+def identify(recording: Recording, prior: Config) -> Identification:
+    """Fit the prediction model's coefficients to ``recording``.
+
+    Parameters
+    ----------
+    recording : odometry and commands.
+    prior : the parameters the run was made with: the sway mass, and with a fin command the
+        yaw inertia, are taken from it (see the module docstring), as are ``delta_max``,
+        ``torque_limit`` and every setting that identification does not choose.
+
+    Raises
+    ------
+    IdentificationError
+        when the recording does not excite the model or the fit is ill-conditioned.
+    """
+    pv = prior.vehicle
+    limit = pv.delta_max if recording.kind == 'fin' else pv.N_max
+    check_excitation(recording, limit)
+    parts = _prepare(recording)
+    if not parts:
+        raise IdentificationError('no segment of the recording has 20 odometry samples')
+    train = [p.t < p.t[0] + (1.0 - HOLDOUT) * (p.t[-1] - p.t[0]) for p in parts]
+
+    # The fin lag: the time constant whose lagged input explains the yaw rate best.
+    sigmas = [_yaw_fit(parts, train, recording.kind, tau, True)[2] for tau in LAGS]
+    tau = float(LAGS[int(np.argmin(sigmas))])
+    theta, cov, sigma_r, cond_r, A_r, b_r = _yaw_fit(parts, train, recording.kind, tau, True)
+    quadratic = theta[2] > Z95 * math.sqrt(cov[2, 2])
+    if not quadratic:  # not there, or not physical (negative damping): leave it out
+        fit = _yaw_fit(parts, train, recording.kind, tau, False)
+        theta, cov, sigma_r, cond_r, A_r, b_r = fit
+        theta = np.insert(theta, 2, 0.0)
+        cov = np.insert(np.insert(cov, 2, 0.0, axis=0), 2, 0.0, axis=1)
+    phi, cov_s, sigma_v, cond_v, A_v, b_v = _sway_fit(parts, train)
+    if max(cond_r, cond_v) > MAX_CONDITION:
+        raise IdentificationError(
+            f'the data do not separate the coefficients (condition number '
+            f'{max(cond_r, cond_v):.3g} > {MAX_CONDITION:g}): excite sway and yaw together, '
+            'with larger or more varied rudder angles')
+    gain = theta[3]
+    if not gain > Z95 * math.sqrt(cov[3, 3]):
+        raise IdentificationError(
+            f'the rudder has no measurable effect on the yaw rate (gain {gain:.3g} +- '
+            f'{Z95 * math.sqrt(cov[3, 3]):.2g}); check the command topic and its sign')
+
+    coefficients, m33 = _coefficients(theta, cov, phi, cov_s, recording.kind, pv)
+    disturbances = []
+    for k, part in enumerate(parts):
+        disturbances.append({'start': float(part.t[0]), 'end': float(part.t[-1]),
+                             'current': _current(part),
+                             'w3': float(phi[2 + k]), 'w4': float(theta[4 + k])})
+    u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
+    vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal)
+    config, reasons = choose_settings(prior, vehicle, parts[0].dt)
+    validation, traces = validate(parts, vehicle, disturbances, recording.kind,
+                                  config.mpc.Np * config.mpc.Ts)
+    return Identification(
+        vehicle=vehicle, coefficients=coefficients, disturbances=disturbances,
+        fin_time_constant=tau,
+        condition={'sway': cond_v, 'yaw': cond_r},
+        fit={'sway_residual_std': sigma_v, 'yaw_residual_std': sigma_r,
+             'sway_r2': _r2(b_v, sigma_v, A_v.shape[1]),
+             'yaw_r2': _r2(b_r, sigma_r, A_r.shape[1]),
+             'quadratic_yaw_damping': bool(quadratic)},
+        validation=validation, config=config, reasons=reasons, traces=traces)
+
+
+def _coefficients(theta, cov, phi, cov_s, kind: str, pv: VehicleParams):
+    """Physical coefficients from the regression ones: ``theta`` = [c_v/m33, d33/m33,
+    d33q/m33, gain, w4...], ``phi`` = [d22/m22, c_r/m22, w3...]."""
+    def ci(variance: float, scale: float) -> float:
+        return Z95 * math.sqrt(max(variance, 0.0)) * abs(scale)
+
+    m22 = pv.m22
+    out = {'m22': Coefficient(m22, 0.0, 'kg', prior=True),
+           'd22': Coefficient(phi[0] * m22, ci(cov_s[0, 0], m22), 'kg/s'),
+           'c_r': Coefficient(phi[1] * m22, ci(cov_s[1, 1], m22), 'kg')}
+    if kind == 'fin':
+        m33 = pv.m33
+        out['m33'] = Coefficient(m33, 0.0, 'kg m^2', prior=True)
+        out['k'] = Coefficient(theta[3] * m33, ci(cov[3, 3], m33), 'N m s^2/(m^2 rad)')
+        out['k/m33'] = Coefficient(theta[3], ci(cov[3, 3], 1.0), '1/(m^2 rad)')
+    else:
+        # m33 = 1/gain; the others scale with it: first-order (delta-method) intervals.
+        m33 = 1.0 / theta[3]
+        out['m33'] = Coefficient(m33, ci(cov[3, 3], m33 ** 2), 'kg m^2')
+        out['k'] = Coefficient(pv.rudder_gain, 0.0, 'N m s^2/(m^2 rad)', prior=True)
+    for name, index, unit in (('c_v', 0, 'kg'), ('d33', 1, 'kg m^2/s'),
+                              ('d33q', 2, 'kg m^2/rad')):
+        out[name] = Coefficient(theta[index] * m33, ci(cov[index, index], m33), unit)
+    out['yaw_time_constant'] = Coefficient(1.0 / theta[1], ci(cov[1, 1], 1.0 / theta[1] ** 2),
+                                           's')
+    out['sway_time_constant'] = Coefficient(1.0 / phi[0], ci(cov_s[0, 0], 1.0 / phi[0] ** 2),
+                                            's')
+    return out, m33
+
+
+def _vehicle(prior: VehicleParams, c: dict[str, Coefficient], tau: float, u: float
+             ) -> VehicleParams:
+    return dataclasses.replace(
+        prior, coefficients='direct', sway_mass=c['m22'].value, yaw_inertia=c['m33'].value,
+        sway_damping=max(c['d22'].value, 1e-6), yaw_damping=max(c['d33'].value, 1e-6),
+        sway_coupling=c['c_r'].value, munk=c['c_v'].value,
+        yaw_damping_quadratic=max(c['d33q'].value, 0.0), rudder_gain=c['k'].value,
+        fin_time_constant=tau, u=u)
+
+
+# -- Settings from the time constants ------------------------------------------------------
+
+def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float
+                    ) -> tuple[Config, list[str]]:
+    """The prior configuration with the identified vehicle and controller settings that
+    follow from its time constants; the reasons, one line each."""
+    T_r, T_v = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    fastest = min(T_r, T_v)
+    rate = float(min(100.0, max(1.0, round(1.0 / odom_period))))
+    candidates = [Ts for Ts in CONTROL_PERIODS
+                  if Ts <= max(fastest / 4.0, CONTROL_PERIODS[0])
+                  and abs(Ts * rate - round(Ts * rate)) < 1e-9 and round(Ts * rate) >= 1]
+    Ts = max(candidates) if candidates else 1.0 / rate
+    horizon = max(10.0, 10.0 * max(T_r, T_v))
+    Np = int(min(100, max(10, round(horizon / Ts))))
+    Nc = Np if Np <= 50 else 10
+    substeps = int(max(1, math.ceil(Ts / (fastest / 2.0))))
+    N_max = vehicle.N_max
+    R = 25.0 / N_max ** 2
+    reasons = [
+        f'yaw time constant m33/d33 = {T_r:.3f} s, sway m22/d22 = {T_v:.3f} s',
+        f'observer.rate = {rate:g} Hz: the odometry rate of the recording',
+        f'mpc.Ts = {Ts:g} s: the longest period <= a quarter of the faster time constant '
+        f'({fastest / 4.0:.3f} s) that the observer rate divides',
+        f'mpc.Np = {Np}: a horizon of {Np * Ts:g} s, at least 10 s and 10 time constants; '
+        f'mpc.Nc = {Nc}' + (' (= Np)' if Nc == Np else ' (inputs held beyond 10 steps)'),
+        f'mpc.substeps = {substeps}: RK4 steps of at most half the faster time constant',
+        f'mpc.R = 25 / N_max^2 = {R:.4g} with N_max = {N_max:.3f} N m: a full-scale torque '
+        'costs what 5 m of cross-track error does, so navigation noise does not hammer the fin',
+        'observer gains unchanged (a1 = 3, a2 = 2, eps = 1 s: estimation error poles at -1 '
+        'and -2 1/s, slower than the vehicle, so the estimate does not follow the noise)',
+    ]
+    try:
+        config = prior.replace(
+            **{f'vehicle__{k}': v for k, v in _vehicle_flat(vehicle).items()},
+            mpc__Ts=Ts, mpc__Np=Np, mpc__Nc=Nc, mpc__substeps=substeps, mpc__R=R,
+            observer__rate=rate, guidance__controller='mpc')
+    except ConfigError as err:
+        raise IdentificationError(f'the identified model gives invalid settings: {err}'
+                                  ) from None
+    return config, reasons
+
+
+def _vehicle_flat(vehicle: VehicleParams) -> dict[str, Any]:
+    return {f.name: getattr(vehicle, f.name) for f in dataclasses.fields(vehicle)}
+
+
+# -- Validation ----------------------------------------------------------------------------
+
+def validate(parts: list[_Segment], vehicle: VehicleParams, disturbances: list[dict],
+             kind: str, horizon: float, stride: float = 2.0
+             ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Open-loop prediction errors of ``vehicle`` on the held-out end of each segment.
+
+    From a start every ``stride`` seconds the model is simulated for ``horizon`` seconds
+    with the recorded commands, the measured surge speed and the segment's disturbances; the
+    errors at the horizon's end are the distance from the measured position (m) and the
+    heading difference (rad).
+
+    Returns the figures (``horizon_s``, ``windows``, median / p95 / max of ``position_m`` and
+    ``heading_rad``) and the traces of the windows for the figure.
+    """
+    position, heading = [], []
+    traces: dict[str, Any] = {'windows': []}
+    for part, dist in zip(parts, disturbances):
+        dt = part.dt
+        steps = int(round(horizon / dt))
+        step = plant_step_function(_unlimited(vehicle), dt, 1)
+        held_out = part.t[0] + (1.0 - HOLDOUT) * (part.t[-1] - part.t[0])
+        start = int(np.searchsorted(part.t, held_out))
+        d = np.array([*dist['current'], 0.0, dist['w3'], dist['w4']])
+        for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
+            fin0 = lagged(part.command[:k0 + 1], dt, vehicle.fin_time_constant)[-1]
+            s = np.array([part.X[k0], part.Y[k0], part.yaw[k0], part.v[k0], part.r[k0],
+                          _fin(fin0, part.u[k0], kind, vehicle)])
+            pred = [s[:3].copy()]
+            for k in range(k0, k0 + steps):
+                delta = _fin(part.command[k], part.u[k], kind, vehicle)
+                s = step(s, delta, d, part.u[k]).full().ravel()
+                pred.append(s[:3].copy())
+            pred = np.array(pred)
+            end = k0 + steps
+            position.append(math.hypot(pred[-1, 0] - part.X[end], pred[-1, 1] - part.Y[end]))
+            heading.append(abs(wrap_angle(pred[-1, 2] - part.yaw[end])))
+            traces['windows'].append({'t': part.t[k0:end + 1], 'pred': pred,
+                                      'meas': np.column_stack((part.X, part.Y,
+                                                               part.yaw))[k0:end + 1]})
+    if not position:
+        raise IdentificationError(
+            f'the held-out part of the recording ({HOLDOUT:.0%}) is shorter than the MPC '
+            f'horizon of {horizon:g} s: record longer')
+
+    def stats(values):
+        values = np.asarray(values)
+        return {'median': float(np.median(values)), 'p95': float(np.percentile(values, 95)),
+                'max': float(np.max(values))}
+
+    return ({'horizon_s': horizon, 'windows': len(position), 'position_m': stats(position),
+             'heading_rad': stats(heading)}, traces)
+
+
+def _unlimited(vehicle: VehicleParams) -> VehicleParams:
+    """The vehicle without a fin limit, for replaying recorded commands (they were already
+    within the real limit; the identified gain may put them past the prior's)."""
+    return dataclasses.replace(vehicle, delta_max=math.pi / 2, torque_limit=0.0)
+
+
+def _fin(command: float, u: float, kind: str, vehicle: VehicleParams) -> float:
+    """The fin angle a command stands for: itself, or ``N / (k u^2)`` for a torque."""
+    if kind == 'fin':
+        return float(command)
+    return float(command) / (vehicle.rudder_gain * max(u, 1e-6) ** 2)
+
+
+def write_params(result: Identification, path: str | Path, source: str) -> Path:
+    """Write the identified configuration as a params file for every node and ``simulate``,
+    with a comment header: where it came from, the fit's quality and why each setting."""
+    path = Path(path)
+    dump_config(result.config, path)
+    val = result.validation
+    lines = [f'# Identified by auv-domp identify from {source}.',
+             '# vehicle: coefficients direct; m22 and, with fin commands, m33 are the prior\'s '
+             '(not identifiable from motion alone).',
+             f'# Held-out open-loop prediction over {val["horizon_s"]:g} s: position '
+             f'{val["position_m"]["median"]:.3f} m median / {val["position_m"]["p95"]:.3f} m '
+             f'p95, heading {val["heading_rad"]["median"]:.4f} rad median.',
+             '# Settings chosen from the identified time constants:']
+    lines += [f'# - {reason}' for reason in result.reasons]
+    path.write_text('\n'.join(lines) + '\n' + path.read_text())
+    return path
