@@ -3,7 +3,7 @@
 Both command the fin angle ``+-amplitude`` (rad) about a base heading, in the path frame of
 :mod:`auv_domp.model` (``e > 0`` left of the line, ``psi`` relative to it)::
 
-    psi_b = -heading_switch * sat(e / corridor)          base heading, rad
+    psi_b = -heading_switch * sat(e / corridor, 2)       base heading, rad
     zigzag: the rudder reverses when wrap(psi - psi_b) passes +-heading_switch
     prbs:   the rudder reverses with probability 1/2 every prbs_period, and is forced
             back when wrap(psi - psi_b) leaves +-heading_switch; each reversal draws a new
@@ -13,8 +13,9 @@ Both command the fin angle ``+-amplitude`` (rad) about a base heading, in the pa
 
 Near the line ``psi_b`` is the line's direction and the zig-zag is the standard
 ship-manoeuvring test (ITTC, Fossen 2021 section 13.1); at the corridor's edge the base
-heading points back towards the line at ``heading_switch``, which, with the vehicle faster
-across the line than the current, keeps it inside the corridor without a disturbance model.
+heading points back towards the line at ``heading_switch``, and beyond it at up to twice
+that, which, with the vehicle faster across the line than the current, brings it back into
+the corridor without a disturbance model (``sat(z, 2)`` clips ``z`` to ``[-2, 2]``).
 A positive fin angle turns the vehicle to port (``r > 0``), as a positive torque does.
 """
 
@@ -67,7 +68,7 @@ class Excitation:
     def base_heading(self, e: float) -> float:
         """Heading the manoeuvre is centred on for cross-track ``e`` (m), rad."""
         p = self.params
-        return -p.heading_switch * max(-1.0, min(1.0, e / p.corridor))
+        return -p.heading_switch * max(-2.0, min(2.0, e / p.corridor))
 
     def fin_angle(self, x: npt.ArrayLike) -> float:
         """Fin angle for the path-frame state ``x = [e, psi, v, r]``, rad; advances the

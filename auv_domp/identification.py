@@ -180,7 +180,7 @@ def lagged(values: Array, dt: float, tau: float) -> Array:
     if tau <= 0.0:
         return values.copy()
     a = math.exp(-dt / tau)
-    return scipy.signal.lfilter([0.0, 1.0 - a], [1.0, -a], values, zi=[a * values[0]])[0]
+    return scipy.signal.lfilter([0.0, 1.0 - a], [1.0, -a], values, zi=[values[0]])[0]
 
 
 @dataclass

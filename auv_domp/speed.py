@@ -1,9 +1,11 @@
 """The surge speed the controller and the observer use: measured and filtered, or nominal.
 
-``mpc.speed_source: measured`` takes the odometry's ``twist.linear.x`` through a first-order
-low-pass filter of time constant ``mpc.speed_filter`` (navigation noise must not shake the
-torque limit ``N_max(u) = k u^2 delta_max``); until the first sample, and with ``nominal``,
-it is the constant ``vehicle.u``. A non-finite sample is ignored.
+``mpc.speed_source: measured`` takes the odometry's ``twist.linear.x``: a rise goes through a
+first-order low-pass filter of time constant ``mpc.speed_filter`` (navigation noise must not
+shake the torque limit ``N_max(u) = k u^2 delta_max``), a fall is taken at once, because the
+limit must never promise more torque than the fin gives at the speed of the moment. Until the
+first sample, and with ``nominal``, it is the constant ``vehicle.u``. A non-finite sample is
+ignored.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ class SurgeSpeed:
         self.measured = u
         if not self.enabled:
             return self.value
-        if first or self.tau <= 0.0:
+        if first or self.tau <= 0.0 or u < self.value:
             self.value = u
         else:
             self.value += (1.0 - math.exp(-max(dt, 0.0) / self.tau)) * (u - self.value)

@@ -109,3 +109,38 @@ def test_discrete_models_agree_near_the_origin():
     a = nonlinear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
     b = linear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
     np.testing.assert_allclose(a, b, atol=5e-4)
+
+
+def test_direct_coefficients_reproduce_the_masses_form():
+    direct = Config().replace(vehicle__coefficients='direct').vehicle
+    x, w = np.array([1.0, 0.2, 0.1, -0.05]), np.array([0.1, 0.0, 0.4, 0.01])
+    np.testing.assert_allclose(dynamics(x, 3.0, w, direct), dynamics(x, 3.0, w, VEHICLE))
+    other = Config().replace(vehicle__coefficients='direct', vehicle__munk=0.0,
+                             vehicle__sway_coupling=10.0).vehicle
+    rate = dynamics(x, 3.0, w, other)
+    assert rate[2] == pytest.approx((-262.0 * 0.1 - 10.0 * 2.5 * -0.05) / 66.0 + 0.4)
+    assert rate[3] == pytest.approx((188.0 * 0.05 + 3.0) / 66.0 + 0.01)  # no Munk moment
+
+
+def test_quadratic_yaw_damping_enters_the_steady_state():
+    vehicle = Config().replace(vehicle__yaw_damping_quadratic=50.0).vehicle
+    w = [0.0, 0.02, 0.0, 0.0]  # a heading-rate disturbance: r = -0.02 rad/s on the line
+    x_ss, N_ss = steady_state(w, vehicle)
+    assert np.allclose(dynamics(x_ss, N_ss, w, vehicle), 0.0, atol=1e-12)
+
+
+def test_speed_is_an_input_of_the_discrete_model():
+    F = discrete_model(VEHICLE, 0.5, 4)
+    slow = Config().replace(vehicle__u=1.5).vehicle
+    G = discrete_model(slow, 0.5, 4)
+    x, w = np.array([1.0, 0.2, 0.1, -0.05]), np.zeros(4)
+    np.testing.assert_allclose(F(x, 2.0, w, 1.5).full(), G(x, 2.0, w, 1.5).full())
+    # e advances with u sin(psi): 0.5 s * 1.0 m/s * sin(0.2) more at 2.5 m/s
+    assert np.max(np.abs(F(x, 2.0, w, 1.5).full() - F(x, 2.0, w, 2.5).full())) > 0.09
+
+
+def test_torque_limit_follows_the_speed_and_the_cap():
+    assert n_max(VEHICLE, 1.5) == pytest.approx(6.15 * 1.5 ** 2 * np.radians(15))
+    capped = Config().replace(vehicle__torque_limit=5.0).vehicle
+    assert capped.N_max == 5.0 and capped.n_max_at(1.0) == pytest.approx(6.15 * np.radians(15))
+    assert capped.fin_angle(100.0, 2.5) == capped.delta_max

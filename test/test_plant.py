@@ -35,3 +35,35 @@ def test_lumped_disturbance_of_the_paper():
     config = Config()
     w = lumped_disturbance(config, Line((0.0, 0.0), (1.0, 0.0)))
     np.testing.assert_allclose(w, [0.1, 0.0, 0.4, 0.0])
+
+
+def test_own_vehicle_group_and_fin_lag():
+    config = CALM.replace(plant__own_vehicle=True, plant_vehicle__rudder_gain=0.68,
+                          plant_vehicle__fin_time_constant=0.1, plant_vehicle__u=2.0)
+    plant = Plant(config, period=0.05)
+    assert plant.vehicle.rudder_gain == 0.68 and plant.u == 2.0
+    plant.advance_fin(0.2, 2)  # 0.1 s: one lag time constant
+    assert plant.fin == pytest.approx(0.2 * (1 - np.exp(-1.0)), rel=1e-3)
+    assert plant.torque == pytest.approx(0.68 * 4.0 * plant.fin)
+    plant.advance_fin(1.0, 40)  # beyond delta_max: saturated
+    assert plant.fin == pytest.approx(config.plant_vehicle.delta_max, rel=1e-6)
+
+
+def test_torque_command_becomes_the_plants_fin_angle():
+    config = CALM.replace(plant__own_vehicle=True, plant_vehicle__rudder_gain=0.68,
+                          plant_vehicle__u=2.0)
+    plant = Plant(config, period=0.05)
+    plant.advance(0.5, 1)
+    assert plant.torque == pytest.approx(0.5)  # within the true fin's 0.71 N m
+    plant.advance(5.0, 1)
+    assert plant.torque == pytest.approx(0.68 * 4.0 * config.plant_vehicle.delta_max)
+
+
+def test_surge_schedule():
+    plant = Plant(CALM.replace(plant__surge_steps=[1.0, 1.5, 2.0, 3.0]), period=0.5)
+    speeds = []
+    for _ in range(6):
+        plant.advance(0.0)
+        speeds.append(plant.u)
+    assert speeds == [2.5, 2.5, 1.5, 1.5, 3.0, 3.0]
+    assert plant.s[0] == pytest.approx(0.5 * (2.5 * 2 + 1.5 * 2 + 3.0 * 2))

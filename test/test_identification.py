@@ -1,0 +1,137 @@
+"""Identification of the prediction model from recorded runs (core, no ROS)."""
+
+import numpy as np
+import pytest
+
+from auv_domp.identification import (choose_settings, identify, IdentificationError,
+                                     lagged, Recording)
+from auv_domp.params import Config, load_config
+from auv_domp.simulator import simulate
+
+from pathlib import Path
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
+RECORDING = load_config(CONFIG_DIR / 'identification.yaml')
+TRUE = RECORDING.plant_vehicle
+
+
+def record(config: Config, noise=None, seed: int = 5) -> Recording:
+    """A simulated run as the odometry and fin commands a bag would hold."""
+    run = simulate(config)
+    pose = run.pose.copy()
+    twist = np.column_stack((run.u, run.x[:, 2], run.x[:, 3]))
+    if noise is not None:
+        draw = np.random.default_rng(seed).standard_normal((run.t.size, 5)) * noise
+        pose += draw[:, :3]
+        twist[:, 1:] += draw[:, 3:]
+    kind = config.plant.input
+    command = run.delta if kind == 'fin' else run.N
+    return Recording(t=run.t, pose=pose, twist=twist, command_t=run.t, command=command,
+                     kind=kind)
+
+
+@pytest.fixture(scope='module')
+def prbs():
+    return identify(record(RECORDING.replace(sim__duration=250.0)), RECORDING)
+
+
+def test_prbs_recording_recovers_the_true_ratios(prbs):
+    # With a fin command only k/m33 (and damping / m33) are identifiable: compare ratios.
+    c, m33, m22 = prbs.coefficients, prbs.vehicle.m33, prbs.vehicle.m22
+    assert c['m33'].prior and c['m22'].prior
+    assert c['k'].value / m33 == pytest.approx(TRUE.rudder_gain / TRUE.m33, rel=0.03)
+    assert c['d33'].value / m33 == pytest.approx(TRUE.d33 / TRUE.m33, rel=0.05)
+    assert c['d33q'].value / m33 == pytest.approx(TRUE.yaw_damping_quadratic / TRUE.m33,
+                                                  rel=0.15)
+    assert abs(c['c_v'].value / m33) < 0.05  # the true vehicle has no Munk moment
+    assert c['d22'].value / m22 == pytest.approx(TRUE.d22 / TRUE.m22, rel=0.01)
+    assert c['c_r'].value / m22 == pytest.approx(TRUE.c_r / TRUE.m22, rel=0.01)
+    assert prbs.fin_time_constant == pytest.approx(TRUE.fin_time_constant, rel=0.15)
+    assert prbs.fit['quadratic_yaw_damping']
+    # The constant current of the recording, estimated beside the coefficients.
+    np.testing.assert_allclose(prbs.disturbances[0]['current'], RECORDING.plant.current,
+                               atol=2e-3)
+
+
+def test_validation_predicts_the_held_out_data_over_the_horizon(prbs):
+    val = prbs.validation
+    assert val['horizon_s'] == pytest.approx(prbs.config.mpc.Np * prbs.config.mpc.Ts)
+    assert val['windows'] >= 10
+    assert val['position_m']['p95'] < 0.2
+    assert val['heading_rad']['p95'] < 0.02
+
+
+def test_settings_follow_the_identified_time_constants(prbs):
+    mpc, vehicle = prbs.config.mpc, prbs.vehicle
+    fastest = min(vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22)
+    assert mpc.Ts <= fastest / 4 and mpc.Ts * 2 > fastest / 4  # the longest that fits
+    assert mpc.Np * mpc.Ts >= 10.0
+    assert prbs.config.guidance.controller == 'mpc'
+    assert prbs.config.vehicle.coefficients == 'direct'
+    assert prbs.config.observer.rate == RECORDING.observer.rate
+    assert len(prbs.reasons) >= 5
+
+
+def test_choose_settings_for_a_slow_vehicle():
+    vehicle = Config().replace(vehicle__coefficients='direct', vehicle__yaw_inertia=50.0,
+                               vehicle__yaw_damping=10.0, vehicle__sway_mass=60.0,
+                               vehicle__sway_damping=20.0).vehicle
+    config, _ = choose_settings(Config(), vehicle, 0.05)
+    # Time constants 5 s and 3 s: Ts = 0.5 s (<= 0.75 s), horizon 10 time constants = 50 s.
+    assert config.mpc.Ts == 0.5
+    assert config.mpc.Np == 100 and config.mpc.Nc == 10
+
+
+def test_torque_commands_identify_the_inertia():
+    # A torque actuator: the commanded torque reaches the water (the excitation's torques
+    # stay within the true fin's limit when the prior knows its gain).
+    config = RECORDING.replace(plant__input='torque', sim__duration=250.0,
+                               vehicle__rudder_gain=TRUE.rudder_gain)
+    result = identify(record(config), config)
+    c = result.coefficients
+    assert not c['m33'].prior and c['k'].prior
+    assert c['m33'].value == pytest.approx(TRUE.m33, rel=0.03)
+    assert c['d33'].value == pytest.approx(TRUE.d33, rel=0.05)
+    assert c['m33'].ci > 0
+
+
+def test_noisy_navigation_still_gives_a_usable_model():
+    noise = np.array(RECORDING.replace().plant.noise_std) + [0.2, 0.2, 0.0087, 0.01, 0.0035]
+    result = identify(record(RECORDING.replace(sim__duration=250.0), noise), RECORDING)
+    c = result.coefficients
+    assert c['k'].value / result.vehicle.m33 == pytest.approx(
+        TRUE.rudder_gain / TRUE.m33, rel=0.1)
+    assert c['k'].ci > 0 and c['d33'].ci > 0
+
+
+@pytest.mark.parametrize('change, message', [
+    (dict(sim__duration=20.0), 'too short'),
+    (dict(excitation__amplitude=1e-9), 'rudder never moved'),
+])
+def test_recordings_that_do_not_excite_are_refused(change, message):
+    config = RECORDING.replace(**change)
+    with pytest.raises(IdentificationError, match=message):
+        identify(record(config), config)
+
+
+def test_saturated_and_straight_recordings_are_refused():
+    run = record(RECORDING.replace(sim__duration=60.0))
+    limit = RECORDING.vehicle.delta_max
+    saturated = Recording(t=run.t, pose=run.pose, twist=run.twist, command_t=run.t,
+                          command=np.full(run.t.size, limit), kind='fin')
+    with pytest.raises(IdentificationError, match='saturated throughout'):
+        identify(saturated, RECORDING)
+    straight = Recording(t=run.t, pose=run.pose, twist=run.twist * [1.0, 0.0, 0.0],
+                         command_t=run.t, command=run.command, kind='fin')
+    with pytest.raises(IdentificationError, match='went straight'):
+        identify(straight, RECORDING)
+
+
+def test_lag_is_the_exact_discretisation():
+    dt, tau = 0.05, 0.1
+    step = lagged(np.ones(21), dt, tau)
+    t = np.arange(21) * dt
+    # Held at 1 from t = 0 with the lag starting at the first value: no motion.
+    np.testing.assert_allclose(step, 1.0)
+    rise = lagged(np.concatenate(([0.0], np.ones(20))), dt, tau)
+    np.testing.assert_allclose(rise[1:], 1.0 - np.exp(-t[:-1] / tau), atol=1e-12)
