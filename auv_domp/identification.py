@@ -474,8 +474,10 @@ def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float
     T_r, T_v = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
     fastest = min(T_r, T_v)
     rate = float(min(100.0, max(1.0, round(1.0 / odom_period))))
+    # The period follows the yaw mode, the one the rudder drives; the faster, passive sway
+    # mode is resolved by the RK4 sub-steps.
     candidates = [Ts for Ts in CONTROL_PERIODS
-                  if Ts <= max(fastest / 4.0, CONTROL_PERIODS[0])
+                  if Ts <= max(T_r / 4.0, CONTROL_PERIODS[0])
                   and abs(Ts * rate - round(Ts * rate)) < 1e-9 and round(Ts * rate) >= 1]
     Ts = max(candidates) if candidates else 1.0 / rate
     horizon = max(10.0, 10.0 * max(T_r, T_v))
@@ -487,11 +489,12 @@ def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float
     reasons = [
         f'yaw time constant m33/d33 = {T_r:.3f} s, sway m22/d22 = {T_v:.3f} s',
         f'observer.rate = {rate:g} Hz: the odometry rate of the recording',
-        f'mpc.Ts = {Ts:g} s: the longest period <= a quarter of the faster time constant '
-        f'({fastest / 4.0:.3f} s) that the observer rate divides',
+        f'mpc.Ts = {Ts:g} s: the longest period <= a quarter of the yaw time constant '
+        f'({T_r / 4.0:.3f} s, the mode the rudder drives) that the observer rate divides',
         f'mpc.Np = {Np}: a horizon of {Np * Ts:g} s, at least 10 s and 10 time constants; '
         f'mpc.Nc = {Nc}' + (' (= Np)' if Nc == Np else ' (inputs held beyond 10 steps)'),
-        f'mpc.substeps = {substeps}: RK4 steps of at most half the faster time constant',
+        f'mpc.substeps = {substeps}: RK4 steps of at most half the faster time constant '
+        f'({fastest:.3f} s)',
         f'mpc.R = 25 / N_max^2 = {R:.4g} with N_max = {N_max:.3f} N m: a full-scale torque '
         'costs what 5 m of cross-track error does, so navigation noise does not hammer the fin',
         'observer gains unchanged (a1 = 3, a2 = 2, eps = 1 s: estimation error poles at -1 '

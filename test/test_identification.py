@@ -63,8 +63,9 @@ def test_validation_predicts_the_held_out_data_over_the_horizon(prbs):
 
 def test_settings_follow_the_identified_time_constants(prbs):
     mpc, vehicle = prbs.config.mpc, prbs.vehicle
-    fastest = min(vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22)
-    assert mpc.Ts <= fastest / 4 and mpc.Ts * 2 > fastest / 4  # the longest that fits
+    yaw, sway = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    assert mpc.Ts <= yaw / 4 and mpc.Ts * 2 > yaw / 4  # the longest that fits
+    assert mpc.Ts / mpc.substeps <= min(yaw, sway) / 2
     assert mpc.Np * mpc.Ts >= 10.0
     assert prbs.config.guidance.controller == 'mpc'
     assert prbs.config.vehicle.coefficients == 'direct'
@@ -77,9 +78,10 @@ def test_choose_settings_for_a_slow_vehicle():
                                vehicle__yaw_damping=10.0, vehicle__sway_mass=60.0,
                                vehicle__sway_damping=20.0).vehicle
     config, _ = choose_settings(Config(), vehicle, 0.05)
-    # Time constants 5 s and 3 s: Ts = 0.5 s (<= 0.75 s), horizon 10 time constants = 50 s.
-    assert config.mpc.Ts == 0.5
-    assert config.mpc.Np == 100 and config.mpc.Nc == 10
+    # Time constants 5 s (yaw) and 3 s (sway): Ts = 1 s (<= 1.25 s), a horizon of 10 time
+    # constants = 50 s, RK4 steps of at most 1.5 s.
+    assert config.mpc.Ts == 1.0 and config.mpc.substeps == 1
+    assert config.mpc.Np == 50 and config.mpc.Nc == 50
 
 
 def test_torque_commands_identify_the_inertia():
