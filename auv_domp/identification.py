@@ -286,9 +286,15 @@ def check_excitation(recording: Recording, limit: float) -> None:
 
 # -- Least squares -------------------------------------------------------------------------
 
-def _least_squares(A: Array, b: Array) -> tuple[Array, Array, float, float]:
+def _least_squares(A: Array, b: Array, overlap: int = 1
+                   ) -> tuple[Array, Array, float, float]:
     """Coefficients, their covariance, the residual standard deviation and the condition
-    number of the column-scaled regressors."""
+    number of the column-scaled regressors.
+
+    Rows whose integration windows overlap ``overlap``-fold share their residuals' errors, so
+    the covariance is scaled by ``overlap`` (an effective sample size of n / overlap); it still
+    says nothing of a model error the data cannot reveal, such as a trade between nearly
+    collinear terms (the Munk moment and the yaw damping in steady turns)."""
     scale = np.linalg.norm(A, axis=0)
     scale[scale == 0.0] = 1.0
     As = A / scale
@@ -298,7 +304,7 @@ def _least_squares(A: Array, b: Array) -> tuple[Array, Array, float, float]:
     dof = max(1, A.shape[0] - A.shape[1])
     sigma2 = float(residual @ residual) / dof
     gram_inv = np.linalg.pinv(As.T @ As)
-    cov = sigma2 * gram_inv / np.outer(scale, scale)
+    cov = overlap * sigma2 * gram_inv / np.outer(scale, scale)
     return theta, cov, math.sqrt(sigma2), float(np.linalg.cond(As))
 
 
@@ -315,7 +321,7 @@ def _yaw_fit(parts, masks, kind: str, tau: float, quadratic: bool):
         columns.append(np.full(part.t.size - L, L * dt))
         cols.append(np.column_stack(columns)[mask[:-L]])
         rises.append((part.r[L:] - part.r[:-L])[mask[:-L]])
-    return _stack_segments(cols, rises)
+    return _stack_segments(cols, rises, L)
 
 
 def _sway_fit(parts, masks):
@@ -326,10 +332,10 @@ def _sway_fit(parts, masks):
         columns.append(np.full(part.t.size - L, L * dt))
         cols.append(np.column_stack(columns)[mask[:-L]])
         rises.append((part.v[L:] - part.v[:-L])[mask[:-L]])
-    return _stack_segments(cols, rises)
+    return _stack_segments(cols, rises, L)
 
 
-def _stack_segments(cols: list[Array], rises: list[Array]):
+def _stack_segments(cols: list[Array], rises: list[Array], overlap: int):
     """One regression over all segments, the last column (the constant disturbance)
     separate per segment; returns the fit of :func:`_least_squares`, A and b."""
     shared = np.vstack([c[:, :-1] for c in cols])
@@ -340,7 +346,7 @@ def _stack_segments(cols: list[Array], rises: list[Array]):
         row += c.shape[0]
     A = np.hstack((shared, constants))
     b = np.concatenate(rises)
-    return (*_least_squares(A, b), A, b)
+    return (*_least_squares(A, b, overlap), A, b)
 
 
 def _current(part: _Segment) -> list[float]:
