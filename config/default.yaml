@@ -1,9 +1,14 @@
 # A practical setting for a vehicle: control at 5 Hz with a 10 s horizon (Np = Nc = 50 at
 # Ts = 0.2 s), offset-free tracking, observer at 20 Hz. Same vehicle and scenario as the paper.
-# Q = diag(1, 10, 1, 1), R = 0.01 settle faster than the paper's weights (about 200 s against
-# 330 s from the paper's initial state). Nc = Np keeps a free input over the whole horizon;
-# with the default condensed solver this costs 0.67 ms median, 1.2 ms p99 per step
-# (`auv-domp bench`); Nc = 10 is about three times cheaper.
+# Q = diag(1, 10, 1, 1) with R = 25 / N_max^2 = 0.25 (the rule of `auv-domp identify`: a
+# full-scale torque costs what 5 m of cross-track error does). With the navigation noise of
+# config/survey.yaml, over the last 100 s of 500: R = 0.01 hammers the fin (torque std 1.66 N m,
+# 44 % of the time saturated, e rms 0.090 m, settles in 198 s), R = 0.25 does not (0.63 N m,
+# 3 %, e rms 0.032 m, settles in 255 s), R = 1 is sluggish (0.43 N m, e rms 0.41 m, 437 s).
+# Without noise it settles in 251 s, against 330 s with the paper's weights. Nc = Np keeps a
+# free input over the whole horizon; with the default condensed solver this cost 0.67 ms
+# median, 1.2 ms p99 per step at R = 0.01 (`auv-domp bench`); Nc = 10 is about three times
+# cheaper.
 /**:
   ros__parameters:
     vehicle:
@@ -31,7 +36,7 @@
       Np: 50
       Nc: 50
       Q: [1.0, 10.0, 1.0, 1.0]
-      R: 0.01
+      R: 0.25
       terminal: none
       substeps: 1
       offset_free: true
