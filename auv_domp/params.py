@@ -251,6 +251,12 @@ class ObserverParams:
                      choices=('exact', 'euler'))
     substeps: int = _p(1, 'forward Euler sub-steps per observer update (method euler)',
                        low=1, high=1000)
+    input: str = _p('command', 'the torque the observer books over an interval: command (the '
+                    'rudder_torque stamped with its first sample) or feedback (the fin angle '
+                    'the vehicle reports on joint_states as applied over it, stamped with its '
+                    'end, N = k u^2 delta: '
+                    'saturation and late application are seen; no estimate is published '
+                    'ahead)', choices=('command', 'feedback'), read_only=True)
 
 
 @dataclass(frozen=True)

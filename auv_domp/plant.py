@@ -60,6 +60,8 @@ class Plant:
     ----------
     s : (5,) state [X, Y, yaw, v, r] in m, m, rad, m/s, rad/s (yaw not wrapped).
     fin : fin angle acting now, rad.
+    fin_mean : mean fin angle over the last period, rad (what an actuator's feedback at the
+        end of the period reports as applied).
     u : surge speed of the period being integrated, m/s.
     t : simulated time, s.
     current : (2,) world current of the period being integrated, m/s.
@@ -80,6 +82,7 @@ class Plant:
                             plant.sway_force / vehicle.m22, plant.yaw_moment / vehicle.m33])
         self.s = np.array([*plant.initial_pose, *plant.initial_twist], dtype=float)
         self.fin = 0.0
+        self.fin_mean = 0.0
         self.t = 0.0
         self.u = surge_speed(config, 0.0)
         self._k = 0
@@ -130,8 +133,16 @@ class Plant:
                       self.u)
         states = states.full().T
         self.s = states[-1, :5].copy()
-        # Without a lag the fin is the command itself (plant_dynamics).
-        self.fin = float(states[-1, 5]) if self.vehicle.fin_time_constant > 0.0 else delta
+        # Without a lag the fin is the command itself (plant_dynamics); with one, its mean
+        # over the last period is exact for the held command.
+        tau = self.vehicle.fin_time_constant
+        if tau > 0.0:
+            start = float(states[-2, 5]) if periods > 1 else self.fin
+            self.fin = float(states[-1, 5])
+            self.fin_mean = delta + (start - delta) * tau / self.period * (
+                1.0 - np.exp(-self.period / tau))
+        else:
+            self.fin = self.fin_mean = delta
         self.t += self.period * periods
         self._k += periods
         return states[:, :5]

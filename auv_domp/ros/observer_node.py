@@ -2,7 +2,9 @@
 
 Topics (relative names):
 - in ``odom`` (nav_msgs/Odometry, world pose, body twist) and ``rudder_torque``
-  (geometry_msgs/WrenchStamped, ``torque.z = N`` in N m).
+  (geometry_msgs/WrenchStamped, ``torque.z = N`` in N m); with ``observer.input: feedback``
+  also ``joint_states`` (sensor_msgs/JointState, joint ``rudder``: the fin angle the vehicle
+  applies, rad, stamped like the odometry).
 - out ``disturbance/current`` (geometry_msgs/TwistStamped, ``ros.path_frame``, or
   ``<ros.path_frame>_<leg>`` on a route): ``linear.y = w1`` (m/s) across the active leg,
   ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
@@ -15,8 +17,13 @@ command stamped with the previous sample; a sample whose command has not come ye
 it, until the next sample at most), then published. As soon as that command arrives, the
 estimate for the next sample (one nominal period on) is computed and published ahead, so the
 MPC does not wait for this node at its control instants; the next sample confirms it or
-replaces it. On a route the node follows the same legs as the MPC (same rule, same odometry)
-and moves its estimate to the new leg at a switch. Parameters: README 'Parameters'.
+replaces it. With ``observer.input: feedback`` the torque over an interval is the fin angle
+the vehicle reports as applied over it (stamped with its end, ``N = k u^2 delta``) instead
+of the command, so a fin
+that saturates below the controller's limit or moves late is not booked as a disturbance;
+the estimate then waits for the feedback at the interval's end (none is published ahead). On
+a route the node follows the same legs as the MPC (same rule, same odometry) and moves its
+estimate to the new leg at a switch. Parameters: README 'Parameters'.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 
 from auv_domp.observer import DisturbanceObserver
 from auv_domp.params import Config
@@ -60,6 +68,8 @@ class ObserverNode(Node):
         self._build(self.config)
         self.N = 0.0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
+        self._fins: dict[int, float] = {}  # reported fin angles by stamp, ns (feedback)
+        self.feedback = self.config.observer.input == 'feedback'
         # The estimate already published for the next stamp: (stamp, state before it).
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
@@ -75,6 +85,8 @@ class ObserverNode(Node):
         self.wrench_pub = self.create_publisher(WrenchStamped, 'disturbance/wrench',
                                                 qos.PUBLISHER)
         self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
+        if self.feedback:
+            self.create_subscription(JointState, 'joint_states', self._on_fin, qos.ESTIMATE)
         self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
@@ -105,15 +117,35 @@ class ObserverNode(Node):
         self._torques[_ns(conversions.to_seconds(msg.header.stamp))] = self.N
         while len(self._torques) > TORQUE_HISTORY:
             self._torques.pop(next(iter(self._torques)))
-        if self._deferred is not None and self._interval_torque() is not None:
+        if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
             self._complete(*self._deferred)
         else:
             self._predict()
 
-    def _interval_torque(self) -> float | None:
-        """The torque the plant applies after the last accepted sample: the command stamped
-        with that sample (the controller answers every odometry), None until it has come."""
-        return None if self._previous is None else self._torques.get(_ns(self._previous[0]))
+    def _on_fin(self, msg: JointState) -> None:
+        delta = conversions.fin_angle(msg)
+        if delta is None:
+            return
+        self._fins[_ns(conversions.to_seconds(msg.header.stamp))] = delta
+        while len(self._fins) > TORQUE_HISTORY:
+            self._fins.pop(next(iter(self._fins)))
+        if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
+            self._complete(*self._deferred)
+
+    def _interval_torque(self, end: float | None = None) -> float | None:
+        """The torque the plant applies after the last accepted sample, None until it is
+        known: the command stamped with that sample (the controller answers every odometry),
+        or with feedback the fin angle reported as applied over the interval, stamped with
+        its end ``end`` (s; unknown ahead of it), as ``k u^2 delta``."""
+        if self._previous is None:
+            return None
+        if not self.feedback:
+            return self._torques.get(_ns(self._previous[0]))
+        delta = None if end is None else self._fins.get(_ns(end))
+        if delta is None:
+            return None
+        u = self.config.vehicle.u if self._u_prev is None else self._u_prev
+        return self.config.vehicle.rudder_gain * u ** 2 * delta
 
     def _predict(self) -> None:
         """Publish the estimate for the next odometry stamp as soon as the torque over the
@@ -144,6 +176,7 @@ class ObserverNode(Node):
             # command, an estimate published ahead, and the commands by stamp.
             self._previous, self._deferred, self._ahead = None, None, None
             self._torques.clear()
+            self._fins.clear()
         previous = None if self._previous is None else self._previous[0]
         reason = conversions.check_odometry_message(msg, previous, self.config.ros)
         if reason is not None:
@@ -190,9 +223,11 @@ class ObserverNode(Node):
         if self._confirm(seconds):
             self._accept(seconds, x, publish=self._guard(x))
             return
-        if self._interval_torque() is None and self._torques:
+        heard = self._fins if self.feedback else self._torques
+        if self._interval_torque(seconds) is None and heard:
             # The command over the interval has not come yet (it answers the previous
-            # sample): finish this sample when it does, or at the next sample at the latest.
+            # sample), or the feedback at its end: finish this sample when it does, or at
+            # the next sample at the latest.
             self._deferred = (seconds, x)
             return
         self._complete(seconds, x)
@@ -201,7 +236,7 @@ class ObserverNode(Node):
         """Propagate the estimate from the last sample to this one and publish it."""
         self._deferred = None
         t_prev, x_prev = self._previous
-        N = self._interval_torque()
+        N = self._interval_torque(seconds)
         self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
                              u=self._u_prev)
         self._guard(x)

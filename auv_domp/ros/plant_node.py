@@ -7,6 +7,10 @@ Topics (names relative, so namespaces and remapping work):
 - out ``truth/disturbance/current`` (geometry_msgs/TwistStamped) and
   ``truth/disturbance/wrench`` (geometry_msgs/WrenchStamped): the true lumped disturbance
   for the reference line, in the layout of the observer's estimate.
+- out ``joint_states`` (sensor_msgs/JointState): joint ``rudder`` with the fin angle applied
+  over the period ending at the stamp (``position``, rad, its mean) and the torque it gave
+  (``effort``, N m), stamped like the odometry: the actuator feedback a vehicle reports
+  (``observer.input: feedback``).
 - out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
 - in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held; or, with
   ``plant.input: fin``, ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, rad).
@@ -62,6 +66,7 @@ class PlantNode(Node):
         self.running = not config.ros.start_paused
 
         self.odom_pub = self.create_publisher(Odometry, 'odom', qos.PUBLISHER)
+        self.fin_pub = self.create_publisher(JointState, 'joint_states', qos.PUBLISHER)
         self.truth_pubs = (
             self.create_publisher(TwistStamped, 'truth/disturbance/current', qos.PUBLISHER),
             self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.PUBLISHER))
@@ -141,6 +146,9 @@ class PlantNode(Node):
         ros = self.config.ros
         self.odom_pub.publish(conversions.odometry(self.plant.measured(), self.plant.u, seconds,
                                                    ros.world_frame, ros.body_frame))
+        fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
+        fin.effort = [self.plant.vehicle.rudder_gain * self.plant.u ** 2 * self.plant.fin_mean]
+        self.fin_pub.publish(fin)
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
         truth[0] = self.line.normal_current(tuple(self.plant.current))

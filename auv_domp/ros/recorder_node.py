@@ -39,6 +39,7 @@ DEFAULT_TOPICS = {
     'odom': 'nav_msgs/msg/Odometry',
     'rudder_torque': 'geometry_msgs/msg/WrenchStamped',
     'rudder_angle': 'sensor_msgs/msg/JointState',
+    'joint_states': 'sensor_msgs/msg/JointState',
     'disturbance/current': 'geometry_msgs/msg/TwistStamped',
     'disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
     'truth/disturbance/current': 'geometry_msgs/msg/TwistStamped',
