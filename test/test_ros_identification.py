@@ -76,16 +76,24 @@ def test_identified_file_holds_the_line_in_a_half_metre_current(identified):
     assert config.vehicle.fin_angle(ros['max_abs_N'], 2.0) <= RECORDING.plant_vehicle.delta_max
 
 
-def test_paper_file_on_the_same_vehicle_is_the_failing_baseline():
-    flat = flatten(load_config(CONFIG_DIR / 'paper.yaml'))
-    flat.update({name: value for name, value in flatten(RECORDING).items()
-                 if name.startswith(('plant.', 'plant_vehicle.'))})
-    flat.update({'plant.current': [0.0, 0.5], 'plant.initial_pose': [0.0, 10.0, 0.5236],
-                 'vehicle.u': 2.0, 'sim.duration': 150.0})
-    run = simulate(config_from_flat(flat))
-    metrics = run.metrics()
+def test_paper_file_on_the_same_vehicle_is_the_baseline(identified):
+    # The same vehicle, current and start, in the pure simulation (the ROS loop is the
+    # simulation step for step, test_ros_loop): the paper's file (its time constants, Ts = 1 s)
+    # rings for minutes where the identified one settles.
+    scenario = {'plant.current': [0.0, 0.5], 'plant.initial_pose': [0.0, 10.0, 0.5236],
+                'sim.duration': 150.0}
+    paper = flatten(load_config(CONFIG_DIR / 'paper.yaml'))
+    paper.update({name: value for name, value in flatten(RECORDING).items()
+                  if name.startswith(('plant.', 'plant_vehicle.'))})
+    paper.update({**scenario, 'vehicle.u': 2.0})
+    baseline = simulate(config_from_flat(paper))
+    ours = flatten(load_config(identified[1]))
+    ours.update(scenario)
+    run = simulate(config_from_flat(ours))
     late = run.t > 100.0
-    assert metrics['settling_time'] is None or np.max(np.abs(run.x[late, 0])) > 0.5
+    assert np.max(np.abs(run.x[late, 0])) < 0.05
+    assert np.max(np.abs(baseline.x[late, 0])) > 0.5
+    assert baseline.metrics()['iae'] > 1.2 * run.metrics()['iae']
 
 
 def test_identify_refuses_a_run_without_excitation():
