@@ -73,11 +73,16 @@ def trace_metrics(t: Array, x: Array, N: Array, N_max: float,
                   diagnostics: dict[str, str]) -> dict[str, Any]:
     """The metrics of ``auv-domp simulate`` for a trace from ROS, with the solver figures
     (``solve_ms``, ``solver_failures``) and the feasibility monitor's ``infeasible_steps``
-    taken from the MPC's diagnostics status."""
+    taken from the MPC's diagnostics status, and that status's ``control_steps`` and
+    ``diagnostics_stamp`` (s)."""
     metrics = compute_metrics(t, x, N, N_max)
     metrics['solve_ms'] = {k: float(diagnostics[f'solve_ms_{k}'])
                            if diagnostics.get(f'solve_ms_{k}') else None
                            for k in ('median', 'p90', 'p99', 'max')}
     metrics['solver_failures'] = int(diagnostics.get('solver_failures') or 0)
     metrics['infeasible_steps'] = int(diagnostics.get('infeasible_steps') or 0)
+    # The status these counts come from: its control steps and the odometry stamp it had.
+    metrics['control_steps'] = int(diagnostics.get('steps') or 0)
+    metrics['diagnostics_stamp'] = (float(diagnostics['odom_stamp'])
+                                    if diagnostics.get('odom_stamp') else None)
     return metrics
