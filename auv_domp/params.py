@@ -455,6 +455,10 @@ class SafetyParams:
                                   'held once the estimate has said so for this long (estimate '
                                   'transients in turns are not reported), s', low=0.0,
                                   high=600.0)
+    max_stamp_ahead: float = _p(1.0, 'odometry stamped further ahead of the node\'s clock than '
+                                'this is refused (it would become the reference every '
+                                'genuine sample is older than), s; 0: not checked', low=0.0,
+                                high=3600.0)
     min_speed: float = _p(0.3, 'below this measured surge speed the rudder has no authority: '
                           'the controller publishes the stale command and reports WARN, m/s',
                           low=0.0, high=10.0)

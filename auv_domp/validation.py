@@ -80,3 +80,148 @@ def fin_position(names: list[str], positions: list[float]) -> float | None:
     else:
         return None
     return float(value) if math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class GateLimits:
+    """How far a sample may stray from the track of the accepted ones.
+
+    Attributes
+    ----------
+    max_ahead : largest lead of a stamp over the node's clock, s (a sample from the future
+        would become the reference that every genuine sample is then "older" than).
+    position : position innovation always accepted, m (navigation noise and fixes).
+    speed : speed margin of the position gate, m/s (current and unmodelled motion): the gate
+        is ``position + speed * min(dt, horizon)`` about the dead-reckoned position.
+    horizon : longest interval the margins grow over, s (a sample stamped far ahead must
+        not earn itself a gate wide enough to pass).
+    yaw : yaw innovation always accepted, rad.
+    yaw_rate : yaw-rate margin of the heading gate, rad/s.
+    confirm : consecutive, mutually consistent samples that establish a new track (a
+        restarted source or a relocalisation) while the old track receives none...
+    confirm_time : ...arriving over at least this long, s of the arrival (steady) clock, so
+        that a burst between two genuine samples cannot.
+    """
+
+    max_ahead: float = 1.0
+    position: float = 5.0
+    speed: float = 5.0
+    yaw: float = 0.5
+    yaw_rate: float = 3.0
+    horizon: float = 2.0
+    confirm: int = 5
+    confirm_time: float = 0.5
+
+
+@dataclass
+class _Track:
+    stamp: float
+    x: float
+    y: float
+    yaw: float
+    u: float
+    v: float
+    r: float
+    count: int = 1
+    since: float = 0.0  # arrival of the track's first sample, s
+
+    def consistent(self, stamp, x, y, yaw, limits: GateLimits) -> str | None:
+        """Why a sample does not continue this track, or None."""
+        dt = stamp - self.stamp
+        if dt < 0.0:
+            return f'timestamp went backwards ({stamp:.3f} s after {self.stamp:.3f} s)'
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        px = self.x + (self.u * c - self.v * s) * dt
+        py = self.y + (self.u * s + self.v * c) * dt
+        jump = math.hypot(x - px, y - py)
+        grown = min(dt, limits.horizon)
+        if jump > limits.position + limits.speed * grown:
+            return f'position jump of {jump:.1f} m from the dead-reckoned track'
+        turn = abs(math.remainder(yaw - self.yaw - self.r * dt, math.tau))
+        if turn > limits.yaw + limits.yaw_rate * grown:
+            return f'heading jump of {turn:.2f} rad from the track'
+        return None
+
+
+class OdometryGate:
+    """Which odometry samples may drive the observer and the controller.
+
+    A sample passes when it is plausible (:func:`check_odometry`), its stamp is not ahead of
+    the node's clock by more than ``limits.max_ahead``, and it continues the track of the
+    accepted samples: not older than the last one, and within the position and heading
+    gates about the dead-reckoned prediction. A sample that breaks the track starts a
+    candidate track; when ``limits.confirm`` consecutive samples continue the candidate and
+    none has continued the old track meanwhile, the candidate becomes the track (a source
+    that restarted its clock, or a real relocalisation): counted in ``restarts``. Junk, a
+    flood of it or a single sample, thus never drives a step while the genuine source is
+    alive, and a source that really restarted is followed after ``confirm`` samples.
+
+    Attributes
+    ----------
+    rejected : samples refused.
+    restarts : candidate tracks accepted.
+    last_rejection : the reason of the last refusal.
+    """
+
+    def __init__(self, world_frame: str, body_frame: str,
+                 limits: GateLimits = GateLimits(),
+                 plausible: OdometryLimits = OdometryLimits()) -> None:
+        self.world_frame, self.body_frame = world_frame, body_frame
+        self.limits, self.plausible = limits, plausible
+        self._track: _Track | None = None
+        self._candidate: _Track | None = None
+        self.rejected = 0
+        self.restarts = 0
+        self.last_rejection = ''
+
+    @property
+    def stamp(self) -> float | None:
+        """Stamp of the last accepted sample, s."""
+        return None if self._track is None else self._track.stamp
+
+    def reset(self) -> None:
+        """Forget the track (the next plausible sample starts a new one)."""
+        self._track = self._candidate = None
+
+    def check(self, stamp: float, frame_id: str, child_frame_id: str,
+              position: tuple[float, float], quaternion: tuple[float, float, float, float],
+              surge: float, sway: float, yaw_rate: float, now: float | None,
+              arrival: float) -> tuple[str | None, bool]:
+        """``(reason, restarted)``: why the sample is refused (None when it passes), and
+        whether it passes as the first sample of a new track. ``now`` is the node's clock,
+        s (None: not checked); ``arrival`` the steady-clock time it arrived, s."""
+        reason = check_odometry(stamp, None, frame_id, child_frame_id, position, quaternion,
+                                surge, sway, yaw_rate, self.world_frame, self.body_frame,
+                                self.plausible)
+        if reason is None and now is not None and stamp > now + self.limits.max_ahead:
+            reason = (f'stamp {stamp - now:.3f} s ahead of the clock (more than '
+                      f'{self.limits.max_ahead:g} s)')
+        if reason is not None:
+            return self._refuse(reason), False
+        yaw = 2.0 * math.atan2(quaternion[2], quaternion[3])
+        sample = _Track(stamp, position[0], position[1], yaw, surge, sway, yaw_rate,
+                        since=arrival)
+        if self._track is None:
+            self._track, self._candidate = sample, None
+            return None, False
+        reason = self._track.consistent(stamp, *position, yaw, self.limits)
+        if reason is None:
+            self._track, self._candidate = sample, None
+            return None, False
+        # Off the track: the start, or the continuation, of a candidate track.
+        candidate = self._candidate
+        if (candidate is not None and stamp > candidate.stamp
+                and candidate.consistent(stamp, *position, yaw, self.limits) is None):
+            sample.count, sample.since = candidate.count + 1, candidate.since
+        self._candidate = sample
+        if (sample.count >= self.limits.confirm
+                and arrival - sample.since >= self.limits.confirm_time):
+            self._track, self._candidate = sample, None
+            self.restarts += 1
+            return None, True
+        return self._refuse(reason), False
+
+    def _refuse(self, reason: str) -> str:
+        self.rejected += 1
+        self.last_rejection = reason
+        return reason

@@ -101,5 +101,9 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     node._on_odom(odom(1))
     node._on_odom(odom(2))                 # waits for the answer to sample 1
     time.sleep(0.1)                        # silence, then the source starts again at 0
-    node._on_odom(odom(0))
-    assert published[-1][0] == 0.0 and node._deferred is None
+    count = len(published)
+    node._on_odom(odom(0))                 # older than the track: refused (README 'Faults')
+    node._on_odom(odom(1))
+    assert len(published) == count and node.rejected == 2
+    node._on_odom(odom(2))                 # back on the track after the silence
+    assert published[-1][0] == round(2 * PERIOD, 9) and node._deferred is None

@@ -18,6 +18,7 @@ from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
 
 from auv_domp.geometry import quaternion_from_yaw
 from auv_domp.params import Config
@@ -67,6 +68,7 @@ class Harness:
                                                                    s.current_count))
         self.odom = self.node.create_publisher(Odometry, 'odom', RELIABLE,
                                                event_callbacks=events)
+        self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
         self.torques, self.statuses = [], []
         self.node.create_subscription(WrenchStamped, 'rudder_torque',
                                       lambda m: self.torques.append(m.wrench.torque.z),
@@ -87,8 +89,10 @@ class Harness:
             assert time.monotonic() < deadline, f'timed out waiting for {what}'
             self.executor.spin_once(timeout_sec=0.02)
 
-    def publish(self, messages, period=0.05):
+    def publish(self, messages, period=0.05, clock=False):
         for msg in messages:
+            if clock:  # sim time: the clock reaches each stamp as its sample goes out
+                self.clock.publish(Clock(clock=msg.header.stamp))
             self.odom.publish(msg)
             end = time.monotonic() + period
             while time.monotonic() < end:
@@ -173,5 +177,58 @@ def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):
         level, message, values = harness.statuses[-1]
         assert 'time budget exceeded' in message and level == 1
         assert int(values['solver_failures']) == int(values['steps'])
+    finally:
+        stop(proc)
+
+
+def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
+    """Junk odometry (stamp 0, a pose 5 km away) at 1 kHz between the genuine 20 Hz samples,
+    one copy stamped 1000 s ahead and one displaced 50 m: the genuine samples all arrive and
+    drive every control step, the junk none (README 'Faults')."""
+    proc = start_mpc(dds_env, 'use_sim_time:=true')
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.publish([odometry(k) for k in range(1, 21)], clock=True)
+        harness.spin_until(lambda: harness.statuses and int(
+            harness.statuses[-1][2]['steps']) >= 4, 10, 'the first steps')
+        before = len(harness.torques)
+        sent = 0
+        for k in range(21, 81):
+            harness.publish([odometry(k)], period=0.0, clock=True)
+            start = time.monotonic()
+            for j in range(50):  # 1 kHz
+                junk = odometry(k)
+                junk.header.stamp.sec, junk.header.stamp.nanosec = 0, 0
+                junk.pose.pose.position.x, junk.pose.pose.position.y = 5000.0, -3000.0
+                harness.odom.publish(junk)
+                sent += 1
+                while time.monotonic() < start + 0.001 * (j + 1):
+                    harness.executor.spin_once(timeout_sec=0.0002)
+            if k == 40:
+                ahead = odometry(k)
+                ahead.header.stamp.sec += 1000
+                harness.odom.publish(ahead)
+            if k == 60:
+                jumped = odometry(k)
+                jumped.header.stamp.nanosec += 1_000_000
+                jumped.pose.pose.position.y += 50.0
+                harness.odom.publish(jumped)
+        harness.publish([odometry(k) for k in range(81, 86)], clock=True)
+        harness.spin_until(lambda: harness.statuses[-1][2]['odom_stamp'] == '4.25', 10,
+                           'the last genuine sample')
+        after = harness.torques[-1]
+        harness.spin_until(lambda: len(harness.statuses) > 3, 1, 'one more status')
+        level, message, values = harness.statuses[-1]
+        # Ts = 0.2 s: a step every fourth genuine sample, 85 samples -> 22 steps (21 when the
+        # very first sample is lost to discovery); none lost, none added by the junk. With
+        # keep-last 1, or rclpy's throttled logging on the rejection path, it was 11 to 19.
+        assert int(values['steps']) in (21, 22)
+        # Every junk sample, the one 1000 s ahead of the clock and the one 50 m off: refused.
+        assert int(values['rejected_odometry']) == sent + 2
+        assert int(values['source_restarts']) == 0
+        assert sent == 3000
+        assert_bounded(harness.torques)
+        # The command follows the genuine state only: after the junk it is what it was before.
+        assert after == pytest.approx(harness.torques[before - 1], abs=0.5)
     finally:
         stop(proc)

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
 from auv_domp.params import VehicleParams
-from auv_domp.validation import check_odometry, fin_position, RUDDER_JOINT
+from auv_domp.validation import fin_position, GateLimits, OdometryGate, RUDDER_JOINT
 
 Array = npt.NDArray[np.float64]
 
@@ -157,13 +157,19 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
     return msg
 
 
-def check_odometry_message(msg: Odometry, previous_stamp: float | None, frames) -> str | None:
-    """Why an odometry message is refused (see :func:`auv_domp.validation.check_odometry`),
-    or None; ``frames`` carries ``world_frame`` and ``body_frame``."""
+def gate_odometry(msg: Odometry, gate: OdometryGate, now: float | None, arrival: float
+                  ) -> tuple[str | None, bool]:
+    """:meth:`auv_domp.validation.OdometryGate.check` of an odometry message."""
     p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-    return check_odometry(to_seconds(msg.header.stamp), previous_stamp, msg.header.frame_id,
-                          msg.child_frame_id, (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x,
-                          t.linear.y, t.angular.z, frames.world_frame, frames.body_frame)
+    return gate.check(to_seconds(msg.header.stamp), msg.header.frame_id, msg.child_frame_id,
+                      (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x, t.linear.y, t.angular.z,
+                      now, arrival)
+
+
+def odometry_gate(config) -> OdometryGate:
+    """The gate of a node's configuration (frames, ``safety.max_stamp_ahead``)."""
+    return OdometryGate(config.ros.world_frame, config.ros.body_frame,
+                        GateLimits(max_ahead=config.safety.max_stamp_ahead or math.inf))
 
 
 def diagnostics(status: DiagnosticStatus, values: dict, stamp: Time) -> DiagnosticArray:

@@ -47,9 +47,9 @@ from auv_domp.metrics import percentiles_ms
 from auv_domp.mpc import MpcStep
 from auv_domp.params import Config
 from auv_domp.ros import conversions, qos
-from auv_domp.ros.conversions import check_odometry_message
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.ros.throttle import ThrottledLogger
 from auv_domp.speed import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
@@ -67,6 +67,7 @@ class MpcNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('mpc_node', **kwargs)
+        self.log = ThrottledLogger(self.get_logger())
         self.config = declare_config(self)
         self._build(self.config)
         self._rebuild: Config | None = None
@@ -121,6 +122,8 @@ class MpcNode(Node):
     def _build(self, config: Config) -> None:
         previous = getattr(self, 'guidance', None)
         self.guidance = Guidance(config)
+        if getattr(self, 'gate', None) is None:
+            self.gate = conversions.odometry_gate(config)
         speed = getattr(self, 'speed', None)
         self.speed = SurgeSpeed(config)
         if previous is not None:
@@ -152,8 +155,7 @@ class MpcNode(Node):
         if len(parts) == 2:
             w = conversions.disturbance(parts['current'], parts['wrench'], self.config.vehicle)
             if not np.all(np.isfinite(w)):
-                self.get_logger().warn('non-finite disturbance estimate ignored',
-                                       throttle_duration_sec=5.0)
+                self.log.warn('non-finite disturbance estimate ignored', 5.0)
                 self._estimate_parts.pop(seconds, None)
                 return
             leg = conversions.leg_from_frame(parts['current'].header.frame_id,
@@ -165,22 +167,26 @@ class MpcNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
-        # After a stale period the source may have restarted: its clock starts again.
-        previous = None if self.odom_stale else self._last_odom_time
-        reason = check_odometry_message(msg, previous, self.config.ros)
+        # The gate (README 'Faults'): plausible, not ahead of this node's clock, and on the
+        # track of the accepted samples; a restarted source or a relocalisation is followed
+        # once it has held for a few samples and half a second, junk never.
+        now = self.get_clock().now().nanoseconds * 1e-9
+        reason, restarted = conversions.gate_odometry(msg, self.gate, now, time.monotonic())
         if reason is not None:
             self.rejected += 1
             self.last_rejection = reason
-            self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
+            self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
+        if restarted:
+            self.get_logger().warn(
+                f'odometry source restarted or relocalised (stamp {seconds:.3f} s, '
+                f'{self.gate.restarts} so far): following the new track')
+            self._next_time, self._pending = None, None
+            if self.guidance.mpc is not None:
+                self.guidance.mpc.reset()
         if self.odom_stale:
             self.get_logger().info('odometry is back; control resumes')
             self.odom_stale = False
-            if previous is None and self._last_odom_time is not None \
-                    and seconds < self._last_odom_time:
-                self._next_time, self._pending = None, None
-                if self.guidance.mpc is not None:
-                    self.guidance.mpc.reset()
         self._odom_arrival = time.monotonic()
         dt = 0.0 if self._last_odom_time is None else seconds - self._last_odom_time
         self.speed.update(msg.twist.twist.linear.x, dt)
@@ -192,8 +198,8 @@ class MpcNode(Node):
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is.
             self.late_estimates += 1
-            self.get_logger().warn('no disturbance estimate for the control instant; using '
-                                   'the latest one', throttle_duration_sec=5.0)
+            self.log.warn('no disturbance estimate for the control instant; using the latest '
+                          'one', 5.0)
             self._step(self._pending)
         if self._next_time is None:
             self._next_time = seconds
@@ -229,12 +235,11 @@ class MpcNode(Node):
             return self._estimate[1], self._estimate[2]
         self.estimate_fallbacks += 1
         if self._estimate is None:
-            self.get_logger().warn('no disturbance estimate received yet: planning with the '
-                                   'nominal model (what = 0)', throttle_duration_sec=5.0)
+            self.log.warn('no disturbance estimate received yet: planning with the nominal '
+                          'model (what = 0)', 5.0)
             return np.zeros(4), None
-        self.get_logger().warn('disturbance estimate stale; planning with the '
-                               f'{self.config.safety.estimate_fallback} fallback',
-                               throttle_duration_sec=5.0)
+        self.log.warn('disturbance estimate stale; planning with the '
+                      f'{self.config.safety.estimate_fallback} fallback', 5.0)
         if self.config.safety.estimate_fallback == 'last' and self._good_estimate is not None:
             return self._good_estimate, self._estimate[2]
         return np.zeros(4), None
@@ -286,7 +291,7 @@ class MpcNode(Node):
     def _report_feasibility(self, verdict: Feasibility) -> None:
         if not verdict.feasible:
             self.infeasible_steps += 1
-            self.get_logger().warn(verdict.reason, throttle_duration_sec=10.0)
+            self.log.warn(verdict.reason, 10.0, key='infeasible')
         elif self._feasibility is not None and not self._feasibility.feasible:
             self.get_logger().info(f'the line can be held again (N_ss {verdict.N_ss:.2f} N m)')
         self._feasibility = verdict
@@ -323,6 +328,7 @@ class MpcNode(Node):
             'infeasible_steps': self.infeasible_steps,
             'late_estimates': self.late_estimates, 'rejected_odometry': self.rejected,
             'last_rejection': self.last_rejection, 'odometry_stale': self.odom_stale,
+            'source_restarts': self.gate.restarts,
             'stale_events': self.stale_events, 'estimate_stale': self.estimate_stale,
             'estimate_fallbacks': self.estimate_fallbacks,
             'last_solve_ms': None if step is None else step.solve_time * 1e3,

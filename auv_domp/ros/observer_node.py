@@ -44,6 +44,7 @@ from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.ros.throttle import ThrottledLogger
 from auv_domp.speed import SurgeSpeed
 
 
@@ -64,6 +65,7 @@ class ObserverNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('observer_node', **kwargs)
+        self.log = ThrottledLogger(self.get_logger())
         self.config = declare_config(self)
         self._build(self.config)
         self.N = 0.0
@@ -106,6 +108,8 @@ class ObserverNode(Node):
         else:
             self.memory = CurrentMemory()
         self.observer = DisturbanceObserver(config.observer, config.vehicle)
+        if getattr(self, 'gate', None) is None:
+            self.gate = conversions.odometry_gate(config)
         self.speed = SurgeSpeed(config)
         self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
 
@@ -171,19 +175,22 @@ class ObserverNode(Node):
         # refused.
         silent = (self._arrival is not None
                   and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
-        if silent:
+        # The same gate as the MPC's (README 'Faults'): a restarted source is followed once
+        # confirmed, a sample ahead of the clock or off the track never.
+        now = self.get_clock().now().nanoseconds * 1e-9
+        reason, restarted = conversions.gate_odometry(msg, self.gate, now, time.monotonic())
+        if reason is not None:
+            self.rejected += 1
+            self.last_rejection = reason
+            self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
+            return
+        if silent or restarted:
             # Everything tied to the old clock goes: the last sample, a sample waiting for its
             # command, an estimate published ahead, and the commands by stamp.
             self._previous, self._deferred, self._ahead = None, None, None
             self._torques.clear()
             self._fins.clear()
         previous = None if self._previous is None else self._previous[0]
-        reason = conversions.check_odometry_message(msg, previous, self.config.ros)
-        if reason is not None:
-            self.rejected += 1
-            self.last_rejection = reason
-            self.get_logger().warn(f'odometry rejected: {reason}', throttle_duration_sec=2.0)
-            return
         self._arrival = time.monotonic()
         self.speed.update(msg.twist.twist.linear.x,
                           0.0 if previous is None else seconds - previous)
@@ -253,9 +260,9 @@ class ObserverNode(Node):
         """Clamp and restart a diverged estimate (True when it did)."""
         if not self.observer.guard(x, self.config.safety.w_bound):
             return False
-        self.get_logger().error(
+        self.log.error(
             f'estimate beyond the physical bound {self.config.safety.w_bound}: clamped and '
-            'observer restarted', throttle_duration_sec=2.0)
+            'observer restarted', 2.0)
         return True
 
     def _confirm(self, seconds: float) -> bool:
@@ -287,6 +294,7 @@ class ObserverNode(Node):
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
         values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
                   'resets': self.observer.resets, 'leg': self.tracker.index,
+                  'source_restarts': self.gate.restarts,
                   'predictions': self.predictions,
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
         self.diag_pub.publish(conversions.diagnostics(status, values,

@@ -45,6 +45,7 @@ from auv_domp.route import Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import declare_config
+from auv_domp.ros.throttle import ThrottledLogger
 
 
 class PlantNode(Node):
@@ -52,6 +53,7 @@ class PlantNode(Node):
 
     def __init__(self, **kwargs) -> None:
         super().__init__('plant_node', **kwargs)
+        self.log = ThrottledLogger(self.get_logger())
         self.config = config = declare_config(self)
         self.period = 1.0 / config.observer.rate
         self.plant = Plant(config, self.period)
@@ -110,8 +112,7 @@ class PlantNode(Node):
     def _on_fin(self, msg: JointState) -> None:
         delta = conversions.fin_angle(msg)
         if delta is None:
-            self.get_logger().warn('rudder_angle without a finite "rudder" position ignored',
-                                   throttle_duration_sec=5.0)
+            self.log.warn('rudder_angle without a finite "rudder" position ignored', 5.0)
             return
         self.delta = delta
         self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))

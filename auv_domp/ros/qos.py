@@ -8,8 +8,11 @@ acknowledged yet, and that reader silently loses them; 100 samples are 5 s of si
 - ``ODOMETRY_OBSERVER``: reliable, keep last 100. The observer integrates every sample (a
   lost one is a longer update and a missing estimate stamp), so it queues rather than skips
   when it falls behind.
-- ``ODOMETRY_CONTROL``: sensor data (best effort, keep last 1). The controller only wants the
-  freshest state; an old one is worse than none. A reliable publisher serves it.
+- ``ODOMETRY_CONTROL``: best effort, keep last 50. The controller wants the freshest state,
+  but with keep-last 1 a flood of junk on the topic overwrote the genuine samples before the
+  node took them (README 'Faults'); 50 samples keep the genuine ones in the queue while the
+  gate throws the junk away, and the node keeps up with the genuine rate, so nothing old
+  piles up. A reliable publisher serves it.
 - ``COMMAND``: reliable, keep last 1. The rudder torque must arrive, and only the newest counts.
 - ``ESTIMATE``: reliable, keep last 5. The controller pairs an estimate with the odometry of
   the same stamp, so a few stay queued.
@@ -30,7 +33,7 @@ def _keep_last(depth: int, reliability: ReliabilityPolicy = ReliabilityPolicy.RE
 
 PUBLISHER = _keep_last(100)
 ODOMETRY_OBSERVER = _keep_last(100)
-ODOMETRY_CONTROL = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)  # as qos_profile_sensor_data
+ODOMETRY_CONTROL = _keep_last(50, ReliabilityPolicy.BEST_EFFORT)
 COMMAND = _keep_last(1)
 ESTIMATE = _keep_last(5)
 CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
