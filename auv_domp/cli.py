@@ -40,6 +40,23 @@ def _config(args: argparse.Namespace, node_name: str | None = None) -> Config:
     return config.replace(**overrides) if overrides else config
 
 
+DOMAIN_IDS = (0, 232)
+"""ROS_DOMAIN_ID values Fast DDS can map to ports (0 to 101 are safe on Linux)."""
+
+
+def _domain_id(text: str) -> int:
+    """``--domain-id``: a whole number within DOMAIN_IDS."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or not DOMAIN_IDS[0] <= value <= DOMAIN_IDS[1]:
+        raise argparse.ArgumentTypeError(
+            f'{text!r} must be a whole number from {DOMAIN_IDS[0]} to {DOMAIN_IDS[1]} '
+            '(0 to 101 are safe on Linux)')
+    return value
+
+
 def _assignment(item: str) -> tuple[str, Any]:
     """``NAME=VALUE`` of ``--set``, the value read as YAML (``[0.0, 0.5]``, ``2.0``, ``true``)."""
     import yaml
@@ -132,10 +149,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from auv_domp.plots import plot_runs
     from auv_domp.ros_env import isolated_dds_environment
 
+    import signal
+
     config = _config(args)
     # DDS isolation must be in the environment before rclpy is imported.
     os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
     from auv_domp.ros.loop import LoopError, run_loop
+
+    # SIGTERM takes the path of Ctrl-C: the nodes are stopped in order (the recorder last, so
+    # the bag is closed with its metadata) and the temporary folder is removed.
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
 
     duration = config.sim.duration
     with tqdm(total=100, desc=f'ROS loop x{args.speed:g}', unit='%', disable=args.json or None,
@@ -429,7 +452,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--no-observer', action='store_true', help='feed what = 0 to the MPC')
     run.add_argument('--controller', choices=('nmpc', 'lmpc', 'ilos'),
                      help='override mpc.model (nmpc, lmpc) or use the ILOS baseline')
-    run.add_argument('--domain-id', type=int, metavar='ID',
+    run.add_argument('--domain-id', type=_domain_id, metavar='ID',
                      help='ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else derived from the '
                           'process id, 1..100)')
     run.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
@@ -488,7 +511,8 @@ def build_parser() -> argparse.ArgumentParser:
                           description='Replay a bag with its recorded timing, in an isolated '
                           'DDS domain unless --domain-id says otherwise.')
     add_replay_arguments(rep_)
-    rep_.add_argument('--domain-id', type=int, metavar='ID', help='ROS_DOMAIN_ID to publish in')
+    rep_.add_argument('--domain-id', type=_domain_id, metavar='ID',
+                      help='ROS_DOMAIN_ID to publish in')
     rep_.set_defaults(func=_cmd_replay)
 
     swp = sub.add_parser('sweep', help='robustness sweep over randomised scenarios and all '
@@ -535,6 +559,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f'auv-domp: error: {err}', file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
+        print('auv-domp: interrupted', file=sys.stderr)
         return 130
 
 

@@ -22,12 +22,15 @@ import numpy.typing as npt
 from auv_domp.guidance import Guidance
 from auv_domp.metrics import compute_metrics, leg_metrics
 from auv_domp.observer import DisturbanceObserver
-from auv_domp.params import Config, VehicleParams
+from auv_domp.params import Config, ConfigError, VehicleParams
 from auv_domp.plant import lumped_disturbance, Plant, surge_speed
 from auv_domp.route import Route
 from auv_domp.speed import SurgeSpeed
 
 Array = npt.NDArray[np.float64]
+
+MAX_SAMPLES = 2e7
+"""Most samples a run keeps (about 150 bytes each: 3 GB)."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,12 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     """
     ticks = round(config.mpc.Ts * config.observer.rate)
     period = 1.0 / config.observer.rate
+    samples = config.sim.duration * config.observer.rate
+    if samples > MAX_SAMPLES:
+        raise ConfigError(
+            f'sim.duration = {config.sim.duration:g} s is {samples:.3g} samples at '
+            f'observer.rate = {config.observer.rate:g} Hz; at most {MAX_SAMPLES:.0e} are kept '
+            f'in memory ({MAX_SAMPLES / config.observer.rate:g} s at this rate)')
     plant = Plant(config, period=period, vehicle=plant_vehicle)
     observer = DisturbanceObserver(config.observer, config.vehicle)
     guidance = Guidance(config)

@@ -52,6 +52,28 @@ class LoopError(RuntimeError):
     """The loop could not be run; the message says which node and why."""
 
 
+PR_SET_PDEATHSIG = 1
+"""prctl option: the signal a process gets when its parent dies (Linux)."""
+
+
+def _die_with_parent() -> None:
+    """In a node process before it runs: SIGTERM when the process that started it dies, so a
+    killed ``auv-domp run`` (even SIGKILL) leaves no node behind; SIGTERM is a normal stop of
+    every node (the recorder closes its bag). Elsewhere than Linux: nothing."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def _popen(command: list[str], log) -> subprocess.Popen:
+    """A node process with its output in ``log``, tied to this process's life."""
+    return subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ),
+                            preexec_fn=_die_with_parent if sys.platform == 'linux' else None)
+
+
 @dataclass
 class LoopTrace:
     """What the run command saw on the topics.
@@ -109,17 +131,16 @@ def run_loop(config: Config, duration: float, speed: float,
         procs: dict[str, subprocess.Popen] = {}
         try:
             if bag is not None:
-                procs[RECORDER] = subprocess.Popen(
+                procs[RECORDER] = _popen(
                     [sys.executable, '-m', f'auv_domp.ros.{RECORDER}', '--output', str(bag),
                      '--params-text', str(params_file), '--custom',
                      f'auv_domp.run_duration={duration!r}', '--ros-args', '-p',
-                     'use_sim_time:=true'], stdout=logs[RECORDER], stderr=subprocess.STDOUT,
-                    env=dict(os.environ))
+                     'use_sim_time:=true'], logs[RECORDER])
             for name in NODES:
                 sim_time = 'false' if name == 'plant_node' else 'true'
-                procs[name] = subprocess.Popen(
+                procs[name] = _popen(
                     node_command(name, params_file, '-p', f'use_sim_time:={sim_time}'),
-                    stdout=logs[name], stderr=subprocess.STDOUT, env=dict(os.environ))
+                    logs[name])
             trace = _follow(config, duration, procs, logs, progress, on_diagnostics)
         finally:
             # The recorder goes last, so that it has every message of the run.

@@ -1,0 +1,89 @@
+"""``auv-domp run`` killed as a user or a supervisor kills it: SIGTERM takes the Ctrl-C path
+(nodes stopped, bag closed, temporary folder removed); after SIGKILL the nodes die with it
+and the recorder still closes its bag."""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'paper.yaml'
+
+
+def node_processes() -> dict[int, str]:
+    """pid -> command line of every process started by a run (their params file lies in
+    the run's temporary folder)."""
+    found = {}
+    for entry in Path('/proc').iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+        except OSError:
+            continue
+        if 'auv_domp_run_' in cmdline and 'auv_domp.ros.' in cmdline:
+            found[int(entry.name)] = cmdline
+    return found
+
+
+def start_run(bag: Path) -> tuple[subprocess.Popen, dict[int, str]]:
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.Popen([str(exe), 'run', '--params', str(CONFIG), '--duration', '1000',
+                             '--speed', '1', '--bag', str(bag), '--json'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=dict(os.environ))
+    deadline = time.monotonic() + 90
+    mcap = bag / f'{bag.name}_0.mcap'
+    while time.monotonic() < deadline:
+        nodes = node_processes()
+        if len(nodes) == 4 and mcap.is_file() and mcap.stat().st_size > 20_000:
+            return proc, nodes
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.2)
+    proc.kill()
+    raise AssertionError('the run did not start recording')
+
+
+def wait_gone(pids, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if not any(Path(f'/proc/{pid}').exists() for pid in pids):
+            return
+        time.sleep(0.1)
+    raise AssertionError(f'still running: {[p for p in pids if Path(f"/proc/{p}").exists()]}')
+
+
+def workdir(cmdline: str) -> Path:
+    params = next(word for word in cmdline.split() if 'auv_domp_run_' in word)
+    return Path(params).parent
+
+
+def test_sigterm_stops_the_nodes_closes_the_bag_and_removes_the_folder(tmp_path):
+    bag = tmp_path / 'bag'
+    proc, nodes = start_run(bag)
+    folder = workdir(next(iter(nodes.values())))
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert 'interrupted' in err and 'Traceback' not in err
+    wait_gone(nodes, 5)
+    assert (bag / 'metadata.yaml').is_file()
+    assert not folder.exists()
+
+
+def test_after_sigkill_the_nodes_die_with_it_and_the_bag_is_closed(tmp_path):
+    bag = tmp_path / 'bag'
+    proc, nodes = start_run(bag)
+    folder = workdir(next(iter(nodes.values())))
+    proc.kill()
+    proc.communicate(timeout=30)
+    wait_gone(nodes, 15)
+    assert (bag / 'metadata.yaml').is_file()  # the recorder took SIGTERM as a normal stop
+    # The temporary folder outlives a SIGKILL (nothing runs in the killed process).
+    subprocess.run(['rm', '-rf', str(folder)], check=True)
