@@ -664,7 +664,28 @@ def config_from_text(text: str, source: str, node_name: str | None = None) -> Co
         if node_name is None or key in ('/**', '**') or key.rstrip('/').endswith(node_name):
             values.update(_flatten_yaml(block))
     values = {name: value for name, value in values.items() if name != 'use_sim_time'}
+    _check_yaml_types(values, path)
     return config_from_flat(values, source=str(path))
+
+
+def _check_yaml_types(values: dict[str, Any], path: Path) -> None:
+    """Refuse a YAML integer where the schema has a float, as rclpy does for a params file
+    (``--params-file``), so that ``simulate`` and the nodes agree on every file."""
+    for name, value in values.items():
+        spec = SPECS.get(name)
+        if spec is None or spec.kind not in (float, list):
+            continue
+        items = value if isinstance(value, list) else [value]
+        if any(isinstance(v, int) and not isinstance(v, bool) for v in items):
+            raise ConfigError(f'{path}: {name} = {value!r} must be written with a decimal point '
+                              f'(ROS refuses an integer for a double; {spec.description})')
+
+
+def block_names(path: str | Path) -> list[str]:
+    """The node keys of the ``ros__parameters`` blocks of a params file (it must be valid:
+    :func:`load_config` first)."""
+    document = yaml.safe_load(Path(path).read_text())
+    return [key for key, _ in _param_blocks(document, Path(path))]
 
 
 def _param_blocks(document: Any, path: Path) -> Iterator[tuple[str, dict]]:

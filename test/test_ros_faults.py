@@ -232,3 +232,30 @@ def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
         assert after == pytest.approx(harness.torques[before - 1], abs=0.5)
     finally:
         stop(proc)
+
+
+def test_an_estimate_beyond_the_physical_bound_is_clamped(harness, dds_env):
+    from geometry_msgs.msg import TwistStamped
+
+    from auv_domp.ros.conversions import disturbance_messages
+
+    current = harness.node.create_publisher(TwistStamped, 'disturbance/current', RELIABLE)
+    wrench = harness.node.create_publisher(WrenchStamped, 'disturbance/wrench', RELIABLE)
+    proc = start_mpc(dds_env)
+    try:
+        harness.spin_until(lambda: harness.matched >= 1 and current.get_subscription_count()
+                           >= 1 and wrench.get_subscription_count() >= 1, 60, 'mpc_node')
+        for k in range(1, 41):
+            # A 50 m/s current across the line, with every sample's stamp.
+            for pub, msg in zip((current, wrench), disturbance_messages(
+                    [50.0, 0.0, 0.0, 0.0], Config().vehicle, 0.05 * k, 'path', 'base_link')):
+                pub.publish(msg)
+            harness.publish([odometry(k)])
+        harness.spin_until(lambda: harness.statuses and int(
+            harness.statuses[-1][2]['clamped_estimates']) > 0, 10, 'a clamped estimate')
+        assert any('beyond safety.w_bound' in message for _, message, _ in harness.statuses)
+        assert int(harness.statuses[-1][2]['steps']) >= 5
+        assert_bounded(harness.torques)
+    finally:
+        out = stop(proc)
+    assert 'clamped' in out

@@ -67,3 +67,33 @@ def test_bad_params_file_exits_nonzero_naming_the_parameter(tmp_path, dds_env):
                               timeout=60, env=dds_env)
         assert proc.returncode == 2, proc.stderr
         assert name in proc.stderr and 'Traceback' not in proc.stderr
+
+
+@pytest.mark.parametrize('text, message', [
+    ('', 'expected a mapping'),
+    ('/**:\n  ros__parameters:\n    mpc:\n      NP: 5\n', "unknown parameter 'mpc.NP'"),
+    ('/**:\n  ros__parameters:\n    mcp:\n      Np: 5\n', "unknown parameter 'mcp.Np'"),
+    ('mcp_node:\n  ros__parameters:\n    mpc:\n      Np: 5\n', "block 'mcp_node' is not"),
+    ('/**:\n  ros__parameters:\n    mpc:\n      Ts: 1\n', 'mpc.Ts = 1 must be written with'),
+    (None, 'parameter file not found'),
+])
+def test_nodes_refuse_bad_files_as_simulate_does(tmp_path, dds_env, text, message):
+    path = tmp_path / 'params.yaml'
+    if text is not None:
+        path.write_text(text)
+    node = subprocess.run([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
+                           '--params-file', str(path)], capture_output=True, text=True,
+                          timeout=60, env=dds_env)
+    assert node.returncode == 2 and message in node.stderr, node.stderr
+    assert len(node.stderr.strip().splitlines()) == 1
+    if 'block' not in message:  # simulate merges every block: a node name is no error there
+        sim = auv_domp('simulate', '--params', str(path), '--duration', '1')
+        assert sim.returncode == 2 and message in sim.stderr, sim.stderr
+
+
+@pytest.mark.parametrize('node', ['plant_node', 'observer_node', 'mpc_node'])
+def test_node_help_prints_usage_and_exits(node, dds_env):
+    proc = subprocess.run([sys.executable, '-m', f'auv_domp.ros.{node}', '--help'],
+                          capture_output=True, text=True, timeout=60, env=dds_env)
+    assert proc.returncode == 0 and proc.stdout.startswith(f'usage: {node}')
+    assert 'Topics' in proc.stdout and '--params-file' in proc.stdout

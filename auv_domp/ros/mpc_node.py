@@ -94,6 +94,8 @@ class MpcNode(Node):
         self.stale_events = 0
         self.estimate_stale = False
         self.estimate_fallbacks = 0
+        self.clamped_estimates = 0
+        self._reported_clamps = 0
 
         self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
@@ -158,6 +160,14 @@ class MpcNode(Node):
                 self.log.warn('non-finite disturbance estimate ignored', 5.0)
                 self._estimate_parts.pop(seconds, None)
                 return
+            bound = np.asarray(self.config.safety.w_bound)
+            if np.any(np.abs(w) > bound):
+                # Beyond what the sea can produce: a diverged or hostile estimate is never
+                # planned with as it is.
+                self.clamped_estimates += 1
+                self.log.warn(f'disturbance estimate {np.round(w, 4).tolist()} beyond '
+                              f'safety.w_bound {bound.tolist()}: clamped', 5.0, key='clamp')
+                w = np.clip(w, -bound, bound)
             leg = conversions.leg_from_frame(parts['current'].header.frame_id,
                                              self.config.ros.path_frame)
             self._estimate = (seconds, w, leg)
@@ -311,12 +321,16 @@ class MpcNode(Node):
         elif self.estimate_stale:
             status.level = DiagnosticStatus.WARN
             status.message = f'estimate stale: {self.config.safety.estimate_fallback} model'
+        elif self.clamped_estimates > self._reported_clamps:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'disturbance estimate beyond safety.w_bound: clamped'
         elif self.rejected > self._reported_rejections:
             status.level = DiagnosticStatus.WARN
             status.message = f'odometry rejected: {self.last_rejection}'
         else:
             status.level, status.message = DiagnosticStatus.OK, step.status
         self._reported_rejections = self.rejected
+        self._reported_clamps = self.clamped_estimates
         solve = percentiles_ms(self._solve_times)
         now = self.get_clock().now().nanoseconds * 1e-9
         values = {
@@ -331,6 +345,7 @@ class MpcNode(Node):
             'source_restarts': self.gate.restarts,
             'stale_events': self.stale_events, 'estimate_stale': self.estimate_stale,
             'estimate_fallbacks': self.estimate_fallbacks,
+            'clamped_estimates': self.clamped_estimates,
             'last_solve_ms': None if step is None else step.solve_time * 1e3,
             'last_iterations': None if step is None else step.iterations,
             'last_N': None if step is None else step.N,
@@ -350,7 +365,7 @@ class MpcNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``mpc_node``."""
-    return run_node(MpcNode, args)
+    return run_node(MpcNode, args, node_name='mpc_node', doc=__doc__)
 
 
 if __name__ == '__main__':

@@ -10,6 +10,7 @@ The handlers below only set a flag; the loop leaves ``spin_once`` and then clean
 
 from __future__ import annotations
 
+import difflib
 import faulthandler
 import signal
 import sys
@@ -23,7 +24,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from auv_domp.params import ConfigError
+from auv_domp.params import block_names, ConfigError, load_config
 from auv_domp.recording.writer import BagError
 
 EXIT_CONFIG = 2
@@ -39,15 +40,67 @@ STOP_TIMEOUT = 4.0
 escalates to SIGTERM after 5 s)."""
 
 
+def user_arguments(args: Sequence[str]) -> list[str]:
+    """The arguments before ``--ros-args`` (the program name excluded)."""
+    args = list(args[1:])
+    return args[:args.index('--ros-args')] if '--ros-args' in args else args
+
+
+def params_files(args: Sequence[str]) -> list[str]:
+    """The files of every ``--params-file FILE`` inside the ROS arguments."""
+    args = list(args)
+    return [args[i + 1] for i, a in enumerate(args[:-1]) if a == '--params-file'
+            and '--ros-args' in args[:i]]
+
+
+def check_params_files(args: Sequence[str], node_name: str) -> None:
+    """Validate every ``--params-file`` as the core does before rclpy reads it, so that a
+    missing, empty or invalid file, a misspelled parameter or group, and a block meant for
+    this node under a near-miss name are one line naming the file, not an RCLError traceback
+    or a silently ignored value.
+
+    Raises
+    ------
+    ConfigError
+        naming the file and what is wrong.
+    """
+    for path in params_files(args):
+        load_config(path, node_name)
+        for key in block_names(path):
+            name = key.rstrip('/').rsplit('/', 1)[-1]
+            if name != node_name and difflib.get_close_matches(name, [node_name], cutoff=0.8):
+                raise ConfigError(f'{path}: block {key!r} is not {node_name!r} (a misspelled '
+                                  'node name?); its parameters would be ignored')
+
+
+def usage(node_name: str, doc: str) -> str:
+    """``--help`` text of a node: how to start it, then its module docstring."""
+    return (f'usage: {node_name} [--help] [--ros-args --params-file FILE [-p NAME:=VALUE ...] '
+            f'[-r FROM:=TO ...]]\n\n{doc.strip()}\n\nParameters: every name of the schema '
+            '(README \'Parameters\'); exit code 2 for a bad parameter or file.')
+
+
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
-             events: bool = True) -> int:
+             events: bool = True, node_name: str | None = None, doc: str = '') -> int:
     """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code.
 
     ``events``: rclpy's EventsExecutor, which dispatches each message without rebuilding a
     wait set; the SingleThreadedExecutor took about 1.5 ms per callback here, the larger part
     of the loop's odometry-to-torque latency. The recorder keeps the SingleThreadedExecutor
     (the EventsExecutor failed with its raw subscriptions and matched events).
+    ``node_name`` (the control nodes): ``--help`` prints :func:`usage` with ``doc`` and exits,
+    and the params files are validated first (:func:`check_params_files`).
     """
+    argv = list(sys.argv if args is None else args)
+    if node_name is not None:
+        if {'-h', '--help'} & set(user_arguments(argv)):
+            print(usage(node_name, doc))
+            return 0
+        try:
+            check_params_files(argv, node_name)
+        except ConfigError as err:
+            print(f'{node_name}: error: {err}', file=sys.stderr)
+            return EXIT_CONFIG
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):

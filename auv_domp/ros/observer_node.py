@@ -303,7 +303,7 @@ class ObserverNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``observer_node``."""
-    return run_node(ObserverNode, args)
+    return run_node(ObserverNode, args, node_name='observer_node', doc=__doc__)
 
 
 if __name__ == '__main__':

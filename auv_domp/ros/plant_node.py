@@ -161,7 +161,7 @@ class PlantNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``plant_node``."""
-    return run_node(PlantNode, args)
+    return run_node(PlantNode, args, node_name='plant_node', doc=__doc__)
 
 
 if __name__ == '__main__':
