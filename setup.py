@@ -26,6 +26,7 @@ setup(
         'pyyaml>=6,<7',
         'matplotlib>=3.8,<4',
         'tqdm>=4.66,<5',
+        'threadpoolctl>=3.1,<4',
         'mcap>=1.2,<2',
         'mcap-ros2-support>=0.5,<1',
     ],

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
+from auv_domp.blas import single_threaded_blas
 from auv_domp.params import Config, ConfigError, load_config
 from auv_domp.recording.replay_options import add_replay_arguments
 from auv_domp.recording.writer import BagError
@@ -553,6 +554,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``auv-domp``; returns the process exit code."""
     args = build_parser().parse_args(argv)
+    single_threaded_blas()
     try:
         return args.func(args)
     except (ConfigError, BagError) as err:

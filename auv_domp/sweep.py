@@ -34,6 +34,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from auv_domp.blas import single_threaded_blas
 from auv_domp.guidance import feasibility
 from auv_domp.params import Config, flatten, VehicleParams
 from auv_domp.plant import lumped_disturbance
@@ -184,8 +185,8 @@ def tasks(base: Config, n: int, seed: int, duration: float,
 def local_executor(jobs: int) -> Executor:
     """A process pool of ``jobs`` workers started fresh (spawn: no state forked from the
     parent's CasADi or threads)."""
-    return ProcessPoolExecutor(max_workers=jobs,
-                               mp_context=multiprocessing.get_context('spawn'))
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=multiprocessing.get_context('spawn'),
+                               initializer=single_threaded_blas)
 
 
 def run_sweep(base: Config, n: int, seed: int, duration: float, executor: Executor,

@@ -24,6 +24,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from auv_domp.blas import single_threaded_blas
 from auv_domp.params import block_names, ConfigError, load_config
 from auv_domp.recording.writer import BagError
 
@@ -101,6 +102,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         except ConfigError as err:
             print(f'{node_name}: error: {err}', file=sys.stderr)
             return EXIT_CONFIG
+    single_threaded_blas()
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):

@@ -1,0 +1,21 @@
+"""One BLAS thread for every auv_domp process.
+
+The long-horizon solver path multiplies small matrices through NumPy's BLAS (OpenBLAS here);
+with its default of one thread per core, on a loaded 2-core machine Np = Nc = 100 took 6.8 to
+103 ms median per step (p99 690 ms) instead of 3.3 to 3.9 ms with one thread (issue 12). The
+nodes, ``auv-domp`` and the sweep workers call :func:`single_threaded_blas` at start, so no
+user has to set ``OPENBLAS_NUM_THREADS``.
+"""
+
+from __future__ import annotations
+
+from threadpoolctl import threadpool_limits
+
+_LIMITS = None
+
+
+def single_threaded_blas() -> None:
+    """Limit the BLAS libraries loaded in this process to one thread (idempotent)."""
+    global _LIMITS
+    if _LIMITS is None:
+        _LIMITS = threadpool_limits(limits=1, user_api='blas')
