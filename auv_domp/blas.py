@@ -9,13 +9,16 @@ user has to set ``OPENBLAS_NUM_THREADS``.
 
 from __future__ import annotations
 
+import numpy  # noqa: F401  (loads NumPy's BLAS, so that the limit reaches it)
+import scipy.linalg  # noqa: F401  (and SciPy's, which may be another library)
 from threadpoolctl import threadpool_limits
 
 _LIMITS = None
 
 
 def single_threaded_blas() -> None:
-    """Limit the BLAS libraries loaded in this process to one thread (idempotent)."""
+    """Limit the BLAS libraries of NumPy and SciPy to one thread in this process
+    (idempotent; threadpoolctl reaches only libraries already loaded, hence the imports)."""
     global _LIMITS
     if _LIMITS is None:
         _LIMITS = threadpool_limits(limits=1, user_api='blas')
