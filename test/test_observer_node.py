@@ -107,3 +107,20 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     assert len(published) == count and node.rejected == 2
     node._on_odom(odom(2))                 # back on the track after the silence
     assert published[-1][0] == round(2 * PERIOD, 9) and node._deferred is None
+
+
+def test_diagnostics_warn_for_what_happened_since_the_last_report(node):
+    node, _ = node
+    levels = []
+    node.diag_pub.publish = lambda msg: levels.append((msg.status[0].level,
+                                                       msg.status[0].message))
+    node._publish_diagnostics()
+    node.observer.resets += 1
+    node._publish_diagnostics()
+    node._publish_diagnostics()
+    node._on_odom(conversions.odometry(state(0), 2.5, 0.0, 'map', 'base_link'))  # wrong frame
+    node._publish_diagnostics()
+    node._publish_diagnostics()
+    ok, warn = b'\x00', b'\x01'
+    assert [level for level, _ in levels] == [ok, warn, ok, warn, ok]
+    assert 'reset' in levels[1][1] and 'odometry rejected' in levels[3][1]

@@ -332,7 +332,7 @@ class MpcNode(Node):
         self._reported_rejections = self.rejected
         self._reported_clamps = self.clamped_estimates
         solve = percentiles_ms(self._solve_times)
-        now = self.get_clock().now().nanoseconds * 1e-9
+        arrived = time.monotonic()
         values = {
             'steps': self.steps, 'solver_failures': self.failures,
             'controller': self.config.guidance.controller,
@@ -355,9 +355,11 @@ class MpcNode(Node):
             **{f'solve_ms_{k}': v for k, v in solve.items()},
             'odom_stamp': self._last_odom_time,
             'estimate_stamp': None if self._estimate is None else self._estimate[0],
-            # Ages on the node clock (sim time under use_sim_time): staleness of the inputs.
-            'odom_age_s': None if self._last_odom_time is None else now - self._last_odom_time,
-            'estimate_age_s': None if self._estimate is None else now - self._estimate[0],
+            # Ages since arrival on the steady clock, as staleness is judged: a source stamping
+            # in another time base (sim time against a wall-clock node) read 1.8e9 s here.
+            'odom_age_s': None if self._odom_arrival is None else arrived - self._odom_arrival,
+            'estimate_age_s': (None if self._estimate_arrival is None
+                               else arrived - self._estimate_arrival),
         }
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))

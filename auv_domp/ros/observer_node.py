@@ -77,6 +77,8 @@ class ObserverNode(Node):
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
         self.predictions = 0
         self.rejected = 0
+        self._reported_rejections = 0
+        self._reported_resets = 0
         self.last_rejection = ''
         self._arrival: float | None = None
         self._previous: tuple[float, object] | None = None
@@ -108,6 +110,7 @@ class ObserverNode(Node):
         else:
             self.memory = CurrentMemory()
         self.observer = DisturbanceObserver(config.observer, config.vehicle)
+        self._reported_resets = 0  # a new observer counts its resets from zero
         if getattr(self, 'gate', None) is None:
             self.gate = conversions.odometry_gate(config)
         self.speed = SurgeSpeed(config)
@@ -290,8 +293,13 @@ class ObserverNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: estimator', hardware_id='auv_domp')
         status.level = DiagnosticStatus.OK
         status.message = 'estimating'
-        if self.observer.resets:
+        # WARN for what happened since the last report, not for the life of the process.
+        if self.observer.resets > self._reported_resets:
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
+        elif self.rejected > self._reported_rejections:
+            status.level = DiagnosticStatus.WARN
+            status.message = f'odometry rejected: {self.last_rejection}'
+        self._reported_resets, self._reported_rejections = self.observer.resets, self.rejected
         values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
                   'resets': self.observer.resets, 'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,
