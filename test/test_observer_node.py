@@ -104,7 +104,7 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     count = len(published)
     node._on_odom(odom(0))                 # older than the track: refused (README 'Faults')
     node._on_odom(odom(1))
-    assert len(published) == count and node.rejected == 2
+    assert len(published) == count and node.gate.rejected == 2
     node._on_odom(odom(2))                 # back on the track after the silence
     assert published[-1][0] == round(2 * PERIOD, 9) and node._deferred is None
 

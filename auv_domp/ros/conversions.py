@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -157,13 +158,13 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
     return msg
 
 
-def gate_odometry(msg: Odometry, gate: OdometryGate, now: float | None, arrival: float
-                  ) -> tuple[str | None, bool]:
-    """:meth:`auv_domp.validation.OdometryGate.check` of an odometry message."""
+def gate_odometry(msg: Odometry, gate: OdometryGate, clock) -> tuple[str | None, bool]:
+    """:meth:`auv_domp.validation.OdometryGate.check` of an odometry message arriving now,
+    against the node's ``clock`` (sim time under use_sim_time); the gate counts refusals."""
     p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
     return gate.check(to_seconds(msg.header.stamp), msg.header.frame_id, msg.child_frame_id,
                       (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x, t.linear.y, t.angular.z,
-                      now, arrival)
+                      clock.now().nanoseconds * 1e-9, time.monotonic())
 
 
 def odometry_gate(config) -> OdometryGate:

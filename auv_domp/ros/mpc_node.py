@@ -88,8 +88,6 @@ class MpcNode(Node):
         self._odom_arrival: float | None = None
         self._estimate_arrival: float | None = None
         self._good_estimate: np.ndarray | None = None
-        self.rejected = 0
-        self.last_rejection = ''
         self.odom_stale = False
         self.stale_events = 0
         self.estimate_stale = False
@@ -180,11 +178,8 @@ class MpcNode(Node):
         # The gate (README 'Faults'): plausible, not ahead of this node's clock, and on the
         # track of the accepted samples; a restarted source or a relocalisation is followed
         # once it has held for a few samples and half a second, junk never.
-        now = self.get_clock().now().nanoseconds * 1e-9
-        reason, restarted = conversions.gate_odometry(msg, self.gate, now, time.monotonic())
+        reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
         if reason is not None:
-            self.rejected += 1
-            self.last_rejection = reason
             self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
         if restarted:
@@ -324,12 +319,12 @@ class MpcNode(Node):
         elif self.clamped_estimates > self._reported_clamps:
             status.level = DiagnosticStatus.WARN
             status.message = 'disturbance estimate beyond safety.w_bound: clamped'
-        elif self.rejected > self._reported_rejections:
+        elif self.gate.rejected > self._reported_rejections:
             status.level = DiagnosticStatus.WARN
-            status.message = f'odometry rejected: {self.last_rejection}'
+            status.message = f'odometry rejected: {self.gate.last_rejection}'
         else:
             status.level, status.message = DiagnosticStatus.OK, step.status
-        self._reported_rejections = self.rejected
+        self._reported_rejections = self.gate.rejected
         self._reported_clamps = self.clamped_estimates
         solve = percentiles_ms(self._solve_times)
         arrived = time.monotonic()
@@ -340,8 +335,8 @@ class MpcNode(Node):
             'feasible': None if self._feasibility is None else self._feasibility.feasible,
             'N_ss': None if self._feasibility is None else self._feasibility.N_ss,
             'infeasible_steps': self.infeasible_steps,
-            'late_estimates': self.late_estimates, 'rejected_odometry': self.rejected,
-            'last_rejection': self.last_rejection, 'odometry_stale': self.odom_stale,
+            'late_estimates': self.late_estimates, 'rejected_odometry': self.gate.rejected,
+            'last_rejection': self.gate.last_rejection, 'odometry_stale': self.odom_stale,
             'source_restarts': self.gate.restarts,
             'stale_events': self.stale_events, 'estimate_stale': self.estimate_stale,
             'estimate_fallbacks': self.estimate_fallbacks,

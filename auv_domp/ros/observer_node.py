@@ -76,10 +76,8 @@ class ObserverNode(Node):
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
         self.predictions = 0
-        self.rejected = 0
         self._reported_rejections = 0
         self._reported_resets = 0
-        self.last_rejection = ''
         self._arrival: float | None = None
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
@@ -180,11 +178,8 @@ class ObserverNode(Node):
                   and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
         # The same gate as the MPC's (README 'Faults'): a restarted source is followed once
         # confirmed, a sample ahead of the clock or off the track never.
-        now = self.get_clock().now().nanoseconds * 1e-9
-        reason, restarted = conversions.gate_odometry(msg, self.gate, now, time.monotonic())
+        reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
         if reason is not None:
-            self.rejected += 1
-            self.last_rejection = reason
             self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
         if silent or restarted:
@@ -296,12 +291,14 @@ class ObserverNode(Node):
         # WARN for what happened since the last report, not for the life of the process.
         if self.observer.resets > self._reported_resets:
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
-        elif self.rejected > self._reported_rejections:
+        elif self.gate.rejected > self._reported_rejections:
             status.level = DiagnosticStatus.WARN
-            status.message = f'odometry rejected: {self.last_rejection}'
-        self._reported_resets, self._reported_rejections = self.observer.resets, self.rejected
-        values = {'rejected_odometry': self.rejected, 'last_rejection': self.last_rejection,
-                  'resets': self.observer.resets, 'leg': self.tracker.index,
+            status.message = f'odometry rejected: {self.gate.last_rejection}'
+        self._reported_resets = self.observer.resets
+        self._reported_rejections = self.gate.rejected
+        values = {'rejected_odometry': self.gate.rejected,
+                  'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
+                  'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,
                   'predictions': self.predictions,
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
