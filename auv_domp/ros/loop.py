@@ -13,6 +13,7 @@ The caller must have put the DDS isolation variables (:mod:`auv_domp.ros_env`) i
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 import os
 from pathlib import Path
 import signal
@@ -40,6 +41,9 @@ NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
 READY_TIMEOUT = 60.0
 """Wall seconds allowed for the nodes to start and match their endpoints."""
+
+STALL_TIMEOUT = 30.0
+"""Wall seconds without sim-time progress after which a run is given up."""
 
 CALL_TIMEOUT = 2.0
 """Wall seconds to wait for one service answer before calling again."""
@@ -210,13 +214,24 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                     "the controller's first command")
         _call_until_success(node, executor, 'plant_node/start', procs, logs)
 
-        def done() -> bool:
-            if progress is not None and odometry:
-                progress(min(1.0, odometry[-1][0] / duration))
-            return bool(odometry) and odometry[-1][0] >= duration - 1e-9
+        # The loop runs as fast as the nodes answer (on 2 cores about x5 to x7 whatever
+        # ros.speed asks), so a run fails when sim time stops advancing, not after a time
+        # computed from the requested speed.
+        advanced = [0.0, time.monotonic()]  # sim time seen, wall time it was first seen
 
-        _spin_until(executor, done, 30.0 + 3.0 * duration / config.ros.speed, procs, logs,
-                    f'{duration:g} s of sim time')
+        def done() -> bool:
+            now = odometry[-1][0] if odometry else 0.0
+            if now > advanced[0]:
+                advanced[:] = [now, time.monotonic()]
+            elif time.monotonic() - advanced[1] > STALL_TIMEOUT:
+                raise LoopError(f'sim time stopped at {now:g} s for {STALL_TIMEOUT:g} s of wall '
+                                'time; node logs:\n' + '\n'.join(
+                                    f'--- {n}\n{_tail(log)}' for n, log in logs.items()))
+            if progress is not None and odometry:
+                progress(min(1.0, now / duration))
+            return bool(odometry) and now >= duration - 1e-9
+
+        _spin_until(executor, done, math.inf, procs, logs, f'{duration:g} s of sim time')
         # The command answering the last odometry (the MPC answers each one), and one more
         # diagnostics message, so that torque and solver figures cover the whole run.
         _spin_until(executor, lambda: max(t for t, _ in torques) >= duration - 1e-9 and any(
