@@ -96,6 +96,4 @@ class Excitation:
     def step(self, x: npt.ArrayLike, u: float) -> float:
         """Torque (N m) that the fin angle of :meth:`fin_angle` gives at speed ``u`` (m/s),
         within ``N_max(u)``."""
-        N = self.vehicle.rudder_gain * u ** 2 * self.fin_angle(x)
-        limit = self.vehicle.n_max_at(u)
-        return float(np.clip(N, -limit, limit))
+        return self.vehicle.fin_torque(self.fin_angle(x), u)

@@ -226,6 +226,13 @@ class VehicleParams:
         """Rudder torque limit at the nominal speed, N m (about 10.06 N m for REMUS)."""
         return self.n_max_at(self.u)
 
+    def fin_torque(self, delta: float, u: float) -> float:
+        """Torque of the fin at angle ``delta`` (rad) and speed ``u`` (m/s): ``k u^2 delta``,
+        capped at ``torque_limit``, N m."""
+        N = self.rudder_gain * u ** 2 * delta
+        limit = self.torque_limit
+        return float(min(max(N, -limit), limit)) if limit > 0.0 else float(N)
+
     def fin_angle(self, N: float, u: float) -> float:
         """Fin angle that produces torque ``N`` (N m) at speed ``u`` (m/s): ``N / (k u^2)``,
         saturated at ``delta_max``, rad."""

@@ -117,9 +117,7 @@ class Plant:
     @property
     def torque(self) -> float:
         """Torque the fin produces now, N m: ``k u^2 delta_f``, capped at ``torque_limit``."""
-        N = self.vehicle.rudder_gain * self.u ** 2 * self.fin
-        limit = self.vehicle.torque_limit
-        return min(max(N, -limit), limit) if limit > 0.0 else N
+        return self.vehicle.fin_torque(self.fin, self.u)
 
     def _integrate(self, delta: float, periods: int) -> Array:
         self.current = self.currents.at(self._k, self.s[0], self.s[1])

@@ -144,3 +144,5 @@ def test_torque_limit_follows_the_speed_and_the_cap():
     capped = Config().replace(vehicle__torque_limit=5.0).vehicle
     assert capped.N_max == 5.0 and capped.n_max_at(1.0) == pytest.approx(6.15 * np.radians(15))
     assert capped.fin_angle(100.0, 2.5) == capped.delta_max
+    assert capped.fin_torque(capped.delta_max, 2.5) == 5.0  # the cap, not 10.06 N m
+    assert capped.fin_torque(-0.01, 2.5) == pytest.approx(-6.15 * 2.5 ** 2 * 0.01)

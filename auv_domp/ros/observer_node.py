@@ -150,7 +150,7 @@ class ObserverNode(Node):
         if delta is None:
             return None
         u = self.config.vehicle.u if self._u_prev is None else self._u_prev
-        return self.config.vehicle.rudder_gain * u ** 2 * delta
+        return self.config.vehicle.fin_torque(delta, u)
 
     def _predict(self) -> None:
         """Publish the estimate for the next odometry stamp as soon as the torque over the

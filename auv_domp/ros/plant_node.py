@@ -148,7 +148,7 @@ class PlantNode(Node):
         self.odom_pub.publish(conversions.odometry(self.plant.measured(), self.plant.u, seconds,
                                                    ros.world_frame, ros.body_frame))
         fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
-        fin.effort = [self.plant.vehicle.rudder_gain * self.plant.u ** 2 * self.plant.fin_mean]
+        fin.effort = [self.plant.vehicle.fin_torque(self.plant.fin_mean, self.plant.u)]
         self.fin_pub.publish(fin)
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
