@@ -22,6 +22,7 @@
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-threadpoolctl</exec_depend>
+  <exec_depend>python3-quadprog</exec_depend>
   <exec_depend>python3-casadi-pip</exec_depend>
   <exec_depend>python3-mcap-pip</exec_depend>
 

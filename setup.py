@@ -27,6 +27,7 @@ setup(
         'matplotlib>=3.8,<4',
         'tqdm>=4.66,<5',
         'threadpoolctl>=3.1,<4',
+        'quadprog>=0.1.11,<0.2',
         'mcap>=1.2,<2',
         'mcap-ros2-support>=0.5,<1',
     ],

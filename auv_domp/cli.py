@@ -276,6 +276,14 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         source = '(prior: not identifiable from this data)' if c.prior else f'+- {c.ci:.3g}'
         print(f'  {name:<20} {c.value:>12.5g} {source:<14} {c.unit}')
     print(f'  {"fin time constant":<20} {result.fin_time_constant:>12.3g} s')
+    limit = result.actuator_limit
+    if limit['reached']:
+        print(f'  {"actuator limit":<20} {limit["value"]:>12.4g} {"(saturated)":<14} '
+              f'{limit["unit"]} ({limit["parameter"]})')
+    else:
+        print(f'  {"actuator limit":<20} {">= " + format(limit["value"], ".4g"):>12} '
+              f'{"(not reached)":<14} {limit["unit"]} ({limit["parameter"]}: the prior\'s '
+              'is kept)')
     for k, d in enumerate(result.disturbances):
         print(f'  segment {k}: current [{d["current"][0]:+.3f}, {d["current"][1]:+.3f}] m/s, '
               f'w3 {d["w3"]:+.3g} m/s^2, w4 {d["w4"]:+.3g} rad/s^2')

@@ -14,6 +14,10 @@ One compiled CasADi function returns cost, gradient, Hessian and the predicted s
 single call; the QP has ``Nc`` variables and is solved by a primal active-set method in NumPy.
 The surge speed ``u`` and the torque bound ``N_max`` are inputs of the compiled code, so a
 change of speed (measured, with ``N_max(u)`` following it) needs no new compilation.
+
+With a rate limit (:class:`RateLimit`, ``mpc.fin_rate_limit``) the QP also bounds every move
+``|N_{i+1} - N_i|`` and the first move from the last command: general inequalities, solved
+by the dual active-set method of Goldfarb and Idnani (``quadprog``), in place of the box QP.
 """
 
 from __future__ import annotations
@@ -26,9 +30,12 @@ import subprocess
 import tempfile
 import time
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
+import quadprog
 
 Array = npt.NDArray[np.float64]
 
@@ -119,6 +126,50 @@ def box_qp(H: Array, g: Array, lower: Array, upper: Array, max_iter: int = 100,
             alpha *= 0.5
         d, value = trial, trial_value
     return d, False
+
+
+@dataclass(frozen=True)
+class RateLimit:
+    """Largest move of the planned torque per control period, N m: ``|N_{i+1} - N_i| <=
+    step``, and ``|N_0 - previous| <= step`` when the last command is known (N m)."""
+
+    step: float
+    previous: float | None = None
+
+
+def rate_system(Nc: int, N_max: float, rate: RateLimit) -> tuple[Array, Array]:
+    """``(A, b)`` with ``A U >= b`` for the torques ``U`` (Nc,) within ``|U| <= N_max`` and the
+    rate limit."""
+    identity = np.eye(Nc)
+    moves = np.diff(identity, axis=0)  # rows e_{i+1} - e_i
+    rows = [identity, -identity, moves, -moves]
+    bounds = [np.full(Nc, -N_max), np.full(Nc, -N_max), np.full(Nc - 1, -rate.step),
+              np.full(Nc - 1, -rate.step)]
+    if rate.previous is not None:
+        rows += [identity[:1], -identity[:1]]
+        bounds += [[rate.previous - rate.step], [-rate.previous - rate.step]]
+    return np.vstack(rows), np.concatenate(bounds)
+
+
+def rate_qp(H: Array, g: Array, U: Array, N_max: float, rate: RateLimit
+            ) -> tuple[Array, bool]:
+    """The step ``d`` minimising ``0.5 d'Hd + g'd`` with ``U + d`` within the torque bound and
+    the rate limit (``H`` positive definite); and whether the QP was solved."""
+    A, b = rate_system(len(U), N_max, rate)
+    try:
+        d = quadprog.solve_qp(H, -g, A.T, b - A @ U)[0]
+    except ValueError:  # inconsistent constraints or a Hessian that is not definite
+        return np.zeros_like(U), False
+    return d, bool(np.all(np.isfinite(d)))
+
+
+def rate_project(U0: Array, N_max: float, rate: RateLimit) -> Array:
+    """The torques nearest to ``U0`` (Nc,) within the torque bound and the rate limit (a warm
+    start from a faster period, or a cold guess, that breaks them)."""
+    A, b = rate_system(len(U0), N_max, rate)
+    if np.all(A @ U0 >= b - 1e-12):
+        return U0.copy()
+    return quadprog.solve_qp(np.eye(len(U0)), U0, A.T, b)[0]
 
 
 def qp_step_function(Nc: int) -> ca.Function:
@@ -283,23 +334,28 @@ class CondensedSolver:
         self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P)
 
     def solve(self, x0: Array, w: Array, x_t: Array, N_t: Array, U0: Array, u: float,
-              N_max: float, deadline: float | None = None
+              N_max: float, deadline: float | None = None, rate: RateLimit | None = None
               ) -> tuple[Array, Array, bool, int, str, float]:
         """Optimal torques from the initial guess ``U0`` (Nc,) for the stage targets ``x_t``
-        (Np, 4) and ``N_t`` (Np,), at surge speed ``u`` (m/s) within ``|N| <= N_max`` (N m);
-        iterations stop unconverged once ``time.perf_counter()`` passes ``deadline``.
+        (Np, 4) and ``N_t`` (Np,), at surge speed ``u`` (m/s) within ``|N| <= N_max`` (N m)
+        and the optional rate limit; iterations stop unconverged once
+        ``time.perf_counter()`` passes ``deadline``.
 
         Returns
         -------
         U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text, cost.
         """
-        U = np.clip(U0, -N_max, N_max)
+        U = np.clip(U0, -N_max, N_max) if rate is None else rate_project(U0, N_max, rate)
         cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U, u, N_max)
         for iteration in range(1, self.max_iter + 1):
             if deadline is not None and time.perf_counter() > deadline:
                 return U, X, False, iteration, 'time budget exceeded', cost
             lower, upper = -N_max - U, N_max - U
-            if not kkt <= QP_TOLERANCE:  # also catches NaN
+            if rate is not None:
+                d, qp_ok = rate_qp(hess, grad, U, N_max, rate)
+                if not qp_ok:
+                    return U, X, False, iteration, 'QP did not converge', cost
+            elif not kkt <= QP_TOLERANCE:  # also catches NaN
                 # The compiled QP reports no status: a step that fails the optimality check
                 # is recomputed with the NumPy active-set method.
                 d, qp_ok = box_qp(hess, grad, lower, upper)

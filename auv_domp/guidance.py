@@ -172,6 +172,8 @@ class Guidance:
                                      f'= {self.config.safety.min_speed:g} m/s: no rudder '
                                      'authority, zero torque', 0.0, u, success=False)
             verdict = Feasibility(True, float('nan'), 0.0, '')
+            if self.mpc is not None:
+                self.mpc.applied(0.0, u)
             return GuidanceStep(0.0, x, w, self.tracker.index, verdict, step, u)
         verdict = self._monitor(feasibility(w, self.config.vehicle, u))
         N_max = self.config.vehicle.n_max_at(u)
@@ -211,6 +213,8 @@ class Guidance:
         self.tracker.index = min(other.tracker.index, len(self.route.legs) - 1)
         self.tracker.switches = other.tracker.switches
         self.memory.c = other.memory.c.copy()
+        if self.mpc is not None and other.mpc is not None:
+            self.mpc.previous_fin = other.mpc.previous_fin
 
     def stage_targets(self, X: float, Y: float, w: Array, u: float | None = None
                       ) -> tuple[Array, Array]:

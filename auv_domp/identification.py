@@ -67,6 +67,13 @@ GAP = 1.0
 LAGS = np.concatenate(([0.0], np.geomspace(0.01, 1.0, 41)))
 """Fin time constants tried, s."""
 
+LIMIT_FRACTIONS = np.linspace(0.4, 1.0, 61)
+"""Actuator limits tried, as fractions of the largest command."""
+
+LIMIT_GAIN = 0.05
+"""Relative drop of the yaw residual that a limit below the largest command must bring
+before the actuator is reported as saturating there."""
+
 CONTROL_PERIODS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
 """Control periods the settings choose from, s."""
 
@@ -122,6 +129,9 @@ class Identification:
     coefficients : name to :class:`Coefficient` (d22, c_r, m33, d33, c_v, d33q, k, ...).
     disturbances : per segment, the current [c_x, c_y] (m/s), w3 (m/s^2) and w4 (rad/s^2).
     fin_time_constant : the fin lag found, s.
+    actuator_limit : the saturation the commands met (``parameter``, ``value``, ``unit``,
+        ``reached``, ``largest_command``): with ``reached`` False no limit acted below the
+        largest command, which is then only a lower bound of the limit.
     condition : condition numbers of the sway and yaw regressors (columns scaled).
     fit : residual standard deviations and R^2 of both equations.
     validation : open-loop prediction errors on held-out data (see :func:`validate`).
@@ -133,6 +143,7 @@ class Identification:
     coefficients: dict[str, Coefficient]
     disturbances: list[dict[str, Any]]
     fin_time_constant: float
+    actuator_limit: dict[str, Any]
     condition: dict[str, float]
     fit: dict[str, float]
     validation: dict[str, Any]
@@ -144,6 +155,7 @@ class Identification:
         """JSON form of everything but the traces."""
         return {'coefficients': {k: c.as_dict() for k, c in self.coefficients.items()},
                 'fin_time_constant': self.fin_time_constant,
+                'actuator_limit': self.actuator_limit,
                 'disturbances': self.disturbances, 'condition': self.condition,
                 'fit': self.fit, 'validation': self.validation,
                 'settings': {'mpc.Ts': self.config.mpc.Ts, 'mpc.Np': self.config.mpc.Np,
@@ -387,9 +399,12 @@ def identify(recording: Recording, prior: Config) -> Identification:
         raise IdentificationError('no segment of the recording has 20 odometry samples')
     train = [p.t < p.t[0] + (1.0 - HOLDOUT) * (p.t[-1] - p.t[0]) for p in parts]
 
-    # The fin lag: the time constant whose lagged input explains the yaw rate best.
-    sigmas = [_yaw_fit(parts, train, recording.kind, tau, True)[2] for tau in LAGS]
-    tau = float(LAGS[int(np.argmin(sigmas))])
+    # The fin lag, then the actuator limit with that lag, then the lag again behind the limit.
+    tau = _best_lag(parts, train, recording.kind)
+    actuator = _actuator_limit(parts, train, recording.kind, tau)
+    if actuator['reached']:
+        parts = _clipped(parts, actuator['value'])
+        tau = _best_lag(parts, train, recording.kind)
     theta, cov, sigma_r, cond_r, A_r, b_r = _yaw_fit(parts, train, recording.kind, tau, True)
     quadratic = theta[2] > Z95 * math.sqrt(cov[2, 2])
     if not quadratic:  # not there, or not physical (negative damping): leave it out
@@ -416,19 +431,49 @@ def identify(recording: Recording, prior: Config) -> Identification:
                              'current': _current(part),
                              'w3': float(phi[2 + k]), 'w4': float(theta[4 + k])})
     u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
-    vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal)
+    vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator)
     config, reasons = choose_settings(prior, vehicle, parts[0].dt)
     validation, traces = validate(parts, vehicle, disturbances, recording.kind,
                                   config.mpc.Np * config.mpc.Ts)
     return Identification(
         vehicle=vehicle, coefficients=coefficients, disturbances=disturbances,
-        fin_time_constant=tau,
+        fin_time_constant=tau, actuator_limit=actuator,
         condition={'sway': cond_v, 'yaw': cond_r},
         fit={'sway_residual_std': sigma_v, 'yaw_residual_std': sigma_r,
              'sway_r2': _r2(b_v, sigma_v, A_v.shape[1]),
              'yaw_r2': _r2(b_r, sigma_r, A_r.shape[1]),
              'quadratic_yaw_damping': bool(quadratic)},
         validation=validation, config=config, reasons=reasons, traces=traces)
+
+
+def _best_lag(parts: list[_Segment], masks, kind: str) -> float:
+    """The fin time constant (s) whose lagged input explains the yaw rate best."""
+    sigmas = [_yaw_fit(parts, masks, kind, tau, True)[2] for tau in LAGS]
+    return float(LAGS[int(np.argmin(sigmas))])
+
+
+def _clipped(parts: list[_Segment], limit: float) -> list[_Segment]:
+    return [dataclasses.replace(p, command=np.clip(p.command, -limit, limit)) for p in parts]
+
+
+def _actuator_limit(parts: list[_Segment], masks, kind: str, tau: float) -> dict[str, Any]:
+    """The saturation level of the actuator: the limit whose clipped command (before the
+    lag, as a servo stops at its end stop) explains the yaw rate best, kept when it lowers
+    the residual by :data:`LIMIT_GAIN` against no limit; otherwise the largest command,
+    marked not reached."""
+    peak = float(max(np.max(np.abs(p.command)) for p in parts))
+    parameter, unit = ('delta_max', 'rad') if kind == 'fin' else ('torque_limit', 'N m')
+    out = {'parameter': f'vehicle.{parameter}', 'unit': unit, 'largest_command': peak,
+           'value': peak, 'reached': False}
+    if peak <= 0.0:
+        return out
+    limits = peak * LIMIT_FRACTIONS
+    sigmas = np.array([_yaw_fit(_clipped(parts, L), masks, kind, tau, True)[2]
+                       for L in limits])
+    best = int(np.argmin(sigmas))
+    if sigmas[best] < (1.0 - LIMIT_GAIN) * sigmas[-1]:
+        out.update(value=float(limits[best]), reached=True)
+    return out
 
 
 def _coefficients(theta, cov, phi, cov_s, kind: str, pv: VehicleParams):
@@ -461,14 +506,19 @@ def _coefficients(theta, cov, phi, cov_s, kind: str, pv: VehicleParams):
     return out, m33
 
 
-def _vehicle(prior: VehicleParams, c: dict[str, Coefficient], tau: float, u: float
-             ) -> VehicleParams:
+def _vehicle(prior: VehicleParams, c: dict[str, Coefficient], tau: float, u: float,
+             actuator: dict[str, Any]) -> VehicleParams:
+    limits = {}
+    if actuator['reached'] and actuator['parameter'] == 'vehicle.delta_max':
+        limits['delta_max'] = min(prior.delta_max, actuator['value'])
+    elif actuator['reached']:
+        limits['torque_limit'] = actuator['value']
     return dataclasses.replace(
         prior, coefficients='direct', sway_mass=c['m22'].value, yaw_inertia=c['m33'].value,
         sway_damping=max(c['d22'].value, 1e-6), yaw_damping=max(c['d33'].value, 1e-6),
         sway_coupling=c['c_r'].value, munk=c['c_v'].value,
         yaw_damping_quadratic=max(c['d33q'].value, 0.0), rudder_gain=c['k'].value,
-        fin_time_constant=tau, u=u)
+        fin_time_constant=tau, u=u, **limits)
 
 
 # -- Settings from the time constants ------------------------------------------------------

@@ -13,6 +13,11 @@ Problem at each step, with the estimate ``what`` held over the horizon::
     s.t. x_0 = x(k),  x_{i+1} = F(x_i, N_i, what, u),  |N_i| <= N_max(u),
          N_i = N_{Nc-1} for i >= Nc
 
+With ``fin_rate_limit`` the moves are bounded too: ``|N_{i+1} - N_i| <= k u^2 rate Ts`` and
+``|N_0 - N_prev| <= k u^2 rate Ts`` from the torque the last command's fin angle gives at
+this speed (callers that publish another command, a stale zero for example, say so with
+:meth:`Mpc.applied`).
+
 ``(x_t, N_t)`` is zero, or with ``offset_free`` the steady state that holds the line under
 ``what`` (:func:`auv_domp.model.steady_state`), which removes the offset that penalising
 ``psi, v`` towards zero leaves; on a route the stages past a corner take the next leg's
@@ -32,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from auv_domp.condensed import CondensedSolver
+from auv_domp.condensed import CondensedSolver, RateLimit
 from auv_domp.model import discrete_model, linearise, NX, steady_state
 from auv_domp.params import MpcParams, VehicleParams
 
@@ -90,6 +95,9 @@ class Mpc:
         else:
             self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0
+        self.previous_fin: float | None = None
+        """Fin angle of the last command, rad (None: none yet); survives :meth:`reset`,
+        because the fin is still where the last command put it."""
         self.reset()
 
     def reset(self) -> None:
@@ -99,6 +107,23 @@ class Mpc:
         self._lam_x: Array | None = None
         self._plan: Array | None = None
         self._U: Array | None = None
+
+    def applied(self, N: float, u: float) -> None:
+        """Record that torque ``N`` (N m) at surge speed ``u`` (m/s) was commanded, the
+        start of the next plan's first move under ``fin_rate_limit``."""
+        self.previous_fin = self.vehicle.fin_angle(N, u)
+
+    def rate_limit(self, u: float, N_max: float) -> RateLimit | None:
+        """The move limit at surge speed ``u`` (m/s) and torque bound ``N_max`` (N m); None
+        without ``fin_rate_limit``."""
+        rate = self.params.fin_rate_limit
+        if rate <= 0.0:
+            return None
+        previous = None
+        if self.previous_fin is not None:
+            N_prev = self.vehicle.fin_torque(self.previous_fin, u)
+            previous = float(np.clip(N_prev, -N_max, N_max))
+        return RateLimit(self.vehicle.rudder_gain * u ** 2 * rate * self.params.Ts, previous)
 
     def target(self, w_hat: npt.ArrayLike, u: float | None = None) -> tuple[Array, float]:
         """Tracking target (x_t, N_t): zero, or the steady state for ``w_hat`` at surge speed
@@ -128,8 +153,10 @@ class Mpc:
             targets = np.tile(x_t, (self.params.Np, 1)), np.full(self.params.Np, N_t)
         x_t, N_t = (np.asarray(a, dtype=float) for a in targets)
         solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
+        rate = self.rate_limit(u, N_max)
         start = time.perf_counter()
-        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max)
+        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max,
+                                                            rate)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
         budget = self.params.time_budget
@@ -143,16 +170,29 @@ class Mpc:
         else:
             self.failures += 1
             N, x_pred, N_pred = self._fallback(x, w_hat, u, N_max)
+        if rate is not None and rate.previous is not None:
+            # The fallback's shifted plan may break the limit after a change of speed.
+            N = float(np.clip(N, rate.previous - rate.step, rate.previous + rate.step))
+        self.applied(N, u)
         return MpcStep(N=N, success=success, status=status, fallback=not success,
                        solve_time=solve_time, iterations=iterations, x_pred=x_pred,
                        N_pred=N_pred, u=u, N_max=N_max)
 
     def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: Array, u: float,
-                   N_max: float):
+                   N_max: float, rate: RateLimit | None):
         prm, nx = self.params, NX
-        p = np.concatenate((x, w_hat, x_t.ravel(), N_t, [u]))
+        previous = rate.previous if rate is not None and rate.previous is not None else 0.0
+        p = np.concatenate((x, w_hat, x_t.ravel(), N_t, [u, previous]))
         lbx = np.concatenate((np.full(nx * (prm.Np + 1), -np.inf), np.full(prm.Nc, -N_max)))
-        args = dict(x0=self._initial_guess(x, w_hat, u), p=p, lbg=self._lbg, ubg=self._ubg,
+        # Move constraints: N_0 - N_prev, then N_{i+1} - N_i; unbounded where not limited.
+        moves = np.full(prm.Nc, np.inf)
+        if rate is not None:
+            moves[1:] = rate.step
+            if rate.previous is not None:
+                moves[0] = rate.step
+        lbg = np.concatenate((self._lbg, -moves))
+        ubg = np.concatenate((self._ubg, moves))
+        args = dict(x0=self._initial_guess(x, w_hat, u), p=p, lbg=lbg, ubg=ubg,
                     lbx=lbx, ubx=-lbx)
         if self._lam_g is not None:
             args.update(lam_g0=self._lam_g, lam_x0=self._lam_x)
@@ -169,7 +209,7 @@ class Mpc:
                 int(stats.get('iter_count', 0)), x_pred, N_pred)
 
     def _solve_condensed(self, x: Array, w_hat: Array, x_t: Array, N_t: Array, u: float,
-                         N_max: float):
+                         N_max: float, rate: RateLimit | None):
         # Warm start: the previous inputs shifted by one period, the last one held. A cold
         # start tries zero and both saturations and keeps the cheapest converged solution: over
         # long horizons the problem is not convex, and from a zero guess alone the paper's
@@ -179,7 +219,7 @@ class Mpc:
                    else [np.zeros(Nc), np.full(Nc, -N_max), np.full(Nc, N_max)])
         deadline = (time.perf_counter() + self.params.time_budget
                     if self.params.time_budget > 0 else None)
-        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0, u, N_max, deadline)
+        results = [self._condensed.solve(x, w_hat, x_t, N_t, U0, u, N_max, deadline, rate)
                    for U0 in guesses]
         converged = [r for r in results if r[2]] or results
         U, X, success, _, status, _ = min(converged, key=lambda r: r[5])
@@ -199,6 +239,7 @@ class Mpc:
         X = ca.SX.sym('X', nx, Np + 1)
         U = ca.SX.sym('U', Nc)
         x0, w, u = ca.SX.sym('x0', nx), ca.SX.sym('w', nx), ca.SX.sym('u')
+        N_prev = ca.SX.sym('N_prev')
         x_t, N_t = ca.SX.sym('x_t', nx, Np), ca.SX.sym('N_t', Np)
         Q = ca.diag(ca.DM(prm.Q))
         P = ca.DM(self._terminal_weight())
@@ -214,8 +255,9 @@ class Mpc:
         cost += ca.bilin(P, dx, dx)
 
         z = ca.vertcat(ca.vec(X), U)
-        nlp = {'x': z, 'f': cost, 'g': ca.vertcat(*constraints),
-               'p': ca.vertcat(x0, w, ca.vec(x_t), N_t, u)}
+        moves = ca.vertcat(U[0] - N_prev, U[1:] - U[:-1])
+        nlp = {'x': z, 'f': cost, 'g': ca.vertcat(*constraints, moves),
+               'p': ca.vertcat(x0, w, ca.vec(x_t), N_t, u, N_prev)}
         solver = ca.nlpsol('mpc', self._solver_name(), nlp, self._solver_options())
         n_g = nx * (Np + 1)
         return solver, np.zeros(n_g), np.zeros(n_g)

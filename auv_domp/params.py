@@ -301,6 +301,10 @@ class MpcParams:
                            choices=('measured', 'nominal'))
     speed_filter: float = _p(1.0, 'time constant of the low-pass filter on the measured surge '
                              'speed, s (0: none)', low=0.0, high=60.0)
+    fin_rate_limit: float = _p(0.0, 'largest fin rate the plan may command, rad/s (0: no '
+                               'limit): |N_i+1 - N_i| <= k u^2 rate Ts for every planned '
+                               'move, the first one from the last command', low=0.0,
+                               high=10.0)
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,25 @@ def test_prbs_recording_recovers_the_true_ratios(prbs):
                                atol=2e-3)
 
 
+def test_a_fin_that_stops_short_of_the_command_gives_its_limit():
+    # The plant's fin stops at 0.18 rad while the PRBS commands up to 0.25 rad.
+    config = RECORDING.replace(sim__duration=250.0, plant_vehicle__delta_max=0.18)
+    result = identify(record(config), config)
+    limit = result.actuator_limit
+    assert limit['reached'] and limit['parameter'] == 'vehicle.delta_max'
+    assert limit['value'] == pytest.approx(0.18, rel=0.03)
+    assert result.vehicle.delta_max == limit['value']
+    assert result.coefficients['k'].value / result.vehicle.m33 == pytest.approx(
+        TRUE.rudder_gain / TRUE.m33, rel=0.03)
+
+
+def test_an_unsaturated_recording_reports_the_limit_not_reached(prbs):
+    limit = prbs.actuator_limit
+    assert not limit['reached'] and limit['value'] == pytest.approx(
+        RECORDING.excitation.amplitude)
+    assert prbs.vehicle.delta_max == RECORDING.vehicle.delta_max
+
+
 def test_validation_predicts_the_held_out_data_over_the_horizon(prbs):
     val = prbs.validation
     assert val['horizon_s'] == pytest.approx(prbs.config.mpc.Np * prbs.config.mpc.Ts)

@@ -264,6 +264,8 @@ class MpcNode(Node):
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
         self._publish_command(N, now, self.speed.value)
+        if self.guidance.mpc is not None:
+            self.guidance.mpc.applied(N, self.speed.value)
 
     # -- Control step -------------------------------------------------------------------------
 
