@@ -46,6 +46,8 @@ class BagRun:
     w_hat, w_true : (stamp (m,), w (m, 4)) estimate and truth at their stamps.
     diagnostics : key/values of the MPC's last diagnostics status.
     config : the run's parameters.
+    params_source : where they came from: ``bag`` (stored in it), ``given`` (``--params``) or
+        ``defaults`` (neither: the embedded defaults, N_max included).
     truncated : the bag file ended before its summary.
     counts : messages per topic.
     """
@@ -59,6 +61,7 @@ class BagRun:
     config: Config
     truncated: bool
     counts: dict[str, int]
+    params_source: str = 'bag'
 
 
 def _stamp(msg: Any) -> float:
@@ -78,11 +81,15 @@ def custom_data(bag: Path, reader: BagReader) -> dict[str, str]:
     return {}
 
 
-def _config(bag: Path, custom: dict[str, str], fallback: Config | None) -> Config:
+def _config(bag: Path, custom: dict[str, str], fallback: Config | None
+            ) -> tuple[Config, str]:
+    """The run's parameters and where they came from (see :class:`BagRun`)."""
     if fallback is not None:
-        return fallback
+        return fallback, 'given'
     text = custom.get('auv_domp.params')
-    return config_from_text(text, f'{bag} (custom_data auv_domp.params)') if text else Config()
+    if not text:
+        return Config(), 'defaults'
+    return config_from_text(text, f'{bag} (custom_data auv_domp.params)'), 'bag'
 
 
 def _disturbances(pairs: dict[float, dict[str, Any]], config: Config) -> tuple[Array, Array]:
@@ -131,7 +138,7 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
         raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
                        f'{", ".join(sorted(counts)) or "no messages"}')
     custom = custom_data(bag, reader)
-    config = _config(bag, custom, config)
+    config, source = _config(bag, custom, config)
     route = Route.from_config(config)
     # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
     end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
@@ -139,7 +146,7 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
     return BagRun(t=t, x=x, N=N, w_hat=_disturbances(estimates, config),
                   w_true=_disturbances(truths, config),
                   diagnostics=final_diagnostics(statuses, t[-1], config.mpc.Ts), config=config,
-                  truncated=reader.truncated, counts=counts)
+                  truncated=reader.truncated, counts=counts, params_source=source)
 
 
 def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
@@ -170,6 +177,7 @@ def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
     metrics['estimate_error'] = estimate_errors(run)
     metrics['truncated'] = run.truncated
     metrics['message_counts'] = run.counts
+    metrics['params_source'] = run.params_source
     return metrics
 
 
@@ -208,7 +216,7 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
                 commands['fin'].append((_stamp(msg), delta))
     custom = custom_data(bag, reader)
     stored = 'auv_domp.params' in custom
-    config = _config(bag, custom, config)
+    config, _ = _config(bag, custom, config)
     if kind == 'auto':
         kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
     topic = FIN if kind == 'fin' else TORQUE

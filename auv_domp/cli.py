@@ -177,6 +177,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     metrics = trace.metrics()
     metrics['exit_codes'] = trace.exit_codes
     metrics['domain_id'] = int(os.environ['ROS_DOMAIN_ID'])
+    if trace.interrupted_at is not None:
+        metrics['interrupted_at'] = trace.interrupted_at
+        duration = trace.interrupted_at
+        print(f'auv-domp: interrupted at {duration:g} s sim time; metrics of the run so far',
+              file=sys.stderr)
     if args.plot:
         plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
                   f'ROS closed loop x{args.speed:g}', N_max=trace.N_max)
@@ -190,6 +195,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(format_table(metrics, f'auv-domp run: {args.params or "embedded paper defaults"}, '
                                     f'{duration:g} s sim time at x{args.speed:g}, ROS domain '
                                     f'{metrics["domain_id"]}, exit codes {trace.exit_codes}'))
+    if trace.interrupted_at is not None:
+        return 130
     return 0 if all(code == 0 for code in trace.exit_codes.values()) else 1
 
 
@@ -217,6 +224,13 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     print(format_table(metrics, f'auv-domp analyze: {args.bag}'
                        + (' (TRUNCATED: analysed up to the last complete chunk)'
                           if metrics['truncated'] else '')))
+    if metrics['params_source'] == 'defaults':
+        print('  parameters: the bag stores none and no --params was given: the embedded '
+              'defaults were used (N_max, the line and the vehicle may not be the run\'s)')
+    bad = metrics['non_finite_N'] + metrics['beyond_limit_N']
+    if bad:
+        print(f'  WARNING: {metrics["non_finite_N"]} commands were non-finite and '
+              f'{metrics["beyond_limit_N"]} beyond N_max = {metrics["N_max"]:.3f} N m')
     print('  estimate error (estimate - truth): final / RMS over the second half')
     for name, err in metrics['estimate_error'].items():
         if err['final'] is None:
@@ -310,10 +324,14 @@ def _cmd_recover(args: argparse.Namespace) -> int:
     result = recover(args.bag)
     if args.json:
         print(json.dumps(result, indent=2))
+    elif not result['changed']:
+        print(f'{result["path"]}: the bag is complete ({result["messages"]} messages, '
+              'summary and metadata.yaml present): nothing to recover')
     else:
         print(f'recovered {result["messages"]} messages into {result["path"]}'
-              + (' (the file had been cut; its last, incomplete chunk is lost)'
-                 if result['truncated'] else ' (the file was complete)'))
+              + (' (the file had been cut; its last, incomplete chunk is lost; the cut file '
+                 'is kept as .mcap.damaged)' if result['truncated']
+                 else ' (the file was complete; metadata.yaml was missing and is rewritten)'))
     return 0
 
 

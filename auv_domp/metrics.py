@@ -62,7 +62,9 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
     -------
     dict with ``final`` (e, psi, v, r, N), ``e_ss`` (mean e over the last 10 %, m),
     ``max_abs_e`` (m), ``iae`` (integral of |e|, m s), ``settling_time`` (s or None),
-    ``max_abs_N``, ``N_max`` (N m), ``N_std_ss`` (torque standard deviation over the last
+    ``max_abs_N`` (the largest finite command), ``N_max`` (N m), ``non_finite_N`` and
+    ``beyond_limit_N`` (samples whose command was NaN or infinite, or finite beyond the
+    limit), ``N_std_ss`` (torque standard deviation over the last
     10 %, N m: rudder activity), ``saturated_ss`` (share of the last 10 % at the limit),
     ``limit_violations`` (samples beyond the limit, or non-finite), ``solve_ms`` (median, p90,
     p99, max), ``solver_failures`` and ``duration`` (s).
@@ -71,6 +73,11 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
     x = np.asarray(x, dtype=float)
     N = np.asarray(N, dtype=float)
     limit = np.full(N.shape, float(N_max)) if N_limit is None else np.asarray(N_limit, float)
+    finite = np.isfinite(N)
+    # A NaN must not hide a violation: the maximum is over the finite commands and the
+    # non-finite ones are counted.
+    largest = float(np.max(np.abs(N[finite]))) if finite.any() else float('nan')
+    beyond = int(np.sum(finite & (np.abs(N) > limit * (1 + 1e-9) + 1e-12)))
     e = x[:, 0]
     steady = t >= t[0] + (1.0 - STEADY_FRACTION) * (t[-1] - t[0])
     return {
@@ -80,8 +87,10 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
         'max_abs_e': float(np.max(np.abs(e))),
         'iae': float(np.trapezoid(np.abs(e), t)),
         'settling_time': settling_time(t, e),
-        'max_abs_N': float(np.max(np.abs(N))),
+        'max_abs_N': largest,
         'N_max': float(N_max),
+        'non_finite_N': int(np.sum(~finite)),
+        'beyond_limit_N': beyond,
         'N_std_ss': float(np.std(N[steady])),
         'saturated_ss': float(np.mean(np.abs(N[steady]) >= SATURATED * limit[steady])),
         'limit_violations': int(np.sum(~(np.abs(N) <= limit * (1 + 1e-9) + 1e-12))),
@@ -125,6 +134,8 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
         ('IAE', f'{metrics["iae"]:.1f}', 'm s'),
         ('settling time (|e| < 0.5 m)', 'never' if settle is None else f'{settle:.1f}', 's'),
         ('max |N| / N_max', f'{metrics["max_abs_N"]:.3f} / {metrics["N_max"]:.3f}', 'N m'),
+        ('commands non-finite / beyond N_max', f'{metrics.get("non_finite_N", 0)} / '
+                                               f'{metrics.get("beyond_limit_N", 0)}', ''),
         ('N std / saturated (last 10 %)', f'{metrics["N_std_ss"]:.3f} / '
                                           f'{100 * metrics["saturated_ss"]:.0f} %', 'N m'),
         ('solve median / p99 / max', f'{ms(solve["median"])} / {ms(solve["p99"])} / '

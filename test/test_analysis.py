@@ -79,3 +79,37 @@ def test_bag_without_the_loop_topics(tmp_path):
     for bag in ('other', 'odom_only'):
         proc = auv_domp('analyze', str(tmp_path / bag))
         assert proc.returncode == 2 and 'no messages on' in proc.stderr
+
+
+def torque(i: int, value: float) -> bytes:
+    from test_recording import STORE
+    T = STORE.types
+    header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=i // 10, nanosec=(i % 10) * 100_000_000), frame_id='base_link')
+    zero = T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=0.0)
+    msg = T['geometry_msgs/msg/WrenchStamped'](header=header, wrench=T['geometry_msgs/msg/Wrench'](
+        force=zero, torque=T['geometry_msgs/msg/Vector3'](x=0.0, y=0.0, z=value)))
+    return bytes(STORE.serialize_cdr(msg, 'geometry_msgs/msg/WrenchStamped'))
+
+
+def test_non_finite_and_excessive_commands_are_reported_not_hidden(tmp_path):
+    from test_recording import odometry
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.writer import BagWriter
+    values = [1.0] * 40
+    values[10], values[20] = float('nan'), 99.0
+    with BagWriter(tmp_path / 'hostile') as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        for i, value in enumerate(values):
+            writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
+            writer.write('/rudder_torque', torque(i, value), i * 100_000_000 + 1,
+                         i * 100_000_000 + 1)
+    metrics = analyze(tmp_path / 'hostile')
+    assert metrics['non_finite_N'] >= 1 and metrics['beyond_limit_N'] >= 1
+    assert metrics['max_abs_N'] == 99.0 and metrics['params_source'] == 'defaults'
+    proc = auv_domp('analyze', str(tmp_path / 'hostile'))
+    assert proc.returncode == 0, proc.stderr
+    assert 'were non-finite' in proc.stdout and 'embedded defaults' in proc.stdout
+    assert 'nan' not in proc.stdout.split('max |N|')[1].splitlines()[0]

@@ -123,10 +123,33 @@ def test_truncated_file_keeps_complete_chunks_and_recovers(tmp_path):
         with AnyReader([cut], default_typestore=STORE):
             pass
     result = recover(cut)
-    assert result == {'messages': len(kept), 'truncated': True, 'path': str(cut)}
+    assert result == {'messages': len(kept), 'truncated': True, 'changed': True,
+                      'path': str(cut)}
+    assert (cut / 'cut_0.mcap.damaged').is_file()
     with AnyReader([cut], default_typestore=STORE) as reader:
         assert reader.message_count == len(kept)
         assert len(list(reader.messages())) == len(kept)
+
+
+def test_recover_leaves_a_complete_bag_alone_and_refuses_an_empty_file(tmp_path):
+    write_bag(tmp_path / 'full', 40)
+    before = (tmp_path / 'full' / 'full_0.mcap').read_bytes()
+    assert recover(tmp_path / 'full') == {'messages': 40, 'truncated': False,
+                                          'changed': False, 'path': str(tmp_path / 'full')}
+    assert (tmp_path / 'full' / 'full_0.mcap').read_bytes() == before
+    assert sorted(p.name for p in (tmp_path / 'full').iterdir()) == ['full_0.mcap',
+                                                                     'metadata.yaml']
+    # Complete but without metadata.yaml: rewritten, nothing kept as damaged.
+    (tmp_path / 'full' / 'metadata.yaml').unlink()
+    assert recover(tmp_path / 'full')['changed']
+    assert sorted(p.name for p in (tmp_path / 'full').iterdir()) == ['full_0.mcap',
+                                                                     'metadata.yaml']
+    stub = tmp_path / 'stub'
+    stub.mkdir()
+    (stub / 'stub_0.mcap').write_bytes(before[:100])
+    with pytest.raises(BagError, match='nothing to recover'):
+        recover(stub)
+    assert (stub / 'stub_0.mcap').is_file()
 
 
 def test_writer_refuses_an_existing_bag_and_an_unwritable_path(tmp_path):

@@ -2,6 +2,7 @@
 (nodes stopped, bag closed, temporary folder removed); after SIGKILL the nodes die with it
 and the recorder still closes its bag."""
 
+import json
 import os
 from pathlib import Path
 import signal
@@ -69,12 +70,17 @@ def test_sigterm_stops_the_nodes_closes_the_bag_and_removes_the_folder(tmp_path)
     proc, nodes = start_run(bag)
     folder = workdir(next(iter(nodes.values())))
     proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert 'interrupted' in err and 'Traceback' not in err
     wait_gone(nodes, 5)
     assert (bag / 'metadata.yaml').is_file()
     assert not folder.exists()
+    # The metrics of what ran: printed and kept with the bag.
+    metrics = json.loads(out)
+    assert 0 < metrics['interrupted_at'] < 1000 and metrics['duration'] > 0
+    assert json.loads((bag / 'run_metrics.json').read_text())['interrupted_at'] == \
+        metrics['interrupted_at']
 
 
 def test_after_sigkill_the_nodes_die_with_it_and_the_bag_is_closed(tmp_path):

@@ -1,7 +1,8 @@
 """Rebuild a bag whose recorder was killed: summary, embedded metadata and metadata.yaml.
 
 Everything in the complete chunks of the damaged file is kept (a killed recorder loses at most
-its last, unfinished chunk). The damaged file is kept beside as ``<name>.mcap.damaged``.
+its last, unfinished chunk). The damaged file is kept beside as ``<name>.mcap.damaged``; a
+complete bag is left alone.
 """
 
 from __future__ import annotations
@@ -12,24 +13,40 @@ from typing import Any
 import yaml
 
 from auv_domp.recording.reader import BagReader, resolve
-from auv_domp.recording.writer import BagWriter
+from auv_domp.recording.writer import BagError, BagWriter
 
 
 def recover(bag: str | Path) -> dict[str, Any]:
     """Rewrite the bag at ``bag`` (directory or .mcap) from what its file holds.
 
+    A complete file with its ``metadata.yaml`` is left as it is; a complete file without one
+    is rewritten and the original removed (nothing was lost); a cut file is rewritten from
+    its complete chunks and kept as ``<name>.mcap.damaged``.
+
     Returns
     -------
-    dict with ``messages`` (count kept), ``truncated`` (whether the file was cut) and
-    ``path`` (the rewritten bag directory).
+    dict with ``messages`` (count kept), ``truncated`` (whether the file was cut),
+    ``changed`` (whether anything was rewritten) and ``path`` (the bag directory).
+
+    Raises
+    ------
+    BagError
+        for a path that is not a bag, or a file that holds no complete chunk.
     """
     source = resolve(bag)
     bag_dir = source.parent
-    damaged = source.with_name(source.name + '.damaged')
-    source.rename(damaged)
-    (bag_dir / 'metadata.yaml').unlink(missing_ok=True)
-    reader = BagReader(damaged)
+    reader = BagReader(source)
     messages = list(reader.messages())
+    result = {'messages': len(messages), 'truncated': reader.truncated, 'changed': False,
+              'path': str(bag_dir)}
+    if not reader.truncated and (bag_dir / 'metadata.yaml').is_file():
+        return result
+    if not messages:
+        raise BagError(f'{source}: holds no complete message ({source.stat().st_size} bytes): '
+                       'nothing to recover')
+    kept = source.with_name(source.name + ('.damaged' if reader.truncated else '.original'))
+    source.rename(kept)
+    (bag_dir / 'metadata.yaml').unlink(missing_ok=True)
     custom = {}
     rosbag2 = reader.metadata.get('rosbag2', {}).get('serialized_metadata')
     if rosbag2:
@@ -44,4 +61,6 @@ def recover(bag: str | Path) -> dict[str, Any]:
     for message in messages:
         writer.write(message.topic, message.data, message.log_time, message.publish_time)
     writer.close()
-    return {'messages': len(messages), 'truncated': reader.truncated, 'path': str(bag_dir)}
+    if not reader.truncated:
+        kept.unlink()
+    return {**result, 'changed': True}

@@ -90,6 +90,8 @@ class LoopTrace:
     diagnostics : key/values of the MPC's last diagnostics status.
     exit_codes : exit code of each node process.
     failed_logs : the end of the log of each node that exited non-zero.
+    interrupted_at : sim time at which Ctrl-C or SIGTERM stopped the run, s (None: ran to
+        the end); the trace and metrics cover the run up to there.
     """
 
     t: np.ndarray
@@ -99,6 +101,7 @@ class LoopTrace:
     diagnostics: dict[str, str] = field(default_factory=dict)
     exit_codes: dict[str, int] = field(default_factory=dict)
     failed_logs: dict[str, str] = field(default_factory=dict)
+    interrupted_at: float | None = None
 
     def metrics(self) -> dict[str, Any]:
         """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics."""
@@ -186,6 +189,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     every = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    interrupted_at = None
     try:
         node.create_subscription(Odometry, 'odom', on_odom, every)
         node.create_subscription(WrenchStamped, 'rudder_torque', on_torque, every)
@@ -231,12 +235,21 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                 progress(min(1.0, now / duration))
             return bool(odometry) and now >= duration - 1e-9
 
-        _spin_until(executor, done, math.inf, procs, logs, f'{duration:g} s of sim time')
+        try:
+            _spin_until(executor, done, math.inf, procs, logs, f'{duration:g} s of sim time')
+        except KeyboardInterrupt:
+            # Stopped by the user: what ran is still a run, with its metrics.
+            if not odometry:
+                raise
+            interrupted_at = duration = odometry[-1][0]
         # The command answering the last odometry (the MPC answers each one), and one more
         # diagnostics message, so that torque and solver figures cover the whole run.
         _spin_until(executor, lambda: max(t for t, _ in torques) >= duration - 1e-9 and any(
             float(s.get('odom_stamp') or -1.0) >= duration - config.mpc.Ts for s in statuses),
-            10.0, procs, logs, 'the final command and diagnostics', required=False)
+            # After Ctrl-C from a terminal the nodes got it too and may be gone already.
+            1.0 if interrupted_at is not None else 10.0,
+            {} if interrupted_at is not None else procs, logs,
+            'the final command and diagnostics', required=False)
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -244,7 +257,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
 
     t, x, N = build_trace(odometry, torques, route, end=duration)
     return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max,
-                     diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts))
+                     diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts),
+                     interrupted_at=interrupted_at)
 
 
 def _call_until_success(node: Node, executor, service: str,
