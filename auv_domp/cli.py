@@ -17,7 +17,7 @@ from typing import Any, Sequence
 from auv_domp.blas import single_threaded_blas
 from auv_domp.params import Config, ConfigError, load_config
 from auv_domp.recording.replay_options import add_replay_arguments
-from auv_domp.recording.writer import BagError
+from auv_domp.recording.writer import BagError, check_target
 
 EXIT_USAGE = 2
 RUN_METRICS = 'run_metrics.json'
@@ -153,6 +153,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     import signal
 
     config = _config(args)
+    if args.bag:
+        check_target(args.bag)  # refused before any node starts
     # DDS isolation must be in the environment before rclpy is imported.
     os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
     from auv_domp.ros.loop import LoopError, run_loop

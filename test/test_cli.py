@@ -66,3 +66,18 @@ def test_help_on_every_command():
     for args in (['--help'], *([command, '--help'] for command in commands)):
         proc = auv_domp(*args)
         assert proc.returncode == 0 and 'usage: auv-domp' in proc.stdout
+
+
+def test_run_refuses_a_bag_path_it_cannot_use_before_starting_a_node(tmp_path):
+    stray = tmp_path / 'used'
+    stray.mkdir()
+    (stray / 'other.mcap').write_bytes(b'someone else\'s recording')
+    blocker = tmp_path / 'file'
+    blocker.write_text('not a directory')
+    for path, message in ((stray, 'already exists and holds other.mcap'),
+                          (blocker / 'bag', 'cannot write the bag there'),
+                          (blocker, 'is not a directory')):
+        proc = auv_domp('run', '--duration', '1', '--bag', str(path))
+        assert proc.returncode == 2, proc.stderr
+        assert message in proc.stderr and proc.stderr.count('\n') == 1, proc.stderr
+    assert sorted(p.name for p in stray.iterdir()) == ['other.mcap']

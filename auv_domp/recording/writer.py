@@ -11,6 +11,7 @@ and on :meth:`BagWriter.close` the summary, the embedded ``rosbag2`` metadata re
 from __future__ import annotations
 
 from pathlib import Path
+import tempfile
 from typing import Any
 
 from mcap.well_known import MessageEncoding, Profile, SchemaEncoding
@@ -28,6 +29,33 @@ LIBRARY = 'auv_domp'
 
 class BagError(OSError):
     """The bag cannot be written or read; the message names the path and the problem."""
+
+
+def check_target(bag_dir: str | Path) -> Path:
+    """Make sure a new bag can be written at ``bag_dir``, as ``ros2 bag record -o`` does
+    before recording: the path is new or an empty directory, and writable (created here).
+
+    Raises
+    ------
+    BagError
+        naming the path and what is wrong with it.
+    """
+    bag_dir = Path(bag_dir)
+    if bag_dir.exists() and not bag_dir.is_dir():
+        raise BagError(f'{bag_dir}: exists and is not a directory; choose a new bag path')
+    if bag_dir.is_dir():
+        entries = sorted(p.name for p in bag_dir.iterdir())
+        if entries:
+            shown = ', '.join(entries[:3]) + (', ...' if len(entries) > 3 else '')
+            raise BagError(f'{bag_dir}: already exists and holds {shown}; a bag needs a new '
+                           'or empty directory')
+    try:
+        bag_dir.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=bag_dir):
+            pass
+    except OSError as err:
+        raise BagError(f'{bag_dir}: cannot write the bag there ({err.strerror})') from None
+    return bag_dir
 
 
 def storage_file(bag_dir: Path) -> Path:
@@ -51,7 +79,8 @@ class BagWriter:
                  chunk_size: int = CHUNK_SIZE, file_name: str | None = None) -> None:
         self.bag_dir = Path(bag_dir)
         self.path = self.bag_dir / file_name if file_name else storage_file(self.bag_dir)
-        if self.path.exists() or (self.bag_dir / 'metadata.yaml').exists():
+        if (self.path.exists() or (self.bag_dir / 'metadata.yaml').exists()
+                or (self.bag_dir.is_dir() and any(self.bag_dir.glob('*.mcap')))):
             raise BagError(f'{self.bag_dir}: a bag is already there; choose another path')
         try:
             self.bag_dir.mkdir(parents=True, exist_ok=True)
