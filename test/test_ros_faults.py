@@ -170,12 +170,20 @@ def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):
     proc = start_mpc(dds_env, 'mpc.time_budget:=0.000001')
     try:
         harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
-        harness.publish([odometry(k) for k in range(1, 41)])
+        harness.publish([odometry(k) for k in range(1, 21)])
         harness.spin_until(lambda: harness.statuses and int(
-            harness.statuses[-1][2]['solver_failures']) >= 5, 10, 'solver failures')
-        assert_bounded(harness.torques)
+            harness.statuses[-1][2]['solver_failures']) >= 3, 10, 'solver failures')
         level, message, values = harness.statuses[-1]
+        # A few fallbacks: the previous plan carries on (WARN).
         assert 'time budget exceeded' in message and level == 1
+        harness.publish([odometry(k) for k in range(21, 81)])
+        harness.spin_until(lambda: int(harness.statuses[-1][2]['solver_failures']) >= 12, 10,
+                           'more solver failures')
+        assert_bounded(harness.torques)
+        # A controller that never solves does not steer: ERROR, whatever the reason.
+        level, message, values = harness.statuses[-1]
+        assert level == 2 and 'controller not steering' in message, message
+        assert 'steps failed' in values['controller_health']
         assert int(values['solver_failures']) == int(values['steps'])
     finally:
         stop(proc)

@@ -43,6 +43,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from auv_domp.guidance import Feasibility, Guidance
+from auv_domp.health import controller_health
 from auv_domp.metrics import percentiles_ms
 from auv_domp.mpc import MpcStep
 from auv_domp.params import Config
@@ -54,6 +55,8 @@ from auv_domp.speed import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
 """Solve times kept for the diagnostics percentiles (bounded memory on long missions)."""
+HEALTH_WINDOW = 20
+"""Recent steps whose solve times are judged against the control period."""
 
 STAMP_TOLERANCE = 1e-6
 """Stamps closer than this are the same instant, s."""
@@ -80,6 +83,7 @@ class MpcNode(Node):
         self._feasibility: Feasibility | None = None
         self.infeasible_steps = 0
         self._solve_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
+        self._successes: deque[bool] = deque(maxlen=SOLVE_TIME_WINDOW)
         self.steps = 0
         self.late_estimates = 0
         self._reported_rejections = 0
@@ -289,6 +293,7 @@ class MpcNode(Node):
                 self.config.mpc.Ts, seconds, ros.world_frame))
         self._last_step = step
         self._solve_times.append(step.solve_time)
+        self._successes.append(step.success)
         self.steps += 1
         Ts = self.config.mpc.Ts
         self._next_time = self._next_time + Ts
@@ -306,9 +311,15 @@ class MpcNode(Node):
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='auv_domp')
         step = self._last_step
+        health = None
+        if self.guidance.mpc is not None:
+            recent = list(self._solve_times)[-HEALTH_WINDOW:]
+            health = controller_health(self._successes, recent, self.config.mpc.Ts)
         if self.odom_stale:
             status.level = DiagnosticStatus.ERROR
             status.message = f'odometry stale: {self.config.safety.stale_command} command'
+        elif health is not None:
+            status.level, status.message = DiagnosticStatus.ERROR, health
         elif step is None:
             status.level, status.message = DiagnosticStatus.WARN, 'waiting for odometry'
         elif step.fallback:
@@ -332,6 +343,7 @@ class MpcNode(Node):
         arrived = time.monotonic()
         values = {
             'steps': self.steps, 'solver_failures': self.failures,
+            'controller_health': health or 'ok',
             'controller': self.config.guidance.controller,
             'leg': self.guidance.tracker.index, 'legs': len(self.guidance.route.legs),
             'feasible': None if self._feasibility is None else self._feasibility.feasible,
