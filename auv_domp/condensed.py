@@ -62,14 +62,11 @@ def compile_function(function: ca.Function) -> ca.Function:
     if compiler is None or os.environ.get('AUV_DOMP_NO_CODEGEN'):
         return function
     with tempfile.TemporaryDirectory() as tmp:
-        # CasADi writes generated code to the working directory.
-        cwd = os.getcwd()
-        os.chdir(tmp)
-        try:
-            function.generate(f'{function.name()}.c', {'with_header': False})
-        finally:
-            os.chdir(cwd)
-        source = Path(tmp) / f'{function.name()}.c'
+        # Into a directory of its own, never through the working directory: a controller is
+        # rebuilt in a thread beside the running one (mpc_node), and chdir is process-wide.
+        generator = ca.CodeGenerator(f'{function.name()}.c', {'with_header': False})
+        generator.add(function)
+        source = Path(generator.generate(tmp + os.sep))
         code = source.read_text()
         digest = hashlib.sha256(code.encode()).hexdigest()[:16]
         library = cache_dir() / f'{function.name()}_{digest}.so'

@@ -12,6 +12,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+import numpy as np
 import pytest
 import rclpy
 from rclpy.event_handler import PublisherEventCallbacks
@@ -69,11 +70,13 @@ class Harness:
         self.odom = self.node.create_publisher(Odometry, 'odom', RELIABLE,
                                                event_callbacks=events)
         self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
-        self.torques, self.statuses = [], []
-        self.node.create_subscription(WrenchStamped, 'rudder_torque',
-                                      lambda m: self.torques.append(m.wrench.torque.z),
-                                      RELIABLE)
+        self.torques, self.torque_arrivals, self.statuses = [], [], []
+        self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, RELIABLE)
+
+    def _on_torque(self, msg):
+        self.torques.append(msg.wrench.torque.z)
+        self.torque_arrivals.append(time.monotonic())
 
     def _on_diag(self, msg):
         for status in msg.status:
@@ -187,6 +190,40 @@ def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):
         assert int(values['solver_failures']) == int(values['steps'])
     finally:
         stop(proc)
+
+
+def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
+        harness, dds_env, tmp_path):
+    # An empty compile cache: the new solver (another RK4 sub-step count) needs gcc.
+    env = {**dds_env, 'AUV_DOMP_CACHE': str(tmp_path / 'cache')}
+    proc = start_mpc(env)
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 120, 'mpc_node to subscribe')
+        harness.publish([odometry(k) for k in range(1, 21)])
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        client = harness.node.create_client(SetParameters, '/mpc_node/set_parameters')
+        harness.spin_until(client.service_is_ready, 10, 'the parameter service')
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]))
+        harness.spin_until(future.done, 10, 'the parameter change')
+        assert future.result().results[0].successful
+        changed = len(harness.torque_arrivals)
+        k = 21
+        while not (harness.statuses and int(harness.statuses[-1][2]['rebuilds']) >= 1):
+            assert k < 1200, 'the new controller never took over'
+            harness.publish([odometry(k)])
+            k += 1
+        harness.publish([odometry(j) for j in range(k, k + 10)])
+        gaps = np.diff(harness.torque_arrivals[changed - 1:])
+        # One command per 20 Hz odometry sample throughout the build: never a gap near the
+        # stale timeout (0.5 s here).
+        assert gaps.max() < 0.3, gaps.max()
+        assert_bounded(harness.torques)
+    finally:
+        out = stop(proc)
+    assert 'building the new controller beside the running one' in out
+    assert 'new controller in charge (built in' in out
 
 
 def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):

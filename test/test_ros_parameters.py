@@ -58,5 +58,13 @@ def test_valid_runtime_change_rebuilds_the_solver_between_steps(graph):
     node, client, executor = graph
     result = set_remote(client, executor, 'mpc.Np', 20)
     assert result.successful, result.reason
-    assert node._rebuild is not None and node._rebuild.mpc.Np == 20
-    assert node.guidance.mpc.params.Np == 10  # applied at the next step, not inside the callback
+    # Built beside the running controller, which stays in charge until the next step.
+    assert node.guidance.mpc.params.Np == 10
+    for _ in range(1200):
+        if node._built is not None:
+            break
+        executor.spin_once(timeout_sec=0.05)
+    assert node._built is not None and node._built[0].mpc.Np == 20
+    assert node.guidance.mpc.params.Np == 10
+    node._take_over()
+    assert node.guidance.mpc.params.Np == 20 and node.config.mpc.Np == 20

@@ -31,7 +31,9 @@ publish a safe command or plan with a fallback estimate (README 'Faults'). Param
 from __future__ import annotations
 
 from collections import deque
+import queue
 import sys
+import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -72,8 +74,16 @@ class MpcNode(Node):
         super().__init__('mpc_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
         self.config = declare_config(self)
-        self._build(self.config)
-        self._rebuild: Config | None = None
+        self.gate = conversions.odometry_gate(self.config)
+        self.speed = SurgeSpeed(self.config)
+        self.guidance = Guidance(self.config)
+        # Runtime parameter changes: a new controller is built by a worker thread while the
+        # running one keeps commanding, and takes over at the next control step once ready.
+        self._requests: queue.Queue[Config] = queue.Queue()
+        self._built: tuple[Config, Guidance, float] | None = None
+        self._built_lock = threading.Lock()
+        self.rebuilds = 0
+        threading.Thread(target=self._builder, name='controller_builder', daemon=True).start()
         self._next_time: float | None = None
         self._pending: Odometry | None = None
         self._estimate_parts: dict[float, dict[str, object]] = {}
@@ -123,17 +133,38 @@ class MpcNode(Node):
             + (f'line {self.config.line.start} -> {self.config.line.end}'
                if route.is_single_line else f'route of {len(route.legs)} legs'))
 
-    def _build(self, config: Config) -> None:
-        previous = getattr(self, 'guidance', None)
-        self.guidance = Guidance(config)
-        if getattr(self, 'gate', None) is None:
-            self.gate = conversions.odometry_gate(config)
-        speed = getattr(self, 'speed', None)
-        self.speed = SurgeSpeed(config)
-        if previous is not None:
-            self.guidance.continue_from(previous)
-            if speed is not None and speed.measured is not None:
-                self.speed.update(speed.measured, 0.0)
+    def _builder(self) -> None:
+        """Worker thread: build the controller of the newest requested configuration (a new
+        solver may need gcc for seconds) and hand it over."""
+        while True:
+            config = self._requests.get()
+            while not self._requests.empty():  # only the newest request matters
+                config = self._requests.get()
+            start = time.monotonic()
+            try:
+                guidance = Guidance(config)
+            except Exception as err:  # noqa: BLE001 - the running controller must go on
+                self.get_logger().error(f'building the new controller failed ({err}); the '
+                                        'running one keeps commanding')
+                continue
+            with self._built_lock:
+                self._built = (config, guidance, time.monotonic() - start)
+
+    def _take_over(self) -> None:
+        """Put a controller built by :meth:`_builder` in charge, between two steps."""
+        with self._built_lock:
+            built, self._built = self._built, None
+        if built is None:
+            return
+        config, guidance, seconds = built
+        guidance.continue_from(self.guidance)
+        speed = SurgeSpeed(config)
+        if self.speed.measured is not None:
+            speed.update(self.speed.measured, 0.0)
+        self.config, self.guidance, self.speed = config, guidance, speed
+        self.rebuilds += 1
+        self.get_logger().info(f'new controller in charge (built in {seconds:.2f} s while the '
+                               'previous one kept commanding)')
 
     def _publish_command(self, N: float, seconds: float, u: float) -> None:
         """The command as torque and as the fin angle that gives it at speed ``u`` (m/s)."""
@@ -148,7 +179,9 @@ class MpcNode(Node):
         return 0 if self.guidance.mpc is None else self.guidance.mpc.failures
 
     def _on_config(self, config: Config) -> None:
-        self._rebuild = config
+        self.get_logger().info('parameters changed: building the new controller beside the '
+                               'running one')
+        self._requests.put(config)
 
     # -- Inputs -------------------------------------------------------------------------------
 
@@ -276,9 +309,7 @@ class MpcNode(Node):
     def _step(self, msg: Odometry) -> None:
         self._pending = None
         seconds = conversions.to_seconds(msg.header.stamp)
-        if self._rebuild is not None:
-            self.config, self._rebuild = self._rebuild, None
-            self._build(self.config)
+        self._take_over()
         w_hat, estimate_leg = self._disturbance()
         pose = conversions.pose_twist(msg)
         decision = self.guidance.step(pose, w_hat, estimate_leg, u=self.speed.value)
@@ -343,7 +374,7 @@ class MpcNode(Node):
         arrived = time.monotonic()
         values = {
             'steps': self.steps, 'solver_failures': self.failures,
-            'controller_health': health or 'ok',
+            'controller_health': health or 'ok', 'rebuilds': self.rebuilds,
             'controller': self.config.guidance.controller,
             'leg': self.guidance.tracker.index, 'legs': len(self.guidance.route.legs),
             'feasible': None if self._feasibility is None else self._feasibility.feasible,
