@@ -36,6 +36,8 @@ setup(
             'ros-jazzy-rclpy==7.1.6',
             'ros-jazzy-common-interfaces==5.3.6',
             'ros-jazzy-rmw-fastrtps-cpp==8.4.3',
+            # The live view (foxglove_node, auv-domp run --foxglove).
+            'foxglove-sdk>=0.30,<0.31',
         ],
         'bench': [
             'do-mpc>=5,<6',
@@ -49,6 +51,7 @@ setup(
             'flake8>=7,<8',
             'hypothesis>=6.100,<7',
             'rosbags>=0.10,<1',
+            'websockets>=13,<18',
             'colcon-core>=0.17,<1',
             'colcon-python-setup-py>=0.2.8,<1',
             'colcon-ros>=0.5,<1',
@@ -69,6 +72,7 @@ setup(
             'mpc_node = auv_domp.ros.mpc_node:main',
             'recorder_node = auv_domp.ros.recorder_node:main',
             'replay_node = auv_domp.ros.replay_node:main',
+            'foxglove_node = auv_domp.ros.foxglove_node:main',
         ],
     },
 )

@@ -17,6 +17,7 @@ from typing import Any, Sequence
 from auv_domp.blas import single_threaded_blas
 from auv_domp.params import Config, ConfigError, load_config
 from auv_domp.recording.replay_options import add_replay_arguments
+from auv_domp.viewer_options import add_foxglove_arguments
 from auv_domp.recording.writer import BagError, check_target
 
 EXIT_USAGE = 2
@@ -169,7 +170,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         try:
             trace = run_loop(config, duration, args.speed,
                              progress=lambda f: bar.update(round(100 * f) - bar.n),
-                             bag=args.bag)
+                             bag=args.bag, foxglove=args.foxglove)
         except LoopError as err:
             print(f'auv-domp run: error: {err}', file=sys.stderr)
             return 1
@@ -337,6 +338,19 @@ def _cmd_recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_foxglove(args: argparse.Namespace) -> int:
+    from auv_domp.ros_env import isolated_dds_environment
+
+    domain = args.domain_id if args.domain_id is not None else int(
+        os.environ.get('ROS_DOMAIN_ID') or 0)
+    os.environ.update(isolated_dds_environment(os.environ, domain))
+    from auv_domp.ros.foxglove_node import serve
+
+    print(f'auv-domp foxglove: ROS domain {domain}, ws://{args.host}:{args.port}',
+          file=sys.stderr)
+    return serve(args, ['auv-domp'])
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     import os
 
@@ -487,8 +501,21 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
     run.add_argument('--bag', metavar='DIR', help='record the run to this rosbag2 MCAP bag '
                      'directory (with run_metrics.json beside the file)')
+    run.add_argument('--foxglove', type=int, nargs='?', const=8765, metavar='PORT',
+                     help='serve the loop live to Foxglove on ws://127.0.0.1:PORT (default '
+                     '8765; the Foxglove SDK\'s WebSocket server, no foxglove_bridge)')
     run.add_argument('--json', action='store_true', help='print one JSON object')
     run.set_defaults(func=_cmd_run)
+
+    fox = sub.add_parser('foxglove', help='serve a running loop\'s topics live to Foxglove',
+                         description='Bridge the topics of a running loop (auv-domp run, the '
+                         'nodes started by hand or a vehicle stack) to Foxglove over the '
+                         'Foxglove SDK\'s WebSocket server; Ctrl-C stops it.')
+    fox.add_argument('--domain-id', type=_domain_id, metavar='ID',
+                     help='ROS_DOMAIN_ID of the loop (default: $ROS_DOMAIN_ID, else 0; '
+                     'auv-domp run prints its own)')
+    add_foxglove_arguments(fox)
+    fox.set_defaults(func=_cmd_foxglove)
 
     ana = sub.add_parser('analyze', help='metrics, estimate errors and figures of a bag',
                          description='Decode a bag without ROS and compute the metrics of '

@@ -235,11 +235,25 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in info['topics_with_message_count']}
     assert set(counts) >= {'/odom', '/rudder_torque', '/disturbance/current',
-                           '/disturbance/wrench', '/mpc/predicted_path', '/diagnostics'}
+                           '/disturbance/wrench', '/mpc/predicted_path', '/mpc/markers',
+                           '/diagnostics'}
     with AnyReader([bag], default_typestore=STORE) as reader:
-        decoded = {}
+        decoded, poses, views = {}, {}, []
         for connection, _, raw in reader.messages():
-            reader.deserialize(raw, connection.msgtype)
+            msg = reader.deserialize(raw, connection.msgtype)
             decoded[connection.topic] = decoded.get(connection.topic, 0) + 1
+            if connection.topic == '/odom':
+                poses[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = msg.pose.pose
+            elif connection.topic == '/mpc/markers':
+                views.append(msg)
     assert decoded == counts
+    # The view: route, waypoints, active leg, acceptance circle, and the vehicle arrow at the
+    # pose of the odometry its control step answered, all in odom.
+    view = views[-1].markers
+    assert [m.id for m in view] == [0, 1, 2, 3, 4]
+    assert all(m.header.frame_id == 'odom' for m in view)
+    arrow = view[4]
+    pose = poses[(arrow.header.stamp.sec, arrow.header.stamp.nanosec)]
+    assert (arrow.pose.position.x, arrow.pose.position.y) == (pose.position.x, pose.position.y)
+    assert [(p.x, p.y) for p in view[0].points] == [(0.0, 0.0), (1000.0, 0.0)]
     assert analyzed['message_counts'] == counts

@@ -18,14 +18,17 @@ import time
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+from geometry_msgs.msg import Point, PoseStamped, TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 import numpy.typing as npt
 from sensor_msgs.msg import JointState
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
 from auv_domp.params import VehicleParams
+from auv_domp.scene import Scene
 from auv_domp.validation import fin_position, GateLimits, OdometryGate, RUDDER_JOINT
 
 Array = npt.NDArray[np.float64]
@@ -156,6 +159,50 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
         msg.poses.append(pose)
         s += Ts * (u * math.cos(psi) - v * math.sin(psi))
     return msg
+
+
+MARKER_NAMESPACE = 'auv_domp'
+"""Namespace of every marker in :func:`markers`."""
+
+VEHICLE_LENGTH = 1.6
+"""Length of the vehicle arrow, m (about a REMUS 100)."""
+
+
+def _marker(kind: int, marker_id: int, stamp: Time, frame: str, color: tuple, scale: float
+            ) -> Marker:
+    marker = Marker(type=kind, id=marker_id, ns=MARKER_NAMESPACE, action=Marker.ADD)
+    marker.header.stamp, marker.header.frame_id = stamp, frame
+    marker.pose.orientation.w = 1.0
+    marker.scale.x = marker.scale.y = marker.scale.z = scale
+    marker.color = ColorRGBA(r=color[0], g=color[1], b=color[2], a=color[3])
+    return marker
+
+
+def _points(marker: Marker, xy: npt.ArrayLike, z: float = 0.0) -> Marker:
+    marker.points = [Point(x=float(x), y=float(y), z=z) for x, y in np.asarray(xy)]
+    return marker
+
+
+def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
+    """The scene as markers in ``world_frame`` stamped ``seconds``: 0 route (grey line strip),
+    1 waypoints (spheres), 2 active leg (green), 3 acceptance circle (yellow), 4 vehicle
+    (arrow at the odometry pose, its length ``VEHICLE_LENGTH``)."""
+    stamp = to_stamp(seconds)
+    route = _points(_marker(Marker.LINE_STRIP, 0, stamp, world_frame, (0.6, 0.6, 0.6, 1.0),
+                            0.3), view.route)
+    waypoints = _points(_marker(Marker.SPHERE_LIST, 1, stamp, world_frame,
+                                (0.2, 0.4, 1.0, 1.0), 2.0), view.route)
+    leg = _points(_marker(Marker.LINE_STRIP, 2, stamp, world_frame, (0.1, 0.9, 0.2, 1.0),
+                          0.6), view.active_leg, 0.05)
+    circle = _points(_marker(Marker.LINE_STRIP, 3, stamp, world_frame, (1.0, 0.85, 0.1, 1.0),
+                             0.2), view.circle)
+    vehicle = _marker(Marker.ARROW, 4, stamp, world_frame, (1.0, 0.3, 0.1, 1.0), 0.0)
+    X, Y, yaw = view.vehicle
+    vehicle.pose.position.x, vehicle.pose.position.y = X, Y
+    q = vehicle.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+    vehicle.scale.x, vehicle.scale.y, vehicle.scale.z = VEHICLE_LENGTH, 0.4, 0.4
+    return MarkerArray(markers=[route, waypoints, leg, circle, vehicle])
 
 
 def gate_odometry(msg: Odometry, gate: OdometryGate, clock) -> tuple[str | None, bool]:

@@ -39,6 +39,7 @@ from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
+VIEWER = 'foxglove_node'
 READY_TIMEOUT = 60.0
 """Wall seconds allowed for the nodes to start and match their endpoints."""
 
@@ -117,12 +118,15 @@ def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
 def run_loop(config: Config, duration: float, speed: float,
              progress: Callable[[float], None] | None = None,
              bag: str | Path | None = None,
-             on_diagnostics: Callable[[dict[str, str]], None] | None = None) -> LoopTrace:
+             on_diagnostics: Callable[[dict[str, str]], None] | None = None,
+             foxglove: int | None = None) -> LoopTrace:
     """Run the three nodes for ``duration`` simulated seconds at ``speed`` times real time.
 
     With ``bag``, a ``recorder_node`` records the loop's topics there; it is started first and
     stopped last, so the bag holds the whole run, and it stores the run's parameters.
     ``on_diagnostics`` receives each MPC diagnostics status (key/values) as it arrives.
+    ``foxglove``: a ``foxglove_node`` serves the loop's topics live on this port of
+    127.0.0.1 (README 'Live view').
 
     Raises
     ------
@@ -133,7 +137,8 @@ def run_loop(config: Config, duration: float, speed: float,
     config = config.replace(ros__speed=speed, ros__start_paused=True)
     with tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
-        names = (*NODES, RECORDER) if bag is not None else NODES
+        names = ((*NODES, RECORDER) if bag is not None else NODES) + (
+            (VIEWER,) if foxglove is not None else ())
         logs = {name: open(Path(workdir) / f'{name}.log', 'w+') for name in names}
         procs: dict[str, subprocess.Popen] = {}
         try:
@@ -143,6 +148,9 @@ def run_loop(config: Config, duration: float, speed: float,
                      '--params-text', str(params_file), '--custom',
                      f'auv_domp.run_duration={duration!r}', '--ros-args', '-p',
                      'use_sim_time:=true'], logs[RECORDER])
+            if foxglove is not None:
+                procs[VIEWER] = _popen([sys.executable, '-m', f'auv_domp.ros.{VIEWER}',
+                                        '--port', str(foxglove)], logs[VIEWER])
             for name in NODES:
                 sim_time = 'false' if name == 'plant_node' else 'true'
                 procs[name] = _popen(
@@ -198,15 +206,18 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         recorder_ready = node.create_client(Trigger, f'{RECORDER}/ready')
 
         recorder = 1 if RECORDER in procs else 0
+        # The viewer subscribes to the same topics: count it, or it could stand in for a node.
+        extra = recorder + (1 if VIEWER in procs else 0)
         # The plant listens to the torque or to the fin angle (plant.input).
         fin = 1 if config.plant.input == 'fin' else 0
 
         def ready() -> bool:
-            return (node.count_subscribers('odom') >= 3 + recorder
+            viewer = extra - recorder
+            return (node.count_subscribers('odom') >= 3 + extra
                     and node.count_publishers('rudder_torque') >= 1
-                    and node.count_subscribers('rudder_torque') >= 3 - fin + recorder
-                    and node.count_subscribers('rudder_angle') >= fin * (1 + recorder)
-                    and node.count_subscribers('disturbance/current') >= 1 + recorder
+                    and node.count_subscribers('rudder_torque') >= 3 - fin + extra
+                    and node.count_subscribers('rudder_angle') >= fin * (1 + recorder) + viewer
+                    and node.count_subscribers('disturbance/current') >= 1 + extra
                     and start.service_is_ready()
                     and (not recorder or recorder_ready.service_is_ready()))
 

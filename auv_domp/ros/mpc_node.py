@@ -14,7 +14,9 @@ Topics (relative names, except ``/diagnostics``):
 - out ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, ``position = delta`` in
   rad, body frame): the same command as a fin angle ``delta = N / (k u^2)`` at the measured
   speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
-- out ``mpc/predicted_path`` (nav_msgs/Path, world frame) and ``/diagnostics``
+- out ``mpc/predicted_path`` (nav_msgs/Path, world frame), ``mpc/markers``
+  (visualization_msgs/MarkerArray, world frame, every control step: route, waypoints, active
+  leg, acceptance circle, vehicle arrow) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
 
 The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
@@ -22,8 +24,9 @@ feasibility monitor reports on ``/diagnostics`` (WARN, and a log line) when the 
 disturbance needs more than ``N_max`` to hold the line. A control step runs every ``mpc.Ts``
 of odometry time: on the first odometry whose stamp
 reaches the next control instant, once the estimate with that stamp has arrived (with the
-observer disabled it uses ``what = 0``). Parameter changes are validated as a whole and the
-solver is rebuilt before the next step. Implausible odometry is rejected, stale inputs make it
+observer disabled it uses ``what = 0``). Parameter changes are validated as a whole; the new
+controller is built in a worker thread while the running one keeps commanding, and takes over
+at the next step once ready. Implausible odometry is rejected, stale inputs make it
 publish a safe command or plan with a fallback estimate (README 'Faults'). Parameters: README
 'Parameters'.
 """
@@ -43,6 +46,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
 from auv_domp.guidance import Feasibility, Guidance
 from auv_domp.health import controller_health
@@ -53,6 +57,7 @@ from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
 from auv_domp.ros.throttle import ThrottledLogger
+from auv_domp.scene import scene
 from auv_domp.speed import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
@@ -112,6 +117,7 @@ class MpcNode(Node):
         self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
+        self.marker_pub = self.create_publisher(MarkerArray, 'mpc/markers', qos.PUBLISHER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
         self.create_subscription(TwistStamped, 'disturbance/current',
                                  lambda m: self._on_estimate_part('current', m), qos.ESTIMATE)
@@ -322,6 +328,8 @@ class MpcNode(Node):
             self.path_pub.publish(conversions.predicted_path(
                 step.x_pred, leg, leg.along_track(pose[0], pose[1]), decision.u,
                 self.config.mpc.Ts, seconds, ros.world_frame))
+        view = scene(self.guidance.route, self.guidance.tracker.index, pose[:3])
+        self.marker_pub.publish(conversions.markers(view, seconds, ros.world_frame))
         self._last_step = step
         self._solve_times.append(step.solve_time)
         self._successes.append(step.success)

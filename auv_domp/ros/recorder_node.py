@@ -32,22 +32,12 @@ from rclpy.utilities import remove_ros_args
 from std_srvs.srv import Trigger
 
 from auv_domp.recording.metadata import qos_profile
+from auv_domp.topics import LOOP_TOPICS
 from auv_domp.recording.writer import BagWriter
 from auv_domp.ros.node_main import run_node
 
-DEFAULT_TOPICS = {
-    'odom': 'nav_msgs/msg/Odometry',
-    'rudder_torque': 'geometry_msgs/msg/WrenchStamped',
-    'rudder_angle': 'sensor_msgs/msg/JointState',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'disturbance/current': 'geometry_msgs/msg/TwistStamped',
-    'disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'truth/disturbance/current': 'geometry_msgs/msg/TwistStamped',
-    'truth/disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'mpc/predicted_path': 'nav_msgs/msg/Path',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
-}
-"""The loop's topics and their types, recorded by default."""
+DEFAULT_TOPICS = LOOP_TOPICS
+"""The loop's topics and their types, recorded by default (:mod:`auv_domp.topics`)."""
 
 QUEUE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -1,0 +1,109 @@
+"""foxglove_node: the loop's topics live in Foxglove, without foxglove_bridge.
+
+Usage: ``foxglove_node [--host 127.0.0.1] [--port 8765] [--topics NAME[:pkg/msg/Type] ...]
+--ros-args ...``. Serves each topic (by default the recorder's list: odometry, commands,
+estimates, truth, predicted path, markers, diagnostics) over the WebSocket server of the
+Foxglove SDK (``foxglove-sdk``, subprotocol ``foxglove.websocket.v1``): one channel per topic
+with the ``ros2msg`` schema the bags carry and ``cdr`` encoding, the serialized bytes as they
+arrived (raw subscriptions: nothing is decoded). Open Foxglove, "Open connection", Foxglove
+WebSocket, ``ws://127.0.0.1:8765``, and the layout ``config/foxglove_layout.json``.
+
+Subscriptions are best effort (they match reliable and best-effort publishers alike, and a
+viewer must never slow the loop). Message log times are the wall clock at reception, ns.
+The server binds 127.0.0.1 unless ``--host`` says otherwise: opening it to a network is the
+user's decision.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.utilities import remove_ros_args
+
+from auv_domp.recording import definitions
+from auv_domp.recording.writer import BagError
+from auv_domp.ros.node_main import run_node
+from auv_domp.ros.recorder_node import message_class, parse_topics
+from auv_domp.viewer_options import add_foxglove_arguments, DEFAULT_PORT
+
+VIEWER = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+"""Subscription QoS of the live view."""
+
+
+class FoxgloveNode(Node):
+    """Forwards raw messages of ``topics`` to a Foxglove WebSocket server on ``host:port``
+    (port 0: any free port, see :attr:`port`)."""
+
+    def __init__(self, topics: dict[str, str], host: str = '127.0.0.1',
+                 port: int = DEFAULT_PORT, **kwargs) -> None:
+        super().__init__('foxglove_node', **kwargs)
+        try:
+            import foxglove
+        except ImportError:
+            raise BagError('the live view needs the Foxglove SDK: pip install foxglove-sdk') \
+                from None
+        self.foxglove_context = foxglove.Context()
+        try:
+            self.server = foxglove.start_server(name='auv_domp', host=host, port=port,
+                                                context=self.foxglove_context)
+        except Exception as err:  # noqa: BLE001 - the SDK raises its own error types
+            raise BagError(f'cannot serve on {host}:{port} ({err})') from None
+        self.port = self.server.port
+        self.forwarded: dict[str, int] = {}
+        self._channels = []
+        for name, type_name in topics.items():
+            topic = self.resolve_topic_name(name)
+            schema = foxglove.Schema(name=type_name, encoding='ros2msg',
+                                     data=definitions.full_text(type_name).encode())
+            channel = foxglove.Channel(topic, schema=schema, message_encoding='cdr',
+                                       context=self.foxglove_context)
+            self._channels.append(channel)
+            self.forwarded[topic] = 0
+            self.create_subscription(
+                message_class(type_name), name,
+                lambda data, channel=channel, topic=topic: self._forward(channel, topic, data),
+                VIEWER, raw=True)
+        self.get_logger().info(f'Foxglove WebSocket server on ws://{host}:{self.port} with '
+                               f'{len(topics)} topics')
+
+    def _forward(self, channel, topic: str, data: bytes) -> None:
+        channel.log(data, log_time=time.time_ns())
+        self.forwarded[topic] += 1
+
+    def destroy_node(self) -> None:
+        self.server.stop()
+        super().destroy_node()
+
+
+def argument_parser() -> argparse.ArgumentParser:
+    """The options of ``foxglove_node`` (the same as ``auv-domp foxglove``'s)."""
+    parser = argparse.ArgumentParser(
+        prog='foxglove_node', description='Serve the loop\'s topics to Foxglove over the '
+        'Foxglove SDK\'s WebSocket server (no foxglove_bridge needed).')
+    add_foxglove_arguments(parser)
+    return parser
+
+
+def serve(options: argparse.Namespace, args=None) -> int:
+    """Run the node with parsed ``options``; exit code."""
+    topics = parse_topics(options.topics)
+
+    def factory() -> FoxgloveNode:
+        return FoxgloveNode(topics, options.host, options.port)
+
+    factory.__name__ = 'foxglove_node'
+    return run_node(factory, args, events=False)
+
+
+def main(args=None) -> int:
+    """Entry point of ``foxglove_node``."""
+    argv = remove_ros_args(args if args is not None else sys.argv)[1:]
+    return serve(argument_parser().parse_args(argv), args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

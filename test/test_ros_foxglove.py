@@ -1,0 +1,108 @@
+"""Live view: ``auv-domp foxglove`` serves the loop's topics to a Foxglove WebSocket client:
+advertisements with ros2msg schemas, CDR bytes as published.
+
+The Foxglove SDK 0.30 negotiates the subprotocol ``foxglove.sdk.v1`` (it refuses a client
+offering only the older name ``foxglove.websocket.v1``); the messages are those of the
+Foxglove WebSocket protocol: serverInfo, advertise, subscribe, binary message data.
+"""
+
+import json
+from pathlib import Path
+import re
+import signal
+import struct
+import subprocess
+import sys
+import time
+
+from mcap.records import Schema
+from mcap_ros2.decoder import DecoderFactory
+from nav_msgs.msg import Odometry
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from websockets.sync.client import connect
+
+pytestmark = pytest.mark.ros
+
+SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
+MESSAGE_DATA = 0x01
+
+
+def start_bridge(env) -> tuple[subprocess.Popen, int]:
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.Popen([str(exe), 'foxglove', '--port', '0'], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, env=env)
+    deadline = time.monotonic() + 60
+    lines = []
+    for line in proc.stdout:
+        lines.append(line)
+        found = re.search(r'Foxglove WebSocket server on ws://127\.0\.0\.1:(\d+)', line)
+        if found:
+            return proc, int(found.group(1))
+        assert time.monotonic() < deadline, ''.join(lines)
+    raise AssertionError(''.join(lines))
+
+
+def odometry(k: int) -> Odometry:
+    msg = Odometry()
+    msg.header.stamp.sec = k
+    msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
+    msg.pose.pose.position.x = 2.5 * k
+    msg.pose.pose.orientation.w = 1.0
+    return msg
+
+
+def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env):
+    proc, port = start_bridge(dds_env)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = Node('live_source', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    publisher = node.create_publisher(Odometry, 'odom', 10)
+    try:
+        with connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS,
+                     open_timeout=10) as ws:
+            assert ws.subprotocol in SUBPROTOCOLS
+            channels = {}
+            while '/odom' not in channels:
+                message = json.loads(ws.recv(timeout=10))
+                if message['op'] == 'advertise':
+                    channels.update({c['topic']: c for c in message['channels']})
+            assert {'/rudder_torque', '/mpc/markers', '/diagnostics'} <= set(channels)
+            odom = channels['/odom']
+            assert (odom['encoding'], odom['schemaEncoding'], odom['schemaName']) == (
+                'cdr', 'ros2msg', 'nav_msgs/msg/Odometry')
+            ws.send(json.dumps({'op': 'subscribe',
+                                'subscriptions': [{'id': 7, 'channelId': odom['id']}]}))
+            decode = DecoderFactory().decoder_for('cdr', Schema(
+                id=1, name=odom['schemaName'], encoding='ros2msg',
+                data=odom['schema'].encode()))
+            received, k = [], 0
+            deadline = time.monotonic() + 30
+            while len(received) < 3:
+                assert time.monotonic() < deadline, 'no odometry reached the client'
+                k += 1
+                publisher.publish(odometry(k))
+                executor.spin_once(timeout_sec=0.05)
+                try:
+                    frame = ws.recv(timeout=0.2)
+                except TimeoutError:
+                    continue
+                if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
+                    subscription, _ = struct.unpack_from('<IQ', frame, 1)
+                    assert subscription == 7
+                    received.append(decode(frame[13:]))
+        # Decoded from the advertised schema alone: the bytes are the published message.
+        for msg in received:
+            assert msg.header.frame_id == 'odom'
+            assert msg.pose.pose.position.x == pytest.approx(2.5 * msg.header.stamp.sec)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
