@@ -12,6 +12,7 @@ LOOP_TOPICS = {
     'truth/disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
     'mpc/predicted_path': 'nav_msgs/msg/Path',
     'mpc/markers': 'visualization_msgs/msg/MarkerArray',
+    'mpc/tracking': 'std_msgs/msg/Float64MultiArray',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 """The loop's topics and their types, recorded and viewed by default."""

@@ -55,3 +55,92 @@ def test_installed_mpc_node_starts_and_stops(install, dds_env):
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=20) == 0, ''.join(lines)
     assert any('nonlinear MPC, Ts 1 s, Np 10' in line for line in lines), ''.join(lines)
+
+
+# -- Launch files ---------------------------------------------------------------------------
+# launch and launch_ros cannot be installed here (launch_ros needs composition_interfaces,
+# which has no wheel), so the launch files run against stand-ins that record what they are
+# given: every executable, params file and launch argument they name is checked against the
+# colcon install. `ros2 launch` itself is not run.
+
+class _Recorded:
+    """A launch entity or substitution: its arguments, kept for inspection."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+def _stub_modules():
+    import types
+    names = {
+        'launch': ['LaunchDescription'],
+        'launch.actions': ['DeclareLaunchArgument'],
+        'launch.conditions': ['IfCondition', 'UnlessCondition'],
+        'launch.substitutions': ['LaunchConfiguration', 'PathJoinSubstitution',
+                                 'PythonExpression'],
+        'launch_ros': [],
+        'launch_ros.actions': ['Node'],
+        'launch_ros.substitutions': ['FindPackageShare'],
+    }
+    modules = {}
+    for module, classes in names.items():
+        modules[module] = types.ModuleType(module)
+        for cls in classes:
+            setattr(modules[module], cls, type(cls, (_Recorded,), {}))
+    return modules
+
+
+def _walk(value):
+    """Every recorded object inside ``value``."""
+    if isinstance(value, _Recorded):
+        yield value
+        for item in (*value.args, *value.kwargs.values()):
+            yield from _walk(item)
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            yield from _walk(item)
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from _walk(item)
+
+
+def _resolve(value, install):
+    """A path substitution resolved against the install (FindPackageShare: share/<pkg>)."""
+    kind = type(value).__name__
+    if kind == 'PathJoinSubstitution':
+        return Path(*[_resolve(part, install) for part in value.args[0]])
+    if kind == 'FindPackageShare':
+        assert value.args[0] == 'auv_domp'
+        return install / 'share' / 'auv_domp'
+    return value
+
+
+@pytest.mark.parametrize('name', ['simulation.launch.py', 'controller.launch.py'])
+def test_launch_files_name_only_what_the_install_has(install, monkeypatch, name):
+    import runpy
+    path = install / 'share' / 'auv_domp' / 'launch' / name
+    assert path.is_file()
+    for module, stub in _stub_modules().items():
+        monkeypatch.setitem(sys.modules, module, stub)
+    description = runpy.run_path(str(path))['generate_launch_description']()
+    entities = list(_walk(description))
+    declared = {e.args[0]: e.kwargs for e in entities
+                if type(e).__name__ == 'DeclareLaunchArgument'}
+    used = {e.args[0] for e in entities if type(e).__name__ == 'LaunchConfiguration'}
+    assert used == set(declared), (used, set(declared))
+    assert all(kw.get('description') for kw in declared.values())
+    params = _resolve(declared['params_file']['default_value'], install)
+    assert params.is_file(), params
+    nodes = [e.kwargs for e in entities if type(e).__name__ == 'Node']
+    for node in nodes:
+        assert node['package'] == 'auv_domp'
+        exe = install / 'lib' / 'auv_domp' / node['executable']
+        assert exe.is_file() and os.access(exe, os.X_OK), exe
+    expected = {'simulation.launch.py': {'plant_node', 'observer_node', 'mpc_node',
+                                         'recorder_node', 'foxglove_node'},
+                'controller.launch.py': {'observer_node', 'mpc_node'}}[name]
+    assert {node['executable'] for node in nodes} == expected
+    if name == 'controller.launch.py':
+        mpc = next(node for node in nodes if node['executable'] == 'mpc_node')
+        assert {source for source, _ in mpc['remappings']} == {'odom', 'rudder_torque',
+                                                               'rudder_angle'}

@@ -23,7 +23,7 @@ from nav_msgs.msg import Odometry, Path
 import numpy as np
 import numpy.typing as npt
 from sensor_msgs.msg import JointState
-from std_msgs.msg import ColorRGBA
+from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
@@ -158,6 +158,19 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
         q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
         msg.poses.append(pose)
         s += Ts * (u * math.cos(psi) - v * math.sin(psi))
+    return msg
+
+
+TRACKING_LABEL = 'e [m], psi [rad], v [m/s], r [rad/s], N [N m], N_max [N m]'
+"""Label of the one dimension of ``mpc/tracking``: what each entry holds."""
+
+
+def tracking(x: npt.ArrayLike, N: float, N_max: float) -> Float64MultiArray:
+    """The control step for plots: path-frame state ``x`` [e, psi, v, r], the command ``N``
+    and its limit ``N_max`` (N m), labelled by :data:`TRACKING_LABEL`."""
+    data = [float(a) for a in np.asarray(x)[:4]] + [float(N), float(N_max)]
+    msg = Float64MultiArray(data=data)
+    msg.layout.dim = [MultiArrayDimension(label=TRACKING_LABEL, size=6, stride=6)]
     return msg
 
 

@@ -16,7 +16,9 @@ Topics (relative names, except ``/diagnostics``):
   speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
 - out ``mpc/predicted_path`` (nav_msgs/Path, world frame), ``mpc/markers``
   (visualization_msgs/MarkerArray, world frame, every control step: route, waypoints, active
-  leg, acceptance circle, vehicle arrow) and ``/diagnostics``
+  leg, acceptance circle, vehicle arrow), ``mpc/tracking`` (std_msgs/Float64MultiArray,
+  every control step: ``[e, psi, v, r, N, N_max]`` in m, rad, m/s, rad/s, N m, N m, for
+  plots) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
 
 The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
@@ -46,6 +48,7 @@ import numpy as np
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
 from visualization_msgs.msg import MarkerArray
 
 from auv_domp.guidance import Feasibility, Guidance
@@ -118,6 +121,8 @@ class MpcNode(Node):
         self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
         self.marker_pub = self.create_publisher(MarkerArray, 'mpc/markers', qos.PUBLISHER)
+        self.tracking_pub = self.create_publisher(Float64MultiArray, 'mpc/tracking',
+                                                  qos.PUBLISHER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
         self.create_subscription(TwistStamped, 'disturbance/current',
                                  lambda m: self._on_estimate_part('current', m), qos.ESTIMATE)
@@ -330,6 +335,7 @@ class MpcNode(Node):
                 self.config.mpc.Ts, seconds, ros.world_frame))
         view = scene(self.guidance.route, self.guidance.tracker.index, pose[:3])
         self.marker_pub.publish(conversions.markers(view, seconds, ros.world_frame))
+        self.tracking_pub.publish(conversions.tracking(decision.x, step.N, step.N_max))
         self._last_step = step
         self._solve_times.append(step.solve_time)
         self._successes.append(step.success)
