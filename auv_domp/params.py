@@ -532,6 +532,22 @@ def parameter_specs() -> list[ParamSpec]:
 
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in parameter_specs()}
 
+NODE_GROUPS: dict[str, tuple[str, ...]] = {
+    'plant_node': ('vehicle', 'observer', 'line', 'guidance', 'plant', 'plant_vehicle', 'ros'),
+    'observer_node': ('vehicle', 'observer', 'line', 'guidance', 'ros', 'safety'),
+    'mpc_node': ('vehicle', 'observer', 'mpc', 'line', 'guidance', 'ilos', 'excitation', 'ros',
+                 'safety'),
+}
+"""The parameter groups each node uses, and declares: ``ros2 param list /mpc_node`` shows
+the controller's. One params file still serves every node; a node keeps the values of the
+other groups it was given only to check the rules that tie groups together."""
+
+
+def node_parameters(node_name: str) -> list[str]:
+    """Names of the parameters ``node_name`` declares (every one for a node not listed)."""
+    groups = NODE_GROUPS.get(node_name)
+    return [name for name in SPECS if groups is None or name.split('.')[0] in groups]
+
 
 def flatten(config: Config) -> dict[str, Any]:
     """Dotted name to value for every parameter of ``config``."""

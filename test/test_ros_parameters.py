@@ -68,3 +68,29 @@ def test_valid_runtime_change_rebuilds_the_solver_between_steps(graph):
     assert node.guidance.mpc.params.Np == 10
     node._take_over()
     assert node.guidance.mpc.params.Np == 20 and node.config.mpc.Np == 20
+
+
+def test_each_node_declares_only_its_groups_and_keeps_the_others_for_the_rules(tmp_path):
+    from auv_domp.ros.observer_node import ObserverNode
+    from auv_domp.ros.plant_node import PlantNode
+    # Valid only together: a 7 Hz observer needs the plant step of this file, not the default.
+    params = tmp_path / 'params.yaml'
+    params.write_text('/**:\n  ros__parameters:\n    observer:\n      rate: 7.0\n'
+                      '    plant:\n      dt: 0.014285714285714285\n    mpc:\n      Np: 12\n')
+    context = rclpy.context.Context()
+    rclpy.init(args=['--ros-args', '--params-file', str(params)], context=context)
+    try:
+        declared = {}
+        for cls in (MpcNode, ObserverNode, PlantNode):
+            node = cls(context=context)
+            declared[node.get_name()] = {name.split('.')[0] for name in node._parameters
+                                         if '.' in name}
+            assert node.config.plant.dt == pytest.approx(1 / 70)
+            assert node.config.observer.rate == 7.0 and node.config.mpc.Np == 12
+            node.destroy_node()
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert 'plant' not in declared['mpc_node'] and 'mpc' in declared['mpc_node']
+    assert {'mpc', 'plant', 'ilos'}.isdisjoint(declared['observer_node'])
+    assert {'mpc', 'safety'}.isdisjoint(declared['plant_node']) and 'plant' in declared[
+        'plant_node']

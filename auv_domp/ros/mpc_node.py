@@ -81,7 +81,7 @@ class MpcNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('mpc_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
-        self.config = declare_config(self)
+        self.config = declare_config(self, 'mpc_node')
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
         self.guidance = Guidance(self.config)

@@ -25,7 +25,7 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
 from auv_domp.blas import single_threaded_blas
-from auv_domp.params import block_names, ConfigError, load_config
+from auv_domp.params import block_names, ConfigError, load_config, NODE_GROUPS
 from auv_domp.recording.writer import BagError
 
 EXIT_CONFIG = 2
@@ -77,8 +77,9 @@ def check_params_files(args: Sequence[str], node_name: str) -> None:
 def usage(node_name: str, doc: str) -> str:
     """``--help`` text of a node: how to start it, then its module docstring."""
     return (f'usage: {node_name} [--help] [--ros-args --params-file FILE [-p NAME:=VALUE ...] '
-            f'[-r FROM:=TO ...]]\n\n{doc.strip()}\n\nParameters: every name of the schema '
-            '(README \'Parameters\'); exit code 2 for a bad parameter or file.')
+            f'[-r FROM:=TO ...]]\n\n{doc.strip()}\n\nParameters: the groups '
+            f'{", ".join(NODE_GROUPS.get(node_name, ("all",)))} (README \'Parameters\'); one '
+            'params file serves every node; exit code 2 for a bad parameter or file.')
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,

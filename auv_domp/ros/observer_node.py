@@ -66,7 +66,7 @@ class ObserverNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('observer_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
-        self.config = declare_config(self)
+        self.config = declare_config(self, 'observer_node')
         self._build(self.config)
         self.N = 0.0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns

@@ -1,8 +1,10 @@
 """ROS parameters generated from the core schema (:mod:`auv_domp.params`).
 
-Every node declares the whole schema with descriptors (description with unit, range,
-read-only), reads the values into a validated :class:`~auv_domp.params.Config`, and validates
-runtime changes of the whole candidate configuration before they are accepted.
+Each node declares the parameters of the groups it uses (:data:`auv_domp.params.NODE_GROUPS`)
+with descriptors (description with unit, range, read-only), reads them into a validated
+:class:`~auv_domp.params.Config`, and validates runtime changes of the whole candidate
+configuration before they are accepted. The values it was given for the other groups (the
+shared params file) are kept, undeclared, for the rules that tie groups together.
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_domp.params import Config, config_from_flat, ConfigError, flatten, ParamSpec, SPECS
+from auv_domp.params import (Config, config_from_flat, ConfigError, flatten, node_parameters,
+                             ParamSpec, SPECS)
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,
           float: ParameterType.PARAMETER_DOUBLE, str: ParameterType.PARAMETER_STRING,
@@ -43,16 +46,23 @@ def descriptor(spec: ParamSpec) -> ParameterDescriptor:
     return desc
 
 
-def declare_config(node: Node) -> Config:
-    """Declare every parameter of the schema on ``node`` and return the validated Config.
+def declare_config(node: Node, kind: str) -> Config:
+    """Declare the parameters that node ``kind`` (``mpc_node``, ...) uses on ``node`` and
+    return the validated Config.
 
     Raises
     ------
     ConfigError
         naming the parameter when a value from ``--params-file`` or ``-p`` is refused.
     """
-    values: dict[str, Any] = {}
-    for name, spec in SPECS.items():
+    names = node_parameters(kind)
+    # The other groups as given (params files, -p, parameter_overrides), never declared.
+    given = {name: _value(p.value) for name, p in node._parameter_overrides.items()
+             if name in SPECS and name not in names and p.value is not None}
+    node._auv_domp_others = given
+    values: dict[str, Any] = dict(given)
+    for name in names:
+        spec = SPECS[name]
         # rclpy cannot tell the type of an empty list: such parameters are declared by type
         # and stay uninitialised unless a params file or -p sets them.
         default = Parameter.Type.DOUBLE_ARRAY if spec.default == [] else spec.default
@@ -71,9 +81,15 @@ def _get(node: Node, name: str) -> Any:
         return []
 
 
+def _declared(node: Node) -> list[str]:
+    return [name for name in SPECS if node.has_parameter(name)]
+
+
 def current_config(node: Node) -> Config:
     """The node's present parameter values as a validated Config."""
-    return config_from_flat({name: _get(node, name) for name in SPECS})
+    values = dict(getattr(node, '_auv_domp_others', {}))
+    values.update({name: _get(node, name) for name in _declared(node)})
+    return config_from_flat(values)
 
 
 def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
@@ -83,7 +99,8 @@ def add_validation(node: Node, on_change: Callable[[Config], None]) -> None:
     (for example mark the solver for a rebuild between steps), not act at once.
     """
     def validate(params: list[Parameter]) -> SetParametersResult:
-        candidate = {name: _get(node, name) for name in SPECS}
+        candidate = dict(getattr(node, '_auv_domp_others', {}))
+        candidate.update({name: _get(node, name) for name in _declared(node)})
         candidate.update({p.name: _value(p.value) for p in params if p.name in SPECS})
         try:
             config_from_flat(candidate)

@@ -54,7 +54,7 @@ class PlantNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__('plant_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
-        self.config = config = declare_config(self)
+        self.config = config = declare_config(self, 'plant_node')
         self.period = 1.0 / config.observer.rate
         self.plant = Plant(config, self.period)
         self.line = Route.from_config(config).legs[0]
