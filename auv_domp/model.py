@@ -183,17 +183,37 @@ def steady_state(w: npt.ArrayLike, p: VehicleParams, u: float | None = None
     ValueError
         when the current across the line is faster than the vehicle can crab against.
     """
-    w1, w2, w3, w4 = np.asarray(w, dtype=float)
+    w = np.asarray(w, dtype=float)
     u = p.u if u is None else u
-    r = -w2
-    v = (p.m22 * w3 - p.c_r * u * r) / p.d22
-    N = -p.c_v * u * v + p.d33 * r + p.yaw_damping_quadratic * abs(r) * r - p.m33 * w4
-    speed = np.hypot(u, v)
-    if abs(w1) >= speed:
-        raise ValueError(f'current across the line {w1:g} m/s is not below the vehicle speed '
-                         f'{speed:g} m/s: no heading holds the line')
-    psi = np.arcsin(-w1 / speed) - np.arctan2(v, u)
+    r, v, N, speed = _steady_terms(w, p, u)
+    if abs(w[0]) >= speed:
+        raise ValueError(f'current across the line {w[0]:g} m/s is not below the vehicle '
+                         f'speed {speed:g} m/s: no heading holds the line')
+    psi = np.arcsin(-w[0] / speed) - np.arctan2(v, u)
     return np.array([0.0, psi, v, r]), float(N)
+
+
+def _steady_terms(w, p: VehicleParams, u):
+    """Yaw rate, sway velocity, torque and speed through the water of the steady state
+    (:func:`steady_state`), for NumPy or CasADi ``w`` and ``u``."""
+    r = -w[1]
+    v = (p.m22 * w[2] - p.c_r * u * r) / p.d22
+    quadratic = p.yaw_damping_quadratic * (ca.fabs(r) if _is_symbolic(r) else abs(r)) * r
+    N = -p.c_v * u * v + p.d33 * r + quadratic - p.m33 * w[3]
+    speed = ca.sqrt(u ** 2 + v ** 2) if _is_symbolic(v, u) else float(np.hypot(u, v))
+    return r, v, N, speed
+
+
+def steady_state_function(p: VehicleParams) -> ca.Function:
+    """:func:`steady_state` as a CasADi Function ``(w, u) -> (x_t, N_t, ok)`` for compiled
+    code: ``ok`` is 0 where no heading holds the line (then ``x_t`` is not meaningful)."""
+    w, u = ca.SX.sym('w', NX), ca.SX.sym('u')
+    r, v, N, speed = _steady_terms(w, p, u)
+    ok = speed - ca.fabs(w[0]) > 0
+    ratio = ca.fmin(ca.fmax(-w[0] / speed, -1.0), 1.0)
+    psi = ca.asin(ratio) - ca.atan2(v, u)
+    return ca.Function('auv_domp_target', [w, u], [ca.vertcat(0.0, psi, v, r), N, ok],
+                       ['w', 'u'], ['x_t', 'N_t', 'ok'])
 
 
 def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonlinear'

@@ -38,6 +38,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from auv_domp.condensed import CondensedSolver, RateLimit
+from auv_domp.native import NativeStep, NativeUnavailable
 from auv_domp.model import discrete_model, linearise, NX, steady_state
 from auv_domp.params import MpcParams, VehicleParams
 
@@ -89,9 +90,20 @@ class Mpc:
         self.N_max = vehicle.N_max
         self._F = discrete_model(vehicle, params.Ts, params.substeps, params.model)
         self._condensed: CondensedSolver | None = None
+        self._native: NativeStep | None = None
         if params.solver == 'condensed':
-            self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q, params.R,
-                                              self._terminal_weight(), params.max_iter)
+            # The whole step in one native call (auv_domp/native.py); the Python-driven
+            # solver where that cannot be built, and for the rate limit's general QP.
+            try:
+                self._native = NativeStep(self._F, vehicle, params.Np, params.Nc, params.Q,
+                                          params.R, self._terminal_weight(), params.max_iter,
+                                          params.offset_free, params.time_budget)
+            except NativeUnavailable:
+                self._native = None
+            if self._native is None or params.fin_rate_limit > 0.0:
+                self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q,
+                                                  params.R, self._terminal_weight(),
+                                                  params.max_iter)
         else:
             self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0
@@ -107,6 +119,7 @@ class Mpc:
         self._lam_x: Array | None = None
         self._plan: Array | None = None
         self._U: Array | None = None
+        self._warm = False  # the native step starts from its previous solution
 
     def applied(self, N: float, u: float) -> None:
         """Record that torque ``N`` (N m) at surge speed ``u`` (m/s) was commanded, the
@@ -148,22 +161,31 @@ class Mpc:
         w_hat = np.asarray(w_hat, dtype=float)
         u = self.vehicle.u if u is None else float(u)
         N_max = self.vehicle.n_max_at(u)
-        if targets is None:
-            x_t, N_t = self.target(w_hat, u)
-            targets = np.tile(x_t, (self.params.Np, 1)), np.full(self.params.Np, N_t)
-        x_t, N_t = (np.asarray(a, dtype=float) for a in targets)
-        solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
         rate = self.rate_limit(u, N_max)
-        start = time.perf_counter()
-        success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max,
-                                                            rate)
-        solve_time = time.perf_counter() - start
+        if self._native is not None and rate is None:
+            # One native call: the target (offset-free or the given stage targets), the warm
+            # start, every SQP iteration.
+            start = time.perf_counter()
+            success, status, iterations, x_pred, N_pred = self._native.solve(
+                x, w_hat, u, N_max, targets, self._warm)
+            solve_time = time.perf_counter() - start
+            self._warm = success
+        else:
+            if targets is None:
+                x_t, N_t = self.target(w_hat, u)
+                targets = np.tile(x_t, (self.params.Np, 1)), np.full(self.params.Np, N_t)
+            x_t, N_t = (np.asarray(a, dtype=float) for a in targets)
+            solve = self._solve_condensed if self._condensed is not None else self._solve_nlp
+            start = time.perf_counter()
+            success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max,
+                                                                rate)
+            solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
         budget = self.params.time_budget
         if success and budget > 0 and solve_time > budget:
             # The solvers stop at the budget where they can; a late answer counts as failed.
             success, status = False, f'time budget exceeded ({solve_time * 1e3:.3f} ms)'
-            self._U = None
+            self._U, self._warm = None, False
         if success:
             self._plan = N_pred
             N = float(np.clip(N_pred[0], -N_max, N_max))
@@ -318,6 +340,7 @@ class Mpc:
         N_pred = np.clip(N_pred, -N_max, N_max)
         self._plan = N_pred
         self._z0, self._lam_g, self._lam_x, self._U = None, None, None, None
+        self._warm = False
         x_pred = [x]
         for N_i in N_pred:
             x_pred.append(self._F(x_pred[-1], N_i, w_hat, u).full().ravel())

@@ -1,0 +1,377 @@
+/* One control step of the condensed Gauss-Newton SQP, in one native call (auv_domp/native.py).
+ *
+ * Compiled after the CasADi-generated functions of the vehicle's model, in the same
+ * translation unit:
+ *   auv_domp_stage(x, N, w, u) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
+ *   auv_domp_target(w, u)      -> (x_t (4), N_t, ok)   the offset-free steady state
+ * Everything else is here: the warm start's shift, the target, the condensed Gauss-Newton
+ * terms (states eliminated by the sensitivity recursion S_{i+1} = A_i S_i + B_i e_i'), the box
+ * QP by projected Newton steps with a Cholesky factor, the Armijo line search, a KKT-based
+ * convergence test, the time budget, and the cold start from three guesses. No allocation:
+ * the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
+ *
+ * Matrices are column-major, as CasADi writes them.
+ */
+
+#include <math.h>
+#include <string.h>
+#include <time.h>
+
+#define NX 4
+
+enum { OK = 0, MAX_ITER = 1, QP_FAILED = 2, LINE_SEARCH_FAILED = 3, BUDGET = 4,
+       NOT_FINITE = 5 };
+
+/* cfg layout (doubles). */
+enum { C_NP, C_NC, C_MAX_ITER, C_R, C_Q /* 4 */, C_P = C_Q + 4 /* 16 */, C_KKT_TOL = C_P + 16,
+       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_SIZE };
+
+typedef struct {
+  int Np, Nc, max_iter;
+  double R, Q[NX], P[NX * NX], kkt_tol, step_tol;
+  double budget, start;
+  const double *x0, *w, *x_t, *N_t;
+  double u, N_max;
+  /* scratch */
+  double *S, *Sn, *H, *g, *X, *d, *grad, *dir, *L, *trial, *Ht, *gt, *Xt;
+  int *free_idx;
+} Problem;
+
+static double now(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double) ts.tv_sec + 1e-9 * (double) ts.tv_nsec;
+}
+
+long long auv_domp_work_size(int Np, int Nc) {
+  /* S, Sn: 4 Nc; H, Ht, L: Nc^2; g, gt, d, grad, dir, trial, U guesses: Nc;
+   * X, Xt: 4 (Np + 1); stage targets: 5 Np; free index: Nc (as doubles). */
+  return 2LL * NX * Nc + 3LL * Nc * Nc + 12LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + 64;
+}
+
+/* Cost, gradient, Gauss-Newton Hessian and predicted states of the torques U. */
+static int evaluate(Problem *p, const double *U, double *cost, double *g, double *H, double *X) {
+  const int Np = p->Np, Nc = p->Nc;
+  double A[NX * NX], B[NX], dx[NX], qdx[NX];
+  double x_next[NX];
+  memset(p->S, 0, sizeof(double) * NX * Nc);
+  memset(g, 0, sizeof(double) * Nc);
+  memset(H, 0, sizeof(double) * Nc * Nc);
+  memcpy(X, p->x0, sizeof(double) * NX);
+  double total = 0.0;
+  for (int i = 0; i < Np; ++i) {
+    const int k = i < Nc ? i : Nc - 1;
+    const double N = U[k];
+    const double *arg[4] = {X + NX * i, &N, p->w, &p->u};
+    double *res[3] = {x_next, A, B};
+    long long iw[AUV_DOMP_STAGE_IW + 1];
+    double wk[AUV_DOMP_STAGE_WORK + 1];
+    if (auv_domp_stage(arg, res, iw, wk, 0)) return NOT_FINITE;
+    memcpy(X + NX * (i + 1), x_next, sizeof(x_next));
+    /* Columns beyond min(i, Nc - 1) of S are zero: the inputs not applied yet. */
+    const int cols = k + 1;
+    for (int j = 0; j < cols; ++j) {
+      const double *s = p->S + NX * j;
+      double *sn = p->Sn + NX * j;
+      for (int r = 0; r < NX; ++r) {
+        double acc = 0.0;
+        for (int c = 0; c < NX; ++c) acc += A[r + NX * c] * s[c];
+        sn[r] = acc;
+      }
+    }
+    for (int r = 0; r < NX; ++r) p->Sn[NX * k + r] += B[r];
+    memcpy(p->S, p->Sn, sizeof(double) * NX * cols);
+    const double *xt = p->x_t + NX * i;
+    for (int r = 0; r < NX; ++r) {
+      dx[r] = x_next[r] - xt[r];
+      qdx[r] = p->Q[r] * dx[r];
+      total += dx[r] * qdx[r];
+    }
+    const double du = N - p->N_t[i];
+    total += p->R * du * du;
+    g[k] += p->R * du;
+    H[k + Nc * k] += p->R;
+    for (int a = 0; a < cols; ++a) {
+      const double *sa = p->S + NX * a;
+      double ga = 0.0;
+      for (int r = 0; r < NX; ++r) ga += sa[r] * qdx[r];
+      g[a] += ga;
+      for (int b = a; b < cols; ++b) {
+        const double *sb = p->S + NX * b;
+        double h = 0.0;
+        for (int r = 0; r < NX; ++r) h += sa[r] * p->Q[r] * sb[r];
+        H[a + Nc * b] += h;
+      }
+    }
+  }
+  /* Terminal cost |x_Np - x_t|_P^2 on the last stage's target. */
+  {
+    const int cols = (Np < Nc ? Np : Nc);
+    const double *xt = p->x_t + NX * (Np - 1);
+    double pdx[NX];
+    for (int r = 0; r < NX; ++r) dx[r] = X[NX * Np + r] - xt[r];
+    for (int r = 0; r < NX; ++r) {
+      double acc = 0.0;
+      for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * dx[c];
+      pdx[r] = acc;
+      total += dx[r] * acc;
+    }
+    for (int a = 0; a < cols; ++a) {
+      const double *sa = p->S + NX * a;
+      double ga = 0.0;
+      for (int r = 0; r < NX; ++r) ga += sa[r] * pdx[r];
+      g[a] += ga;
+      double psa[NX];
+      for (int r = 0; r < NX; ++r) {
+        double acc = 0.0;
+        for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * sa[c];
+        psa[r] = acc;
+      }
+      for (int b = a; b < cols; ++b) {
+        const double *sb = p->S + NX * b;
+        double h = 0.0;
+        for (int r = 0; r < NX; ++r) h += sb[r] * psa[r];
+        H[a + Nc * b] += h;
+      }
+    }
+  }
+  for (int a = 0; a < Nc; ++a)
+    for (int b = a + 1; b < Nc; ++b) H[b + Nc * a] = H[a + Nc * b];
+  *cost = 0.5 * total;
+  if (!isfinite(*cost)) return NOT_FINITE;
+  return OK;
+}
+
+/* Cholesky of the free rows/columns of H (n x n, column-major) into L; 0 on failure. */
+static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
+  for (int j = 0; j < m; ++j) {
+    for (int i = j; i < m; ++i) {
+      double s = H[idx[i] + n * idx[j]];
+      for (int k = 0; k < j; ++k) s -= L[i + m * k] * L[j + m * k];
+      if (i == j) {
+        if (!(s > 0.0)) return 0;
+        L[j + m * j] = sqrt(s);
+      } else {
+        L[i + m * j] = s / L[j + m * j];
+      }
+    }
+  }
+  return 1;
+}
+
+static void cholesky_solve(const double *L, int m, double *b) {
+  for (int i = 0; i < m; ++i) {
+    double s = b[i];
+    for (int k = 0; k < i; ++k) s -= L[i + m * k] * b[k];
+    b[i] = s / L[i + m * i];
+  }
+  for (int i = m - 1; i >= 0; --i) {
+    double s = b[i];
+    for (int k = i + 1; k < m; ++k) s -= L[k + m * i] * b[k];
+    b[i] = s / L[i + m * i];
+  }
+}
+
+static int binding(double d, double lo, double hi, double gr) {
+  return (d <= lo && gr > 0.0) || (d >= hi && gr < 0.0);
+}
+
+/* min 0.5 d'Hd + g'd, lo <= d <= hi (lo <= 0 <= hi), by projected Newton steps
+ * (Bertsekas 1982): many bounds can change per iteration. 1 when solved. */
+static int box_qp(Problem *p, const double *H, const double *g, const double *lo,
+                  const double *hi, double *d) {
+  const int n = p->Nc;
+  double gmax = 0.0;
+  for (int i = 0; i < n; ++i) gmax = fmax(gmax, fabs(g[i]));
+  const double scale = 1e-10 * (1.0 + gmax);
+  double value = 0.0;
+  memset(d, 0, sizeof(double) * n);
+  for (int it = 0; it < 100; ++it) {
+    double pg = 0.0;
+    for (int i = 0; i < n; ++i) {
+      double acc = g[i];
+      for (int j = 0; j < n; ++j) acc += H[i + n * j] * d[j];
+      p->grad[i] = acc;
+      if (!binding(d[i], lo[i], hi[i], acc)) pg = fmax(pg, fabs(acc));
+    }
+    if (pg <= scale) return 1;
+    int m = 0;
+    for (int i = 0; i < n; ++i)
+      if (!binding(d[i], lo[i], hi[i], p->grad[i])) p->free_idx[m++] = i;
+    if (!cholesky(H, n, p->free_idx, m, p->L)) return 0;
+    double rhs[m > 0 ? m : 1];
+    for (int a = 0; a < m; ++a) rhs[a] = -p->grad[p->free_idx[a]];
+    cholesky_solve(p->L, m, rhs);
+    memset(p->dir, 0, sizeof(double) * n);
+    for (int a = 0; a < m; ++a) p->dir[p->free_idx[a]] = rhs[a];
+    double alpha = 1.0, trial_value = value;
+    for (;;) {
+      double lin = 0.0, quad = 0.0;
+      for (int i = 0; i < n; ++i) {
+        double t = d[i] + alpha * p->dir[i];
+        t = t < lo[i] ? lo[i] : (t > hi[i] ? hi[i] : t);
+        p->trial[i] = t;
+      }
+      for (int i = 0; i < n; ++i) {
+        const double ci = p->trial[i] - d[i];
+        lin += p->grad[i] * ci;
+        double hc = 0.0;
+        for (int j = 0; j < n; ++j) hc += H[i + n * j] * (p->trial[j] - d[j]);
+        quad += ci * hc;
+      }
+      trial_value = value + lin + 0.5 * quad;
+      if (trial_value <= value + 1e-4 * lin || alpha < 1e-12) break;
+      alpha *= 0.5;
+    }
+    memcpy(d, p->trial, sizeof(double) * n);
+    value = trial_value;
+  }
+  return 0;
+}
+
+/* Projected-gradient residual of the bound-constrained problem at U: the KKT residual. */
+static double kkt_residual(const Problem *p, const double *U, const double *g) {
+  double res = 0.0;
+  for (int i = 0; i < p->Nc; ++i)
+    if (!binding(U[i], -p->N_max, p->N_max, g[i])) res = fmax(res, fabs(g[i]));
+  return res;
+}
+
+/* Gauss-Newton SQP from U (clipped into the bounds); U, X, cost and counters out. */
+static int solve(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
+  const int Nc = p->Nc;
+  double lo[Nc], hi[Nc];
+  for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
+  int status = evaluate(p, U, cost, p->g, p->H, p->X);
+  if (status) { *iterations = 0; return status; }
+  for (int it = 1; it <= p->max_iter; ++it) {
+    *iterations = it;
+    *kkt = kkt_residual(p, U, p->g);
+    /* Converged: stationary within the bounds (the KKT conditions of the NLP: J'r is its
+     * exact gradient) to a tolerance relative to the cost. */
+    if (*kkt <= p->kkt_tol * (1.0 + *cost)) return OK;
+    if (p->budget > 0.0 && now() - p->start > p->budget) return BUDGET;
+    for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
+    if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
+    double slope = 0.0, dmax = 0.0;
+    for (int i = 0; i < Nc; ++i) { slope += p->g[i] * p->d[i]; dmax = fmax(dmax, fabs(p->d[i])); }
+    /* No step left, or none that could lower the cost above rounding: stationary too. */
+    if (dmax < p->step_tol || -slope < 1e-13 * (1.0 + *cost)) return OK;
+    double alpha = 1.0, trial_cost = 0.0;
+    double *Ut = p->gt + Nc;  /* scratch after gt */
+    for (;;) {
+      for (int i = 0; i < Nc; ++i)
+        Ut[i] = fmin(fmax(U[i] + alpha * p->d[i], -p->N_max), p->N_max);
+      status = evaluate(p, Ut, &trial_cost, p->gt, p->Ht, p->Xt);
+      if (status == OK && trial_cost <= *cost + 1e-4 * alpha * slope) break;
+      if (alpha < 1e-6) return LINE_SEARCH_FAILED;
+      alpha *= 0.5;
+    }
+    memcpy(U, Ut, sizeof(double) * Nc);
+    *cost = trial_cost;
+    memcpy(p->g, p->gt, sizeof(double) * Nc);
+    memcpy(p->H, p->Ht, sizeof(double) * Nc * Nc);
+    memcpy(p->X, p->Xt, sizeof(double) * NX * (p->Np + 1));
+  }
+  *kkt = kkt_residual(p, U, p->g);
+  return *kkt <= p->kkt_tol * (1.0 + *cost) ? OK : MAX_ITER;
+}
+
+/* One control step.
+ *   cfg: see the enum above; x0 (4), w (4), u (m/s), N_max (N m);
+ *   targets: per-stage x_t (Np x 4, row per stage) and N_t (Np), or NULL for the
+ *     offset-free steady state (cfg[C_OFFSET_FREE]) or zero;
+ *   U (Nc): in, the previous solution when warm (shifted here); out, the solution;
+ *   X ((Np + 1) x 4): out, predicted states; out: [cost, iterations, kkt, status].
+ * Returns the status (0: solved). */
+int auv_domp_step(const double *cfg, const double *x0, const double *w, double u,
+                  double N_max, const double *x_t, const double *N_t, double *U, int warm,
+                  double *X, double *out, double *work) {
+  Problem p;
+  p.start = now();
+  p.Np = (int) cfg[C_NP];
+  p.Nc = (int) cfg[C_NC];
+  p.max_iter = (int) cfg[C_MAX_ITER];
+  p.R = cfg[C_R];
+  memcpy(p.Q, cfg + C_Q, sizeof(p.Q));
+  memcpy(p.P, cfg + C_P, sizeof(p.P));
+  p.kkt_tol = cfg[C_KKT_TOL];
+  p.step_tol = cfg[C_STEP_TOL];
+  p.budget = cfg[C_BUDGET];
+  p.x0 = x0; p.w = w; p.u = u; p.N_max = N_max;
+  const int Np = p.Np, Nc = p.Nc;
+  double *cursor = work;
+  p.S = cursor; cursor += NX * Nc;
+  p.Sn = cursor; cursor += NX * Nc;
+  p.H = cursor; cursor += Nc * Nc;
+  p.Ht = cursor; cursor += Nc * Nc;
+  p.L = cursor; cursor += Nc * Nc;
+  p.g = cursor; cursor += Nc;
+  p.gt = cursor; cursor += 2 * Nc;  /* gt, then the line search's trial torques */
+  p.d = cursor; cursor += Nc;
+  p.grad = cursor; cursor += Nc;
+  p.dir = cursor; cursor += Nc;
+  p.trial = cursor; cursor += Nc;
+  double *best_U = cursor; cursor += Nc;
+  double *guess = cursor; cursor += Nc;
+  p.X = X;
+  p.Xt = cursor; cursor += NX * (Np + 1);
+  double *targets_x = cursor; cursor += NX * Np;
+  double *targets_N = cursor; cursor += Np;
+  p.free_idx = (int *) cursor; cursor += Nc;
+
+  if (x_t == NULL) {
+    double xs[NX] = {0.0, 0.0, 0.0, 0.0}, Ns = 0.0, ok = 0.0;
+    if (cfg[C_OFFSET_FREE] != 0.0) {
+      const double *arg[2] = {w, &u};
+      double *res[3] = {xs, &Ns, &ok};
+      long long iw[AUV_DOMP_TARGET_IW + 1];
+      double wk[AUV_DOMP_TARGET_WORK + 1];
+      auv_domp_target(arg, res, iw, wk, 0);
+      if (!(ok > 0.0)) { memset(xs, 0, sizeof(xs)); Ns = 0.0; }
+    }
+    for (int i = 0; i < Np; ++i) {
+      memcpy(targets_x + NX * i, xs, sizeof(xs));
+      targets_N[i] = Ns;
+    }
+    p.x_t = targets_x; p.N_t = targets_N;
+  } else {
+    p.x_t = x_t; p.N_t = N_t;
+  }
+
+  double cost = 0.0, kkt = 0.0, best_cost = INFINITY, best_kkt = 0.0;
+  int iterations = 0, total = 0, status = MAX_ITER, best_status = -1;
+  if (warm) {
+    /* The previous inputs shifted by one period, the last one held. */
+    memmove(U, U + 1, sizeof(double) * (Nc - 1));
+    status = solve(&p, U, &cost, &iterations, &kkt);
+    total = iterations;
+    best_status = status; best_cost = cost; best_kkt = kkt;
+    memcpy(best_U, U, sizeof(double) * Nc);
+  } else {
+    /* Cold start: zero and both saturations, the cheapest converged one kept (the problem
+     * is not convex over long horizons). */
+    const double starts[3] = {0.0, -N_max, N_max};
+    double best_X[NX * (Np + 1)];
+    for (int s = 0; s < 3; ++s) {
+      for (int i = 0; i < Nc; ++i) guess[i] = starts[s];
+      status = solve(&p, guess, &cost, &iterations, &kkt);
+      total += iterations;
+      const int better = best_status < 0 || (status == OK && best_status != OK) ||
+                         ((status == OK) == (best_status == OK) && cost < best_cost);
+      if (better) {
+        best_status = status; best_cost = cost; best_kkt = kkt;
+        memcpy(best_U, guess, sizeof(double) * Nc);
+        memcpy(best_X, X, sizeof(best_X));
+      }
+      if (status == BUDGET) break;
+    }
+    memcpy(X, best_X, sizeof(best_X));
+  }
+  memcpy(U, best_U, sizeof(double) * Nc);
+  out[0] = best_cost;
+  out[1] = (double) total;
+  out[2] = best_kkt;
+  out[3] = (double) best_status;
+  return best_status;
+}

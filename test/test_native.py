@@ -1,0 +1,57 @@
+"""The native control step: the same KKT point as IPOPT, the same target, stage targets, the
+time budget, and the Python path where it is asked for."""
+
+import numpy as np
+import pytest
+
+from auv_domp.mpc import Mpc
+from auv_domp.params import Config
+
+CONFIG = Config()
+W = np.array([0.1, 0.0, 0.4, 0.0])
+X0 = np.array([10.0, np.pi / 6, 0.0, 0.0])
+
+
+def pair(**changes):
+    config = CONFIG.replace(**changes)
+    native = Mpc(config.mpc, config.vehicle)
+    assert native._native is not None
+    ipopt = Mpc(config.replace(mpc__solver='ipopt').mpc, config.vehicle)
+    return native, ipopt
+
+
+@pytest.mark.parametrize('Np, Nc', [(10, 10), (20, 10), (50, 50)])
+def test_native_step_finds_the_ipopt_optimum_along_a_closed_loop(Np, Nc):
+    native, ipopt = pair(mpc__Np=Np, mpc__Nc=Nc)
+    x = X0.copy()
+    for _ in range(8):
+        a, b = native.step(x, W), ipopt.step(x, W)
+        assert a.success and b.success, (a.status, b.status)
+        np.testing.assert_allclose(a.N_pred, b.N_pred, atol=1e-5)
+        np.testing.assert_allclose(a.x_pred, b.x_pred, atol=1e-5)
+        assert abs(a.N) <= native.N_max
+        x = a.x_pred[1]
+
+
+def test_the_target_computed_inside_is_the_steady_state():
+    native = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    x_t, N_t = native.target(W)
+    given = native.step(x_t, W, (np.tile(x_t, (CONFIG.mpc.Np, 1)), np.full(CONFIG.mpc.Np, N_t)))
+    native.reset()
+    inside = native.step(x_t, W)
+    np.testing.assert_allclose(inside.N_pred, given.N_pred, atol=1e-9)
+    assert inside.N == pytest.approx(N_t, abs=1e-6)
+
+
+def test_an_impossible_budget_fails_and_falls_back():
+    native = Mpc(CONFIG.replace(mpc__time_budget=1e-9).mpc, CONFIG.vehicle)
+    step = native.step(X0, W)
+    assert not step.success and step.fallback and 'time budget' in step.status
+    assert step.N == 0.0
+
+
+def test_a_speed_change_needs_no_new_library():
+    native = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    slow = native.step(X0, W, u=1.5)
+    assert slow.success and abs(slow.N) <= CONFIG.vehicle.n_max_at(1.5) + 1e-12
+    assert slow.N_max == pytest.approx(CONFIG.vehicle.n_max_at(1.5))
