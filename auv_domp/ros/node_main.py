@@ -108,7 +108,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
-    node = None
+    node = executor = None
     try:
         node = factory()
         executor = EventsExecutor() if events else SingleThreadedExecutor()
@@ -128,6 +128,10 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        # The executor lets go of the node's entities before they are destroyed (the
+        # documented order; destroying under a live EventsExecutor hung once in the suite).
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
