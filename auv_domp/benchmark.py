@@ -178,9 +178,56 @@ def ros_latency(params: Path, duration: float) -> dict[str, Any] | None:
             'solve_median_ms': solve['median'], 'params': str(params)}
 
 
+COLD_PROCESS = """
+import json, sys, time
+start = time.perf_counter()
+import numpy as np
+from auv_domp.blas import single_threaded_blas
+from auv_domp.mpc import Mpc
+from auv_domp.params import Config
+single_threaded_blas()
+config = Config().replace(mpc__Np=int(sys.argv[1]), mpc__Nc=int(sys.argv[2]))
+imported = time.perf_counter()
+mpc = Mpc(config.mpc, config.vehicle)
+built = time.perf_counter()
+step = mpc.step(np.array([10.0, 0.5236, 0.0, 0.0]), np.zeros(4))
+first = time.perf_counter()
+mpc.step(step.x_pred[1], np.zeros(4))
+second = time.perf_counter()
+print(json.dumps({'import_s': imported - start, 'build_s': built - imported,
+                  'first_step_ms': 1e3 * (first - built), 'second_step_ms': 1e3 * (second - first),
+                  'native': mpc._native is not None}))
+"""
+
+
+def cold_process(Np: int, Nc: int, cached: bool) -> dict[str, Any]:
+    """A fresh process: import, build (from the compile cache, or with an empty one: gcc),
+    the first step (cold start from three guesses) and the second (warm), as a node starting
+    on a vehicle sees them."""
+    env = dict(os.environ)
+    with tempfile.TemporaryDirectory() as cache:
+        if not cached:
+            env['AUV_DOMP_CACHE'] = cache
+        proc = subprocess.run([sys.executable, '-c', COLD_PROCESS, str(Np), str(Nc)],
+                              capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        return {'error': proc.stderr.strip().splitlines()[-1:]}
+    return {'Np': Np, 'Nc': Nc, 'cached': cached, **json.loads(proc.stdout)}
+
+
+def threads() -> list[dict[str, Any]]:
+    """The thread pools of this process's native libraries (BLAS, OpenMP) and their sizes:
+    the benchmark limits BLAS to one thread itself (:func:`auv_domp.blas.single_threaded_blas`)."""
+    from threadpoolctl import threadpool_info
+    return [{'api': pool.get('internal_api'), 'library': Path(pool.get('filepath', '')).name,
+             'threads': pool.get('num_threads')} for pool in threadpool_info()]
+
+
 def run(quick: bool = False, progress: Callable[[str], None] | None = None,
         params: Path | None = None, with_ros: bool = True) -> dict[str, Any]:
     """The whole benchmark as the JSON object of ``auv-domp bench --json``."""
+    from auv_domp.blas import single_threaded_blas
+    single_threaded_blas()
     base = load_config(params) if params else Config()
     base = base.replace(mpc__model='nonlinear')
     steps = 50 if quick else 250
@@ -192,7 +239,12 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
     if progress:
         progress('pure simulation, 500 s')
     result: dict[str, Any] = {'problems': problems,
-                              'sim_realtime_factor': realtime_factor(base)}
+                              'sim_realtime_factor': realtime_factor(base),
+                              'threads': threads(),
+                              'native_step': Mpc(base.mpc, base.vehicle)._native is not None}
+    if progress:
+        progress('cold process, Np = Nc = 10')
+    result['cold_process'] = [cold_process(10, 10, cached) for cached in (True, False)]
     if with_ros:
         if progress:
             progress('ROS loop latency at config/default.yaml')
@@ -221,6 +273,16 @@ def format_table(result: dict[str, Any]) -> str:
                      f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e}')
     lines.append(f'pure simulation: {result["sim_realtime_factor"]:.0f} x real time (500 s '
                  'paper scenario)')
+    pools = ', '.join(f'{t["library"]} ({t["api"]}) {t["threads"]}' for t in result['threads'])
+    lines.append(f'native step: {result["native_step"]}; threads: {pools or "none reported"}')
+    for cold in result.get('cold_process', []):
+        if 'error' in cold:
+            lines.append(f'cold process: {cold["error"]}')
+            continue
+        lines.append(f'cold process Np = Nc = {cold["Np"]}, compile cache '
+                     f'{"warm" if cold["cached"] else "empty"}: import {cold["import_s"]:.2f} s, '
+                     f'build {cold["build_s"]:.2f} s, first step {cold["first_step_ms"]:.3f} ms, '
+                     f'second {cold["second_step_ms"]:.3f} ms')
     latency = result.get('ros_latency_ms')
     if latency and 'median' in latency:
         lines.append(f'ROS loop latency odom -> torque: median {latency["median"]:.3f} ms, '

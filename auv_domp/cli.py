@@ -373,7 +373,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     # The latency run starts ROS nodes: isolated like every run.
     os.environ.update(isolated_dds_environment(os.environ))
-    total = (len(benchmark.QUICK_HORIZONS if args.quick else benchmark.HORIZONS) + 1
+    total = (len(benchmark.QUICK_HORIZONS if args.quick else benchmark.HORIZONS) + 2
              + (0 if args.no_ros else 1))
     with tqdm(total=total, desc='bench', file=sys.stderr, disable=None) as bar:
         def progress(what: str) -> None:

@@ -107,10 +107,19 @@ class Mpc:
         else:
             self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0
-        self.previous_fin: float | None = None
+        self._last: tuple[float, float] | None = None  # (N, u) of the last command
+        self.reset()
+
+    @property
+    def previous_fin(self) -> float | None:
         """Fin angle of the last command, rad (None: none yet); survives :meth:`reset`,
         because the fin is still where the last command put it."""
-        self.reset()
+        return None if self._last is None else self.vehicle.fin_angle(*self._last)
+
+    @previous_fin.setter
+    def previous_fin(self, delta: float | None) -> None:
+        self._last = None if delta is None else (
+            self.vehicle.fin_torque(delta, self.vehicle.u), self.vehicle.u)
 
     def reset(self) -> None:
         """Forget the warm start and the previous plan."""
@@ -124,7 +133,7 @@ class Mpc:
     def applied(self, N: float, u: float) -> None:
         """Record that torque ``N`` (N m) at surge speed ``u`` (m/s) was commanded, the
         start of the next plan's first move under ``fin_rate_limit``."""
-        self.previous_fin = self.vehicle.fin_angle(N, u)
+        self._last = (N, u)
 
     def rate_limit(self, u: float, N_max: float) -> RateLimit | None:
         """The move limit at surge speed ``u`` (m/s) and torque bound ``N_max`` (N m); None
@@ -180,7 +189,9 @@ class Mpc:
             success, status, iterations, x_pred, N_pred = solve(x, w_hat, x_t, N_t, u, N_max,
                                                                 rate)
             solve_time = time.perf_counter() - start
-        success = success and bool(np.all(np.isfinite(N_pred)) and np.all(np.isfinite(x_pred)))
+            # A finite answer is part of the native step's success (its cost sums every
+            # predicted state); the other paths are checked here.
+            success = success and bool(np.isfinite(N_pred).all() and np.isfinite(x_pred).all())
         budget = self.params.time_budget
         if success and budget > 0 and solve_time > budget:
             # The solvers stop at the budget where they can; a late answer counts as failed.
@@ -188,14 +199,14 @@ class Mpc:
             self._U, self._warm = None, False
         if success:
             self._plan = N_pred
-            N = float(np.clip(N_pred[0], -N_max, N_max))
+            N = min(max(float(N_pred[0]), -N_max), N_max)
         else:
             self.failures += 1
             N, x_pred, N_pred = self._fallback(x, w_hat, u, N_max)
         if rate is not None and rate.previous is not None:
             # The fallback's shifted plan may break the limit after a change of speed.
-            N = float(np.clip(N, rate.previous - rate.step, rate.previous + rate.step))
-        self.applied(N, u)
+            N = min(max(N, rate.previous - rate.step), rate.previous + rate.step)
+        self._last = (N, u)
         return MpcStep(N=N, success=success, status=status, fallback=not success,
                        solve_time=solve_time, iterations=iterations, x_pred=x_pred,
                        N_pred=N_pred, u=u, N_max=N_max)

@@ -9,8 +9,9 @@ allocated once: one call per :meth:`auv_domp.mpc.Mpc.step`, no Python per iterat
 
 The problem is the one of :mod:`auv_domp.condensed` (same cost, bounds, held inputs), so the
 answer is the same KKT point; the stopping rule is the KKT residual of the bound-constrained
-problem (the projected gradient, exact since ``J'r`` is the exact gradient), relative to the
-cost, with the step size as a floor for rounding.
+problem (the projected gradient, exact since ``J'r`` is the exact gradient) relative to the
+cost, or the QP step, which is that residual measured in N m (the local model's distance to
+the KKT point).
 """
 
 from __future__ import annotations
@@ -35,14 +36,20 @@ Array = npt.NDArray[np.float64]
 KKT_TOLERANCE = 1e-10
 """Converged when the projected gradient is below this times (1 + cost), per N m."""
 
-STEP_TOLERANCE = 1e-9
-"""Or when the QP step is below this in every torque, N m (rounding)."""
+STEP_TOLERANCE = 1e-6
+"""Or when the QP step, the Gauss-Newton estimate of the distance to the KKT point, is below
+this in every torque, N m (a ten-thousandth of the 1e-2 N m agreement asked of the
+solvers; against IPOPT the answers agree to about 1e-6 N m)."""
 
 STATUS = {0: 'Solve_Succeeded', 1: 'Maximum_Iterations_Exceeded', 2: 'QP did not converge',
           3: 'line search failed', 4: 'time budget exceeded', 5: 'non-finite prediction'}
 """Status texts of the native step, as the other solvers report them."""
 
 DRIVER = Path(__file__).with_name('sqp_step.c')
+
+FLAGS = ('-O3', '-march=native', '-fno-math-errno', '-fPIC', '-shared')
+"""Compiler flags: the library is built on the machine that runs it (the cache is per user),
+so it may use that machine's instruction set."""
 
 _DOUBLE_P = ctypes.POINTER(ctypes.c_double)
 
@@ -74,15 +81,15 @@ def _build(F: ca.Function, vehicle) -> Path:
                         f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
                         for name, f in (('STAGE', stage), ('TARGET', target)))
         code = model + '\n' + sizes + DRIVER.read_text()
-        digest = hashlib.sha256(code.encode()).hexdigest()[:16]
+        digest = hashlib.sha256((code + ' '.join(FLAGS)).encode()).hexdigest()[:16]
         library = cache_dir() / f'auv_domp_step_{digest}.so'
         if not library.is_file():
             source = Path(tmp) / 'auv_domp_step.c'
             source.write_text(code)
             library.parent.mkdir(parents=True, exist_ok=True)
             partial = library.with_suffix(f'.{os.getpid()}.tmp')
-            result = subprocess.run([compiler, '-O2', '-fPIC', '-shared', str(source), '-o',
-                                     str(partial), '-lm'], capture_output=True, text=True)
+            result = subprocess.run([compiler, *FLAGS, str(source), '-o', str(partial), '-lm'],
+                                    capture_output=True, text=True)
             if result.returncode != 0:
                 raise NativeUnavailable(result.stderr[-2000:])
             partial.replace(library)  # atomic: parallel builders never load half a file
@@ -124,7 +131,7 @@ class NativeStep:
                                     1.0 if offset_free else 0.0]))
         self.x0, self.w = np.zeros(NX), np.zeros(NX)
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
-        self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(4)
+        self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
         address = (lambda a: a.ctypes.data)
         self._pointers = [address(a) for a in (self.cfg, self.x0, self.w)]

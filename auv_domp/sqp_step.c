@@ -35,6 +35,7 @@ typedef struct {
   /* scratch */
   double *S, *Sn, *H, *g, *X, *d, *grad, *dir, *L, *trial, *Ht, *gt, *Xt;
   int *free_idx;
+  long evaluations, qp_iterations;  /* work counters, reported in out[4], out[5] */
 } Problem;
 
 static double now(void) {
@@ -52,6 +53,7 @@ long long auv_domp_work_size(int Np, int Nc) {
 /* Cost, gradient, Gauss-Newton Hessian and predicted states of the torques U. */
 static int evaluate(Problem *p, const double *U, double *cost, double *g, double *H, double *X) {
   const int Np = p->Np, Nc = p->Nc;
+  p->evaluations++;
   double A[NX * NX], B[NX], dx[NX], qdx[NX];
   double x_next[NX];
   memset(p->S, 0, sizeof(double) * NX * Nc);
@@ -187,6 +189,7 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
   double value = 0.0;
   memset(d, 0, sizeof(double) * n);
   for (int it = 0; it < 100; ++it) {
+    p->qp_iterations++;
     double pg = 0.0;
     for (int i = 0; i < n; ++i) {
       double acc = g[i];
@@ -282,7 +285,8 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
  *   targets: per-stage x_t (Np x 4, row per stage) and N_t (Np), or NULL for the
  *     offset-free steady state (cfg[C_OFFSET_FREE]) or zero;
  *   U (Nc): in, the previous solution when warm (shifted here); out, the solution;
- *   X ((Np + 1) x 4): out, predicted states; out: [cost, iterations, kkt, status].
+ *   X ((Np + 1) x 4): out, predicted states; out: [cost, iterations, kkt, status,
+ *   evaluations of the model over the horizon, QP iterations].
  * Returns the status (0: solved). */
 int auv_domp_step(const double *cfg, const double *x0, const double *w, double u,
                   double N_max, const double *x_t, const double *N_t, double *U, int warm,
@@ -299,6 +303,7 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.step_tol = cfg[C_STEP_TOL];
   p.budget = cfg[C_BUDGET];
   p.x0 = x0; p.w = w; p.u = u; p.N_max = N_max;
+  p.evaluations = p.qp_iterations = 0;
   const int Np = p.Np, Nc = p.Nc;
   double *cursor = work;
   p.S = cursor; cursor += NX * Nc;
@@ -373,5 +378,7 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   out[1] = (double) total;
   out[2] = best_kkt;
   out[3] = (double) best_status;
+  out[4] = (double) p.evaluations;
+  out[5] = (double) p.qp_iterations;
   return best_status;
 }

@@ -21,3 +21,9 @@ def test_bench_quick_json_has_the_fields():
             assert set(problem['solvers'][name]) == {'median_ms', 'p90_ms', 'p99_ms', 'max_ms'}
         # The same problem: the closed loops agree to solver tolerance.
         assert problem['max_dN'] < 1e-2 and problem['max_dfinal'] < 1e-3
+    assert result['native_step'] is True
+    assert all(pool['threads'] == 1 for pool in result['threads'] if pool['api'] == 'blas')
+    cold = {c['cached']: c for c in result['cold_process']}
+    assert set(cold) == {True, False} and all(c['native'] for c in cold.values())
+    # An empty cache compiles the step (gcc), a warm one loads it.
+    assert cold[False]['build_s'] > cold[True]['build_s']
