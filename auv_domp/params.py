@@ -416,6 +416,10 @@ class PlantParams:
     surge_steps: list = _p([], 'surge speed schedule [t0, u0, t1, u1, ...]: from time t_k (s) '
                            'the plant moves at u_k (m/s); empty: the vehicle\'s u throughout',
                            read_only=True)
+    twist: str = _p('water', 'what the simulated odometry twist is relative to: water (DVL '
+                    'water track: the model\'s velocities) or ground (DVL bottom track: the '
+                    'current added in body axes to linear.x and linear.y)',
+                    choices=('water', 'ground'), read_only=True)
 
 
 @dataclass(frozen=True)

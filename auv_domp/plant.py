@@ -12,6 +12,8 @@ current, an external sway force and yaw moment, and a heading-rate disturbance.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import numpy.typing as npt
 
@@ -153,8 +155,26 @@ class Plant:
         return self._noise_std * self._noise.standard_normal((samples, 5))
 
     def measured(self) -> Array:
-        """The state as odometry reports it: ``s`` plus one sample of :meth:`noise`."""
-        return self.s + self.noise()[0]
+        """The state as odometry reports it: ``s`` plus one sample of :meth:`noise`, the sway
+        velocity over ground with ``plant.twist: ground``."""
+        return self.reported(self.s[None, :] + self.noise())[0]
+
+    def reported(self, states: Array) -> Array:
+        """States (n, 5) as the odometry reports them: with ``plant.twist: ground`` the sway
+        velocity over ground, ``v + c . (-sin yaw, cos yaw)`` for the present current ``c``."""
+        if self._config.plant.twist != 'ground':
+            return states
+        out = np.array(states, dtype=float)
+        yaw = out[:, 2]
+        out[:, 3] += -np.sin(yaw) * self.current[0] + np.cos(yaw) * self.current[1]
+        return out
+
+    def reported_surge(self, u: float, yaw: float) -> float:
+        """The surge speed (m/s) the odometry reports for speed ``u`` through the water at
+        heading ``yaw``: itself, or over ground (``u + c . (cos yaw, sin yaw)``)."""
+        if self._config.plant.twist != 'ground':
+            return u
+        return u + math.cos(yaw) * self.current[0] + math.sin(yaw) * self.current[1]
 
     def path_state(self, line: Line) -> Array:
         """True path-frame state [e, psi, v, r] with respect to ``line``."""

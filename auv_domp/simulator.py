@@ -141,8 +141,9 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     i = 0
     for k in range(steps):
         noise = plant.noise(ticks)
-        speed.update(surge_speed(config, plant.t), period)
-        step = guidance.step(plant.s + noise[0], w_hat, u=speed.value)
+        speed.update(plant.reported_surge(surge_speed(config, plant.t), plant.s[2]), period)
+        step = guidance.step(plant.reported(plant.s[None, :] + noise[:1])[0], w_hat,
+                             u=speed.value)
         infeasible[k], N_ss[k] = not step.feasibility.feasible, step.feasibility.N_ss
         solve_times[k], iterations[k], fallbacks[k] = (step.mpc.solve_time,
                                                        step.mpc.iterations, step.mpc.fallback)
@@ -150,7 +151,7 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
         start = plant.s
         advanced = plant.advance_fin(delta, ticks) if fin_input else plant.advance(step.N, ticks)
         states = np.vstack((start, advanced[:-1]))
-        measured = states + noise
+        measured = plant.reported(states + noise)
         for j in range(ticks):
             if guidance.track(*measured[j, :2]):
                 # The estimate moves to the new leg's frame: its own state from the
@@ -164,7 +165,7 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
             u_log[i], limit_log[i] = surge_speed(config, t[i]), step.mpc.N_max
             delta_log[i] = delta
             if j:
-                speed.update(u_log[i], period)
+                speed.update(plant.reported_surge(u_log[i], states[j, 2]), period)
             estimate = observer.update(guidance.leg.path_state(*measured[j]), step.N,
                                        u=speed.value)
             if config.observer.enabled:

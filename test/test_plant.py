@@ -1,11 +1,15 @@
 """The world-frame plant: free motion, current drift, the applied torque's sign."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from auv_domp.geometry import Line
 from auv_domp.params import Config
 from auv_domp.plant import lumped_disturbance, Plant
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 
 CALM = Config().replace(plant__current=[0.0, 0.0], plant__sway_force=0.0,
                         plant__initial_pose=[0.0, 0.0, 0.0])
@@ -67,3 +71,31 @@ def test_surge_schedule():
         speeds.append(plant.u)
     assert speeds == [2.5, 2.5, 1.5, 1.5, 3.0, 3.0]
     assert plant.s[0] == pytest.approx(0.5 * (2.5 * 2 + 1.5 * 2 + 3.0 * 2))
+
+
+def test_a_ground_relative_twist_adds_the_current_in_body_axes():
+    config = Config().replace(plant__twist='ground', plant__current=[0.3, 0.5])
+    plant = Plant(config, 0.05)
+    yaw = 0.4
+    states = np.array([[0.0, 0.0, yaw, 0.1, 0.0]])
+    reported = plant.reported(states)
+    c = np.array(plant.current)
+    assert reported[0, 3] == pytest.approx(0.1 - np.sin(yaw) * c[0] + np.cos(yaw) * c[1])
+    assert plant.reported_surge(2.0, yaw) == pytest.approx(
+        2.0 + np.cos(yaw) * c[0] + np.sin(yaw) * c[1])
+    water = Plant(Config(), 0.05)
+    np.testing.assert_array_equal(water.reported(states), states)
+
+
+def test_over_a_ground_relative_twist_the_current_is_lumped_and_the_line_still_held():
+    from auv_domp.params import load_config
+    from auv_domp.simulator import simulate
+    config = load_config(CONFIG_DIR / 'default.yaml').replace(
+        plant__twist='ground', plant__current=[0.0, 0.5], mpc__speed_source='nominal',
+        sim__duration=400.0)
+    result = simulate(config)
+    late = result.t > 300.0
+    assert abs(result.metrics()['e_ss']) < 0.1
+    # The kinematics hold without a current term: w1 reads zero, w3 takes the current.
+    assert abs(result.w_hat[late, 0].mean()) < 0.05 and result.w_true[0] == pytest.approx(0.5)
+    assert result.w_hat[late, 2].mean() > 2 * result.w_true[2]

@@ -145,7 +145,9 @@ class PlantNode(Node):
         if self.clock_pub is not None:
             self.clock_pub.publish(ClockMsg(clock=stamp))
         ros = self.config.ros
-        self.odom_pub.publish(conversions.odometry(self.plant.measured(), self.plant.u, seconds,
+        measured = self.plant.measured()
+        surge = self.plant.reported_surge(self.plant.u, measured[2])
+        self.odom_pub.publish(conversions.odometry(measured, surge, seconds,
                                                    ros.world_frame, ros.body_frame))
         fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
         fin.effort = [self.plant.vehicle.fin_torque(self.plant.fin_mean, self.plant.u)]
