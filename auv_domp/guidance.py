@@ -213,8 +213,8 @@ class Guidance:
         self.tracker.index = min(other.tracker.index, len(self.route.legs) - 1)
         self.tracker.switches = other.tracker.switches
         self.memory.c = other.memory.c.copy()
-        if self.mpc is not None and other.mpc is not None:
-            self.mpc.previous_fin = other.mpc.previous_fin
+        if self.mpc is not None and other.mpc is not None and other.mpc.last_command:
+            self.mpc.applied(*other.mpc.last_command)
 
     def stage_targets(self, X: float, Y: float, w: Array, u: float | None = None
                       ) -> tuple[Array, Array]:

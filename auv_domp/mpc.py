@@ -111,15 +111,16 @@ class Mpc:
         self.reset()
 
     @property
-    def previous_fin(self) -> float | None:
-        """Fin angle of the last command, rad (None: none yet); survives :meth:`reset`,
-        because the fin is still where the last command put it."""
-        return None if self._last is None else self.vehicle.fin_angle(*self._last)
+    def last_command(self) -> tuple[float, float] | None:
+        """(N, u) of the last command: torque (N m) and the surge speed (m/s) it was given
+        at; None before the first. It survives :meth:`reset`, because the fin is still where
+        the last command put it."""
+        return self._last
 
-    @previous_fin.setter
-    def previous_fin(self, delta: float | None) -> None:
-        self._last = None if delta is None else (
-            self.vehicle.fin_torque(delta, self.vehicle.u), self.vehicle.u)
+    @property
+    def previous_fin(self) -> float | None:
+        """Fin angle of the last command, rad (None: none yet)."""
+        return None if self._last is None else self.vehicle.fin_angle(*self._last)
 
     def reset(self) -> None:
         """Forget the warm start and the previous plan."""

@@ -17,7 +17,8 @@ X0 = np.array([3.0, 0.2, 0.0, 0.0])
 def limited(solver: str, rate: float = 0.1) -> Mpc:
     mpc = Mpc(CONFIG.replace(mpc__solver=solver, mpc__fin_rate_limit=rate).mpc,
               CONFIG.vehicle)
-    mpc.previous_fin = 0.05
+    u = CONFIG.vehicle.u
+    mpc.applied(CONFIG.vehicle.fin_torque(0.05, u), u)
     return mpc
 
 
