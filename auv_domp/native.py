@@ -133,11 +133,11 @@ class NativeStep:
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
-        address = (lambda a: a.ctypes.data)
-        self._pointers = [address(a) for a in (self.cfg, self.x0, self.w)]
-        self._targets = (address(self.x_t), address(self.N_t))
-        self._rest = [address(a) for a in (self.U,)]
-        self._outputs = [address(a) for a in (self.X, self.out, self._work)]
+        # Raw addresses of the buffers, taken once: a call passes them as they are.
+        self._inputs = [a.ctypes.data for a in (self.cfg, self.x0, self.w)]
+        self._targets = (self.x_t.ctypes.data, self.N_t.ctypes.data)
+        self._U = self.U.ctypes.data
+        self._outputs = [a.ctypes.data for a in (self.X, self.out, self._work)]
         self.index = np.minimum(np.arange(Np), Nc - 1)
 
     def solve(self, x0: Array, w: Array, u: float, N_max: float,
@@ -156,7 +156,7 @@ class NativeStep:
         else:
             self.x_t[:], self.N_t[:] = targets
             x_t, N_t = self._targets
-        status = self._step(*self._pointers, u, N_max, x_t, N_t, *self._rest,
-                            1 if warm else 0, *self._outputs)
+        status = self._step(*self._inputs, u, N_max, x_t, N_t, self._U, 1 if warm else 0,
+                            *self._outputs)
         return (status == 0, STATUS.get(status, f'status {status}'), int(self.out[1]),
                 self.X.copy(), self.U[self.index])
