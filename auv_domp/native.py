@@ -71,6 +71,8 @@ def _build(F: ca.Function, vehicle) -> Path:
     compiler = shutil.which('gcc') or shutil.which('cc')
     if compiler is None or os.environ.get('AUV_DOMP_NO_CODEGEN'):
         raise NativeUnavailable('no C compiler')
+    if not DRIVER.is_file():
+        raise NativeUnavailable(f'{DRIVER} is not installed')
     stage, target = _stage_function(F), steady_state_function(vehicle)
     with tempfile.TemporaryDirectory() as tmp:
         generator = ca.CodeGenerator('auv_domp_model.c', {'with_header': False})
