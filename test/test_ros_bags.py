@@ -247,12 +247,15 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
             elif connection.topic == '/mpc/markers':
                 views.append(msg)
     assert decoded == counts
-    # The view: route, waypoints, active leg, acceptance circle, and the vehicle arrow at the
-    # pose of the odometry its control step answered, all in odom.
-    view = views[-1].markers
-    assert [m.id for m in view] == [0, 1, 2, 3, 4]
+    # The view: route, waypoints, active leg, acceptance circle (at the start and every
+    # second), and the vehicle arrow in every message at the pose of the odometry its control
+    # step answered, all in odom.
+    full = [v.markers for v in views if len(v.markers) == 5]
+    assert full and [m.id for m in full[-1]] == [0, 1, 2, 3, 4]
+    assert len(full) < len(views) and all(v.markers[-1].id == 4 for v in views)
+    view = full[-1]
     assert all(m.header.frame_id == 'odom' for m in view)
-    arrow = view[4]
+    arrow = views[-1].markers[-1]
     pose = poses[(arrow.header.stamp.sec, arrow.header.stamp.nanosec)]
     assert (arrow.pose.position.x, arrow.pose.position.y) == (pose.position.x, pose.position.y)
     assert [(p.x, p.y) for p in view[0].points] == [(0.0, 0.0), (1000.0, 0.0)]

@@ -196,11 +196,20 @@ def _points(marker: Marker, xy: npt.ArrayLike, z: float = 0.0) -> Marker:
     return marker
 
 
-def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
+def markers(view: Scene, seconds: float, world_frame: str, full: bool = True) -> MarkerArray:
     """The scene as markers in ``world_frame`` stamped ``seconds``: 0 route (grey line strip),
     1 waypoints (spheres), 2 active leg (green), 3 acceptance circle (yellow), 4 vehicle
-    (arrow at the odometry pose, its length ``VEHICLE_LENGTH``)."""
+    (arrow at the odometry pose, its length ``VEHICLE_LENGTH``). ``full`` False: the vehicle
+    only (a viewer keeps the others: markers replace those of the same namespace and id)."""
     stamp = to_stamp(seconds)
+    vehicle = _marker(Marker.ARROW, 4, stamp, world_frame, (1.0, 0.3, 0.1, 1.0), 0.0)
+    X, Y, yaw = view.vehicle
+    vehicle.pose.position.x, vehicle.pose.position.y = X, Y
+    q = vehicle.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+    vehicle.scale.x, vehicle.scale.y, vehicle.scale.z = VEHICLE_LENGTH, 0.4, 0.4
+    if not full:
+        return MarkerArray(markers=[vehicle])
     route = _points(_marker(Marker.LINE_STRIP, 0, stamp, world_frame, (0.6, 0.6, 0.6, 1.0),
                             0.3), view.route)
     waypoints = _points(_marker(Marker.SPHERE_LIST, 1, stamp, world_frame,
@@ -209,12 +218,6 @@ def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
                           0.6), view.active_leg, 0.05)
     circle = _points(_marker(Marker.LINE_STRIP, 3, stamp, world_frame, (1.0, 0.85, 0.1, 1.0),
                              0.2), view.circle)
-    vehicle = _marker(Marker.ARROW, 4, stamp, world_frame, (1.0, 0.3, 0.1, 1.0), 0.0)
-    X, Y, yaw = view.vehicle
-    vehicle.pose.position.x, vehicle.pose.position.y = X, Y
-    q = vehicle.pose.orientation
-    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
-    vehicle.scale.x, vehicle.scale.y, vehicle.scale.z = VEHICLE_LENGTH, 0.4, 0.4
     return MarkerArray(markers=[route, waypoints, leg, circle, vehicle])
 
 

@@ -15,10 +15,10 @@ Topics (relative names, except ``/diagnostics``):
   rad, body frame): the same command as a fin angle ``delta = N / (k u^2)`` at the measured
   speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
 - out ``mpc/predicted_path`` (nav_msgs/Path, world frame), ``mpc/markers``
-  (visualization_msgs/MarkerArray, world frame, every control step: route, waypoints, active
-  leg, acceptance circle, vehicle arrow), ``mpc/tracking`` (std_msgs/Float64MultiArray,
-  every control step: ``[e, psi, v, r, N, N_max]`` in m, rad, m/s, rad/s, N m, N m, for
-  plots) and ``/diagnostics``
+  (visualization_msgs/MarkerArray, world frame: the vehicle arrow every control step; route,
+  waypoints, active leg and acceptance circle at a leg change and every second),
+  ``mpc/tracking`` (std_msgs/Float64MultiArray, every control step: ``[e, psi, v, r, N,
+  N_max]`` in m, rad, m/s, rad/s, N m, N m, for plots) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
 
 The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
@@ -71,6 +71,9 @@ HEALTH_WINDOW = 20
 STAMP_TOLERANCE = 1e-6
 """Stamps closer than this are the same instant, s."""
 
+MARKER_PERIOD = 1.0
+"""Steady-clock seconds between full marker arrays (route, leg, circle), s."""
+
 STALE_CHECK_PERIOD = 0.1
 """How often the input ages are checked, steady-clock seconds."""
 
@@ -121,6 +124,7 @@ class MpcNode(Node):
         self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
         self.marker_pub = self.create_publisher(MarkerArray, 'mpc/markers', qos.PUBLISHER)
+        self._marker_leg, self._marker_time = None, -MARKER_PERIOD
         self.tracking_pub = self.create_publisher(Float64MultiArray, 'mpc/tracking',
                                                   qos.PUBLISHER)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
@@ -333,8 +337,7 @@ class MpcNode(Node):
             self.path_pub.publish(conversions.predicted_path(
                 step.x_pred, leg, leg.along_track(pose[0], pose[1]), decision.u,
                 self.config.mpc.Ts, seconds, ros.world_frame))
-        view = scene(self.guidance.route, self.guidance.tracker.index, pose[:3])
-        self.marker_pub.publish(conversions.markers(view, seconds, ros.world_frame))
+        self._publish_markers(pose, seconds)
         self.tracking_pub.publish(conversions.tracking(decision.x, step.N, step.N_max))
         self._last_step = step
         self._solve_times.append(step.solve_time)
@@ -344,6 +347,19 @@ class MpcNode(Node):
         self._next_time = self._next_time + Ts
         if self._next_time <= seconds:
             self._next_time = seconds + Ts
+
+    def _publish_markers(self, pose, seconds: float) -> None:
+        """The vehicle arrow every step; the route, the active leg and the circle when the
+        leg changes and every ``MARKER_PERIOD`` (steady clock), for viewers that join late
+        (building them every step cost about 0.5 ms, a fifth of a x20 loop's tick)."""
+        leg = self.guidance.tracker.index
+        now = time.monotonic()
+        full = leg != self._marker_leg or now - self._marker_time >= MARKER_PERIOD
+        if full:
+            self._marker_leg, self._marker_time = leg, now
+        view = scene(self.guidance.route, leg, pose[:3])
+        self.marker_pub.publish(conversions.markers(view, seconds, self.config.ros.world_frame,
+                                                    full))
 
     def _report_feasibility(self, verdict: Feasibility) -> None:
         if not verdict.feasible:
