@@ -30,12 +30,12 @@ def auv_domp(*args):
 
 @pytest.fixture(scope='module')
 def identified(tmp_path_factory):
-    """The bag of a 150 s PRBS run through the three nodes and the recorder, and the
+    """The bag of a 200 s PRBS run through the three nodes and the recorder, and the
     params file identified from it."""
     folder = tmp_path_factory.mktemp('identification')
     bag, params = folder / 'prbs', folder / 'identified.yaml'
     proc = auv_domp('run', '--params', str(CONFIG_DIR / 'identification.yaml'), '--duration',
-                    '150', '--speed', '20', '--bag', str(bag), '--json')
+                    '200', '--speed', '20', '--bag', str(bag), '--json')
     assert proc.returncode == 0, proc.stderr[-3000:]
     proc = auv_domp('identify', str(bag), '--out', str(params), '--plot',
                     str(folder / 'fit.png'), '--json')
@@ -50,7 +50,9 @@ def test_identify_recovers_the_vehicle_from_the_recorded_bag(identified):
     assert c['m33']['from_prior']  # fin commands: only k/m33 is identifiable
     assert c['k']['value'] / m33 == pytest.approx(true.rudder_gain / true.m33, rel=0.05)
     # The linear yaw damping trades with the Munk coefficient (u v follows r in a turn):
-    # their sum at the recorded turns is what the data fix; 150 s leave it within 15 %.
+    # their sum at the recorded turns is what the data fix; 200 s leave it within 15 %. (From
+    # 150 s, k/m33 scattered 4.7-5.9 % low over four runs: too short for a 5 % bound; 200 s
+    # gave -0.4 %.)
     assert c['d33']['value'] / m33 == pytest.approx(true.d33 / true.m33, rel=0.15)
     assert summary['fin_time_constant'] == pytest.approx(true.fin_time_constant, rel=0.25)
     assert summary['validation']['position_m']['p95'] < 0.3
