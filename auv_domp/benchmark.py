@@ -31,6 +31,8 @@ from auv_domp.plant import lumped_disturbance, Plant
 HORIZONS = ((10, 10), (20, 20), (50, 50), (100, 100), (20, 10), (50, 10), (100, 10))
 QUICK_HORIZONS = ((10, 10), (50, 50))
 SOLVERS = ('auv_domp', 'casadi_ipopt', 'do_mpc')
+RTI = 'auv_domp_rti'
+"""The optional real-time-iteration mode (``mpc.rti``), timed beside the converged step."""
 
 Controller = Callable[[np.ndarray], float]
 
@@ -92,15 +94,17 @@ def closed_loop(config: Config, controller: Controller, steps: int) -> dict[str,
     """Run ``steps`` control periods; returns per-step times (s), torques and final state."""
     line = Line(tuple(config.line.start), tuple(config.line.end))
     plant = Plant(config, period=config.mpc.Ts)
-    times, torques = [], []
+    times, torques, iae = [], [], 0.0
     for _ in range(steps):
         x = plant.path_state(line)
+        iae += abs(x[0]) * config.mpc.Ts
         start = time.perf_counter()
         N = controller(x)
         times.append(time.perf_counter() - start)
         torques.append(N)
         plant.advance(N)
-    return {'times': np.array(times), 'N': np.array(torques), 'final': plant.path_state(line)}
+    return {'times': np.array(times), 'N': np.array(torques), 'final': plant.path_state(line),
+            'iae': iae}
 
 
 def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
@@ -110,6 +114,7 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
     w = lumped_disturbance(config, line)
     builders = {
         'auv_domp': lambda: _mpc_controller(config, w),
+        RTI: lambda: _mpc_controller(config.replace(mpc__rti=True), w),
         'casadi_ipopt': lambda: _mpc_controller(config.replace(mpc__solver='ipopt'), w),
         # do-mpc has no control horizon: it is measured where Nc = Np only.
         'do_mpc': (lambda: _do_mpc_controller(config, w)) if Nc == Np else (lambda: None),
@@ -131,6 +136,8 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
         'Np': Np, 'Nc': Nc, 'steps': steps, 'solvers': solvers,
         'ratio_ipopt': ratio('casadi_ipopt'), 'ratio_do_mpc': ratio('do_mpc'),
         'max_dN': float(np.max(np.abs(ours['N'] - ipopt['N']))),
+        # IAE of e (m s, per control period) of the RTI loop against the converged loop.
+        'iae': ours['iae'], 'rti_iae': runs[RTI]['iae'],
         'max_dfinal': float(np.max(np.abs(ours['final'] - ipopt['final']))),
         'do_mpc_max_dN': (None if runs['do_mpc'] is None
                           else float(np.max(np.abs(runs['do_mpc']['N'] - ipopt['N'])))),
@@ -263,14 +270,16 @@ def format_table(result: dict[str, Any]) -> str:
 
     lines = [f'{"Np":>4} {"Nc":>4} | {"auv_domp med/p99":>17} | {"IPOPT med/p99":>15} | '
              f'{"do-mpc med/p99":>15} | {"xIPOPT":>6} {"xdo-mpc":>7} | {"max dN":>8} '
-             f'{"max dfinal":>10}']
+             f'{"max dfinal":>10} | {"RTI med/p99":>13} {"IAE RTI/conv":>12}']
     for p in result['problems']:
         s = p['solvers']
         cells = [f'{ms(s[n], "median_ms")}/{ms(s[n], "p99_ms")}' for n in SOLVERS]
         ratio_do = 'n/a' if p['ratio_do_mpc'] is None else f'{p["ratio_do_mpc"]:.1f}'
         lines.append(f'{p["Np"]:>4} {p["Nc"]:>4} | {cells[0]:>17} | {cells[1]:>15} | '
                      f'{cells[2]:>15} | {p["ratio_ipopt"]:>6.1f} {ratio_do:>7} | '
-                     f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e}')
+                     f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e} | '
+                     f'{ms(s[RTI], "median_ms")}/{ms(s[RTI], "p99_ms"):<6} '
+                     f'{p["rti_iae"] / p["iae"]:>12.4f}')
     lines.append(f'pure simulation: {result["sim_realtime_factor"]:.0f} x real time (500 s '
                  'paper scenario)')
     pools = ', '.join(f'{t["library"]} ({t["api"]}) {t["threads"]}' for t in result['threads'])

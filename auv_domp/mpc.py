@@ -97,7 +97,7 @@ class Mpc:
             try:
                 self._native = NativeStep(self._F, vehicle, params.Np, params.Nc, params.Q,
                                           params.R, self._terminal_weight(), params.max_iter,
-                                          params.offset_free, params.time_budget)
+                                          params.offset_free, params.time_budget, params.rti)
             except NativeUnavailable:
                 self._native = None
             if self._native is None or params.fin_rate_limit > 0.0:

@@ -58,12 +58,14 @@ class NativeUnavailable(RuntimeError):
     """No C compiler, or the library failed to build: the Python path is used instead."""
 
 
-def _stage_function(F: ca.Function) -> ca.Function:
+def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function]:
+    """The stage with its Jacobians ``(x_next, A, B)``, and the stage alone."""
     x, N, w, u = ca.SX.sym('x', NX), ca.SX.sym('N'), ca.SX.sym('w', NX), ca.SX.sym('u')
     x_next = F(x, N, w, u)
-    return ca.Function('auv_domp_stage', [x, N, w, u],
-                       [x_next, ca.densify(ca.jacobian(x_next, x)),
-                        ca.densify(ca.jacobian(x_next, N))])
+    stage = ca.Function('auv_domp_stage', [x, N, w, u],
+                        [x_next, ca.densify(ca.jacobian(x_next, x)),
+                         ca.densify(ca.jacobian(x_next, N))])
+    return stage, ca.Function('auv_domp_F', [x, N, w, u], [x_next])
 
 
 def _build(F: ca.Function, vehicle) -> Path:
@@ -73,15 +75,15 @@ def _build(F: ca.Function, vehicle) -> Path:
         raise NativeUnavailable('no C compiler')
     if not DRIVER.is_file():
         raise NativeUnavailable(f'{DRIVER} is not installed')
-    stage, target = _stage_function(F), steady_state_function(vehicle)
+    (stage, alone), target = _model_functions(F), steady_state_function(vehicle)
     with tempfile.TemporaryDirectory() as tmp:
         generator = ca.CodeGenerator('auv_domp_model.c', {'with_header': False})
-        generator.add(stage)
-        generator.add(target)
+        for function in (stage, target, alone):
+            generator.add(function)
         model = Path(generator.generate(tmp + os.sep)).read_text()
         sizes = ''.join(f'#define AUV_DOMP_{name}_WORK {f.sz_w()}\n'
                         f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
-                        for name, f in (('STAGE', stage), ('TARGET', target)))
+                        for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone)))
         code = model + '\n' + sizes + DRIVER.read_text()
         digest = hashlib.sha256((code + ' '.join(FLAGS)).encode()).hexdigest()[:16]
         library = cache_dir() / f'auv_domp_step_{digest}.so'
@@ -105,8 +107,9 @@ class NativeStep:
     ----------
     F : one control period of the prediction model, ``F(x, N, w, u) -> x+``.
     vehicle : the prediction model's vehicle (for the offset-free target).
-    Np, Nc, Q, R, P, max_iter, offset_free, time_budget : as in ``MpcParams`` (``P`` the
-        (4, 4) terminal weight; ``time_budget`` s, 0: none).
+    Np, Nc, Q, R, P, max_iter, offset_free, time_budget, rti : as in ``MpcParams`` (``P``
+        the (4, 4) terminal weight; ``time_budget`` s, 0: none; ``rti``: one Gauss-Newton
+        step per warm-started call, used without a convergence test).
 
     Raises
     ------
@@ -115,7 +118,8 @@ class NativeStep:
     """
 
     def __init__(self, F: ca.Function, vehicle, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
-                 P: Array, max_iter: int, offset_free: bool, time_budget: float) -> None:
+                 P: Array, max_iter: int, offset_free: bool, time_budget: float,
+                 rti: bool = False) -> None:
         self.Np, self.Nc = Np, Nc
         lib = ctypes.CDLL(str(_build(F, vehicle)))
         self._step = lib.auv_domp_step
@@ -130,7 +134,7 @@ class NativeStep:
         self.cfg = np.concatenate(([Np, Nc, max_iter, R], np.asarray(Q, dtype=float),
                                    np.asarray(P, dtype=float).ravel(order='F'),
                                    [KKT_TOLERANCE, STEP_TOLERANCE, time_budget,
-                                    1.0 if offset_free else 0.0]))
+                                    1.0 if offset_free else 0.0, 1.0 if rti else 0.0]))
         self.x0, self.w = np.zeros(NX), np.zeros(NX)
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)

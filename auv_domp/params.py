@@ -291,6 +291,9 @@ class MpcParams:
                      'shooting NLP) or ipopt (IPOPT on the same NLP)',
                      choices=('condensed', 'sqp', 'ipopt'))
     max_iter: int = _p(50, 'maximum solver iterations per step', low=1, high=10000)
+    rti: bool = _p(False, 'real-time iteration (solver condensed): one Gauss-Newton step per '
+                   'control step from the shifted previous plan, used without a convergence '
+                   'test (a cold start still converges); faster, not the converged optimum')
     time_budget: float = _p(0.0, 'wall-time budget of one solve, s (0: none); a solve that '
                             'overruns it stops and falls back to the shifted previous plan',
                             low=0.0, high=10.0)

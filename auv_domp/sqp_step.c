@@ -4,6 +4,7 @@
  * translation unit:
  *   auv_domp_stage(x, N, w, u) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
  *   auv_domp_target(w, u)      -> (x_t (4), N_t, ok)   the offset-free steady state
+ *   auv_domp_F(x, N, w, u)     -> x_next                the stage alone (RTI's prediction)
  * Everything else is here: the warm start's shift, the target, the condensed Gauss-Newton
  * terms (states eliminated by the sensitivity recursion S_{i+1} = A_i S_i + B_i e_i'), the box
  * QP by projected Newton steps with a Cholesky factor, the Armijo line search, a KKT-based
@@ -24,10 +25,10 @@ enum { OK = 0, MAX_ITER = 1, QP_FAILED = 2, LINE_SEARCH_FAILED = 3, BUDGET = 4,
 
 /* cfg layout (doubles). */
 enum { C_NP, C_NC, C_MAX_ITER, C_R, C_Q /* 4 */, C_P = C_Q + 4 /* 16 */, C_KKT_TOL = C_P + 16,
-       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_SIZE };
+       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_RTI, C_SIZE };
 
 typedef struct {
-  int Np, Nc, max_iter;
+  int Np, Nc, max_iter, rti;
   double R, Q[NX], P[NX * NX], kkt_tol, step_tol;
   double budget, start;
   const double *x0, *w, *x_t, *N_t;
@@ -240,6 +241,38 @@ static double kkt_residual(const Problem *p, const double *U, const double *g) {
   return res;
 }
 
+/* The predicted states of U with the stage map alone (no Jacobians). */
+static int rollout(Problem *p, const double *U, double *X) {
+  memcpy(X, p->x0, sizeof(double) * NX);
+  for (int i = 0; i < p->Np; ++i) {
+    const double N = U[i < p->Nc ? i : p->Nc - 1];
+    const double *arg[4] = {X + NX * i, &N, p->w, &p->u};
+    double *res[1] = {X + NX * (i + 1)};
+    long long iw[AUV_DOMP_F_IW + 1];
+    double wk[AUV_DOMP_F_WORK + 1];
+    if (auv_domp_F(arg, res, iw, wk, 0)) return NOT_FINITE;
+  }
+  for (int k = 0; k < NX * (p->Np + 1); ++k)
+    if (!isfinite(X[k])) return NOT_FINITE;
+  return OK;
+}
+
+/* Real-time iteration: one Gauss-Newton step from U, taken whole, its prediction by the stage
+ * map; no convergence test (acados' SQP_RTI). */
+static int rti_step(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
+  const int Nc = p->Nc;
+  double lo[Nc], hi[Nc];
+  *iterations = 1;
+  for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
+  int status = evaluate(p, U, cost, p->g, p->H, p->X);
+  if (status) return status;
+  *kkt = kkt_residual(p, U, p->g);
+  for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
+  if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
+  for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i] + p->d[i], -p->N_max), p->N_max);
+  return rollout(p, U, p->X);
+}
+
 /* Gauss-Newton SQP from U (clipped into the bounds); U, X, cost and counters out. */
 static int solve(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
   const int Nc = p->Nc;
@@ -296,6 +329,7 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.Np = (int) cfg[C_NP];
   p.Nc = (int) cfg[C_NC];
   p.max_iter = (int) cfg[C_MAX_ITER];
+  p.rti = cfg[C_RTI] != 0.0;
   p.R = cfg[C_R];
   memcpy(p.Q, cfg + C_Q, sizeof(p.Q));
   memcpy(p.P, cfg + C_P, sizeof(p.P));
@@ -349,7 +383,8 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   if (warm) {
     /* The previous inputs shifted by one period, the last one held. */
     memmove(U, U + 1, sizeof(double) * (Nc - 1));
-    status = solve(&p, U, &cost, &iterations, &kkt);
+    status = p.rti ? rti_step(&p, U, &cost, &iterations, &kkt)
+                   : solve(&p, U, &cost, &iterations, &kkt);
     total = iterations;
     best_status = status; best_cost = cost; best_kkt = kkt;
     memcpy(best_U, U, sizeof(double) * Nc);

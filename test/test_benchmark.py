@@ -5,6 +5,8 @@ from pathlib import Path
 import subprocess
 import sys
 
+import pytest
+
 
 def test_bench_quick_json_has_the_fields():
     exe = Path(sys.executable).with_name('auv-domp')
@@ -27,3 +29,8 @@ def test_bench_quick_json_has_the_fields():
     assert set(cold) == {True, False} and all(c['native'] for c in cold.values())
     # An empty cache compiles the step (gcc), a warm one loads it.
     assert cold[False]['build_s'] > cold[True]['build_s']
+    for problem in result['problems']:
+        # The real-time-iteration loop, timed beside, and its IAE against the converged one.
+        assert set(problem['solvers']['auv_domp_rti']) == {'median_ms', 'p90_ms', 'p99_ms',
+                                                           'max_ms'}
+        assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=0.05)

@@ -55,3 +55,18 @@ def test_a_speed_change_needs_no_new_library():
     slow = native.step(X0, W, u=1.5)
     assert slow.success and abs(slow.N) <= CONFIG.vehicle.n_max_at(1.5) + 1e-12
     assert slow.N_max == pytest.approx(CONFIG.vehicle.n_max_at(1.5))
+
+
+def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
+    config = CONFIG.replace(mpc__rti=True)
+    rti, converged = Mpc(config.mpc, config.vehicle), Mpc(CONFIG.mpc, CONFIG.vehicle)
+    first = rti.step(X0, W)
+    assert first.success and first.iterations > 1  # a cold start still converges
+    x_rti = x_conv = first.x_pred[1]
+    converged.step(X0, W)
+    for _ in range(20):
+        a, b = rti.step(x_rti, W), converged.step(x_conv, W)
+        assert a.success and a.iterations == 1 and abs(a.N) <= rti.N_max
+        x_rti, x_conv = a.x_pred[1], b.x_pred[1]
+    # One Gauss-Newton step per sample tracks the converged plans closely here.
+    assert np.max(np.abs(x_rti - x_conv)) < 0.05
