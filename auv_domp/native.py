@@ -20,6 +20,7 @@ import ctypes
 import hashlib
 import os
 from pathlib import Path
+import platform
 import shutil
 import subprocess
 import tempfile
@@ -85,7 +86,10 @@ def _build(F: ca.Function, vehicle) -> Path:
                         f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
                         for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone)))
         code = model + '\n' + sizes + DRIVER.read_text()
-        digest = hashlib.sha256((code + ' '.join(FLAGS)).encode()).hexdigest()[:16]
+        # -march=native: a home shared between machines must not hand one machine's library
+        # to another, so the host is part of the key.
+        key = code + ' '.join(FLAGS) + platform.node() + platform.machine()
+        digest = hashlib.sha256(key.encode()).hexdigest()[:16]
         library = cache_dir() / f'auv_domp_step_{digest}.so'
         if not library.is_file():
             source = Path(tmp) / 'auv_domp_step.c'
