@@ -1,9 +1,11 @@
 """QoS profiles of the auv_domp topics, each with its reason.
 
-Publishers keep 100 samples (``*_PUB``): a reliable writer with a shorter keep-last history
-overwrites samples that a slow reliable reader (the recorder, on 2 cores at x20) has not
-acknowledged yet, and that reader silently loses them; 100 samples are 5 s of sim time at
-20 Hz. Subscribers choose how much they keep:
+Publishers keep 1000 samples (``PUBLISHER``): a reliable writer with a shorter keep-last
+history overwrites samples that a slow reliable reader (the recorder, on 2 cores at x20) has
+not acknowledged yet, and that reader silently loses them. 100 samples (5 s of sim time at
+20 Hz, under a second of wall time at the loop's x5-x7) still lost one odometry sample of a
+40 s run in the recorder when the machine was slow; 1000 keep several seconds of wall time.
+Subscribers choose how much they keep:
 
 - ``ODOMETRY_OBSERVER``: reliable, keep last 100. The observer integrates every sample (a
   lost one is a longer update and a missing estimate stamp), so it queues rather than skips
@@ -31,7 +33,7 @@ def _keep_last(depth: int, reliability: ReliabilityPolicy = ReliabilityPolicy.RE
     return QoSProfile(depth=depth, reliability=reliability, history=HistoryPolicy.KEEP_LAST)
 
 
-PUBLISHER = _keep_last(100)
+PUBLISHER = _keep_last(1000)
 ODOMETRY_OBSERVER = _keep_last(100)
 ODOMETRY_CONTROL = _keep_last(50, ReliabilityPolicy.BEST_EFFORT)
 COMMAND = _keep_last(1)
