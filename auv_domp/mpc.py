@@ -29,8 +29,8 @@ it without a rebuild.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import time
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -45,9 +45,9 @@ from auv_domp.params import MpcParams, VehicleParams
 Array = npt.NDArray[np.float64]
 
 
-@dataclass(frozen=True)
-class MpcStep:
-    """Result of one controller step.
+class MpcStep(NamedTuple):
+    """Result of one controller step (immutable; a NamedTuple, because a frozen dataclass
+    took 7.5 us to build, an eighth of a native control step).
 
     Attributes
     ----------
