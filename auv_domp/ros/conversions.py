@@ -196,20 +196,28 @@ def _points(marker: Marker, xy: npt.ArrayLike, z: float = 0.0) -> Marker:
     return marker
 
 
-def markers(view: Scene, seconds: float, world_frame: str, full: bool = True) -> MarkerArray:
-    """The scene as markers in ``world_frame`` stamped ``seconds``: 0 route (grey line strip),
-    1 waypoints (spheres), 2 active leg (green), 3 acceptance circle (yellow), 4 vehicle
-    (arrow at the odometry pose, its length ``VEHICLE_LENGTH``). ``full`` False: the vehicle
-    only (a viewer keeps the others: markers replace those of the same namespace and id)."""
-    stamp = to_stamp(seconds)
-    vehicle = _marker(Marker.ARROW, 4, stamp, world_frame, (1.0, 0.3, 0.1, 1.0), 0.0)
-    X, Y, yaw = view.vehicle
+def vehicle_marker(pose: tuple[float, float, float], seconds: float, world_frame: str
+                   ) -> Marker:
+    """The vehicle as marker 4 of :func:`markers`: an arrow of length ``VEHICLE_LENGTH`` at
+    ``pose`` (X, Y, yaw; m, m, rad) in ``world_frame``, stamped ``seconds``. Published alone
+    it moves the vehicle and leaves the rest of the view (markers replace those of the same
+    namespace and id)."""
+    vehicle = _marker(Marker.ARROW, 4, to_stamp(seconds), world_frame, (1.0, 0.3, 0.1, 1.0),
+                      0.0)
+    X, Y, yaw = pose
     vehicle.pose.position.x, vehicle.pose.position.y = X, Y
     q = vehicle.pose.orientation
     q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
     vehicle.scale.x, vehicle.scale.y, vehicle.scale.z = VEHICLE_LENGTH, 0.4, 0.4
-    if not full:
-        return MarkerArray(markers=[vehicle])
+    return vehicle
+
+
+def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
+    """The scene as markers in ``world_frame`` stamped ``seconds``: 0 route (grey line strip),
+    1 waypoints (spheres), 2 active leg (green), 3 acceptance circle (yellow), 4 vehicle
+    (:func:`vehicle_marker`)."""
+    stamp = to_stamp(seconds)
+    vehicle = vehicle_marker(view.vehicle, seconds, world_frame)
     route = _points(_marker(Marker.LINE_STRIP, 0, stamp, world_frame, (0.6, 0.6, 0.6, 1.0),
                             0.3), view.route)
     waypoints = _points(_marker(Marker.SPHERE_LIST, 1, stamp, world_frame,

@@ -355,11 +355,14 @@ class MpcNode(Node):
         leg = self.guidance.tracker.index
         now = time.monotonic()
         full = leg != self._marker_leg or now - self._marker_time >= MARKER_PERIOD
-        if full:
-            self._marker_leg, self._marker_time = leg, now
+        frame = self.config.ros.world_frame
+        if not full:
+            self.marker_pub.publish(MarkerArray(
+                markers=[conversions.vehicle_marker(pose[:3], seconds, frame)]))
+            return
+        self._marker_leg, self._marker_time = leg, now
         view = scene(self.guidance.route, leg, pose[:3])
-        self.marker_pub.publish(conversions.markers(view, seconds, self.config.ros.world_frame,
-                                                    full))
+        self.marker_pub.publish(conversions.markers(view, seconds, frame))
 
     def _report_feasibility(self, verdict: Feasibility) -> None:
         if not verdict.feasible:
