@@ -126,12 +126,9 @@ class NativeStep:
                  rti: bool = False) -> None:
         self.Np, self.Nc = Np, Nc
         lib = ctypes.CDLL(str(_build(F, vehicle)))
-        self._step = lib.auv_domp_step
-        self._step.restype = ctypes.c_int
-        self._step.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
-                               ctypes.c_double, ctypes.c_double, ctypes.c_void_p,
-                               ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int,
-                               ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        self._call = lib.auv_domp_call
+        self._call.restype = ctypes.c_int
+        self._call.argtypes = [ctypes.c_void_p]
         work_size = lib.auv_domp_work_size
         work_size.restype = ctypes.c_longlong
         work_size.argtypes = [ctypes.c_int, ctypes.c_int]
@@ -139,15 +136,16 @@ class NativeStep:
                                    np.asarray(P, dtype=float).ravel(order='F'),
                                    [KKT_TOLERANCE, STEP_TOLERANCE, time_budget,
                                     1.0 if offset_free else 0.0, 1.0 if rti else 0.0]))
-        self.x0, self.w = np.zeros(NX), np.zeros(NX)
+        # io = [x0 (4), w (4), u, N_max, warm, stage targets given]
+        self.io = np.zeros(12)
+        self.x0, self.w = self.io[0:4], self.io[4:8]
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
-        # Raw addresses of the buffers, taken once: a call passes them as they are.
-        self._inputs = [a.ctypes.data for a in (self.cfg, self.x0, self.w)]
-        self._targets = (self.x_t.ctypes.data, self.N_t.ctypes.data)
-        self._U = self.U.ctypes.data
-        self._outputs = [a.ctypes.data for a in (self.X, self.out, self._work)]
+        buffers = (self.cfg, self.io, self.x_t, self.N_t, self.U, self.X, self.out, self._work)
+        # The buffers' addresses in one table, built once: a call passes one pointer.
+        self._table = (ctypes.c_void_p * len(buffers))(*(a.ctypes.data for a in buffers))
+        self._table_pointer = ctypes.c_void_p(ctypes.addressof(self._table))
         self.index = np.minimum(np.arange(Np), Nc - 1)
 
     def solve(self, x0: Array, w: Array, u: float, N_max: float,
@@ -159,14 +157,15 @@ class NativeStep:
 
         Returns success, status text, iterations, X (Np + 1, 4), N_pred (Np,).
         """
+        io = self.io
         self.x0[:] = x0
         self.w[:] = w
+        io[8], io[9], io[10] = u, N_max, warm
         if targets is None:
-            x_t = N_t = None
+            io[11] = 0.0
         else:
             self.x_t[:], self.N_t[:] = targets
-            x_t, N_t = self._targets
-        status = self._step(*self._inputs, u, N_max, x_t, N_t, self._U, 1 if warm else 0,
-                            *self._outputs)
+            io[11] = 1.0
+        status = self._call(self._table_pointer)
         return (status == 0, STATUS.get(status, f'status {status}'), int(self.out[1]),
                 self.X.copy(), self.U[self.index])

@@ -6,8 +6,9 @@
  *   auv_domp_target(w, u)      -> (x_t (4), N_t, ok)   the offset-free steady state
  *   auv_domp_F(x, N, w, u)     -> x_next                the stage alone (RTI's prediction)
  * Everything else is here: the warm start's shift, the target, the condensed Gauss-Newton
- * terms (states eliminated by the sensitivity recursion S_{i+1} = A_i S_i + B_i e_i'), the box
- * QP by projected Newton steps with a Cholesky factor, the Armijo line search, a KKT-based
+ * terms in O(Np Nc) (a backward cost-to-go pass and the sensitivity recursion S_{i+1} =
+ * A_i S_i + B_i e_i', see evaluate), the box QP by projected Newton steps with a Cholesky
+ * factor, the Armijo line search, a KKT-based
  * convergence test, the time budget, and the cold start from three guesses. No allocation:
  * the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
  *
@@ -34,7 +35,8 @@ typedef struct {
   const double *x0, *w, *x_t, *N_t;
   double u, N_max;
   /* scratch */
-  double *S, *Sn, *H, *g, *X, *d, *grad, *dir, *L, *trial, *Ht, *gt, *Xt;
+  double *S, *H, *g, *X, *d, *grad, *dir, *L, *trial, *step, *Ht, *gt, *Xt;
+  double *As, *Bs, *DX, *Y;  /* per stage: A_i, B_i, x_{i+1} - x_t, W_{i+1} B_i */
   int *free_idx;
   long evaluations, qp_iterations;  /* work counters, reported in out[4], out[5] */
 } Problem;
@@ -46,18 +48,26 @@ static double now(void) {
 }
 
 long long auv_domp_work_size(int Np, int Nc) {
-  /* S, Sn: 4 Nc; H, Ht, L: Nc^2; g, gt, d, grad, dir, trial, U guesses: Nc;
-   * X, Xt: 4 (Np + 1); stage targets: 5 Np; free index: Nc (as doubles). */
-  return 2LL * NX * Nc + 3LL * Nc * Nc + 12LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + 64;
+  /* S: 4 Nc; H, Ht, L: Nc^2; g, gt, d, grad, dir, trial, step, U guesses: Nc;
+   * X, Xt: 4 (Np + 1); stage targets: 5 Np; stage terms A, B, dx, y: 28 Np;
+   * free index: Nc (as doubles). */
+  return NX * Nc + 3LL * Nc * Nc + 13LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np
+         + (NX * NX + 3LL * NX) * Np + 64;
 }
 
-/* Cost, gradient, Gauss-Newton Hessian and predicted states of the torques U. */
+/* Cost, gradient, Gauss-Newton Hessian and predicted states of the torques U.
+ *
+ * Condensing in O(Np Nc) (the states' sensitivities are never multiplied with each other):
+ * a forward pass evaluates the stages and keeps their Jacobians A_i, B_i; a backward pass
+ * builds, for the state x_{i+1} each stage produces, the adjoint l (the gradient of the state
+ * cost from there on) and W = Q + A' W A (its Hessian, the cost-to-go of a state
+ * perturbation); a second forward pass propagates the sensitivities S_i = dx_i/dU and adds
+ * to H's column k(i) the coupling S_i' A_i' W B_i of the torque applied at stage i with the
+ * torques before it. The sum of S_i' Q S_i over the stages costs Np Nc^2 instead. */
 static int evaluate(Problem *p, const double *U, double *cost, double *g, double *H, double *X) {
   const int Np = p->Np, Nc = p->Nc;
   p->evaluations++;
-  double A[NX * NX], B[NX], dx[NX], qdx[NX];
-  double x_next[NX];
-  memset(p->S, 0, sizeof(double) * NX * Nc);
+  double *As = p->As, *Bs = p->Bs, *DX = p->DX;
   memset(g, 0, sizeof(double) * Nc);
   memset(H, 0, sizeof(double) * Nc * Nc);
   memcpy(X, p->x0, sizeof(double) * NX);
@@ -66,77 +76,92 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     const int k = i < Nc ? i : Nc - 1;
     const double N = U[k];
     const double *arg[4] = {X + NX * i, &N, p->w, &p->u};
-    double *res[3] = {x_next, A, B};
+    double *res[3] = {X + NX * (i + 1), As + NX * NX * i, Bs + NX * i};
     long long iw[AUV_DOMP_STAGE_IW + 1];
     double wk[AUV_DOMP_STAGE_WORK + 1];
     if (auv_domp_stage(arg, res, iw, wk, 0)) return NOT_FINITE;
-    memcpy(X + NX * (i + 1), x_next, sizeof(x_next));
-    /* Columns beyond min(i, Nc - 1) of S are zero: the inputs not applied yet. */
-    const int cols = k + 1;
-    for (int j = 0; j < cols; ++j) {
-      const double *s = p->S + NX * j;
-      double *sn = p->Sn + NX * j;
-      for (int r = 0; r < NX; ++r) {
-        double acc = 0.0;
-        for (int c = 0; c < NX; ++c) acc += A[r + NX * c] * s[c];
-        sn[r] = acc;
-      }
-    }
-    for (int r = 0; r < NX; ++r) p->Sn[NX * k + r] += B[r];
-    memcpy(p->S, p->Sn, sizeof(double) * NX * cols);
-    const double *xt = p->x_t + NX * i;
+    const double *xt = p->x_t + NX * i, *xn = X + NX * (i + 1);
+    double *dx = DX + NX * i;
     for (int r = 0; r < NX; ++r) {
-      dx[r] = x_next[r] - xt[r];
-      qdx[r] = p->Q[r] * dx[r];
-      total += dx[r] * qdx[r];
+      dx[r] = xn[r] - xt[r];
+      total += p->Q[r] * dx[r] * dx[r];
     }
     const double du = N - p->N_t[i];
     total += p->R * du * du;
     g[k] += p->R * du;
     H[k + Nc * k] += p->R;
-    for (int a = 0; a < cols; ++a) {
-      const double *sa = p->S + NX * a;
-      double ga = 0.0;
-      for (int r = 0; r < NX; ++r) ga += sa[r] * qdx[r];
-      g[a] += ga;
-      for (int b = a; b < cols; ++b) {
-        const double *sb = p->S + NX * b;
-        double h = 0.0;
-        for (int r = 0; r < NX; ++r) h += sa[r] * p->Q[r] * sb[r];
-        H[a + Nc * b] += h;
-      }
-    }
   }
   /* Terminal cost |x_Np - x_t|_P^2 on the last stage's target. */
-  {
-    const int cols = (Np < Nc ? Np : Nc);
-    const double *xt = p->x_t + NX * (Np - 1);
-    double pdx[NX];
-    for (int r = 0; r < NX; ++r) dx[r] = X[NX * Np + r] - xt[r];
+  const double *dxN = DX + NX * (Np - 1);
+  double W[NX * NX], l[NX];
+  for (int r = 0; r < NX; ++r) {
+    double acc = 0.0;
+    for (int c = 0; c < NX; ++c) {
+      acc += p->P[r + NX * c] * dxN[c];
+      W[r + NX * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
+    }
+    total += dxN[r] * acc;
+    l[r] = acc + p->Q[r] * dxN[r];
+  }
+  /* Backward: at stage i, W and l belong to x_{i+1}. */
+  double *Y = p->Y;
+  for (int i = Np - 1; i >= 0; --i) {
+    const int k = i < Nc ? i : Nc - 1;
+    const double *A = As + NX * NX * i, *B = Bs + NX * i;
+    double *y = Y + NX * i, gb = 0.0;
     for (int r = 0; r < NX; ++r) {
       double acc = 0.0;
-      for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * dx[c];
-      pdx[r] = acc;
-      total += dx[r] * acc;
+      for (int c = 0; c < NX; ++c) acc += W[r + NX * c] * B[c];
+      y[r] = acc;
+      gb += B[r] * l[r];
     }
-    for (int a = 0; a < cols; ++a) {
-      const double *sa = p->S + NX * a;
-      double ga = 0.0;
-      for (int r = 0; r < NX; ++r) ga += sa[r] * pdx[r];
-      g[a] += ga;
-      double psa[NX];
+    g[k] += gb;
+    if (i == 0) break;
+    const double *dx = DX + NX * (i - 1);
+    double ln[NX], WA[NX * NX];
+    for (int c = 0; c < NX; ++c) {
+      double acc = p->Q[c] * dx[c];
+      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
+      ln[c] = acc;
+      for (int r = 0; r < NX; ++r) {
+        double w = 0.0;
+        for (int m = 0; m < NX; ++m) w += W[r + NX * m] * A[m + NX * c];
+        WA[r + NX * c] = w;
+      }
+    }
+    for (int c = 0; c < NX; ++c)
+      for (int r = 0; r < NX; ++r) {
+        double w = r == c ? p->Q[r] : 0.0;
+        for (int m = 0; m < NX; ++m) w += A[m + NX * r] * WA[m + NX * c];
+        W[r + NX * c] = w;
+      }
+    memcpy(l, ln, sizeof(l));
+  }
+  /* Forward: S_{i+1} = A_i S_i + B_i e_k'; H[:, k] gets S_i' A_i' y_i (both triangles' share
+   * of the pairs of earlier torques with this one) and B_i' y_i. */
+  memset(p->S, 0, sizeof(double) * NX * Nc);
+  int cols = 0;  /* columns of S that are not zero yet */
+  for (int i = 0; i < Np; ++i) {
+    const int k = i < Nc ? i : Nc - 1;
+    const double *A = As + NX * NX * i, *B = Bs + NX * i, *y = Y + NX * i;
+    for (int j = 0; j < cols; ++j) {
+      double *s = p->S + NX * j, t[NX], c = 0.0;
       for (int r = 0; r < NX; ++r) {
         double acc = 0.0;
-        for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * sa[c];
-        psa[r] = acc;
+        for (int m = 0; m < NX; ++m) acc += A[r + NX * m] * s[m];
+        t[r] = acc;
+        c += acc * y[r];
       }
-      for (int b = a; b < cols; ++b) {
-        const double *sb = p->S + NX * b;
-        double h = 0.0;
-        for (int r = 0; r < NX; ++r) h += sb[r] * psa[r];
-        H[a + Nc * b] += h;
-      }
+      memcpy(s, t, sizeof(t));
+      H[j + Nc * k] += j == k ? 2.0 * c : c;
     }
+    double by = 0.0;
+    for (int r = 0; r < NX; ++r) {
+      by += B[r] * y[r];
+      p->S[NX * k + r] += B[r];
+    }
+    H[k + Nc * k] += by;
+    if (cols < k + 1) cols = k + 1;
   }
   for (int a = 0; a < Nc; ++a)
     for (int b = a + 1; b < Nc; ++b) H[b + Nc * a] = H[a + Nc * b];
@@ -145,17 +170,21 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
   return OK;
 }
 
-/* Cholesky of the free rows/columns of H (n x n, column-major) into L; 0 on failure. */
+/* Cholesky of the free rows/columns of the symmetric H (n x n) into L, stored by rows
+ * (L[i m + k]) so that the inner products run over contiguous memory; 0 on failure. */
 static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
-  for (int j = 0; j < m; ++j) {
-    for (int i = j; i < m; ++i) {
-      double s = H[idx[i] + n * idx[j]];
-      for (int k = 0; k < j; ++k) s -= L[i + m * k] * L[j + m * k];
+  for (int i = 0; i < m; ++i) {
+    const double *h = H + n * idx[i];  /* row idx[i] of H, by symmetry a column */
+    double *li = L + m * i;
+    for (int j = 0; j <= i; ++j) {
+      const double *lj = L + m * j;
+      double s = h[idx[j]];
+      for (int k = 0; k < j; ++k) s -= li[k] * lj[k];
       if (i == j) {
         if (!(s > 0.0)) return 0;
-        L[j + m * j] = sqrt(s);
+        li[i] = sqrt(s);
       } else {
-        L[i + m * j] = s / L[j + m * j];
+        li[j] = s / lj[j];
       }
     }
   }
@@ -164,14 +193,15 @@ static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
 
 static void cholesky_solve(const double *L, int m, double *b) {
   for (int i = 0; i < m; ++i) {
+    const double *li = L + m * i;
     double s = b[i];
-    for (int k = 0; k < i; ++k) s -= L[i + m * k] * b[k];
-    b[i] = s / L[i + m * i];
+    for (int k = 0; k < i; ++k) s -= li[k] * b[k];
+    b[i] = s / li[i];
   }
   for (int i = m - 1; i >= 0; --i) {
     double s = b[i];
-    for (int k = i + 1; k < m; ++k) s -= L[k + m * i] * b[k];
-    b[i] = s / L[i + m * i];
+    for (int k = i + 1; k < m; ++k) s -= L[m * k + i] * b[k];
+    b[i] = s / L[m * i + i];
   }
 }
 
@@ -193,8 +223,9 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
     p->qp_iterations++;
     double pg = 0.0;
     for (int i = 0; i < n; ++i) {
+      const double *h = H + n * i;  /* row i, by symmetry */
       double acc = g[i];
-      for (int j = 0; j < n; ++j) acc += H[i + n * j] * d[j];
+      for (int j = 0; j < n; ++j) acc += h[j] * d[j];
       p->grad[i] = acc;
       if (!binding(d[i], lo[i], hi[i], acc)) pg = fmax(pg, fabs(acc));
     }
@@ -216,12 +247,14 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
         t = t < lo[i] ? lo[i] : (t > hi[i] ? hi[i] : t);
         p->trial[i] = t;
       }
+      double *step = p->step;
+      for (int i = 0; i < n; ++i) step[i] = p->trial[i] - d[i];
       for (int i = 0; i < n; ++i) {
-        const double ci = p->trial[i] - d[i];
-        lin += p->grad[i] * ci;
+        const double *h = H + n * i;
+        lin += p->grad[i] * step[i];
         double hc = 0.0;
-        for (int j = 0; j < n; ++j) hc += H[i + n * j] * (p->trial[j] - d[j]);
-        quad += ci * hc;
+        for (int j = 0; j < n; ++j) hc += h[j] * step[j];
+        quad += step[i] * hc;
       }
       trial_value = value + lin + 0.5 * quad;
       if (trial_value <= value + 1e-4 * lin || alpha < 1e-12) break;
@@ -341,7 +374,10 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   const int Np = p.Np, Nc = p.Nc;
   double *cursor = work;
   p.S = cursor; cursor += NX * Nc;
-  p.Sn = cursor; cursor += NX * Nc;
+  p.As = cursor; cursor += NX * NX * Np;
+  p.Bs = cursor; cursor += NX * Np;
+  p.DX = cursor; cursor += NX * Np;
+  p.Y = cursor; cursor += NX * Np;
   p.H = cursor; cursor += Nc * Nc;
   p.Ht = cursor; cursor += Nc * Nc;
   p.L = cursor; cursor += Nc * Nc;
@@ -351,6 +387,7 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.grad = cursor; cursor += Nc;
   p.dir = cursor; cursor += Nc;
   p.trial = cursor; cursor += Nc;
+  p.step = cursor; cursor += Nc;
   double *best_U = cursor; cursor += Nc;
   double *guess = cursor; cursor += Nc;
   p.X = X;
@@ -416,4 +453,15 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   out[4] = (double) p.evaluations;
   out[5] = (double) p.qp_iterations;
   return best_status;
+}
+
+/* auv_domp_step with its buffers behind one table, for a caller that pays per argument
+ * (ctypes: about 0.3 us each):
+ *   b[0] cfg; b[1] io = [x0 (4), w (4), u, N_max, warm, stage targets given];
+ *   b[2] x_t; b[3] N_t; b[4] U; b[5] X; b[6] out; b[7] work. */
+int auv_domp_call(double *const *b) {
+  const double *io = b[1];
+  const int targets = io[11] != 0.0;
+  return auv_domp_step(b[0], io, io + 4, io[8], io[9], targets ? b[2] : NULL,
+                       targets ? b[3] : NULL, b[4], (int) io[10], b[5], b[6], b[7]);
 }
