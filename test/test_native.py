@@ -20,8 +20,8 @@ def pair(**changes):
     return native, ipopt
 
 
-@pytest.mark.parametrize('Np, Nc, terminal', [(10, 10, 'none'), (20, 10, 'none'),
-                                               (50, 50, 'none'), (15, 5, 'lqr')])
+@pytest.mark.parametrize('Np, Nc, terminal', [
+    (10, 10, 'none'), (20, 10, 'none'), (50, 50, 'none'), (15, 5, 'lqr')])
 def test_native_step_finds_the_ipopt_optimum_along_a_closed_loop(Np, Nc, terminal):
     # lqr: a full terminal weight P enters the condensing's backward pass.
     native, ipopt = pair(mpc__Np=Np, mpc__Nc=Nc, mpc__terminal=terminal)
