@@ -32,6 +32,8 @@ HORIZONS = ((10, 10), (20, 20), (50, 50), (100, 100), (20, 10), (50, 10), (100, 
 QUICK_HORIZONS = ((10, 10), (50, 50))
 SOLVERS = ('auv_domp', 'casadi_ipopt', 'do_mpc')
 RTI = 'auv_domp_rti'
+FIFO_PRIORITY = 50
+"""``ros.thread_priority`` of the second latency run (ros2_control's default for its loop)."""
 """The optional real-time-iteration mode (``mpc.rti``), timed beside the converged step."""
 
 Controller = Callable[[np.ndarray], float]
@@ -153,15 +155,24 @@ def realtime_factor(config: Config) -> float:
     return config.sim.duration / (time.perf_counter() - start)
 
 
-def ros_latency(params: Path, duration: float) -> dict[str, Any] | None:
+def ros_latency(params: Path, duration: float, thread_priority: int = 0
+                ) -> dict[str, Any] | None:
     """Odometry publication to the torque it causes, from a recorded ROS loop (ms).
 
     Runs ``auv-domp run`` at real time with a bag and pairs each control-step odometry with
     the first torque stamped the same; times are the DDS source timestamps of both.
+    ``thread_priority``: ``ros.thread_priority`` for the run (0: as the file says).
     """
     from auv_domp.recording.reader import BagReader
     exe = Path(sys.executable).with_name('auv-domp')
+    from auv_domp.ros.scheduling import fifo_refused
+    refused = thread_priority and fifo_refused(thread_priority)
+    if refused:
+        return {'error': refused}
     with tempfile.TemporaryDirectory() as tmp:
+        if thread_priority:
+            config = load_config(params).replace(ros__thread_priority=thread_priority)
+            params = dump_config(config, Path(tmp) / 'params.yaml')
         bag = Path(tmp) / 'latency'
         proc = subprocess.run([str(exe), 'run', '--params', str(params), '--duration',
                                str(duration), '--speed', '1', '--bag', str(bag), '--json'],
@@ -182,7 +193,7 @@ def ros_latency(params: Path, duration: float) -> dict[str, Any] | None:
     latency = np.array([torque[t] - odom[t] for t in instants]) * 1e-9
     figures = percentiles_ms(latency)
     return {'median': figures['median'], 'p99': figures['p99'], 'samples': len(instants),
-            'solve_median_ms': solve['median'], 'params': str(params)}
+            'solve_median_ms': solve['median'], 'thread_priority': thread_priority}
 
 
 COLD_PROCESS = """
@@ -260,6 +271,10 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
             with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as handle:
                 default = dump_config(Config(), handle.name)
         result['ros_latency_ms'] = ros_latency(default, 10.0 if quick else 30.0)
+        if progress:
+            progress(f'ROS loop latency, control nodes at SCHED_FIFO {FIFO_PRIORITY}')
+        result['ros_latency_fifo_ms'] = ros_latency(default, 10.0 if quick else 30.0,
+                                                    thread_priority=FIFO_PRIORITY)
     return result
 
 
@@ -292,11 +307,14 @@ def format_table(result: dict[str, Any]) -> str:
                      f'{"warm" if cold["cached"] else "empty"}: import {cold["import_s"]:.2f} s, '
                      f'build {cold["build_s"]:.2f} s, first step {cold["first_step_ms"]:.3f} ms, '
                      f'second {cold["second_step_ms"]:.3f} ms')
-    latency = result.get('ros_latency_ms')
-    if latency and 'median' in latency:
-        lines.append(f'ROS loop latency odom -> torque: median {latency["median"]:.3f} ms, '
-                     f'p99 {latency["p99"]:.3f} ms ({latency["samples"]} control steps; '
-                     f'solve median {latency["solve_median_ms"]:.3f} ms)')
-    elif latency:
-        lines.append(f'ROS loop latency: not measured ({latency})')
+    for key, how in (('ros_latency_ms', 'normal scheduler'),
+                     ('ros_latency_fifo_ms', f'control nodes at SCHED_FIFO {FIFO_PRIORITY}')):
+        latency = result.get(key)
+        if latency and 'median' in latency:
+            lines.append(f'ROS loop latency odom -> torque ({how}): median '
+                         f'{latency["median"]:.3f} ms, p99 {latency["p99"]:.3f} ms '
+                         f'({latency["samples"]} control steps; solve median '
+                         f'{latency["solve_median_ms"]:.3f} ms)')
+        elif latency:
+            lines.append(f'ROS loop latency ({how}): not measured ({latency})')
     return '\n'.join(lines)

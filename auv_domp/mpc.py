@@ -208,9 +208,9 @@ class Mpc:
             # The fallback's shifted plan may break the limit after a change of speed.
             N = min(max(N, rate.previous - rate.step), rate.previous + rate.step)
         self._last = (N, u)
-        return MpcStep(N=N, success=success, status=status, fallback=not success,
-                       solve_time=solve_time, iterations=iterations, x_pred=x_pred,
-                       N_pred=N_pred, u=u, N_max=N_max)
+        # Positional: keywords cost a NamedTuple twice the time (1.5 us).
+        return MpcStep(N, success, status, not success, solve_time, iterations, x_pred, N_pred,
+                       u, N_max)
 
     def _solve_nlp(self, x: Array, w_hat: Array, x_t: Array, N_t: Array, u: float,
                    N_max: float, rate: RateLimit | None):

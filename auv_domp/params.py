@@ -453,6 +453,10 @@ class RosParams:
                            'waits)', low=0, high=1000, read_only=True)
     diagnostics_period: float = _p(1.0, 'period of /diagnostics messages (steady clock), s',
                                    low=0.01, high=60.0, read_only=True)
+    thread_priority: int = _p(0, 'SCHED_FIFO priority of the threads of mpc_node and '
+                              'observer_node, 1-99 (0: the normal scheduler); needs root, '
+                              'CAP_SYS_NICE or an rtprio limit, else a warning', low=0, high=99,
+                              read_only=True)
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,7 @@ from auv_domp.params import Config
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.ros.scheduling import normal_scheduling
 from auv_domp.ros.throttle import ThrottledLogger
 from auv_domp.scene import scene
 from auv_domp.speed import SurgeSpeed
@@ -80,6 +81,9 @@ STALE_CHECK_PERIOD = 0.1
 
 class MpcNode(Node):
     """The controller; a Node subclass so tests can compose it with the plant and observer."""
+
+    CONTROL = True
+    """In the control path: ``ros.thread_priority`` applies (node_main)."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__('mpc_node', **kwargs)
@@ -155,6 +159,7 @@ class MpcNode(Node):
             config = self._requests.get()
             while not self._requests.empty():  # only the newest request matters
                 config = self._requests.get()
+            normal_scheduling()  # a build (gcc for seconds) must not hold a real-time core
             start = time.monotonic()
             try:
                 guidance = Guidance(config)

@@ -27,6 +27,7 @@ from rclpy.signals import SignalHandlerOptions
 from auv_domp.blas import single_threaded_blas
 from auv_domp.params import block_names, ConfigError, load_config, NODE_GROUPS
 from auv_domp.recording.writer import BagError
+from auv_domp.ros.scheduling import raise_priority
 
 EXIT_CONFIG = 2
 
@@ -82,6 +83,22 @@ def usage(node_name: str, doc: str) -> str:
             'params file serves every node; exit code 2 for a bad parameter or file.')
 
 
+def _raise_priority(node: Node) -> None:
+    """``ros.thread_priority`` for a control node (``CONTROL``), with a log line either way."""
+    config = getattr(node, 'config', None)
+    if config is None or not getattr(node, 'CONTROL', False):
+        return  # the plant simulator and the tools run on the normal scheduler
+    priority = config.ros.thread_priority
+    if priority <= 0:
+        return
+    why_not = raise_priority(priority)
+    if why_not is None:
+        node.get_logger().info(f'threads at SCHED_FIFO priority {priority}')
+    else:
+        node.get_logger().warn(f'ros.thread_priority {priority} not applied ({why_not}); '
+                               'running on the normal scheduler')
+
+
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
              events: bool = True, node_name: str | None = None, doc: str = '') -> int:
     """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code.
@@ -113,6 +130,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         node = factory()
         executor = EventsExecutor() if events else SingleThreadedExecutor()
         executor.add_node(node)
+        _raise_priority(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
         # A stop that hangs (seen once in the suite, cause unknown) prints every thread's

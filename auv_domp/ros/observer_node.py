@@ -63,6 +63,9 @@ def _ns(seconds: float) -> int:
 class ObserverNode(Node):
     """Disturbance observer; a Node subclass so tests can compose it with the others."""
 
+    CONTROL = True
+    """In the control path: ``ros.thread_priority`` applies (node_main)."""
+
     def __init__(self, **kwargs) -> None:
         super().__init__('observer_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
