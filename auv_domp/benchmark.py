@@ -187,7 +187,7 @@ def ros_latency(params: Path, duration: float, thread_priority: int = 0
             table = odom if message.topic == '/odom' else torque
             table.setdefault(stamp, message.publish_time)
         solve = json.loads(proc.stdout)['solve_ms']
-    Ts = load_config(params).mpc.Ts
+        Ts = load_config(params).mpc.Ts  # inside: params may be in tmp
     instants = [t for t in sorted(odom) if t in torque and t > 0
                 and abs(t / Ts - round(t / Ts)) < 1e-6]
     latency = np.array([torque[t] - odom[t] for t in instants]) * 1e-9

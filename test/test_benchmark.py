@@ -34,3 +34,17 @@ def test_bench_quick_json_has_the_fields():
         assert set(problem['solvers']['auv_domp_rti']) == {'median_ms', 'p90_ms', 'p99_ms',
                                                            'max_ms'}
         assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=0.05)
+
+
+def test_ros_latency_pairs_each_control_odometry_with_its_torque():
+    from auv_domp.benchmark import ros_latency
+    default = Path(__file__).resolve().parents[1] / 'config' / 'default.yaml'
+    for priority in (0, 50):
+        result = ros_latency(default, 4.0, thread_priority=priority)
+        if 'error' in result:  # SCHED_FIFO refused to this user
+            assert priority and 'CAP_SYS_NICE' in result['error'], result
+            continue
+        # 4 s at Ts = 0.2 s: about 20 control steps, each answered within the period.
+        assert result['samples'] >= 10, result
+        assert 0.0 < result['median'] < 200.0, result
+        assert result['thread_priority'] == priority
