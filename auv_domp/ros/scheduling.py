@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import os
 
+NEEDS = 'SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit (/etc/security/limits.conf)'
+UNAVAILABLE = 'SCHED_FIFO is not available on this platform'
+
 
 def raise_priority(priority: int) -> str | None:
     """Put every thread of this process at SCHED_FIFO ``priority`` (1-99); 0 leaves the
@@ -22,19 +25,21 @@ def raise_priority(priority: int) -> str | None:
     if priority <= 0:
         return None
     if not hasattr(os, 'sched_setscheduler'):
-        return 'SCHED_FIFO is not available on this platform'
+        return UNAVAILABLE
     threads = [int(tid) for tid in os.listdir('/proc/self/task')]
     try:
         for tid in threads:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            except ProcessLookupError:
+                pass  # the thread ended since the listing
     except OSError as err:
         for tid in threads:
             try:
                 os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
             except OSError:
                 pass
-        return (f'{err.strerror}: SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit '
-                '(/etc/security/limits.conf)')
+        return f'{err.strerror}: {NEEDS}'
     return None
 
 
@@ -51,10 +56,10 @@ def fifo_refused(priority: int) -> str | None:
     """Why this user may not run threads at SCHED_FIFO ``priority``, or None: tried on the
     calling thread, which is put back on the normal scheduler."""
     if not hasattr(os, 'sched_setscheduler'):
-        return 'SCHED_FIFO is not available on this platform'
+        return UNAVAILABLE
     try:
         os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
     except OSError as err:
-        return f'{err.strerror}: SCHED_FIFO needs root, CAP_SYS_NICE or an rtprio limit'
+        return f'{err.strerror}: {NEEDS}'
     normal_scheduling()
     return None
