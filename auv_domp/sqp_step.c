@@ -35,7 +35,7 @@ typedef struct {
   const double *x0, *w, *x_t, *N_t;
   double u, N_max;
   /* scratch */
-  double *S, *H, *g, *X, *d, *grad, *dir, *L, *trial, *step, *Ht, *gt, *Xt;
+  double *S, *H, *g, *X, *d, *grad, *dir, *L, *trial, *step, *gt, *Xt;
   double *As, *Bs, *DX, *Y;  /* per stage: A_i, B_i, x_{i+1} - x_t, W_{i+1} B_i */
   int *free_idx;
   long evaluations, qp_iterations;  /* work counters, reported in out[4], out[5] */
@@ -48,28 +48,27 @@ static double now(void) {
 }
 
 long long auv_domp_work_size(int Np, int Nc) {
-  /* S: 4 Nc; H, Ht, L: Nc^2; g, gt, d, grad, dir, trial, step, U guesses: Nc;
+  /* S: 4 Nc; H, L: Nc^2; g, gt, d, grad, dir, trial, step, U guesses: Nc;
    * X, Xt: 4 (Np + 1); stage targets: 5 Np; stage terms A, B, dx, y: 28 Np;
    * free index: Nc (as doubles). */
-  return NX * Nc + 3LL * Nc * Nc + 13LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np
+  return NX * Nc + 2LL * Nc * Nc + 13LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np
          + (NX * NX + 3LL * NX) * Np + 64;
 }
 
-/* Cost, gradient, Gauss-Newton Hessian and predicted states of the torques U.
+/* Cost, gradient and predicted states of the torques U; the stage Jacobians are kept (As,
+ * Bs) for hessian(), which a converged point does not need.
  *
  * Condensing in O(Np Nc) (the states' sensitivities are never multiplied with each other):
- * a forward pass evaluates the stages and keeps their Jacobians A_i, B_i; a backward pass
- * builds, for the state x_{i+1} each stage produces, the adjoint l (the gradient of the state
- * cost from there on) and W = Q + A' W A (its Hessian, the cost-to-go of a state
- * perturbation); a second forward pass propagates the sensitivities S_i = dx_i/dU and adds
- * to H's column k(i) the coupling S_i' A_i' W B_i of the torque applied at stage i with the
- * torques before it. The sum of S_i' Q S_i over the stages costs Np Nc^2 instead. */
-static int evaluate(Problem *p, const double *U, double *cost, double *g, double *H, double *X) {
+ * the forward pass evaluates the stages; a backward pass of the adjoint l (the gradient of the
+ * state cost from x_{i+1} on) gives the gradient. hessian() then runs the cost-to-go
+ * W = Q + A' W A backward and the sensitivities S_i = dx_i/dU forward, adding to H's column
+ * k(i) the coupling S_i' A_i' W B_i of the torque applied at stage i with the torques before
+ * it. The sum of S_i' Q S_i over the stages costs Np Nc^2 instead. */
+static int evaluate(Problem *p, const double *U, double *cost, double *g, double *X) {
   const int Np = p->Np, Nc = p->Nc;
   p->evaluations++;
   double *As = p->As, *Bs = p->Bs, *DX = p->DX;
   memset(g, 0, sizeof(double) * Nc);
-  memset(H, 0, sizeof(double) * Nc * Nc);
   memcpy(X, p->x0, sizeof(double) * NX);
   double total = 0.0;
   for (int i = 0; i < Np; ++i) {
@@ -89,56 +88,72 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     const double du = N - p->N_t[i];
     total += p->R * du * du;
     g[k] += p->R * du;
-    H[k + Nc * k] += p->R;
   }
   /* Terminal cost |x_Np - x_t|_P^2 on the last stage's target. */
   const double *dxN = DX + NX * (Np - 1);
-  double W[NX * NX], l[NX];
+  double l[NX];
   for (int r = 0; r < NX; ++r) {
     double acc = 0.0;
-    for (int c = 0; c < NX; ++c) {
-      acc += p->P[r + NX * c] * dxN[c];
-      W[r + NX * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
-    }
+    for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * dxN[c];
     total += dxN[r] * acc;
     l[r] = acc + p->Q[r] * dxN[r];
   }
-  /* Backward: at stage i, W and l belong to x_{i+1}. */
-  double *Y = p->Y;
+  /* Backward: at stage i, l belongs to x_{i+1}. */
   for (int i = Np - 1; i >= 0; --i) {
-    const int k = i < Nc ? i : Nc - 1;
     const double *A = As + NX * NX * i, *B = Bs + NX * i;
-    double *y = Y + NX * i, gb = 0.0;
-    for (int r = 0; r < NX; ++r) {
-      double acc = 0.0;
-      for (int c = 0; c < NX; ++c) acc += W[r + NX * c] * B[c];
-      y[r] = acc;
-      gb += B[r] * l[r];
-    }
-    g[k] += gb;
+    double gb = 0.0;
+    for (int r = 0; r < NX; ++r) gb += B[r] * l[r];
+    g[i < Nc ? i : Nc - 1] += gb;
     if (i == 0) break;
     const double *dx = DX + NX * (i - 1);
-    double ln[NX], WA[NX * NX];
+    double ln[NX];
     for (int c = 0; c < NX; ++c) {
       double acc = p->Q[c] * dx[c];
       for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
       ln[c] = acc;
+    }
+    memcpy(l, ln, sizeof(l));
+  }
+  *cost = 0.5 * total;
+  if (!isfinite(*cost)) return NOT_FINITE;
+  return OK;
+}
+
+/* The Gauss-Newton Hessian (Nc x Nc) at the point evaluate() saw last. */
+static void hessian(Problem *p, double *H) {
+  const int Np = p->Np, Nc = p->Nc;
+  const double *As = p->As, *Bs = p->Bs;
+  double *Y = p->Y;
+  memset(H, 0, sizeof(double) * Nc * Nc);
+  /* Backward: W of x_{i+1}, and y_i = W_{i+1} B_i; x_Np carries Q + P. */
+  double W[NX * NX];
+  for (int r = 0; r < NX; ++r)
+    for (int c = 0; c < NX; ++c) W[r + NX * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
+  for (int i = Np - 1; i >= 0; --i) {
+    const double *A = As + NX * NX * i, *B = Bs + NX * i;
+    double *y = Y + NX * i;
+    for (int r = 0; r < NX; ++r) {
+      double acc = 0.0;
+      for (int c = 0; c < NX; ++c) acc += W[r + NX * c] * B[c];
+      y[r] = acc;
+    }
+    if (i == 0) break;
+    double WA[NX * NX];
+    for (int c = 0; c < NX; ++c)
       for (int r = 0; r < NX; ++r) {
         double w = 0.0;
         for (int m = 0; m < NX; ++m) w += W[r + NX * m] * A[m + NX * c];
         WA[r + NX * c] = w;
       }
-    }
     for (int c = 0; c < NX; ++c)
       for (int r = 0; r < NX; ++r) {
         double w = r == c ? p->Q[r] : 0.0;
         for (int m = 0; m < NX; ++m) w += A[m + NX * r] * WA[m + NX * c];
         W[r + NX * c] = w;
       }
-    memcpy(l, ln, sizeof(l));
   }
   /* Forward: S_{i+1} = A_i S_i + B_i e_k'; H[:, k] gets S_i' A_i' y_i (both triangles' share
-   * of the pairs of earlier torques with this one) and B_i' y_i. */
+   * of the pairs of earlier torques with this one), B_i' y_i and R. */
   memset(p->S, 0, sizeof(double) * NX * Nc);
   int cols = 0;  /* columns of S that are not zero yet */
   for (int i = 0; i < Np; ++i) {
@@ -160,14 +175,11 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
       by += B[r] * y[r];
       p->S[NX * k + r] += B[r];
     }
-    H[k + Nc * k] += by;
+    H[k + Nc * k] += by + p->R;
     if (cols < k + 1) cols = k + 1;
   }
   for (int a = 0; a < Nc; ++a)
     for (int b = a + 1; b < Nc; ++b) H[b + Nc * a] = H[a + Nc * b];
-  *cost = 0.5 * total;
-  if (!isfinite(*cost)) return NOT_FINITE;
-  return OK;
 }
 
 /* Cholesky of the free rows/columns of the symmetric H (n x n) into L, stored by rows
@@ -297,9 +309,10 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
   double lo[Nc], hi[Nc];
   *iterations = 1;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
-  int status = evaluate(p, U, cost, p->g, p->H, p->X);
+  int status = evaluate(p, U, cost, p->g, p->X);
   if (status) return status;
   *kkt = kkt_residual(p, U, p->g);
+  hessian(p, p->H);
   for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
   if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i] + p->d[i], -p->N_max), p->N_max);
@@ -311,7 +324,7 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
   const int Nc = p->Nc;
   double lo[Nc], hi[Nc];
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
-  int status = evaluate(p, U, cost, p->g, p->H, p->X);
+  int status = evaluate(p, U, cost, p->g, p->X);
   if (status) { *iterations = 0; return status; }
   for (int it = 1; it <= p->max_iter; ++it) {
     *iterations = it;
@@ -320,6 +333,7 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
      * exact gradient) to a tolerance relative to the cost. */
     if (*kkt <= p->kkt_tol * (1.0 + *cost)) return OK;
     if (p->budget > 0.0 && now() - p->start > p->budget) return BUDGET;
+    hessian(p, p->H);  /* at U: the last point evaluated is the accepted one */
     for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
     if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
     double slope = 0.0, dmax = 0.0;
@@ -331,7 +345,7 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     for (;;) {
       for (int i = 0; i < Nc; ++i)
         Ut[i] = fmin(fmax(U[i] + alpha * p->d[i], -p->N_max), p->N_max);
-      status = evaluate(p, Ut, &trial_cost, p->gt, p->Ht, p->Xt);
+      status = evaluate(p, Ut, &trial_cost, p->gt, p->Xt);
       if (status == OK && trial_cost <= *cost + 1e-4 * alpha * slope) break;
       if (alpha < 1e-6) return LINE_SEARCH_FAILED;
       alpha *= 0.5;
@@ -339,7 +353,6 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     memcpy(U, Ut, sizeof(double) * Nc);
     *cost = trial_cost;
     memcpy(p->g, p->gt, sizeof(double) * Nc);
-    memcpy(p->H, p->Ht, sizeof(double) * Nc * Nc);
     memcpy(p->X, p->Xt, sizeof(double) * NX * (p->Np + 1));
   }
   *kkt = kkt_residual(p, U, p->g);
@@ -379,7 +392,6 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.DX = cursor; cursor += NX * Np;
   p.Y = cursor; cursor += NX * Np;
   p.H = cursor; cursor += Nc * Nc;
-  p.Ht = cursor; cursor += Nc * Nc;
   p.L = cursor; cursor += Nc * Nc;
   p.g = cursor; cursor += Nc;
   p.gt = cursor; cursor += 2 * Nc;  /* gt, then the line search's trial torques */
