@@ -146,7 +146,9 @@ def run_loop(config: Config, duration: float, speed: float,
                 procs[RECORDER] = _popen(
                     [sys.executable, '-m', f'auv_domp.ros.{RECORDER}', '--output', str(bag),
                      '--params-text', str(params_file), '--custom',
-                     f'auv_domp.run_duration={duration!r}', '--ros-args', '-p',
+                     f'auv_domp.run_duration={duration!r}',
+                     # The paused plant's odometry and the commands answering it.
+                     '--ready-after', 'odom', 'rudder_torque', '--ros-args', '-p',
                      'use_sim_time:=true'], logs[RECORDER])
             if foxglove is not None:
                 procs[VIEWER] = _popen([sys.executable, '-m', f'auv_domp.ros.{VIEWER}',
@@ -222,11 +224,14 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                     and (not recorder or recorder_ready.service_is_ready()))
 
         _spin_until(executor, ready, READY_TIMEOUT, procs, logs, 'the nodes to start')
+        # The plant refuses to start until the controller's first command reached it. Every
+        # trace must hold the paused plant's samples too: a reader matched while the writer
+        # has not matched it yet misses the first ones (the recorder did, and analyze's e_ss
+        # differed from the run's), so this one and the recorder wait for messages.
+        _spin_until(executor, lambda: bool(torques) and bool(odometry), READY_TIMEOUT, procs,
+                    logs, "the controller's first command and the plant's odometry")
         if recorder:
             _call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)
-        # The plant refuses to start until the controller's first command reached it.
-        _spin_until(executor, lambda: bool(torques), READY_TIMEOUT, procs, logs,
-                    "the controller's first command")
         _call_until_success(node, executor, 'plant_node/start', procs, logs)
 
         # The loop runs as fast as the nodes answer (on 2 cores about x5 to x7 whatever

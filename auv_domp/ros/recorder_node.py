@@ -13,8 +13,11 @@ before it kept.
 
 Subscriptions are reliable with a deep queue (every publisher of the loop is reliable and
 keeps 100 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
-(std_srvs/Trigger) succeeds once every recorded topic has a matched publisher; ``auv-domp
-run --bag`` starts the plant only then.
+(std_srvs/Trigger) succeeds once every recorded topic has a matched publisher and a message
+has arrived on each ``--ready-after`` topic; ``auv-domp run --bag`` starts the plant only then,
+with ``--ready-after odom rudder_torque``: a match seen by this reader does not mean the writer
+has matched it yet, and the first samples written in between were missing from the bag (its
+metrics then differed from the run's).
 """
 
 from __future__ import annotations
@@ -66,9 +69,11 @@ class RecorderNode(Node):
     """Records raw messages of the given topics; the bag is closed in :meth:`destroy_node`."""
 
     def __init__(self, output: str | Path, topics: dict[str, str],
-                 custom_data: dict[str, str] | None = None, **kwargs) -> None:
+                 custom_data: dict[str, str] | None = None, ready_after: tuple[str, ...] = (),
+                 **kwargs) -> None:
         super().__init__('recorder_node', **kwargs)
         self.writer = BagWriter(output, custom_data)
+        self._ready_after = [self.resolve_topic_name(name) for name in ready_after]
         self.received: dict[str, int] = {}
         self.matched: dict[str, int] = {}
         self._types: dict[str, str] = {}
@@ -91,9 +96,14 @@ class RecorderNode(Node):
                   ) -> Trigger.Response:
         # Matched, not merely discovered: a publisher's samples reach this recorder from now on.
         waiting = [topic for topic, count in self.matched.items() if count == 0]
-        response.success = not waiting
-        response.message = ('every topic has a matched publisher' if not waiting
-                            else 'no matched publisher yet on ' + ', '.join(waiting))
+        silent = [topic for topic in self._ready_after if not self.received.get(topic)]
+        response.success = not waiting and not silent
+        if waiting:
+            response.message = 'no matched publisher yet on ' + ', '.join(waiting)
+        elif silent:
+            response.message = 'no message yet on ' + ', '.join(silent)
+        else:
+            response.message = 'every topic has a matched publisher'
         return response
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, Any]) -> None:
@@ -140,6 +150,8 @@ def main(args=None) -> int:
                         help='params file stored in the bag (custom_data auv_domp.params)')
     parser.add_argument('--custom', nargs='+', default=[], metavar='KEY=VALUE',
                         help='strings stored in the bag metadata (custom_data)')
+    parser.add_argument('--ready-after', nargs='+', default=[], metavar='TOPIC',
+                        help='~/ready also waits for a message on each of these topics')
     options = parser.parse_args(argv)
     topics = parse_topics(options.topics)
     custom = dict(item.split('=', 1) for item in options.custom if '=' in item)
@@ -147,7 +159,7 @@ def main(args=None) -> int:
         custom['auv_domp.params'] = Path(options.params_text).read_text()
 
     def factory() -> RecorderNode:
-        return RecorderNode(options.output, topics, custom)
+        return RecorderNode(options.output, topics, custom, tuple(options.ready_after))
 
     factory.__name__ = 'recorder_node'
     return run_node(factory, args, events=False)
