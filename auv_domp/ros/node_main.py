@@ -150,6 +150,16 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         # documented order; destroying under a live EventsExecutor hung once in the suite).
         if executor is not None:
             executor.shutdown(timeout_sec=1.0)
+            # The node is destroyed only when nothing uses it: an executor that still held it
+            # (the EventsExecutor after shutdown, once in several full suites) blocked
+            # destroy_node in destroy_when_not_in_use until the stop watchdog fired. Removed
+            # from it, and the executor dropped, the node is free.
+            if node is not None:
+                try:
+                    executor.remove_node(node)
+                except Exception:  # noqa: BLE001 - already gone from a shut-down executor
+                    pass
+            executor = None
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
