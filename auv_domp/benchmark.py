@@ -32,9 +32,9 @@ HORIZONS = ((10, 10), (20, 20), (50, 50), (100, 100), (20, 10), (50, 10), (100, 
 QUICK_HORIZONS = ((10, 10), (50, 50))
 SOLVERS = ('auv_domp', 'casadi_ipopt', 'do_mpc')
 RTI = 'auv_domp_rti'
+"""The optional real-time-iteration mode (``mpc.rti``), timed beside the converged step."""
 FIFO_PRIORITY = 50
 """``ros.thread_priority`` of the second latency run (ros2_control's default for its loop)."""
-"""The optional real-time-iteration mode (``mpc.rti``), timed beside the converged step."""
 
 Controller = Callable[[np.ndarray], float]
 
@@ -164,8 +164,8 @@ def ros_latency(params: Path, duration: float, thread_priority: int = 0
     ``thread_priority``: ``ros.thread_priority`` for the run (0: as the file says).
     """
     from auv_domp.recording.reader import BagReader
-    exe = Path(sys.executable).with_name('auv-domp')
     from auv_domp.ros.scheduling import fifo_refused
+    exe = Path(sys.executable).with_name('auv-domp')
     refused = thread_priority and fifo_refused(thread_priority)
     if refused:
         return {'error': refused}
@@ -270,10 +270,11 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
         if not default.is_file():
             with tempfile.NamedTemporaryFile('w', suffix='.yaml', delete=False) as handle:
                 default = dump_config(Config(), handle.name)
-        result['ros_latency_ms'] = ros_latency(default, 10.0 if quick else 30.0)
+        seconds = 10.0 if quick else 30.0
+        result['ros_latency_ms'] = ros_latency(default, seconds)
         if progress:
             progress(f'ROS loop latency, control nodes at SCHED_FIFO {FIFO_PRIORITY}')
-        result['ros_latency_fifo_ms'] = ros_latency(default, 10.0 if quick else 30.0,
+        result['ros_latency_fifo_ms'] = ros_latency(default, seconds,
                                                     thread_priority=FIFO_PRIORITY)
     return result
 

@@ -12,7 +12,7 @@ at once: one line on stderr naming the bag and the error, exit code 2, the chunk
 before it kept.
 
 Subscriptions are reliable with a deep queue (every publisher of the loop is reliable and
-keeps 100 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
+keeps 1000 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
 (std_srvs/Trigger) succeeds once every recorded topic has a matched publisher and a message
 has arrived on each ``--ready-after`` topic; ``auv-domp run --bag`` starts the plant only then,
 with ``--ready-after odom rudder_torque``: a match seen by this reader does not mean the writer
