@@ -21,6 +21,20 @@
 
 #define NX 4
 
+/* Four doubles in one vector register (GCC and Clang vector extensions; a machine without
+ * 256-bit registers gets pairs). Loads and stores through memcpy: the work array is only
+ * 8-byte aligned, and a column built in scalars and reloaded whole stalls the store
+ * forwarding (that was 40 % of the Hessian's time at Nc = 50). */
+typedef double vec4 __attribute__((vector_size(NX * sizeof(double))));
+
+static inline vec4 load4(const double *a) {
+  vec4 v;
+  memcpy(&v, a, sizeof(v));
+  return v;
+}
+
+static inline void store4(double *a, vec4 v) { memcpy(a, &v, sizeof(v)); }
+
 enum { OK = 0, MAX_ITER = 1, QP_FAILED = 2, LINE_SEARCH_FAILED = 3, BUDGET = 4,
        NOT_FINITE = 5 };
 
@@ -152,22 +166,26 @@ static void hessian(Problem *p, double *H) {
         W[r + NX * c] = w;
       }
   }
-  /* Forward: S_{i+1} = A_i S_i + B_i e_k'; H[:, k] gets S_i' A_i' y_i (both triangles' share
-   * of the pairs of earlier torques with this one), B_i' y_i and R. */
+  /* Forward: S_{i+1} = A_i S_i + B_i e_k'; H[:, k] gets S_i' z_i with z_i = A_i' y_i (both
+   * triangles' share of the pairs of earlier torques with this one), B_i' y_i and R. The
+   * update of a column of S runs along A's columns, four lanes at once. */
   memset(p->S, 0, sizeof(double) * NX * Nc);
   int cols = 0;  /* columns of S that are not zero yet */
   for (int i = 0; i < Np; ++i) {
     const int k = i < Nc ? i : Nc - 1;
     const double *A = As + NX * NX * i, *B = Bs + NX * i, *y = Y + NX * i;
+    double z[NX];
+    for (int c = 0; c < NX; ++c) {
+      double acc = 0.0;
+      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * y[r];
+      z[c] = acc;
+    }
+    const vec4 a0 = load4(A), a1 = load4(A + NX), a2 = load4(A + 2 * NX),
+               a3 = load4(A + 3 * NX);
     for (int j = 0; j < cols; ++j) {
-      double *s = p->S + NX * j, t[NX], c = 0.0;
-      for (int r = 0; r < NX; ++r) {
-        double acc = 0.0;
-        for (int m = 0; m < NX; ++m) acc += A[r + NX * m] * s[m];
-        t[r] = acc;
-        c += acc * y[r];
-      }
-      memcpy(s, t, sizeof(t));
+      double *s = p->S + NX * j;
+      const double c = z[0] * s[0] + z[1] * s[1] + z[2] * s[2] + z[3] * s[3];
+      store4(s, a0 * s[0] + a1 * s[1] + a2 * s[2] + a3 * s[3]);
       H[j + Nc * k] += j == k ? 2.0 * c : c;
     }
     double by = 0.0;
@@ -182,6 +200,16 @@ static void hessian(Problem *p, double *H) {
     for (int b = a + 1; b < Nc; ++b) H[b + Nc * a] = H[a + Nc * b];
 }
 
+/* a'b over n doubles, summed in any order: the compiler may split the sum into vector lanes
+ * (without the pragma a reduction runs as one chain of dependent additions, four cycles each;
+ * at Nc = 50 that made the box QP's factorizations a fifth of the step). */
+static inline double dot(const double *a, const double *b, int n) {
+  double s = 0.0;
+#pragma omp simd reduction(+ : s)
+  for (int k = 0; k < n; ++k) s += a[k] * b[k];
+  return s;
+}
+
 /* Cholesky of the free rows/columns of the symmetric H (n x n) into L, stored by rows
  * (L[i m + k]) so that the inner products run over contiguous memory; 0 on failure. */
 static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
@@ -190,8 +218,7 @@ static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
     double *li = L + m * i;
     for (int j = 0; j <= i; ++j) {
       const double *lj = L + m * j;
-      double s = h[idx[j]];
-      for (int k = 0; k < j; ++k) s -= li[k] * lj[k];
+      const double s = h[idx[j]] - dot(li, lj, j);
       if (i == j) {
         if (!(s > 0.0)) return 0;
         li[i] = sqrt(s);
@@ -206,14 +233,13 @@ static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
 static void cholesky_solve(const double *L, int m, double *b) {
   for (int i = 0; i < m; ++i) {
     const double *li = L + m * i;
-    double s = b[i];
-    for (int k = 0; k < i; ++k) s -= li[k] * b[k];
-    b[i] = s / li[i];
+    b[i] = (b[i] - dot(li, b, i)) / li[i];
   }
+  /* L' x = b by rows of L: each solved x_i is taken out of the rows above it at once. */
   for (int i = m - 1; i >= 0; --i) {
-    double s = b[i];
-    for (int k = i + 1; k < m; ++k) s -= L[m * k + i] * b[k];
-    b[i] = s / L[m * i + i];
+    const double *li = L + m * i;
+    b[i] /= li[i];
+    for (int k = 0; k < i; ++k) b[k] -= li[k] * b[i];
   }
 }
 
@@ -235,9 +261,7 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
     p->qp_iterations++;
     double pg = 0.0;
     for (int i = 0; i < n; ++i) {
-      const double *h = H + n * i;  /* row i, by symmetry */
-      double acc = g[i];
-      for (int j = 0; j < n; ++j) acc += h[j] * d[j];
+      const double acc = g[i] + dot(H + n * i, d, n);  /* row i, by symmetry */
       p->grad[i] = acc;
       if (!binding(d[i], lo[i], hi[i], acc)) pg = fmax(pg, fabs(acc));
     }
@@ -262,11 +286,8 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
       double *step = p->step;
       for (int i = 0; i < n; ++i) step[i] = p->trial[i] - d[i];
       for (int i = 0; i < n; ++i) {
-        const double *h = H + n * i;
         lin += p->grad[i] * step[i];
-        double hc = 0.0;
-        for (int j = 0; j < n; ++j) hc += h[j] * step[j];
-        quad += step[i] * hc;
+        quad += step[i] * dot(H + n * i, step, n);
       }
       trial_value = value + lin + 0.5 * quad;
       if (trial_value <= value + 1e-4 * lin || alpha < 1e-12) break;
