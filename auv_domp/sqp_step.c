@@ -1,16 +1,18 @@
-/* One control step of the condensed Gauss-Newton SQP, in one native call (auv_domp/native.py).
+/* One control step of the Gauss-Newton SQP over the torques, in one native call
+ * (auv_domp/native.py).
  *
  * Compiled after the CasADi-generated functions of the vehicle's model, in the same
  * translation unit:
  *   auv_domp_stage(x, N, w, u) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
  *   auv_domp_target(w, u)      -> (x_t (4), N_t, ok)   the offset-free steady state
  *   auv_domp_F(x, N, w, u)     -> x_next                the stage alone (RTI's prediction)
- * Everything else is here: the warm start's shift, the target, the condensed Gauss-Newton
- * terms in O(Np Nc) (a backward cost-to-go pass and the sensitivity recursion S_{i+1} =
- * A_i S_i + B_i e_i', see evaluate), the box QP by projected Newton steps with a Cholesky
- * factor, the Armijo line search, a KKT-based
- * convergence test, the time budget, and the cold start from three guesses. No allocation:
- * the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
+ * Everything else is here: the warm start's shift, the target, the cost and its exact
+ * gradient by an adjoint pass (evaluate), the box QP of the torques by projected Newton
+ * steps whose Newton directions and Hessian products run by stages (a Riccati recursion,
+ * O(Np) per iteration, as HPIPM does; the held tail torque a fifth state), the Armijo line
+ * search, a KKT-based convergence test, the time budget, and the cold start from three
+ * guesses. No allocation: the caller hands over one work array of auv_domp_work_size(Np, Nc)
+ * doubles.
  *
  * Matrices are column-major, as CasADi writes them.
  */
@@ -23,8 +25,8 @@
 
 /* Four doubles in one vector register (GCC and Clang vector extensions; a machine without
  * 256-bit registers gets pairs). Loads and stores through memcpy: the work array is only
- * 8-byte aligned, and a column built in scalars and reloaded whole stalls the store
- * forwarding (that was 40 % of the Hessian's time at Nc = 50). */
+ * 8-byte aligned, and a vector built in scalars and reloaded whole stalls the store
+ * forwarding. */
 typedef double vec4 __attribute__((vector_size(NX * sizeof(double))));
 
 static inline vec4 load4(const double *a) {
@@ -49,9 +51,11 @@ typedef struct {
   const double *x0, *w, *x_t, *N_t;
   double u, N_max;
   /* scratch */
-  double *S, *H, *g, *X, *d, *grad, *dir, *L, *trial, *step, *gt, *Xt;
-  double *As, *Bs, *DX, *Y;  /* per stage: A_i, B_i, x_{i+1} - x_t, W_{i+1} B_i */
-  int *free_idx;
+  double *g, *X, *d, *grad, *dir, *trial, *step, *gt, *Xt;
+  double *As, *Bs, *DX;  /* per stage: A_i, B_i, x_{i+1} - x_t */
+  double M[(NX + 1) * (NX + 1)];  /* the QP's cost-to-go of [dx_Nc; held torque] */
+  double *K, *kff, *DXQ;  /* the QP's gains (4 Nc, Nc) and states (4 (Np + 1)) */
+  int *free_mask;
   long evaluations, qp_iterations;  /* work counters, reported in out[4], out[5] */
 } Problem;
 
@@ -62,22 +66,16 @@ static double now(void) {
 }
 
 long long auv_domp_work_size(int Np, int Nc) {
-  /* S: 4 Nc; H, L: Nc^2; g, gt, d, grad, dir, trial, step, U guesses: Nc;
-   * X, Xt: 4 (Np + 1); stage targets: 5 Np; stage terms A, B, dx, y: 28 Np;
-   * free index: Nc (as doubles). */
-  return NX * Nc + 2LL * Nc * Nc + 13LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np
-         + (NX * NX + 3LL * NX) * Np + 64;
+  /* g, gt (2), d, grad, dir, trial, step, U guesses (2): 10 Nc; QP gains 5 Nc; free mask
+   * Nc (as doubles); Xt, QP states: 8 (Np + 1); stage targets: 5 Np; stage terms A, B, dx:
+   * 24 Np. */
+  return 16LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np + 64;
 }
 
-/* Cost, gradient and predicted states of the torques U; the stage Jacobians are kept (As,
- * Bs) for hessian(), which a converged point does not need.
- *
- * Condensing in O(Np Nc) (the states' sensitivities are never multiplied with each other):
- * the forward pass evaluates the stages; a backward pass of the adjoint l (the gradient of the
- * state cost from x_{i+1} on) gives the gradient. hessian() then runs the cost-to-go
- * W = Q + A' W A backward and the sensitivities S_i = dx_i/dU forward, adding to H's column
- * k(i) the coupling S_i' A_i' W B_i of the torque applied at stage i with the torques before
- * it. The sum of S_i' Q S_i over the stages costs Np Nc^2 instead. */
+/* Cost, exact gradient and predicted states of the torques U; the stage Jacobians are kept
+ * (As, Bs) for the QP at this point, which a converged point does not need. The forward pass
+ * evaluates the stages; a backward pass of the adjoint l (the gradient of the state cost
+ * from x_{i+1} on) gives the gradient. */
 static int evaluate(Problem *p, const double *U, double *cost, double *g, double *X) {
   const int Np = p->Np, Nc = p->Nc;
   p->evaluations++;
@@ -133,113 +131,175 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
   return OK;
 }
 
-/* The Gauss-Newton Hessian (Nc x Nc) at the point evaluate() saw last. */
-static void hessian(Problem *p, double *H) {
-  const int Np = p->Np, Nc = p->Nc;
-  const double *As = p->As, *Bs = p->Bs;
-  double *Y = p->Y;
-  memset(H, 0, sizeof(double) * Nc * Nc);
-  /* Backward: W of x_{i+1}, and y_i = W_{i+1} B_i; x_Np carries Q + P. */
-  double W[NX * NX];
+/* The QP of the torque deviations d at a Gauss-Newton point, by stages: dx_{i+1} = A_i dx_i
+ * + B_i d_k(i) from dx_0 = 0, 0.5 d'Hd = 0.5 sum_i (|dx_{i+1}|_Q^2 + R d_k(i)^2) +
+ * 0.5 |dx_Np|_P^2 (the Gauss-Newton Hessian of the condensed problem, never formed: forming
+ * it costs Np Nc and its factor Nc^3 / 6 per projected Newton iteration, the recursion Np).
+ * The torque held over the tail (stages Nc .. Np - 1) is a fifth state there: riccati_tail
+ * runs its cost-to-go M back to stage Nc once per Gauss-Newton point. */
+
+/* M of z = [dx_Nc; d_{Nc-1}] (5 x 5, column-major): blockdiag(Q + P, 0) at Np, then
+ * M <- Phi' M Phi + blockdiag(Q, R) with Phi = [A B; 0 1] back over the tail. */
+static void riccati_tail(Problem *p) {
+  enum { NZ = NX + 1 };
+  double *M = p->M;
+  memset(M, 0, sizeof(p->M));
   for (int r = 0; r < NX; ++r)
-    for (int c = 0; c < NX; ++c) W[r + NX * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
-  for (int i = Np - 1; i >= 0; --i) {
-    const double *A = As + NX * NX * i, *B = Bs + NX * i;
-    double *y = Y + NX * i;
+    for (int c = 0; c < NX; ++c) M[r + NZ * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
+  for (int i = p->Np - 1; i >= p->Nc; --i) {
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
+    double PA[NX * NX], PBm[NX], next[NZ * NZ];
+    for (int c = 0; c < NX; ++c)
+      for (int r = 0; r < NX; ++r) {
+        double acc = 0.0;
+        for (int m = 0; m < NX; ++m) acc += M[r + NZ * m] * A[m + NX * c];
+        PA[r + NX * c] = acc;
+      }
+    double uu = M[NX + NZ * NX];
     for (int r = 0; r < NX; ++r) {
-      double acc = 0.0;
-      for (int c = 0; c < NX; ++c) acc += W[r + NX * c] * B[c];
-      y[r] = acc;
+      double acc = M[r + NZ * NX];  /* m_xu */
+      for (int m = 0; m < NX; ++m) acc += M[r + NZ * m] * B[m];
+      PBm[r] = acc;  /* P B + m_xu */
+      uu += B[r] * (acc + M[r + NZ * NX]);
     }
-    if (i == 0) break;
-    double WA[NX * NX];
-    for (int c = 0; c < NX; ++c)
-      for (int r = 0; r < NX; ++r) {
-        double w = 0.0;
-        for (int m = 0; m < NX; ++m) w += W[r + NX * m] * A[m + NX * c];
-        WA[r + NX * c] = w;
-      }
-    for (int c = 0; c < NX; ++c)
-      for (int r = 0; r < NX; ++r) {
-        double w = r == c ? p->Q[r] : 0.0;
-        for (int m = 0; m < NX; ++m) w += A[m + NX * r] * WA[m + NX * c];
-        W[r + NX * c] = w;
-      }
-  }
-  /* Forward: S_{i+1} = A_i S_i + B_i e_k'; H[:, k] gets S_i' z_i with z_i = A_i' y_i (both
-   * triangles' share of the pairs of earlier torques with this one), B_i' y_i and R. The
-   * update of a column of S runs along A's columns, four lanes at once. */
-  memset(p->S, 0, sizeof(double) * NX * Nc);
-  int cols = 0;  /* columns of S that are not zero yet */
-  for (int i = 0; i < Np; ++i) {
-    const int k = i < Nc ? i : Nc - 1;
-    const double *A = As + NX * NX * i, *B = Bs + NX * i, *y = Y + NX * i;
-    double z[NX];
     for (int c = 0; c < NX; ++c) {
+      for (int r = 0; r < NX; ++r) {
+        double acc = r == c ? p->Q[r] : 0.0;
+        for (int m = 0; m < NX; ++m) acc += A[m + NX * r] * PA[m + NX * c];
+        next[r + NZ * c] = acc;
+      }
       double acc = 0.0;
-      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * y[r];
-      z[c] = acc;
+      for (int m = 0; m < NX; ++m) acc += A[m + NX * c] * PBm[m];
+      next[NX + NZ * c] = next[c + NZ * NX] = acc;
     }
-    const vec4 a0 = load4(A), a1 = load4(A + NX), a2 = load4(A + 2 * NX),
-               a3 = load4(A + 3 * NX);
-    for (int j = 0; j < cols; ++j) {
-      double *s = p->S + NX * j;
-      const double c = z[0] * s[0] + z[1] * s[1] + z[2] * s[2] + z[3] * s[3];
-      store4(s, a0 * s[0] + a1 * s[1] + a2 * s[2] + a3 * s[3]);
-      H[j + Nc * k] += j == k ? 2.0 * c : c;
-    }
-    double by = 0.0;
-    for (int r = 0; r < NX; ++r) {
-      by += B[r] * y[r];
-      p->S[NX * k + r] += B[r];
-    }
-    H[k + Nc * k] += by + p->R;
-    if (cols < k + 1) cols = k + 1;
+    next[NX + NZ * NX] = uu + p->R;
+    memcpy(M, next, sizeof(next));
   }
-  for (int a = 0; a < Nc; ++a)
-    for (int b = a + 1; b < Nc; ++b) H[b + Nc * a] = H[a + Nc * b];
 }
 
-/* a'b over n doubles, summed in any order: the compiler may split the sum into vector lanes
- * (without the pragma a reduction runs as one chain of dependent additions, four cycles each;
- * at Nc = 50 that made the box QP's factorizations a fifth of the step). */
-static inline double dot(const double *a, const double *b, int n) {
-  double s = 0.0;
-#pragma omp simd reduction(+ : s)
-  for (int k = 0; k < n; ++k) s += a[k] * b[k];
-  return s;
-}
-
-/* Cholesky of the free rows/columns of the symmetric H (n x n) into L, stored by rows
- * (L[i m + k]) so that the inner products run over contiguous memory; 0 on failure. */
-static int cholesky(const double *H, int n, const int *idx, int m, double *L) {
-  for (int i = 0; i < m; ++i) {
-    const double *h = H + n * idx[i];  /* row idx[i] of H, by symmetry a column */
-    double *li = L + m * i;
-    for (int j = 0; j <= i; ++j) {
-      const double *lj = L + m * j;
-      const double s = h[idx[j]] - dot(li, lj, j);
-      if (i == j) {
-        if (!(s > 0.0)) return 0;
-        li[i] = sqrt(s);
-      } else {
-        li[j] = s / lj[j];
+/* The Newton direction of the QP with gradient grad at the current point, over the free
+ * torques (free_mask; the others stay): backward the cost-to-go 0.5 dx'P dx + pl'dx of each
+ * stage and the gains d_i = K_i'dx_i + kff_i, forward the torques. 0 if not positive. */
+static int riccati_newton(Problem *p, const double *grad, double *dir) {
+  enum { NZ = NX + 1 };
+  const int Nc = p->Nc;
+  double P[NX * NX], pl[NX] = {0.0, 0.0, 0.0, 0.0}, mxu[NX], muu = p->M[NX + NZ * NX];
+  for (int c = 0; c < NX; ++c) {
+    for (int r = 0; r < NX; ++r) P[r + NX * c] = p->M[r + NZ * c];
+    mxu[c] = p->M[c + NZ * NX];
+  }
+  for (int i = Nc - 1; i >= 0; --i) {
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
+    double PA[NX * NX], PBm[NX], b[NX], s = p->R + muu, c = grad[i];
+    for (int cc = 0; cc < NX; ++cc)
+      for (int r = 0; r < NX; ++r) {
+        double acc = 0.0;
+        for (int m = 0; m < NX; ++m) acc += P[r + NX * m] * A[m + NX * cc];
+        PA[r + NX * cc] = acc;
+      }
+    for (int r = 0; r < NX; ++r) {
+      double acc = mxu[r];
+      for (int m = 0; m < NX; ++m) acc += P[r + NX * m] * B[m];
+      PBm[r] = acc;
+      s += B[r] * (acc + mxu[r]);
+      c += B[r] * pl[r];
+    }
+    for (int cc = 0; cc < NX; ++cc) {
+      double acc = 0.0;
+      for (int m = 0; m < NX; ++m) acc += A[m + NX * cc] * PBm[m];
+      b[cc] = acc;  /* A'(P B + m_xu): the coupling of this torque with dx_i */
+    }
+    double next[NX * NX], pn[NX];
+    for (int cc = 0; cc < NX; ++cc) {
+      double acc = 0.0;
+      for (int m = 0; m < NX; ++m) acc += A[m + NX * cc] * pl[m];
+      pn[cc] = acc;
+      for (int r = 0; r < NX; ++r) {
+        double w = r == cc ? p->Q[r] : 0.0;
+        for (int m = 0; m < NX; ++m) w += A[m + NX * r] * PA[m + NX * cc];
+        next[r + NX * cc] = w;
       }
     }
+    double *K = p->K + NX * i;
+    if (p->free_mask[i]) {
+      if (!(s > 0.0)) return 0;
+      const double kff = -c / s;
+      p->kff[i] = kff;
+      for (int r = 0; r < NX; ++r) {
+        K[r] = -b[r] / s;
+        pn[r] += b[r] * kff;
+        for (int cc = 0; cc < NX; ++cc) next[r + NX * cc] -= b[r] * b[cc] / s;
+      }
+    } else {
+      p->kff[i] = 0.0;
+      memset(K, 0, sizeof(double) * NX);
+    }
+    memcpy(P, next, sizeof(P));
+    memcpy(pl, pn, sizeof(pl));
+    memset(mxu, 0, sizeof(mxu));
+    muu = 0.0;
+  }
+  double dx[NX] = {0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < Nc; ++i) {
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *K = p->K + NX * i;
+    double u = p->kff[i];
+    for (int r = 0; r < NX; ++r) u += K[r] * dx[r];
+    dir[i] = u;
+    double xn[NX];
+    for (int r = 0; r < NX; ++r) {
+      double acc = B[r] * u;
+      for (int m = 0; m < NX; ++m) acc += A[r + NX * m] * dx[m];
+      xn[r] = acc;
+    }
+    memcpy(dx, xn, sizeof(dx));
   }
   return 1;
 }
 
-static void cholesky_solve(const double *L, int m, double *b) {
-  for (int i = 0; i < m; ++i) {
-    const double *li = L + m * i;
-    b[i] = (b[i] - dot(li, b, i)) / li[i];
+/* The deviations of the states under torque deviations v (DXQ), and v'Hv. */
+static double riccati_quad(Problem *p, const double *v) {
+  const int Np = p->Np, Nc = p->Nc;
+  double *dx = p->DXQ, quad = 0.0;
+  memset(dx, 0, sizeof(double) * NX);
+  for (int i = 0; i < Np; ++i) {
+    const int k = i < Nc ? i : Nc - 1;
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
+    double *xn = dx + NX * (i + 1);
+    const vec4 t = load4(A) * x[0] + load4(A + NX) * x[1] + load4(A + 2 * NX) * x[2] +
+                   load4(A + 3 * NX) * x[3] + load4(B) * v[k];
+    store4(xn, t);
+    for (int r = 0; r < NX; ++r) quad += p->Q[r] * xn[r] * xn[r];
+    quad += p->R * v[k] * v[k];
   }
-  /* L' x = b by rows of L: each solved x_i is taken out of the rows above it at once. */
-  for (int i = m - 1; i >= 0; --i) {
-    const double *li = L + m * i;
-    b[i] /= li[i];
-    for (int k = 0; k < i; ++k) b[k] -= li[k] * b[i];
+  const double *xN = dx + NX * Np;
+  for (int r = 0; r < NX; ++r)
+    for (int c = 0; c < NX; ++c) quad += xN[r] * p->P[r + NX * c] * xN[c];
+  return quad;
+}
+
+/* Hv: riccati_quad's states forward, the adjoint back. */
+static void riccati_product(Problem *p, const double *v, double *Hv) {
+  const int Np = p->Np, Nc = p->Nc;
+  riccati_quad(p, v);
+  const double *dx = p->DXQ, *xN = dx + NX * Np;
+  double l[NX];
+  for (int r = 0; r < NX; ++r) {
+    double acc = p->Q[r] * xN[r];
+    for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * xN[c];
+    l[r] = acc;
+  }
+  memset(Hv, 0, sizeof(double) * Nc);
+  for (int i = Np - 1; i >= 0; --i) {
+    const int k = i < Nc ? i : Nc - 1;
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
+    Hv[k] += p->R * v[k] + B[0] * l[0] + B[1] * l[1] + B[2] * l[2] + B[3] * l[3];
+    double ln[NX];
+    for (int c = 0; c < NX; ++c) {
+      double acc = p->Q[c] * x[c];
+      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
+      ln[c] = acc;
+    }
+    memcpy(l, ln, sizeof(l));
   }
 }
 
@@ -248,8 +308,9 @@ static int binding(double d, double lo, double hi, double gr) {
 }
 
 /* min 0.5 d'Hd + g'd, lo <= d <= hi (lo <= 0 <= hi), by projected Newton steps
- * (Bertsekas 1982): many bounds can change per iteration. 1 when solved. */
-static int box_qp(Problem *p, const double *H, const double *g, const double *lo,
+ * (Bertsekas 1982): many bounds can change per iteration. H as riccati_tail left it for this
+ * point. 1 when solved. */
+static int box_qp(Problem *p, const double *g, const double *lo,
                   const double *hi, double *d) {
   const int n = p->Nc;
   double gmax = 0.0;
@@ -260,24 +321,18 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
   for (int it = 0; it < 100; ++it) {
     p->qp_iterations++;
     double pg = 0.0;
+    if (it > 0) riccati_product(p, d, p->grad);  /* H d; nothing to add at d = 0 */
     for (int i = 0; i < n; ++i) {
-      const double acc = g[i] + dot(H + n * i, d, n);  /* row i, by symmetry */
+      const double acc = it > 0 ? g[i] + p->grad[i] : g[i];
       p->grad[i] = acc;
       if (!binding(d[i], lo[i], hi[i], acc)) pg = fmax(pg, fabs(acc));
     }
     if (pg <= scale) return 1;
-    int m = 0;
-    for (int i = 0; i < n; ++i)
-      if (!binding(d[i], lo[i], hi[i], p->grad[i])) p->free_idx[m++] = i;
-    if (!cholesky(H, n, p->free_idx, m, p->L)) return 0;
-    double rhs[m > 0 ? m : 1];
-    for (int a = 0; a < m; ++a) rhs[a] = -p->grad[p->free_idx[a]];
-    cholesky_solve(p->L, m, rhs);
-    memset(p->dir, 0, sizeof(double) * n);
-    for (int a = 0; a < m; ++a) p->dir[p->free_idx[a]] = rhs[a];
+    for (int i = 0; i < n; ++i) p->free_mask[i] = !binding(d[i], lo[i], hi[i], p->grad[i]);
+    if (!riccati_newton(p, p->grad, p->dir)) return 0;
     double alpha = 1.0, trial_value = value;
     for (;;) {
-      double lin = 0.0, quad = 0.0;
+      double lin = 0.0, quad;
       for (int i = 0; i < n; ++i) {
         double t = d[i] + alpha * p->dir[i];
         t = t < lo[i] ? lo[i] : (t > hi[i] ? hi[i] : t);
@@ -285,10 +340,8 @@ static int box_qp(Problem *p, const double *H, const double *g, const double *lo
       }
       double *step = p->step;
       for (int i = 0; i < n; ++i) step[i] = p->trial[i] - d[i];
-      for (int i = 0; i < n; ++i) {
-        lin += p->grad[i] * step[i];
-        quad += step[i] * dot(H + n * i, step, n);
-      }
+      for (int i = 0; i < n; ++i) lin += p->grad[i] * step[i];
+      quad = riccati_quad(p, step);
       trial_value = value + lin + 0.5 * quad;
       if (trial_value <= value + 1e-4 * lin || alpha < 1e-12) break;
       alpha *= 0.5;
@@ -333,9 +386,9 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
   int status = evaluate(p, U, cost, p->g, p->X);
   if (status) return status;
   *kkt = kkt_residual(p, U, p->g);
-  hessian(p, p->H);
+  riccati_tail(p);
   for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
-  if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
+  if (!box_qp(p, p->g, lo, hi, p->d)) return QP_FAILED;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i] + p->d[i], -p->N_max), p->N_max);
   return rollout(p, U, p->X);
 }
@@ -354,9 +407,9 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
      * exact gradient) to a tolerance relative to the cost. */
     if (*kkt <= p->kkt_tol * (1.0 + *cost)) return OK;
     if (p->budget > 0.0 && now() - p->start > p->budget) return BUDGET;
-    hessian(p, p->H);  /* at U: the last point evaluated is the accepted one */
+    riccati_tail(p);  /* at U: the last point evaluated is the accepted one */
     for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
-    if (!box_qp(p, p->H, p->g, lo, hi, p->d)) return QP_FAILED;
+    if (!box_qp(p, p->g, lo, hi, p->d)) return QP_FAILED;
     double slope = 0.0, dmax = 0.0;
     for (int i = 0; i < Nc; ++i) { slope += p->g[i] * p->d[i]; dmax = fmax(dmax, fabs(p->d[i])); }
     /* No step left, or none that could lower the cost above rounding: stationary too. */
@@ -407,13 +460,9 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.evaluations = p.qp_iterations = 0;
   const int Np = p.Np, Nc = p.Nc;
   double *cursor = work;
-  p.S = cursor; cursor += NX * Nc;
   p.As = cursor; cursor += NX * NX * Np;
   p.Bs = cursor; cursor += NX * Np;
   p.DX = cursor; cursor += NX * Np;
-  p.Y = cursor; cursor += NX * Np;
-  p.H = cursor; cursor += Nc * Nc;
-  p.L = cursor; cursor += Nc * Nc;
   p.g = cursor; cursor += Nc;
   p.gt = cursor; cursor += 2 * Nc;  /* gt, then the line search's trial torques */
   p.d = cursor; cursor += Nc;
@@ -427,7 +476,10 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.Xt = cursor; cursor += NX * (Np + 1);
   double *targets_x = cursor; cursor += NX * Np;
   double *targets_N = cursor; cursor += Np;
-  p.free_idx = (int *) cursor; cursor += Nc;
+  p.free_mask = (int *) cursor; cursor += Nc;
+  p.K = cursor; cursor += NX * Nc;
+  p.kff = cursor; cursor += Nc;
+  p.DXQ = cursor; cursor += NX * (Np + 1);
 
   if (x_t == NULL) {
     double xs[NX] = {0.0, 0.0, 0.0, 0.0}, Ns = 0.0, ok = 0.0;

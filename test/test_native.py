@@ -23,7 +23,7 @@ def pair(**changes):
 @pytest.mark.parametrize('Np, Nc, terminal', [
     (10, 10, 'none'), (20, 10, 'none'), (50, 50, 'none'), (15, 5, 'lqr')])
 def test_native_step_finds_the_ipopt_optimum_along_a_closed_loop(Np, Nc, terminal):
-    # lqr: a full terminal weight P enters the condensing's backward pass.
+    # lqr: a full terminal weight P enters the QP's cost-to-go (the Riccati recursion's start).
     native, ipopt = pair(mpc__Np=Np, mpc__Nc=Nc, mpc__terminal=terminal)
     x = X0.copy()
     for _ in range(8):
