@@ -50,7 +50,7 @@ STATUS = {0: 'Solve_Succeeded', 1: 'Maximum_Iterations_Exceeded', 2: 'QP did not
 
 DRIVER = Path(__file__).with_name('sqp_step.c')
 
-FLAGS = ('-O3', '-march=native', '-fno-math-errno', '-fopenmp-simd', '-fPIC', '-shared')
+FLAGS = ('-O3', '-march=native', '-fno-math-errno', '-fPIC', '-shared')
 """Compiler flags: the library is built on the machine that runs it (the cache is per user),
 so it may use that machine's instruction set."""
 
