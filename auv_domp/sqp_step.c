@@ -138,6 +138,38 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
  * The torque held over the tail (stages Nc .. Np - 1) is a fifth state there: riccati_tail
  * runs its cost-to-go M back to stage Nc once per Gauss-Newton point. */
 
+/* One stage back through x_{i+1} = A x_i + B u of the cost-to-go 0.5 z'[P m; m' m_uu]z of
+ * z = [x_{i+1}; u] (P with leading dimension ld), with 0.5 x_i'Q x_i added: the blocks of
+ * [x_i; u], Q + A'PA (xx, 4 x 4) and A'(PB + m) (xu); returns B'PB + 2 B'm + m_uu. */
+static double stage_back(const double *P, int ld, const double *m, double m_uu,
+                         const double *A, const double *B, const double *Q, double *xx,
+                         double *xu) {
+  double PA[NX * NX], PBm[NX], uu = m_uu;
+  for (int c = 0; c < NX; ++c)
+    for (int r = 0; r < NX; ++r) {
+      double acc = 0.0;
+      for (int k = 0; k < NX; ++k) acc += P[r + ld * k] * A[k + NX * c];
+      PA[r + NX * c] = acc;
+    }
+  for (int r = 0; r < NX; ++r) {
+    double acc = m[r];
+    for (int k = 0; k < NX; ++k) acc += P[r + ld * k] * B[k];
+    PBm[r] = acc;
+    uu += B[r] * (acc + m[r]);
+  }
+  for (int c = 0; c < NX; ++c) {
+    for (int r = 0; r < NX; ++r) {
+      double acc = r == c ? Q[r] : 0.0;
+      for (int k = 0; k < NX; ++k) acc += A[k + NX * r] * PA[k + NX * c];
+      xx[r + NX * c] = acc;
+    }
+    double acc = 0.0;
+    for (int k = 0; k < NX; ++k) acc += A[k + NX * c] * PBm[k];
+    xu[c] = acc;
+  }
+  return uu;
+}
+
 /* M of z = [dx_Nc; d_{Nc-1}] (5 x 5, column-major): blockdiag(Q + P, 0) at Np, then
  * M <- Phi' M Phi + blockdiag(Q, R) with Phi = [A B; 0 1] back over the tail. */
 static void riccati_tail(Problem *p) {
@@ -147,33 +179,14 @@ static void riccati_tail(Problem *p) {
   for (int r = 0; r < NX; ++r)
     for (int c = 0; c < NX; ++c) M[r + NZ * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
   for (int i = p->Np - 1; i >= p->Nc; --i) {
-    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
-    double PA[NX * NX], PBm[NX], next[NZ * NZ];
-    for (int c = 0; c < NX; ++c)
-      for (int r = 0; r < NX; ++r) {
-        double acc = 0.0;
-        for (int m = 0; m < NX; ++m) acc += M[r + NZ * m] * A[m + NX * c];
-        PA[r + NX * c] = acc;
-      }
-    double uu = M[NX + NZ * NX];
-    for (int r = 0; r < NX; ++r) {
-      double acc = M[r + NZ * NX];  /* m_xu */
-      for (int m = 0; m < NX; ++m) acc += M[r + NZ * m] * B[m];
-      PBm[r] = acc;  /* P B + m_xu */
-      uu += B[r] * (acc + M[r + NZ * NX]);
-    }
+    double xx[NX * NX], xu[NX];
+    const double uu = stage_back(M, NZ, M + NZ * NX, M[NX + NZ * NX], p->As + NX * NX * i,
+                                 p->Bs + NX * i, p->Q, xx, xu);
     for (int c = 0; c < NX; ++c) {
-      for (int r = 0; r < NX; ++r) {
-        double acc = r == c ? p->Q[r] : 0.0;
-        for (int m = 0; m < NX; ++m) acc += A[m + NX * r] * PA[m + NX * c];
-        next[r + NZ * c] = acc;
-      }
-      double acc = 0.0;
-      for (int m = 0; m < NX; ++m) acc += A[m + NX * c] * PBm[m];
-      next[NX + NZ * c] = next[c + NZ * NX] = acc;
+      for (int r = 0; r < NX; ++r) M[r + NZ * c] = xx[r + NX * c];
+      M[NX + NZ * c] = M[c + NZ * NX] = xu[c];
     }
-    next[NX + NZ * NX] = uu + p->R;
-    memcpy(M, next, sizeof(next));
+    M[NX + NZ * NX] = uu + p->R;
   }
 }
 
@@ -183,42 +196,22 @@ static void riccati_tail(Problem *p) {
 static int riccati_newton(Problem *p, const double *grad, double *dir) {
   enum { NZ = NX + 1 };
   const int Nc = p->Nc;
-  double P[NX * NX], pl[NX] = {0.0, 0.0, 0.0, 0.0}, mxu[NX], muu = p->M[NX + NZ * NX];
-  for (int c = 0; c < NX; ++c) {
-    for (int r = 0; r < NX; ++r) P[r + NX * c] = p->M[r + NZ * c];
-    mxu[c] = p->M[c + NZ * NX];
-  }
+  /* At stage Nc - 1 the cost-to-go is M's (the held tail's); before it, P's alone. */
+  const double zero[NX] = {0.0, 0.0, 0.0, 0.0};
+  double P[NX * NX], pl[NX] = {0.0, 0.0, 0.0, 0.0};
+  const double *next_P = p->M, *m = p->M + NZ * NX;
+  int ld = NZ;
+  double m_uu = p->M[NX + NZ * NX];
   for (int i = Nc - 1; i >= 0; --i) {
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
-    double PA[NX * NX], PBm[NX], b[NX], s = p->R + muu, c = grad[i];
-    for (int cc = 0; cc < NX; ++cc)
-      for (int r = 0; r < NX; ++r) {
-        double acc = 0.0;
-        for (int m = 0; m < NX; ++m) acc += P[r + NX * m] * A[m + NX * cc];
-        PA[r + NX * cc] = acc;
-      }
-    for (int r = 0; r < NX; ++r) {
-      double acc = mxu[r];
-      for (int m = 0; m < NX; ++m) acc += P[r + NX * m] * B[m];
-      PBm[r] = acc;
-      s += B[r] * (acc + mxu[r]);
-      c += B[r] * pl[r];
-    }
-    for (int cc = 0; cc < NX; ++cc) {
+    double xx[NX * NX], b[NX];  /* b: the coupling of this torque with dx_i */
+    const double s = p->R + stage_back(next_P, ld, m, m_uu, A, B, p->Q, xx, b);
+    double c = grad[i], pn[NX];
+    for (int r = 0; r < NX; ++r) c += B[r] * pl[r];
+    for (int col = 0; col < NX; ++col) {
       double acc = 0.0;
-      for (int m = 0; m < NX; ++m) acc += A[m + NX * cc] * PBm[m];
-      b[cc] = acc;  /* A'(P B + m_xu): the coupling of this torque with dx_i */
-    }
-    double next[NX * NX], pn[NX];
-    for (int cc = 0; cc < NX; ++cc) {
-      double acc = 0.0;
-      for (int m = 0; m < NX; ++m) acc += A[m + NX * cc] * pl[m];
-      pn[cc] = acc;
-      for (int r = 0; r < NX; ++r) {
-        double w = r == cc ? p->Q[r] : 0.0;
-        for (int m = 0; m < NX; ++m) w += A[m + NX * r] * PA[m + NX * cc];
-        next[r + NX * cc] = w;
-      }
+      for (int k = 0; k < NX; ++k) acc += A[k + NX * col] * pl[k];
+      pn[col] = acc;
     }
     double *K = p->K + NX * i;
     if (p->free_mask[i]) {
@@ -228,16 +221,15 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
       for (int r = 0; r < NX; ++r) {
         K[r] = -b[r] / s;
         pn[r] += b[r] * kff;
-        for (int cc = 0; cc < NX; ++cc) next[r + NX * cc] -= b[r] * b[cc] / s;
+        for (int col = 0; col < NX; ++col) xx[r + NX * col] -= b[r] * b[col] / s;
       }
     } else {
       p->kff[i] = 0.0;
       memset(K, 0, sizeof(double) * NX);
     }
-    memcpy(P, next, sizeof(P));
+    memcpy(P, xx, sizeof(P));
     memcpy(pl, pn, sizeof(pl));
-    memset(mxu, 0, sizeof(mxu));
-    muu = 0.0;
+    next_P = P, ld = NX, m = zero, m_uu = 0.0;
   }
   double dx[NX] = {0.0, 0.0, 0.0, 0.0};
   for (int i = 0; i < Nc; ++i) {
@@ -248,7 +240,7 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
     double xn[NX];
     for (int r = 0; r < NX; ++r) {
       double acc = B[r] * u;
-      for (int m = 0; m < NX; ++m) acc += A[r + NX * m] * dx[m];
+      for (int k = 0; k < NX; ++k) acc += A[r + NX * k] * dx[k];
       xn[r] = acc;
     }
     memcpy(dx, xn, sizeof(dx));
