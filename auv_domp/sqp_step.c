@@ -72,6 +72,18 @@ long long auv_domp_work_size(int Np, int Nc) {
   return 16LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np + 64;
 }
 
+/* The adjoint one stage back, l <- Q dx + A' l: from the gradient of the cost from x_{i+1} on
+ * (l) to that from x_i on, dx the deviation of x_i (Q diagonal). */
+static void adjoint_back(const double *A, const double *Q, const double *dx, double *l) {
+  double ln[NX];
+  for (int c = 0; c < NX; ++c) {
+    double acc = Q[c] * dx[c];
+    for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
+    ln[c] = acc;
+  }
+  memcpy(l, ln, sizeof(ln));
+}
+
 /* Cost, exact gradient and predicted states of the torques U; the stage Jacobians are kept
  * (As, Bs) for the QP at this point, which a converged point does not need. The forward pass
  * evaluates the stages; a backward pass of the adjoint l (the gradient of the state cost
@@ -117,14 +129,7 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     for (int r = 0; r < NX; ++r) gb += B[r] * l[r];
     g[i < Nc ? i : Nc - 1] += gb;
     if (i == 0) break;
-    const double *dx = DX + NX * (i - 1);
-    double ln[NX];
-    for (int c = 0; c < NX; ++c) {
-      double acc = p->Q[c] * dx[c];
-      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
-      ln[c] = acc;
-    }
-    memcpy(l, ln, sizeof(l));
+    adjoint_back(A, p->Q, DX + NX * (i - 1), l);
   }
   *cost = 0.5 * total;
   if (!isfinite(*cost)) return NOT_FINITE;
@@ -285,13 +290,7 @@ static void riccati_product(Problem *p, const double *v, double *Hv) {
     const int k = i < Nc ? i : Nc - 1;
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
     Hv[k] += p->R * v[k] + B[0] * l[0] + B[1] * l[1] + B[2] * l[2] + B[3] * l[3];
-    double ln[NX];
-    for (int c = 0; c < NX; ++c) {
-      double acc = p->Q[c] * x[c];
-      for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
-      ln[c] = acc;
-    }
-    memcpy(l, ln, sizeof(l));
+    adjoint_back(A, p->Q, x, l);
   }
 }
 
