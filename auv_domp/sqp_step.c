@@ -143,6 +143,13 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
  * The torque held over the tail (stages Nc .. Np - 1) is a fifth state there: riccati_tail
  * runs its cost-to-go M back to stage Nc once per Gauss-Newton point. */
 
+/* The linearised stage, xn = A x + B u (xn may be x). */
+static void linear_step(const double *A, const double *B, const double *x, double u,
+                        double *xn) {
+  store4(xn, load4(A) * x[0] + load4(A + NX) * x[1] + load4(A + 2 * NX) * x[2] +
+                 load4(A + 3 * NX) * x[3] + load4(B) * u);
+}
+
 /* One stage back through x_{i+1} = A x_i + B u of the cost-to-go 0.5 z'[P m; m' m_uu]z of
  * z = [x_{i+1}; u] (P with leading dimension ld), with 0.5 x_i'Q x_i added: the blocks of
  * [x_i; u], Q + A'PA (xx, 4 x 4) and A'(PB + m) (xu); returns B'PB + 2 B'm + m_uu. */
@@ -242,13 +249,7 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
     double u = p->kff[i];
     for (int r = 0; r < NX; ++r) u += K[r] * dx[r];
     dir[i] = u;
-    double xn[NX];
-    for (int r = 0; r < NX; ++r) {
-      double acc = B[r] * u;
-      for (int k = 0; k < NX; ++k) acc += A[r + NX * k] * dx[k];
-      xn[r] = acc;
-    }
-    memcpy(dx, xn, sizeof(dx));
+    linear_step(A, B, dx, u, dx);
   }
   return 1;
 }
@@ -262,9 +263,7 @@ static double riccati_quad(Problem *p, const double *v) {
     const int k = i < Nc ? i : Nc - 1;
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
     double *xn = dx + NX * (i + 1);
-    const vec4 t = load4(A) * x[0] + load4(A + NX) * x[1] + load4(A + 2 * NX) * x[2] +
-                   load4(A + 3 * NX) * x[3] + load4(B) * v[k];
-    store4(xn, t);
+    linear_step(A, B, x, v[k], xn);
     for (int r = 0; r < NX; ++r) quad += p->Q[r] * xn[r] * xn[r];
     quad += p->R * v[k] * v[k];
   }
