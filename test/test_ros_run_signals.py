@@ -51,13 +51,27 @@ def start_run(bag: Path) -> tuple[subprocess.Popen, dict[int, str]]:
     raise AssertionError('the run did not start recording')
 
 
-def wait_gone(pids, timeout: float) -> None:
+def wait_gone(pids, timeout: float, folder: Path | None = None) -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if not any(Path(f'/proc/{pid}').exists() for pid in pids):
             return
         time.sleep(0.1)
-    raise AssertionError(f'still running: {[p for p in pids if Path(f"/proc/{p}").exists()]}')
+    running = [p for p in pids if Path(f'/proc/{p}').exists()]
+    states = {p: _state(p) for p in running}
+    logs = {log.name: log.read_text()[-3000:] for log in sorted(folder.glob('*.log'))} \
+        if folder is not None else {}
+    raise AssertionError(f'still running: {states}; logs: {logs}')
+
+
+def _state(pid: int) -> str:
+    """The process's state letter and its threads' kernel wait channels (why it is stuck)."""
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0]
+        wchans = [(task / 'wchan').read_text() for task in Path(f'/proc/{pid}/task').iterdir()]
+    except OSError as err:
+        return str(err)
+    return f'{state} {sorted(set(wchans))}'
 
 
 def workdir(cmdline: str) -> Path:
@@ -89,7 +103,7 @@ def test_after_sigkill_the_nodes_die_with_it_and_the_bag_is_closed(tmp_path):
     folder = workdir(next(iter(nodes.values())))
     proc.kill()
     proc.communicate(timeout=30)
-    wait_gone(nodes, 15)
+    wait_gone(nodes, 15, folder)
     assert (bag / 'metadata.yaml').is_file()  # the recorder took SIGTERM as a normal stop
     # The temporary folder outlives a SIGKILL (nothing runs in the killed process).
     subprocess.run(['rm', '-rf', str(folder)], check=True)

@@ -41,6 +41,9 @@ STOP_TIMEOUT = 4.0
 """Wall time allowed from a stop request to the end of the process, s (``auv-domp run``
 escalates to SIGTERM after 5 s)."""
 
+EXIT_DEADLINE = 6
+"""Whole seconds from a stop request after which the kernel ends the process (SIGALRM)."""
+
 
 def user_arguments(args: Sequence[str]) -> list[str]:
     """The arguments before ``--ros-args`` (the program name excluded)."""
@@ -99,6 +102,19 @@ def _raise_priority(node: Node) -> None:
                                'running on the normal scheduler')
 
 
+def _request_stop(stop: threading.Event) -> None:
+    """Ask the spin loop to stop, and make sure the process ends even if the way out hangs.
+
+    The faulthandler watchdog armed after the loop covers a hang in Python and in rclpy's
+    teardown, but not one after the interpreter's finalization (the DDS library's static
+    destructors) nor a callback that never returns to the loop. SIGALRM, left at its default
+    action, is delivered by the kernel and ends the process wherever it is (exit code -14):
+    after a SIGKILL of ``auv-domp run`` nobody is left to escalate."""
+    if not stop.is_set():
+        stop.set()
+        signal.alarm(EXIT_DEADLINE)
+
+
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
              events: bool = True, node_name: str | None = None, doc: str = '') -> int:
     """Initialise rclpy, build the node with ``factory``, spin until stopped; exit code.
@@ -124,7 +140,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
     stop = threading.Event()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+        signal.signal(sig, lambda *_: _request_stop(stop))
     node = executor = None
     try:
         node = factory()
@@ -133,6 +149,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None,
         _raise_priority(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=SPIN_PERIOD)
+        _request_stop(stop)
         # A stop that hangs (seen once in the suite, cause unknown) prints every thread's
         # stack to the log and exits, instead of waiting for SIGKILL without a trace.
         faulthandler.dump_traceback_later(STOP_TIMEOUT, exit=True)
