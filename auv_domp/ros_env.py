@@ -7,7 +7,11 @@ imported by any process of a run.
 from __future__ import annotations
 
 import os
+from pathlib import Path
 from typing import Mapping
+
+FASTDDS_PROFILE = Path(__file__).with_name('fastdds_loopback.xml')
+"""Fast DDS profile of isolated runs: UDP limited to 127.0.0.1."""
 
 DOMAIN_ID_RANGE = (1, 101)
 """Domain ids handed out for isolated runs (0 is left to the user's own graph)."""
@@ -23,13 +27,20 @@ def isolated_dds_environment(base: Mapping[str, str], domain_id: int | None = No
                              ) -> dict[str, str]:
     """Variables that keep DDS traffic on this machine and in a domain of its own.
 
-    ``FASTDDS_BUILTIN_TRANSPORTS=SHM`` makes Fast DDS open no UDP socket at all; the localhost
-    discovery range and the rmw choice make the intent explicit. A ``ROS_DOMAIN_ID`` already
-    in ``base`` is kept unless ``domain_id`` is given.
+    The localhost discovery range sends discovery to 127.0.0.1 only (no multicast). With it,
+    rmw_fastrtps (Jazzy, ``participant.cpp``) ignores ``FASTDDS_BUILTIN_TRANSPORTS=SHM``: it
+    installs shared memory plus a UDP transport of its own, which listened on 0.0.0.0 and
+    announced every interface's address. ``FASTRTPS_DEFAULT_PROFILES_FILE`` adds
+    :data:`FASTDDS_PROFILE`, a UDP transport limited to 127.0.0.1, so that the participants
+    listen on and announce loopback only; rmw's transport still opens its send sockets on
+    every interface and sends to 127.0.0.1 (README 'Running the nodes'). SHM stays set for
+    any participant created outside rmw's localhost path. A ``ROS_DOMAIN_ID`` already in
+    ``base`` is kept unless ``domain_id`` is given.
     """
     env = {
         'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
         'FASTDDS_BUILTIN_TRANSPORTS': 'SHM',
+        'FASTRTPS_DEFAULT_PROFILES_FILE': str(FASTDDS_PROFILE),
         'RMW_IMPLEMENTATION': 'rmw_fastrtps_cpp',
     }
     if domain_id is not None:

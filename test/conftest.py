@@ -1,8 +1,9 @@
 """Test-wide settings: DDS isolation for every process the tests start, and markers.
 
-DDS stays on this machine: shared-memory transport only (no UDP sockets), localhost
-discovery range, and a ROS domain of its own for this pytest process so parallel runs never
-cross-talk. Subprocesses inherit the environment set here.
+DDS stays on this machine: localhost discovery range, shared memory, a Fast DDS profile that
+keeps UDP on 127.0.0.1 (auv_domp/ros_env.py says what each does), and a ROS domain of its own
+for this pytest process so parallel runs never cross-talk. Subprocesses inherit the
+environment set here.
 """
 
 import os

@@ -36,6 +36,10 @@ def test_executables_where_ros2_run_looks(install):
     assert (install / 'share' / 'auv_domp' / 'package.xml').is_file()
     assert {p.name for p in (install / 'share' / 'auv_domp' / 'config').glob('*.yaml')} >= {
         'paper.yaml', 'default.yaml'}
+    # The package data beside the modules: the native step's driver, the DDS profile.
+    site = next((install / 'lib').glob('python3*/site-packages'))
+    for name in ('sqp_step.c', 'fastdds_loopback.xml'):
+        assert (site / 'auv_domp' / name).is_file(), name
 
 
 def test_installed_mpc_node_starts_and_stops(install, dds_env):
