@@ -48,7 +48,7 @@ def test_a_node_listens_on_loopback_only(tmp_path, dds_env):
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         deadline = time.monotonic() + 30
-        while not any(port for _, port in udp_sockets(proc.pid)):
+        while not udp_sockets(proc.pid):
             assert proc.poll() is None and time.monotonic() < deadline, proc.communicate()
             time.sleep(0.2)
         time.sleep(1.0)   # every transport registered
