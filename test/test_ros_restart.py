@@ -55,9 +55,10 @@ class Loop:
         return path.read_text()[-3000:]
 
     def stop(self):
-        for proc in self.procs.values():
+        codes = {}
+        for name, proc in self.procs.items():   # one at a time, as auv-domp run stops them
             proc.send_signal(signal.SIGINT)
-        codes = {name: proc.wait(timeout=30) for name, proc in self.procs.items()}
+            codes[name] = proc.wait(timeout=30)
         if self.recorder is not None:   # last, so that it has every message
             self.recorder.send_signal(signal.SIGINT)
             codes['recorder_node'] = self.recorder.wait(timeout=30)

@@ -160,9 +160,14 @@ def run_loop(config: Config, duration: float, speed: float,
                     logs[name])
             trace = _follow(config, duration, procs, logs, progress, on_diagnostics)
         finally:
-            # The recorder goes last, so that it has every message of the run.
-            exit_codes = _stop({n: p for n, p in procs.items() if n != RECORDER})
-            exit_codes.update(_stop({n: p for n, p in procs.items() if n == RECORDER}))
+            # One node at a time, the recorder last (so that it has every message of the run):
+            # a Fast DDS 2.14 participant tearing down while a peer's endpoints are being
+            # removed can deadlock (README 'Fault handling'), which stopping them all at once
+            # invited.
+            exit_codes = {}
+            for name in (*NODES, VIEWER, RECORDER):
+                if name in procs:
+                    exit_codes.update(_stop({name: procs[name]}))
             failed_logs = {name: _tail(logs[name]) for name, code in exit_codes.items()
                            if code != 0}
             for log in logs.values():
