@@ -164,10 +164,8 @@ def run_loop(config: Config, duration: float, speed: float,
             # a Fast DDS 2.14 participant tearing down while a peer's endpoints are being
             # removed can deadlock (README 'Fault handling'), which stopping them all at once
             # invited.
-            exit_codes = {}
-            for name in (*NODES, VIEWER, RECORDER):
-                if name in procs:
-                    exit_codes.update(_stop({name: procs[name]}))
+            exit_codes = {name: _stop(procs[name]) for name in (*NODES, VIEWER, RECORDER)
+                          if name in procs}
             failed_logs = {name: _tail(logs[name]) for name, code in exit_codes.items()
                            if code != 0}
             for log in logs.values():
@@ -330,19 +328,15 @@ def _tail(log, lines: int = 20) -> str:
     return ''.join(log.readlines()[-lines:])
 
 
-def _stop(procs: dict[str, subprocess.Popen]) -> dict[str, int]:
-    """SIGINT every node, then SIGTERM, then SIGKILL what is still running; exit codes."""
+def _stop(proc: subprocess.Popen) -> int:
+    """SIGINT a node, then SIGTERM, then SIGKILL while it is still running; its exit code."""
     for sig, grace in ((signal.SIGINT, STOP_GRACE[0]), (signal.SIGTERM, STOP_GRACE[1]),
                        (signal.SIGKILL, 5.0)):
-        alive = [p for p in procs.values() if p.poll() is None]
-        if not alive:
+        if proc.poll() is not None:
             break
-        for proc in alive:
-            proc.send_signal(sig)
-        deadline = time.monotonic() + grace
-        for proc in alive:
-            try:
-                proc.wait(timeout=max(0.0, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
-    return {name: proc.returncode for name, proc in procs.items()}
+        proc.send_signal(sig)
+        try:
+            proc.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            pass
+    return proc.returncode
