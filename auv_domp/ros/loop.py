@@ -17,9 +17,11 @@ import math
 import os
 from pathlib import Path
 import signal
+import contextlib
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from typing import Any, Callable
 
@@ -30,6 +32,7 @@ import numpy as np
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from auv_domp.params import Config, dump_config
@@ -55,6 +58,33 @@ STOP_GRACE = (5.0, 3.0)
 
 class LoopError(RuntimeError):
     """The loop could not be run; the message says which node and why."""
+
+
+_stop_requested = threading.Event()
+"""Set by SIGINT or SIGTERM during :func:`run_loop`; taken between two spins."""
+
+
+@contextlib.contextmanager
+def _signals_as_stop_request():
+    """SIGINT and SIGTERM set :data:`_stop_requested` instead of raising where they land.
+
+    A KeyboardInterrupt raised by a signal handler runs at whatever Python code is next; in
+    rclpy's C++ message conversion (a generated message class's setter) pybind11 turns it into
+    ``RuntimeError: Unable to convert call argument`` and the run died with a traceback instead
+    of stopping its nodes (CI, a SIGTERM during a spin). :func:`_spin_until` raises the
+    KeyboardInterrupt itself, between spins, where the run's own handling expects it. In a
+    thread other than the main one (where handlers cannot be set): nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    _stop_requested.clear()
+    previous = {sig: signal.signal(sig, lambda *_: _stop_requested.set())
+                for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 PR_SET_PDEATHSIG = 1
@@ -135,7 +165,8 @@ def run_loop(config: Config, duration: float, speed: float,
         carries the end of that node's stderr.
     """
     config = config.replace(ros__speed=speed, ros__start_paused=True)
-    with tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
+    with _signals_as_stop_request(), \
+            tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
         names = ((*NODES, RECORDER) if bag is not None else NODES) + (
             (VIEWER,) if foxglove is not None else ())
@@ -197,7 +228,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                     on_diagnostics(statuses[-1])
 
     context = rclpy.context.Context()
-    rclpy.init(context=context)
+    # rclpy's own handlers would take SIGINT and SIGTERM from _signals_as_stop_request.
+    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('auv_domp_run', context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -268,7 +300,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             # After Ctrl-C from a terminal the nodes got it too and may be gone already.
             1.0 if interrupted_at is not None else 10.0,
             {} if interrupted_at is not None else procs, logs,
-            'the final command and diagnostics', required=False)
+            # A stop request during this bounded wait is taken by the stop that follows it.
+            'the final command and diagnostics', required=False, interruptible=False)
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -307,9 +340,15 @@ def _call_until_success(node: Node, executor, service: str,
 
 def _spin_until(executor, condition: Callable[[], bool], timeout: float,
                 procs: dict[str, subprocess.Popen], logs: dict[str, Any], what: str,
-                required: bool = True) -> None:
+                required: bool = True, interruptible: bool = True) -> None:
+    """Spin until ``condition()`` holds.
+
+    Raises LoopError when a node exits or (``required``) ``timeout`` wall seconds pass, and
+    (``interruptible``) KeyboardInterrupt when SIGINT or SIGTERM asked the run to stop."""
     deadline = time.monotonic() + timeout
     while not condition():
+        if interruptible and _stop_requested.is_set():
+            raise KeyboardInterrupt
         for name, proc in procs.items():
             if proc.poll() is not None:
                 raise LoopError(f'{name} exited with code {proc.returncode} while waiting for '
