@@ -135,6 +135,7 @@ class Guidance:
                                      config.mpc.Ts) if controller in EXCITATIONS else None
         self.N_max = config.vehicle.N_max
         self._infeasible_for = 0.0  # s the raw verdict has been 'cannot hold'
+        self._verdict: Feasibility | None = None  # the monitor's last verdict
 
     @property
     def leg(self):
@@ -158,10 +159,12 @@ class Guidance:
         return self.memory.carry(w_hat, source, self.leg)
 
     def step(self, s: npt.ArrayLike, w_hat: npt.ArrayLike,
-             estimate_leg: int | None = None, u: float | None = None) -> GuidanceStep:
+             estimate_leg: int | None = None, u: float | None = None,
+             estimated: bool = True) -> GuidanceStep:
         """Torque for the world state ``s = [X, Y, yaw, v, r]`` (m, m, rad, m/s, rad/s) and the
         estimate ``w_hat`` (4,) made on leg ``estimate_leg`` (default: the active leg), at the
-        surge speed ``u`` (m/s; default the nominal ``vehicle.u``)."""
+        surge speed ``u`` (m/s; default the nominal ``vehicle.u``). ``estimated`` False: ``w_hat``
+        is a fallback for a missing estimate, which says nothing of feasibility."""
         X, Y, yaw, v, r = (float(a) for a in s)
         u = self.config.vehicle.u if u is None else float(u)
         self.track(X, Y)
@@ -175,7 +178,7 @@ class Guidance:
             if self.mpc is not None:
                 self.mpc.applied(0.0, u)
             return GuidanceStep(0.0, x, w, self.tracker.index, verdict, step, u)
-        verdict = self._monitor(feasibility(w, self.config.vehicle, u))
+        verdict = self._monitor(feasibility(w, self.config.vehicle, u), estimated)
         N_max = self.config.vehicle.n_max_at(u)
         if self.mpc is None:
             start = time.perf_counter()
@@ -198,14 +201,19 @@ class Guidance:
                        solve_time=seconds, iterations=0, x_pred=x[None, :],
                        N_pred=np.array([N]), u=u, N_max=self.config.vehicle.n_max_at(u))
 
-    def _monitor(self, verdict: Feasibility) -> Feasibility:
+    def _monitor(self, verdict: Feasibility, estimated: bool = True) -> Feasibility:
         """The verdict once it has held for ``safety.feasibility_delay``; before that an
-        infeasible verdict is reported feasible (with its ``N_ss``)."""
+        infeasible verdict is reported feasible (with its ``N_ss``). A step without a current
+        estimate (``estimated`` False) repeats the last verdict: the nominal model's
+        ``w = 0`` would otherwise read as 'feasible' and restart the delay."""
+        if not estimated and self._verdict is not None:
+            return self._verdict
         self._infeasible_for = 0.0 if verdict.feasible else self._infeasible_for + \
             self.config.mpc.Ts
-        if verdict.feasible or self._infeasible_for > self.config.safety.feasibility_delay:
-            return verdict
-        return dataclasses.replace(verdict, feasible=True, reason='')
+        if not (verdict.feasible or self._infeasible_for > self.config.safety.feasibility_delay):
+            verdict = dataclasses.replace(verdict, feasible=True, reason='')
+        self._verdict = verdict
+        return verdict
 
     def continue_from(self, other: 'Guidance') -> None:
         """Take over the active leg and the current memory of ``other`` (a rebuild after a

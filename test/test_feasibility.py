@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from auv_domp.guidance import feasibility
+from auv_domp.guidance import feasibility, Guidance
 from auv_domp.params import Config
 from auv_domp.simulator import simulate
 
@@ -34,3 +34,22 @@ def test_the_simulation_counts_the_steps_the_monitor_flags():
     assert held['infeasible_steps'] == 0
     # The observer converges within seconds; from then on every step is flagged.
     assert lost['infeasible_steps'] >= 50
+
+
+def test_a_missing_estimate_neither_clears_nor_restarts_the_verdict():
+    config = Config()
+    guidance = Guidance(config)
+    pose = [0.0, 0.0, 0.0, 0.0, 0.0]
+    lost = [0.1, 0.0, 40.0 / VEHICLE.m22, 0.0]
+    delay = int(config.safety.feasibility_delay / config.mpc.Ts) + 1
+
+    def verdict(w, estimated=True):
+        return guidance.step(pose, w, estimated=estimated).feasibility.feasible
+
+    assert [verdict(lost) for _ in range(delay)] == [True] * (delay - 1) + [False]
+    # The node's fallback for a stale estimate (the nominal model, w = 0) keeps the verdict,
+    # and the next estimate continues it instead of waiting out the delay again.
+    assert not verdict(np.zeros(4), estimated=False)
+    assert not verdict(lost)
+    # A current estimate that can be held clears it at once.
+    assert verdict(np.zeros(4))

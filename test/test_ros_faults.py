@@ -304,3 +304,39 @@ def test_an_estimate_beyond_the_physical_bound_is_clamped(harness, dds_env):
     finally:
         out = stop(proc)
     assert 'clamped' in out
+
+
+def test_ready_says_what_the_controller_still_lacks(harness, dds_env):
+    from geometry_msgs.msg import TwistStamped
+    from std_srvs.srv import Trigger
+
+    from auv_domp.ros.conversions import disturbance_messages
+
+    current = harness.node.create_publisher(TwistStamped, 'disturbance/current', RELIABLE)
+    wrench = harness.node.create_publisher(WrenchStamped, 'disturbance/wrench', RELIABLE)
+    ready = harness.node.create_client(Trigger, 'mpc_node/ready')
+
+    def ask():
+        harness.spin_until(ready.service_is_ready, 60, 'mpc_node/ready')
+        future = ready.call_async(Trigger.Request())
+        harness.spin_until(future.done, 10, 'the answer of mpc_node/ready')
+        return future.result().success, future.result().message
+
+    proc = start_mpc(dds_env, 'safety.estimate_timeout:=0.5')
+    try:
+        harness.spin_until(lambda: harness.matched >= 1 and current.get_subscription_count()
+                           >= 1 and wrench.get_subscription_count() >= 1, 60, 'mpc_node')
+        assert ask() == (False, 'no odometry received yet; no disturbance estimate received '
+                                'yet')
+        harness.publish([odometry(1)])
+        harness.spin_until(lambda: harness.torques, 10, 'the first command')
+        assert ask() == (False, 'no disturbance estimate received yet')
+        for pub, msg in zip((current, wrench), disturbance_messages(
+                [0.1, 0.0, 0.0, 0.0], Config().vehicle, 0.05, 'path', 'base_link')):
+            pub.publish(msg)
+        harness.spin_until(lambda: ask()[0], 10, 'mpc_node/ready to succeed')
+        time.sleep(0.6)  # no estimate for longer than safety.estimate_timeout
+        assert ask() == (False, 'disturbance estimate stale (older than '
+                                'safety.estimate_timeout = 0.5 s)')
+    finally:
+        stop(proc)

@@ -265,6 +265,9 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         # differed from the run's), so this one and the recorder wait for messages.
         _spin_until(executor, lambda: bool(torques) and bool(odometry), READY_TIMEOUT, procs,
                     logs, "the controller's first command and the plant's odometry")
+        # Likewise the observer's estimates must have reached the controller, or its first
+        # seconds are planned without them.
+        _call_until_success(node, executor, 'mpc_node/ready', procs, logs)
         if recorder:
             _call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)
         _call_until_success(node, executor, 'plant_node/start', procs, logs)

@@ -20,6 +20,9 @@ Topics (relative names, except ``/diagnostics``):
   ``mpc/tracking`` (std_msgs/Float64MultiArray, every control step: ``[e, psi, v, r, N,
   N_max]`` in m, rad, m/s, rad/s, N m, N m, for plots) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
+- service ``~/ready`` (std_srvs/Trigger): success once odometry and, with the observer
+  enabled, a current disturbance estimate have arrived (``auv-domp run`` starts the plant
+  only then).
 
 The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
 feasibility monitor reports on ``/diagnostics`` (WARN, and a log line) when the estimated
@@ -49,6 +52,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from auv_domp.guidance import Feasibility, Guidance
@@ -142,6 +146,7 @@ class MpcNode(Node):
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_service(Trigger, '~/ready', self._on_ready)
         add_validation(self, self._on_config)
         mpc = self.config.mpc
         route = self.guidance.route
@@ -202,6 +207,23 @@ class MpcNode(Node):
         self.get_logger().info('parameters changed: building the new controller beside the '
                                'running one')
         self._requests.put(config)
+
+    def _on_ready(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        """``~/ready``: success once odometry and (observer enabled) a current disturbance
+        estimate have reached this node. A match seen by another node does not mean this
+        node's reader has matched the writer: a run started before that planned its first
+        seconds without the estimate."""
+        missing = []
+        if self._odom_arrival is None:
+            missing.append('no odometry received yet')
+        if self.config.observer.enabled and self._estimate_is_stale():
+            missing.append('no disturbance estimate received yet' if self._estimate is None
+                           else 'disturbance estimate stale (older than '
+                           f'safety.estimate_timeout = {self.config.safety.estimate_timeout:g} s)')
+        response.success = not missing
+        response.message = '; '.join(missing) or 'odometry and estimate received'
+        return response
 
     # -- Inputs -------------------------------------------------------------------------------
 
@@ -332,7 +354,8 @@ class MpcNode(Node):
         self._take_over()
         w_hat, estimate_leg = self._disturbance()
         pose = conversions.pose_twist(msg)
-        decision = self.guidance.step(pose, w_hat, estimate_leg, u=self.speed.value)
+        decision = self.guidance.step(pose, w_hat, estimate_leg, u=self.speed.value,
+                                      estimated=not self.estimate_stale)
         step = decision.mpc
         ros = self.config.ros
         self._publish_command(step.N, seconds, decision.u)
