@@ -12,12 +12,12 @@ The caller must have put the DDS isolation variables (:mod:`auv_domp.ros_env`) i
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, field
 import math
 import os
 from pathlib import Path
 import signal
-import contextlib
 import subprocess
 import sys
 import tempfile
