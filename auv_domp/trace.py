@@ -3,7 +3,7 @@
 Odometry samples are (stamp, X, Y, yaw, v, r) in the world frame; torque samples are
 (stamp, N). The trace keeps one odometry sample per stamp (a paused plant repeats its first
 state) and gives each the torque held at that instant: the newest command stamped at or
-before it (zero-order hold; zero before the first command).
+before it (zero-order hold; zero before the first command; of one stamp, the first).
 """
 
 from __future__ import annotations
@@ -24,8 +24,14 @@ STAMP_TOLERANCE = 1e-9
 
 
 def held_values(stamps: Sequence[float], samples: Sequence[tuple[float, float]]) -> Array:
-    """The value of a zero-order-held signal given as (stamp, value) at each of ``stamps``."""
-    ordered = sorted(samples, key=lambda sample: sample[0])
+    """The value of a zero-order-held signal given as (stamp, value), in arrival order, at each
+    of ``stamps``. Of several samples with one stamp the first counts: the command answering
+    that odometry; the later ones repeat it, except the stale-odometry command of an MPC whose
+    sim clock stopped with a paused plant, which came after the run had ended."""
+    first: dict[float, float] = {}
+    for stamp, value in samples:
+        first.setdefault(stamp, value)
+    ordered = sorted(first.items())
     times = [t for t, _ in ordered]
     out = np.zeros(len(stamps))
     for k, t in enumerate(stamps):
@@ -57,14 +63,26 @@ def build_trace(odometry: Sequence[tuple[float, float, float, float, float, floa
     return t, x, held_values(t, torques)
 
 
+def covers_end(status: dict[str, str], end: float, Ts: float) -> bool:
+    """Whether an MPC diagnostics status has taken the last control instant of a run ending
+    at ``end`` s: its last control step (``step_stamp``) is within one control period ``Ts``
+    of the end. Statuses without ``step_stamp`` (bags recorded before it) go by the newest
+    odometry (``odom_stamp``)."""
+    stamp = status.get('step_stamp')
+    if stamp:
+        return float(stamp) > end - Ts + STAMP_TOLERANCE
+    stamp = status.get('odom_stamp')
+    return bool(stamp) and float(stamp) >= end - Ts
+
+
 def final_diagnostics(statuses: Sequence[dict[str, str]], end: float, Ts: float
                       ) -> dict[str, str]:
     """The MPC diagnostics that describe a run ending at ``end`` s: the first status (in
-    arrival order) whose ``odom_stamp`` is within one control period of the end, else the
-    last one. The live loop and the bag analysis both pick it this way."""
+    arrival order) that :func:`covers_end`, else the last one. The live loop and the bag
+    analysis both pick it this way; with the plant paused at the end (``ros.pause_at``) its
+    counts are exactly the run's."""
     for status in statuses:
-        stamp = status.get('odom_stamp')
-        if stamp and float(stamp) >= end - Ts:
+        if covers_end(status, end, Ts):
             return dict(status)
     return dict(statuses[-1]) if statuses else {}
 

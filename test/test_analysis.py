@@ -113,3 +113,12 @@ def test_non_finite_and_excessive_commands_are_reported_not_hidden(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert 'were non-finite' in proc.stdout and 'embedded defaults' in proc.stdout
     assert 'nan' not in proc.stdout.split('max |N|')[1].splitlines()[0]
+
+
+def test_of_commands_with_one_stamp_the_first_is_held():
+    from auv_domp.trace import held_values
+
+    # The answer to the sample at 40 s, then the zero command of an MPC whose odometry went
+    # stale with the paused plant's clock still at 40 s.
+    commands = [(0.0, 1.0), (0.0, 1.0), (40.0, -10.0), (40.0, 0.0)]
+    assert held_values([0.0, 1.0, 40.0], commands).tolist() == [1.0, 1.0, -10.0]
