@@ -447,6 +447,9 @@ class RosParams:
                              read_only=True)
     start_paused: bool = _p(False, 'plant waits for a call of its ~/start service before '
                             'simulating', read_only=True)
+    pause_at: float = _p(0.0, 'sim time at which the plant pauses again, holding and '
+                         'republishing its state (0: never; auv-domp run sets its duration), s',
+                         low=0.0, high=1e9, read_only=True)
     command_wait: int = _p(4, 'ticks the plant waits for the command answering its last '
                            'odometry before integrating with the held one (keeps a loop run '
                            'faster than real time in step with the controller; 0: never '

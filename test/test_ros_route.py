@@ -53,9 +53,13 @@ def test_mpc_node_runs_the_ilos_baseline(tmp_path):
 
 
 def test_the_feasibility_monitor_reports_a_line_that_cannot_be_held(tmp_path):
-    ros = run(Config().replace(sim__duration=30.0, plant__sway_force=40.0), tmp_path)
+    config = Config().replace(sim__duration=30.0, plant__sway_force=40.0)
+    ros = run(config, tmp_path)
+    sim = simulate(config).metrics()
     # Every step once the estimate has converged (a few seconds) and the verdict has held
-    # for safety.feasibility_delay = 5 s, counted in the status the run's figures come from
-    # (diagnostics come once per second of wall time, which can be several of sim time).
-    assert ros['control_steps'] >= 15
-    assert ros['infeasible_steps'] >= ros['control_steps'] - 12
+    # for safety.feasibility_delay = 5 s. The plant pauses at the run's end (ros.pause_at),
+    # so the status the run's figures come from counts the simulation's steps (instants 0 to
+    # 29 s) and the one answering the last sample, at 30 s.
+    assert sim['infeasible_steps'] >= 15
+    assert ros['control_steps'] == 31
+    assert abs(ros['infeasible_steps'] - (sim['infeasible_steps'] + 1)) <= 1

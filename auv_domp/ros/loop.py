@@ -38,7 +38,7 @@ from std_srvs.srv import Trigger
 from auv_domp.params import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
-from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
+from auv_domp.trace import build_trace, covers_end, final_diagnostics, trace_metrics
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
@@ -164,7 +164,7 @@ def run_loop(config: Config, duration: float, speed: float,
         when a node exits early or the loop does not become ready in time; the message
         carries the end of that node's stderr.
     """
-    config = config.replace(ros__speed=speed, ros__start_paused=True)
+    config = config.replace(ros__speed=speed, ros__start_paused=True, ros__pause_at=duration)
     with _signals_as_stop_request(), \
             tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
@@ -299,7 +299,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         # The command answering the last odometry (the MPC answers each one), and one more
         # diagnostics message, so that torque and solver figures cover the whole run.
         _spin_until(executor, lambda: max(t for t, _ in torques) >= duration - 1e-9 and any(
-            float(s.get('odom_stamp') or -1.0) >= duration - config.mpc.Ts for s in statuses),
+            covers_end(s, duration, config.mpc.Ts) for s in statuses),
             # After Ctrl-C from a terminal the nodes got it too and may be gone already.
             1.0 if interrupted_at is not None else 10.0,
             {} if interrupted_at is not None else procs, logs,

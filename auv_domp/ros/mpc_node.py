@@ -109,6 +109,7 @@ class MpcNode(Node):
         self._estimate: tuple[float, np.ndarray] | None = None
         self._last_odom_time: float | None = None
         self._last_step: MpcStep | None = None
+        self._step_stamp: float | None = None  # odometry stamp of the last control step, s
         self._feasibility: Feasibility | None = None
         self.infeasible_steps = 0
         self._solve_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
@@ -367,7 +368,7 @@ class MpcNode(Node):
                 self.config.mpc.Ts, seconds, ros.world_frame))
         self._publish_markers(pose, seconds)
         self.tracking_pub.publish(conversions.tracking(decision.x, step.N, step.N_max))
-        self._last_step = step
+        self._last_step, self._step_stamp = step, seconds
         self._solve_times.append(step.solve_time)
         self._successes.append(step.success)
         self.steps += 1
@@ -455,6 +456,7 @@ class MpcNode(Node):
             'surge_speed': self.speed.value, 'N_max': None if step is None else step.N_max,
             **{f'solve_ms_{k}': v for k, v in solve.items()},
             'odom_stamp': self._last_odom_time,
+            'step_stamp': self._step_stamp,
             'estimate_stamp': None if self._estimate is None else self._estimate[0],
             # Ages since arrival on the steady clock, as staleness is judged: a source stamping
             # in another time base (sim time against a wall-clock node) read 1.8e9 s here.

@@ -18,6 +18,8 @@ Topics (names relative, so namespaces and remapping work):
   group, else ``vehicle``) through its lag and limits.
 - service ``~/start`` (std_srvs/Trigger) when ``ros.start_paused``: refused until a first
   ``rudder_torque`` has arrived; until then the initial state is published every tick.
+  With ``ros.pause_at`` the plant pauses again at that sim time and publishes its last state
+  every tick from then on.
 
 The plant steps on a steady wall-clock timer, ``1 / observer.rate`` simulated seconds per tick,
 ``ros.speed`` times faster than real time. Each tick integrates the last period with the
@@ -123,6 +125,10 @@ class PlantNode(Node):
         # of the graph see it; time starts when ~/start is called. Each running tick
         # integrates the period just ended with the newest torque, which answers the
         # previous odometry.
+        pause_at = self.config.ros.pause_at
+        if self.running and pause_at > 0.0 and self.sim_time >= pause_at - 1e-9:
+            self.running = False
+            self.get_logger().info(f'paused at t = {self.sim_time:g} s (ros.pause_at)')
         if self.running:
             # Faster than real time a tick can come before the controller has answered the
             # last odometry: wait up to ros.command_wait ticks for it, then go on with the
