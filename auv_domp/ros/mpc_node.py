@@ -223,7 +223,9 @@ class MpcNode(Node):
                            else 'disturbance estimate stale (older than '
                            f'safety.estimate_timeout = {self.config.safety.estimate_timeout:g} s)')
         response.success = not missing
-        response.message = '; '.join(missing) or 'odometry and estimate received'
+        response.message = '; '.join(missing) or (
+            'odometry and a current estimate received' if self.config.observer.enabled
+            else 'odometry received (observer disabled)')
         return response
 
     # -- Inputs -------------------------------------------------------------------------------
