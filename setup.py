@@ -12,8 +12,9 @@ setup(
     version='0.1.0',
     packages=find_packages(exclude=['test', 'test.*']),
     # The native control step's driver, compiled with the model's generated code at run time;
-    # the Fast DDS profile of isolated runs (auv_domp/ros_env.py).
-    package_data={package_name: ['sqp_step.c', 'fastdds_loopback.xml']},
+    # the Fast DDS profile of isolated runs (auv_domp/runtime/dds.py).
+    package_data={f'{package_name}.control': ['sqp_step.c'],
+                  f'{package_name}.runtime': ['fastdds_loopback.xml']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         (os.path.join('share', package_name), ['package.xml']),

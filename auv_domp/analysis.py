@@ -17,12 +17,12 @@ import numpy.typing as npt
 import yaml
 
 from auv_domp.geometry import yaw_from_quaternion
-from auv_domp.params import Config, config_from_text
+from auv_domp.config import Config, config_from_text
 from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
-from auv_domp.validation import fin_position
+from auv_domp.estimation.gate import fin_position
 
 if TYPE_CHECKING:
     from auv_domp.identification import Recording

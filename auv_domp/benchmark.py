@@ -24,8 +24,8 @@ import numpy as np
 
 from auv_domp.geometry import Line
 from auv_domp.metrics import percentiles_ms
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config, dump_config, load_config
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config, dump_config, load_config
 from auv_domp.plant import lumped_disturbance, Plant
 
 HORIZONS = ((10, 10), (20, 20), (50, 50), (100, 100), (20, 10), (50, 10), (100, 10))
@@ -164,7 +164,7 @@ def ros_latency(params: Path, duration: float, thread_priority: int = 0
     ``thread_priority``: ``ros.thread_priority`` for the run (0: as the file says).
     """
     from auv_domp.recording.reader import BagReader
-    from auv_domp.ros.scheduling import fifo_refused
+    from auv_domp.runtime.scheduling import fifo_refused
     exe = Path(sys.executable).with_name('auv-domp')
     refused = thread_priority and fifo_refused(thread_priority)
     if refused:
@@ -200,9 +200,9 @@ COLD_PROCESS = """
 import json, sys, time
 start = time.perf_counter()
 import numpy as np
-from auv_domp.blas import single_threaded_blas
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config
+from auv_domp.runtime.blas import single_threaded_blas
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config
 single_threaded_blas()
 config = Config().replace(mpc__Np=int(sys.argv[1]), mpc__Nc=int(sys.argv[2]))
 imported = time.perf_counter()
@@ -214,7 +214,7 @@ mpc.step(step.x_pred[1], np.zeros(4))
 second = time.perf_counter()
 print(json.dumps({'import_s': imported - start, 'build_s': built - imported,
                   'first_step_ms': 1e3 * (first - built), 'second_step_ms': 1e3 * (second - first),
-                  'native': mpc._native is not None}))
+                  'native': mpc.uses_native}))
 """
 
 
@@ -235,7 +235,8 @@ def cold_process(Np: int, Nc: int, cached: bool) -> dict[str, Any]:
 
 def threads() -> list[dict[str, Any]]:
     """The thread pools of this process's native libraries (BLAS, OpenMP) and their sizes:
-    the benchmark limits BLAS to one thread itself (:func:`auv_domp.blas.single_threaded_blas`)."""
+    the benchmark limits BLAS to one thread itself
+    (:func:`auv_domp.runtime.blas.single_threaded_blas`)."""
     from threadpoolctl import threadpool_info
     return [{'api': pool.get('internal_api'), 'library': Path(pool.get('filepath', '')).name,
              'threads': pool.get('num_threads')} for pool in threadpool_info()]
@@ -244,7 +245,7 @@ def threads() -> list[dict[str, Any]]:
 def run(quick: bool = False, progress: Callable[[str], None] | None = None,
         params: Path | None = None, with_ros: bool = True) -> dict[str, Any]:
     """The whole benchmark as the JSON object of ``auv-domp bench --json``."""
-    from auv_domp.blas import single_threaded_blas
+    from auv_domp.runtime.blas import single_threaded_blas
     single_threaded_blas()
     base = load_config(params) if params else Config()
     base = base.replace(mpc__model='nonlinear')
@@ -259,7 +260,7 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
     result: dict[str, Any] = {'problems': problems,
                               'sim_realtime_factor': realtime_factor(base),
                               'threads': threads(),
-                              'native_step': Mpc(base.mpc, base.vehicle)._native is not None}
+                              'native_step': Mpc(base.mpc, base.vehicle).uses_native}
     if progress:
         progress('cold process, Np = Nc = 10')
     result['cold_process'] = [cold_process(10, 10, cached) for cached in (True, False)]

@@ -19,7 +19,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.params import PlantParams
+from auv_domp.config import PlantParams
 
 Array = npt.NDArray[np.float64]
 

@@ -39,7 +39,7 @@ import scipy.signal
 
 from auv_domp.geometry import wrap_angle
 from auv_domp.model import plant_step_function
-from auv_domp.params import Config, ConfigError, dump_config, VehicleParams
+from auv_domp.config import Config, ConfigError, dump_config, VehicleParams
 
 Array = npt.NDArray[np.float64]
 
@@ -134,7 +134,7 @@ class Identification:
         largest command, which is then only a lower bound of the limit.
     condition : condition numbers of the sway and yaw regressors (columns scaled).
     fit : residual standard deviations and R^2 of both equations.
-    validation : open-loop prediction errors on held-out data (see :func:`validate`).
+    validation : open-loop prediction errors on held-out data (see :func:`held_out_errors`).
     config : a configuration with the identified vehicle and settings chosen from its time
         constants; ``reasons`` says why.
     """
@@ -433,8 +433,8 @@ def identify(recording: Recording, prior: Config) -> Identification:
     u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
     vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator)
     config, reasons = choose_settings(prior, vehicle, parts[0].dt)
-    validation, traces = validate(parts, vehicle, disturbances, recording.kind,
-                                  config.mpc.Np * config.mpc.Ts)
+    validation, traces = held_out_errors(parts, vehicle, disturbances, recording.kind,
+                                         config.mpc.Np * config.mpc.Ts)
     return Identification(
         vehicle=vehicle, coefficients=coefficients, disturbances=disturbances,
         fin_time_constant=tau, actuator_limit=actuator,
@@ -573,9 +573,9 @@ def _vehicle_flat(vehicle: VehicleParams) -> dict[str, Any]:
 
 # -- Validation ----------------------------------------------------------------------------
 
-def validate(parts: list[_Segment], vehicle: VehicleParams, disturbances: list[dict],
-             kind: str, horizon: float, stride: float = 2.0
-             ) -> tuple[dict[str, Any], dict[str, Any]]:
+def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances: list[dict],
+                    kind: str, horizon: float, stride: float = 2.0
+                    ) -> tuple[dict[str, Any], dict[str, Any]]:
     """Open-loop prediction errors of ``vehicle`` on the held-out end of each segment.
 
     From a start every ``stride`` seconds the model is simulated for ``horizon`` seconds

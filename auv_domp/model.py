@@ -36,7 +36,7 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.params import VehicleParams
+from auv_domp.config import VehicleParams
 
 NX = 4
 """Number of states in ``x = [e, psi, v, r]``."""
@@ -157,12 +157,6 @@ def _linear_matrices(p: VehicleParams, Ts: float, u, matrix):
     ])
     B0 = matrix([[0.0], [0.0], [0.0], [Ts / p.m33]])
     return A0, B0
-
-
-def n_max(p: VehicleParams, u: float | None = None) -> float:
-    """Rudder torque limit ``N_max(u) = k u^2 delta_max`` (capped at ``torque_limit``), N m;
-    about 10.06 N m for REMUS at its nominal 2.5 m/s."""
-    return p.N_max if u is None else p.n_max_at(u)
 
 
 def steady_state(w: npt.ArrayLike, p: VehicleParams, u: float | None = None

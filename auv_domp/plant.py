@@ -20,7 +20,7 @@ import numpy.typing as npt
 from auv_domp.currents import CurrentModel
 from auv_domp.geometry import Line
 from auv_domp.model import plant_step_function
-from auv_domp.params import Config, VehicleParams
+from auv_domp.config import Config, VehicleParams
 
 Array = npt.NDArray[np.float64]
 

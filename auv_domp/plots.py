@@ -167,7 +167,7 @@ def plot_worst_cases(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt
 
 def plot_identification(windows: Sequence[dict], path: str | Path, title: str = '') -> Path:
     """Measured against predicted on held-out data: each validation window of
-    :func:`auv_domp.identification.validate` (``t`` s, ``meas`` and ``pred`` (n, 3) world
+    :func:`auv_domp.identification.held_out_errors` (``t`` s, ``meas`` and ``pred`` (n, 3) world
     [X, Y, yaw]) as the track, the heading and the position error over the horizon."""
     fig, (track, heading, error) = plt.subplots(3, 1, figsize=(9, 11))
     for k, window in enumerate(windows):

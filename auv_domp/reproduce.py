@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from auv_domp.metrics import compute_metrics
-from auv_domp.params import Config
+from auv_domp.config import Config
 from auv_domp.plots import plot_runs
 from auv_domp.simulator import simulate, SimResult
 

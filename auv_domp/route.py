@@ -22,7 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.geometry import Line
-from auv_domp.params import Config
+from auv_domp.config import Config
 
 Array = npt.NDArray[np.float64]
 

@@ -1,14 +1,14 @@
 """Closed-loop simulation without ROS: plant, observer and MPC at their own rates.
 
-Per control period ``Ts`` the guidance (:mod:`auv_domp.guidance`: route, feasibility monitor,
-MPC or ILOS) takes the measured state and the latest estimate and returns the torque, held
+Per control period ``Ts`` the guidance (:mod:`auv_domp.control.guidance`: route, feasibility
+monitor, MPC or ILOS) takes the measured state and the latest estimate and returns the torque, held
 over the period (zero-order hold); a plant that takes the fin angle (``plant.input: fin``)
 gets ``delta = N / (k u^2)`` of the controller's rudder gain, as mpc_node publishes it.
 Within the period the observer runs at ``observer.rate`` from the measured state (odometry
 noise added when configured), the leg-switching rule is applied at every sample, and the plant
 integrates at ``plant.dt``. The controller and the observer see the plant's surge speed as
-odometry reports it (:class:`~auv_domp.speed.SurgeSpeed`). Samples are logged at the
-observer rate, with the true (noise-free) state.
+odometry reports it (:class:`~auv_domp.estimation.speed_filter.SurgeSpeed`). Samples are
+logged at the observer rate, with the true (noise-free) state.
 """
 
 from __future__ import annotations
@@ -19,13 +19,13 @@ from typing import Any, Callable
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.guidance import Guidance
+from auv_domp.control.guidance import Guidance
 from auv_domp.metrics import compute_metrics, leg_metrics
-from auv_domp.observer import DisturbanceObserver
-from auv_domp.params import Config, ConfigError, VehicleParams
+from auv_domp.estimation.observer import DisturbanceObserver
+from auv_domp.config import Config, ConfigError, VehicleParams
 from auv_domp.plant import lumped_disturbance, Plant, surge_speed
 from auv_domp.route import Route
-from auv_domp.speed import SurgeSpeed
+from auv_domp.estimation.speed_filter import SurgeSpeed
 
 Array = npt.NDArray[np.float64]
 

@@ -34,9 +34,9 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
-from auv_domp.blas import single_threaded_blas
-from auv_domp.guidance import feasibility
-from auv_domp.params import Config, flatten, VehicleParams
+from auv_domp.runtime.blas import single_threaded_blas
+from auv_domp.control.guidance import feasibility
+from auv_domp.config import Config, flatten, VehicleParams
 from auv_domp.plant import lumped_disturbance
 
 CONTROLLERS: dict[str, dict[str, Any]] = {
@@ -145,7 +145,7 @@ def simulate_case(base: Config, case: dict[str, Any], controller: str, duration:
 def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
     """One run: ``(base config as flat values, scenario, controller, duration)`` to a row of
     figures. A module-level function, so process pools and Dask can ship it."""
-    from auv_domp.params import config_from_flat
+    from auv_domp.config import config_from_flat
 
     base_values, case, controller, duration = task
     config, vehicle, result = simulate_case(config_from_flat(base_values), case, controller,

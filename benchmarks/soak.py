@@ -21,10 +21,10 @@ import time
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from auv_domp.ros_env import isolated_dds_environment  # noqa: E402
+from auv_domp.runtime.dds import isolated_dds_environment  # noqa: E402
 
 os.environ.update(isolated_dds_environment(os.environ))
-from auv_domp.params import Config, load_config  # noqa: E402
+from auv_domp.config import Config, load_config  # noqa: E402
 from auv_domp.ros.loop import run_loop  # noqa: E402
 
 

@@ -1,7 +1,7 @@
 """Test-wide settings: DDS isolation for every process the tests start, and markers.
 
 DDS stays on this machine: localhost discovery range, shared memory, a Fast DDS profile that
-keeps UDP on 127.0.0.1 (auv_domp/ros_env.py says what each does), and a ROS domain of its own
+keeps UDP on 127.0.0.1 (auv_domp/runtime/dds.py says what each does), and a ROS domain of its own
 for this pytest process so parallel runs never cross-talk. Subprocesses inherit the
 environment set here.
 """
@@ -10,7 +10,7 @@ import os
 
 import pytest
 
-from auv_domp.ros_env import isolated_dds_environment
+from auv_domp.runtime.dds import isolated_dds_environment
 
 os.environ.update(isolated_dds_environment(os.environ))
 

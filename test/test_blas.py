@@ -19,7 +19,7 @@ def test_the_cli_runs_with_one_blas_thread():
 
 
 def test_sweep_workers_start_with_one_blas_thread():
-    from auv_domp.blas import single_threaded_blas
+    from auv_domp.runtime.blas import single_threaded_blas
     from auv_domp.sweep import local_executor
     executor = local_executor(1)
     assert executor._initializer is single_threaded_blas

@@ -38,7 +38,7 @@ def test_executables_where_ros2_run_looks(install):
         'paper.yaml', 'default.yaml'}
     # The package data beside the modules: the native step's driver, the DDS profile.
     site = next((install / 'lib').glob('python3*/site-packages'))
-    for name in ('sqp_step.c', 'fastdds_loopback.xml'):
+    for name in ('control/sqp_step.c', 'runtime/fastdds_loopback.xml'):
         assert (site / 'auv_domp' / name).is_file(), name
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auv_domp.currents import CurrentModel
-from auv_domp.params import Config
+from auv_domp.config import Config
 from auv_domp.plant import Plant
 
 PERIOD = 0.05

@@ -1,5 +1,5 @@
 """DDS stays on this machine: what a node started with the isolated environment
-(``auv_domp/ros_env.py``, set for every test process in conftest.py) opens and announces.
+(``auv_domp/runtime/dds.py``, set for every test process in conftest.py) opens and announces.
 
 rmw_fastrtps' localhost range installs a UDP transport of its own whose send sockets are
 bound on every interface; the profile keeps every receiving socket, and so every locator the
@@ -14,7 +14,7 @@ import time
 
 import pytest
 
-from auv_domp.params import Config, dump_config
+from auv_domp.config import Config, dump_config
 from auv_domp.ros.loop import node_command
 
 pytestmark = pytest.mark.ros

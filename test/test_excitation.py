@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from auv_domp.excitation import Excitation
+from auv_domp.control.excitation import Excitation
 from auv_domp.identification import MIN_YAW_RATE_STD
-from auv_domp.params import Config
+from auv_domp.config import Config
 from auv_domp.simulator import simulate
 
 CONFIG = Config()

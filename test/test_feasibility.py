@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from auv_domp.guidance import feasibility, Guidance
-from auv_domp.params import Config
+from auv_domp.control.guidance import feasibility, Guidance
+from auv_domp.config import Config
 from auv_domp.simulator import simulate
 
 VEHICLE = Config().vehicle

@@ -3,7 +3,7 @@
 import math
 
 from auv_domp.geometry import quaternion_from_yaw
-from auv_domp.validation import GateLimits, OdometryGate
+from auv_domp.estimation.gate import GateLimits, OdometryGate
 
 LIMITS = GateLimits(confirm=5, confirm_time=0.5)
 

@@ -1,6 +1,6 @@
 """Controller health: a controller that cannot steer is an ERROR, a single fallback is not."""
 
-from auv_domp.health import controller_health, FAILING_STEPS
+from auv_domp.control.health import controller_health, FAILING_STEPS
 
 
 def test_healthy_and_single_fallbacks_are_not_reported():

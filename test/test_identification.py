@@ -5,7 +5,7 @@ import pytest
 
 from auv_domp.identification import (choose_settings, identify, IdentificationError,
                                      lagged, Recording)
-from auv_domp.params import Config, load_config
+from auv_domp.config import Config, load_config
 from auv_domp.simulator import simulate
 
 from pathlib import Path

@@ -4,8 +4,8 @@ LOS (no integral) keeps an offset; the same saturation as the MPC."""
 import numpy as np
 import pytest
 
-from auv_domp.ilos import Ilos
-from auv_domp.params import Config
+from auv_domp.control.ilos import Ilos
+from auv_domp.config import Config
 from auv_domp.simulator import simulate
 
 CURRENT_ONLY = Config().replace(guidance__controller='ilos', plant__sway_force=0.0,

@@ -4,9 +4,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from auv_domp.model import (discrete_model, dynamics, linearise, n_max, plant_dynamics, rk4,
+from auv_domp.model import (discrete_model, dynamics, linearise, plant_dynamics, rk4,
                             steady_state)
-from auv_domp.params import Config
+from auv_domp.config import Config
 
 VEHICLE = Config().vehicle
 
@@ -27,7 +27,7 @@ def analytic_steady_state(w, p):
 
 
 def test_n_max_from_the_rudder_limit():
-    assert n_max(VEHICLE) == pytest.approx(10.06, abs=0.005)
+    assert VEHICLE.N_max == pytest.approx(10.06, abs=0.005)
 
 
 def test_paper_steady_state():
@@ -140,7 +140,7 @@ def test_speed_is_an_input_of_the_discrete_model():
 
 
 def test_torque_limit_follows_the_speed_and_the_cap():
-    assert n_max(VEHICLE, 1.5) == pytest.approx(6.15 * 1.5 ** 2 * np.radians(15))
+    assert VEHICLE.n_max_at(1.5) == pytest.approx(6.15 * 1.5 ** 2 * np.radians(15))
     capped = Config().replace(vehicle__torque_limit=5.0).vehicle
     assert capped.N_max == 5.0 and capped.n_max_at(1.0) == pytest.approx(6.15 * np.radians(15))
     assert capped.fin_angle(100.0, 2.5) == capped.delta_max

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from auv_domp.model import steady_state
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config
 
 CONFIG = Config()
 W = np.array([0.1, 0.0, 0.4, 0.0])
@@ -105,7 +105,7 @@ def test_box_qp_solves_random_problems_to_optimality():
     # Reference: L-BFGS-B on the same bound-constrained quadratic (qrqp itself returned an
     # infeasible point on one of these, which is why the compiled QP step is KKT-checked).
     from scipy.optimize import minimize
-    from auv_domp.condensed import box_qp, projected_gradient
+    from auv_domp.control.condensed import box_qp, projected_gradient
     rng = np.random.default_rng(3)
     for n in (5, 20, 50):
         A = rng.normal(size=(n, n))

@@ -5,8 +5,8 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import numpy as np
 import pytest
 
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config, ConfigError
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config, ConfigError
 
 finite = st.floats(allow_nan=False, allow_infinity=False, width=64)
 anything = st.floats(allow_nan=True, allow_infinity=True, width=64)

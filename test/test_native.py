@@ -4,8 +4,8 @@ time budget, and the Python path where it is asked for."""
 import numpy as np
 import pytest
 
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config
 
 CONFIG = Config()
 W = np.array([0.1, 0.0, 0.4, 0.0])
@@ -15,7 +15,7 @@ X0 = np.array([10.0, np.pi / 6, 0.0, 0.0])
 def pair(**changes):
     config = CONFIG.replace(**changes)
     native = Mpc(config.mpc, config.vehicle)
-    assert native._native is not None
+    assert native.uses_native
     ipopt = Mpc(config.replace(mpc__solver='ipopt').mpc, config.vehicle)
     return native, ipopt
 

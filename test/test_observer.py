@@ -5,8 +5,9 @@ import pytest
 import scipy.linalg
 
 from auv_domp.model import rk4, dynamics, steady_state
-from auv_domp.observer import check_discrete_stability, DisturbanceObserver, error_matrix, gains
-from auv_domp.params import Config, ConfigError, ObserverParams
+from auv_domp.estimation.observer import (check_discrete_stability, DisturbanceObserver,
+                                          error_matrix, gains)
+from auv_domp.config import Config, ConfigError, ObserverParams
 
 VEHICLE = Config().vehicle
 W = np.array([0.1, 0.0, 0.4, 0.0])

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import rclpy
 
-from auv_domp.observer import DisturbanceObserver
-from auv_domp.params import Config
+from auv_domp.estimation.observer import DisturbanceObserver
+from auv_domp.config import Config
 from auv_domp.ros import conversions
 from auv_domp.ros.observer_node import ObserverNode
 from auv_domp.ros.parameters import overrides

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from auv_domp.params import Config, ConfigError, config_from_flat, flatten, load_config, SPECS
+from auv_domp.config import Config, ConfigError, config_from_flat, flatten, load_config, SPECS
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 

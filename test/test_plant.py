@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from auv_domp.geometry import Line
-from auv_domp.params import Config
+from auv_domp.config import Config
 from auv_domp.plant import lumped_disturbance, Plant
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
@@ -88,7 +88,7 @@ def test_a_ground_relative_twist_adds_the_current_in_body_axes():
 
 
 def test_over_a_ground_relative_twist_the_current_is_lumped_and_the_line_still_held():
-    from auv_domp.params import load_config
+    from auv_domp.config import load_config
     from auv_domp.simulator import simulate
     config = load_config(CONFIG_DIR / 'default.yaml').replace(
         plant__twist='ground', plant__current=[0.0, 0.5], mpc__speed_source='nominal',

@@ -4,9 +4,9 @@ solver finds the same constrained optimum as IPOPT."""
 import numpy as np
 import pytest
 
-from auv_domp.condensed import rate_project, rate_qp, rate_system, RateLimit
-from auv_domp.mpc import Mpc
-from auv_domp.params import Config, load_config
+from auv_domp.control.condensed import rate_project, rate_qp, rate_system, RateLimit
+from auv_domp.control.mpc import Mpc
+from auv_domp.config import Config, load_config
 from auv_domp.simulator import simulate
 
 CONFIG = Config()

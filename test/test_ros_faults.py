@@ -22,7 +22,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from auv_domp.geometry import quaternion_from_yaw
-from auv_domp.params import Config
+from auv_domp.config import Config
 
 pytestmark = pytest.mark.ros
 

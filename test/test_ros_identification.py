@@ -12,7 +12,7 @@ import sys
 import numpy as np
 import pytest
 
-from auv_domp.params import config_from_flat, flatten, load_config
+from auv_domp.config import config_from_flat, flatten, load_config
 from auv_domp.simulator import simulate
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]

@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from auv_domp.params import Config, dump_config
+from auv_domp.config import Config, dump_config
 from auv_domp.simulator import simulate
 
 pytestmark = pytest.mark.ros

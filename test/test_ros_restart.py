@@ -10,7 +10,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 
-from auv_domp.params import Config, dump_config
+from auv_domp.config import Config, dump_config
 from auv_domp.recording.reader import BagReader
 from auv_domp.ros.loop import node_command
 from ros_calls import call_until_success

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from auv_domp.geometry import Line
-from auv_domp.guidance import Guidance
-from auv_domp.params import Config, ConfigError
+from auv_domp.control.guidance import Guidance
+from auv_domp.config import Config, ConfigError
 from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.simulator import simulate
 

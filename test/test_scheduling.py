@@ -5,11 +5,11 @@ import subprocess
 import sys
 import textwrap
 
-from auv_domp.ros.scheduling import fifo_refused, raise_priority
+from auv_domp.runtime.scheduling import fifo_refused, raise_priority
 
 PROBE = textwrap.dedent('''
     import os, threading
-    from auv_domp.ros.scheduling import normal_scheduling, raise_priority
+    from auv_domp.runtime.scheduling import normal_scheduling, raise_priority
     started = threading.Event()
     stop = threading.Event()
     def worker():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from auv_domp.model import steady_state
-from auv_domp.params import Config
+from auv_domp.config import Config
 from auv_domp.simulator import simulate
 
 PAPER = Config()

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from auv_domp.params import Config, load_config
+from auv_domp.config import Config, load_config
 from auv_domp.simulator import simulate
-from auv_domp.speed import SurgeSpeed
+from auv_domp.estimation.speed_filter import SurgeSpeed
 
 from pathlib import Path
 

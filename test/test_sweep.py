@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from auv_domp import sweep
-from auv_domp.params import Config
+from auv_domp.config import Config
 
 N, DURATION = 2, 40.0
 

@@ -7,7 +7,7 @@ import re
 
 import yaml
 
-from auv_domp.foxglove_layout import layout_json
+from auv_domp.view.foxglove_layout import layout_json
 from auv_domp.topics import LOOP_TOPICS
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'

@@ -14,10 +14,10 @@ import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from auv_domp.blas import single_threaded_blas
-from auv_domp.params import Config, ConfigError, load_config
+from auv_domp.runtime.blas import single_threaded_blas
+from auv_domp.config import Config, ConfigError, load_config
 from auv_domp.recording.replay_options import add_replay_arguments
-from auv_domp.viewer_options import add_foxglove_arguments
+from auv_domp.view.options import add_foxglove_arguments
 from auv_domp.recording.writer import BagError, check_target
 
 EXIT_USAGE = 2
@@ -81,7 +81,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from auv_domp.metrics import format_table
     from auv_domp.plots import plot_route, plot_runs
     from auv_domp.simulator import simulate
-    from auv_domp.guidance import controller_label
+    from auv_domp.control.guidance import controller_label
 
     config = _config(args)
     with tqdm(total=100, desc='simulate', unit='%', disable=args.json or None,
@@ -149,7 +149,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from auv_domp.metrics import format_table
     from auv_domp.plots import plot_runs
-    from auv_domp.ros_env import isolated_dds_environment
+    from auv_domp.runtime.dds import isolated_dds_environment
 
     import signal
 
@@ -339,7 +339,7 @@ def _cmd_recover(args: argparse.Namespace) -> int:
 
 
 def _cmd_foxglove(args: argparse.Namespace) -> int:
-    from auv_domp.ros_env import isolated_dds_environment
+    from auv_domp.runtime.dds import isolated_dds_environment
 
     domain = args.domain_id if args.domain_id is not None else int(
         os.environ.get('ROS_DOMAIN_ID') or 0)
@@ -354,7 +354,7 @@ def _cmd_foxglove(args: argparse.Namespace) -> int:
 def _cmd_replay(args: argparse.Namespace) -> int:
     import os
 
-    from auv_domp.ros_env import isolated_dds_environment
+    from auv_domp.runtime.dds import isolated_dds_environment
 
     os.environ.update(isolated_dds_environment(os.environ, args.domain_id))
     from auv_domp.ros.replay_node import run as replay_run
@@ -369,7 +369,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from auv_domp import benchmark
-    from auv_domp.ros_env import isolated_dds_environment
+    from auv_domp.runtime.dds import isolated_dds_environment
 
     # The latency run starts ROS nodes: isolated like every run.
     os.environ.update(isolated_dds_environment(os.environ))

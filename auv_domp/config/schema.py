@@ -1,4 +1,5 @@
-"""Parameters of auv_domp: one typed schema for the YAML files, the nodes and the simulator.
+"""The parameter schema of auv_domp: one typed schema for the YAML files, the nodes and the
+simulator.
 
 Every parameter is a field of a frozen dataclass whose metadata carries its description (with
 the paper symbol), unit, allowed range and whether a running node may change it. The ROS layer
@@ -6,10 +7,11 @@ turns that metadata into ``ParameterDescriptor``s; the pure simulation reads the
 ``node_name: ros__parameters:`` YAML files. Names are dotted by group: ``vehicle.m``,
 ``observer.eps``, ``mpc.Np``, ``plant.current``, ``line.start``.
 
-Entry points: :func:`load_config` (YAML file to :class:`Config`), :func:`config_from_flat`
-(dotted name/value mapping to :class:`Config`), :func:`flatten` (the reverse), and
-:func:`parameter_specs` (the schema, for the ROS layer). Bad values raise :class:`ConfigError`
-naming the parameter, its value and the rule.
+Entry points: :func:`config_from_flat` (dotted name/value mapping to :class:`Config`),
+:func:`flatten` (the reverse), :data:`SPECS` (the schema, for the ROS layer and the
+documentation) and :data:`NODE_GROUPS`. Bad values raise
+:class:`~auv_domp.config.errors.ConfigError` naming the parameter, its value and the rule; the
+rules across groups are in :mod:`auv_domp.config.rules`, files in :mod:`auv_domp.config.files`.
 """
 
 from __future__ import annotations
@@ -17,14 +19,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 import math
-from pathlib import Path
 from typing import Any, Iterator
 
-import yaml
-
-
-class ConfigError(ValueError):
-    """A parameter or parameter file is invalid; the message says which and why."""
+from auv_domp.config.errors import ConfigError
+from auv_domp.config.rules import check_rules
 
 
 @dataclass(frozen=True)
@@ -510,7 +508,9 @@ class Config:
     safety: SafetyParams = field(default_factory=SafetyParams)
 
     def __post_init__(self) -> None:
-        validate(self)
+        for name, value in flatten(self).items():
+            SPECS[name].check(value)
+        check_rules(self)
 
     @property
     def simulated_vehicle(self) -> VehicleParams:
@@ -597,168 +597,3 @@ def config_from_flat(values: dict[str, Any], *, source: str = '') -> Config:
         return Config(**{group: cls(**grouped[group]) for group, cls in _group_classes()})
     except ConfigError as err:
         raise ConfigError(f'{prefix}{err}') from None
-
-
-def validate(config: Config) -> None:
-    """Check every field range and the rules that tie parameters together.
-
-    Raises
-    ------
-    ConfigError
-        naming the first parameter that breaks a rule.
-    """
-    for name, value in flatten(config).items():
-        SPECS[name].check(value)
-    mpc, obs = config.mpc, config.observer
-    if mpc.Nc > mpc.Np:
-        raise ConfigError(f'mpc.Nc = {mpc.Nc} must be <= mpc.Np = {mpc.Np} '
-                          '(control horizon within the prediction horizon)')
-    steps = config.mpc.Ts * obs.rate
-    if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
-        raise ConfigError(f'observer.rate = {obs.rate:g} Hz must be a whole multiple of the '
-                          f'control rate 1/mpc.Ts = {1.0 / mpc.Ts:g} Hz')
-    plant_steps = 1.0 / (obs.rate * config.plant.dt)
-    if abs(plant_steps - round(plant_steps)) > 1e-6 or round(plant_steps) < 1:
-        raise ConfigError(f'plant.dt = {config.plant.dt:g} s must divide the observer period '
-                          f'1/observer.rate = {1.0 / obs.rate:g} s')
-    start, end = config.line.start, config.line.end
-    if math.hypot(end[0] - start[0], end[1] - start[1]) < 1e-6:
-        raise ConfigError(f'line.end = {end} must differ from line.start = {start}')
-    _check_waypoints(config.guidance.waypoints)
-    _check_surge_steps(config.plant.surge_steps)
-    # Observer discrete stability is a property of gains and rate together; imported here
-    # lazily because observer.py depends on this module.
-    from auv_domp.observer import check_discrete_stability
-    check_discrete_stability(obs)
-
-
-def _check_waypoints(values: list) -> None:
-    if not values:
-        return
-    if len(values) % 2 or len(values) < 4:
-        raise ConfigError(f'guidance.waypoints has {len(values)} values; it takes pairs '
-                          '[x0, y0, x1, y1, ...] of at least two waypoints, m')
-    points = list(zip(values[0::2], values[1::2]))
-    for k, (a, b) in enumerate(zip(points, points[1:])):
-        if math.hypot(b[0] - a[0], b[1] - a[1]) < 1e-6:
-            raise ConfigError(f'guidance.waypoints: waypoint {k + 1} {list(b)} repeats '
-                              f'waypoint {k} {list(a)} (a leg needs a length)')
-
-
-def _check_surge_steps(values: list) -> None:
-    if not values:
-        return
-    if len(values) % 2:
-        raise ConfigError(f'plant.surge_steps has {len(values)} values; it takes pairs '
-                          '[t0, u0, t1, u1, ...] (s, m/s)')
-    times, speeds = values[0::2], values[1::2]
-    if any(b <= a for a, b in zip(times, times[1:])) or times[0] < 0.0:
-        raise ConfigError(f'plant.surge_steps times {times} must be >= 0 and increasing, s')
-    if any(not 0.0 < u <= 10.0 for u in speeds):
-        raise ConfigError(f'plant.surge_steps speeds {speeds} must be > 0 and <= 10, m/s')
-
-
-def dump_config(config: Config, path: str | Path) -> Path:
-    """Write ``config`` as a ROS 2 params file that applies to every node (``/**``)."""
-    nested: dict[str, dict[str, Any]] = {}
-    for name, value in flatten(config).items():
-        if value == []:
-            continue  # ROS params files cannot hold an empty array; empty is the default
-        group, key = name.split('.', 1)
-        nested.setdefault(group, {})[key] = value
-    path = Path(path)
-    path.write_text(yaml.safe_dump({'/**': {'ros__parameters': nested}}, sort_keys=False))
-    return path
-
-
-def load_config(path: str | Path, node_name: str | None = None) -> Config:
-    """Read a ROS 2 params file (``node: ros__parameters: ...``) into a Config.
-
-    Blocks are merged in file order; a block applies when its key is ``/**``, a wildcard, or
-    ends with ``node_name`` (any block when ``node_name`` is None). Nested maps become dotted
-    names, as ``--params-file`` does.
-
-    Raises
-    ------
-    ConfigError
-        when the file is missing, is not YAML of that shape, or holds a bad parameter.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise ConfigError(f'{path}: parameter file not found') from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(f'{path}: cannot read parameter file ({err})') from None
-    return config_from_text(text, str(path), node_name)
-
-
-def config_from_text(text: str, source: str, node_name: str | None = None) -> Config:
-    """Like :func:`load_config` for the text of a params file; ``source`` names it in errors."""
-    path = Path(source)
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise ConfigError(f'{path}: not valid YAML ({err})') from None
-    values = {}
-    for key, block in _param_blocks(document, path):
-        if node_name is None or key in ('/**', '**') or key.rstrip('/').endswith(node_name):
-            values.update(_flatten_yaml(block))
-    values = {name: value for name, value in values.items() if name != 'use_sim_time'}
-    _check_yaml_types(values, path)
-    return config_from_flat(values, source=str(path))
-
-
-def _check_yaml_types(values: dict[str, Any], path: Path) -> None:
-    """Refuse a YAML integer where the schema has a float, as rclpy does for a params file
-    (``--params-file``), so that ``simulate`` and the nodes agree on every file."""
-    for name, value in values.items():
-        spec = SPECS.get(name)
-        if spec is None or spec.kind not in (float, list):
-            continue
-        items = value if isinstance(value, list) else [value]
-        if any(isinstance(v, int) and not isinstance(v, bool) for v in items):
-            raise ConfigError(f'{path}: {name} = {value!r} must be written with a decimal point '
-                              f'(ROS refuses an integer for a double; {spec.description})')
-
-
-def block_names(path: str | Path) -> list[str]:
-    """The node keys of the ``ros__parameters`` blocks of a params file (it must be valid:
-    :func:`load_config` first)."""
-    document = yaml.safe_load(Path(path).read_text())
-    return [key for key, _ in _param_blocks(document, Path(path))]
-
-
-def _param_blocks(document: Any, path: Path) -> Iterator[tuple[str, dict]]:
-    """Yield (node key, parameter mapping) for each ``ros__parameters`` block."""
-    if not isinstance(document, dict):
-        raise ConfigError(f'{path}: expected a mapping "node_name: ros__parameters: ..." '
-                          'at the top level')
-    blocks = list(_find_blocks(document, path))
-    if not blocks:
-        raise ConfigError(f'{path}: no "ros__parameters" block found; expected '
-                          '"node_name: ros__parameters: ..." or "/**: ros__parameters: ..."')
-    yield from blocks
-
-
-def _find_blocks(document: dict, path: Path, prefix: str = '') -> Iterator[tuple[str, dict]]:
-    for key, value in document.items():
-        if not isinstance(value, dict):
-            continue
-        if 'ros__parameters' in value:
-            if not isinstance(value['ros__parameters'], dict):
-                raise ConfigError(f'{path}: {prefix}{key}.ros__parameters must be a mapping')
-            yield f'{prefix}{key}', value['ros__parameters']
-        else:
-            yield from _find_blocks(value, path, f'{prefix}{key}/')
-
-
-def _flatten_yaml(block: dict, prefix: str = '') -> dict[str, Any]:
-    values = {}
-    for key, value in block.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, dict):
-            values.update(_flatten_yaml(value, name + '.'))
-        else:
-            values[name] = value
-    return values

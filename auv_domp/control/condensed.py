@@ -1,4 +1,4 @@
-"""Condensed Gauss-Newton SQP: the MPC problem of :mod:`auv_domp.mpc` with the states
+"""Condensed Gauss-Newton SQP: the MPC problem of :mod:`auv_domp.control.mpc` with the states
 eliminated, compiled to C once and cached.
 
 The problem is the same (same model ``F``, cost, bounds, held inputs after ``Nc``): the states

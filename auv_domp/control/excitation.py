@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.geometry import wrap_angle
-from auv_domp.params import ExcitationParams, VehicleParams
+from auv_domp.config import ExcitationParams, VehicleParams
 
 KINDS = ('zigzag', 'prbs')
 """The manoeuvres, as ``guidance.controller`` names them."""

@@ -9,7 +9,7 @@ One object for the simulator and the MPC node. Per control period :meth:`Guidanc
    ``N_max`` (:func:`feasibility`), reported once it has held for
    ``safety.feasibility_delay``,
 4. runs the controller: the MPC with per-stage targets that follow the route around the next
-   corner, the ILOS baseline, or an excitation manoeuvre (:mod:`auv_domp.excitation`) that
+   corner, the ILOS baseline, or an excitation manoeuvre (:mod:`auv_domp.control.excitation`) that
    records identification data.
 
 Everything speed-dependent (the prediction model, ``N_max(u)``, the target, the stage points
@@ -33,12 +33,12 @@ import time
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.excitation import Excitation, KINDS as EXCITATIONS
+from auv_domp.control.excitation import Excitation, KINDS as EXCITATIONS
 from auv_domp.geometry import wrap_angle
-from auv_domp.ilos import Ilos
+from auv_domp.control.ilos import Ilos
 from auv_domp.model import steady_state
-from auv_domp.mpc import Mpc, MpcStep
-from auv_domp.params import Config, VehicleParams
+from auv_domp.control.mpc import Mpc, MpcStep
+from auv_domp.config import Config, VehicleParams
 from auv_domp.route import CurrentMemory, LegTracker, Route
 
 Array = npt.NDArray[np.float64]

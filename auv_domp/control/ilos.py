@@ -24,7 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.geometry import wrap_angle
-from auv_domp.params import IlosParams
+from auv_domp.config import IlosParams
 
 Array = npt.NDArray[np.float64]
 

@@ -21,7 +21,7 @@ this speed (callers that publish another command, a stale zero for example, say 
 ``(x_t, N_t)`` is zero, or with ``offset_free`` the steady state that holds the line under
 ``what`` (:func:`auv_domp.model.steady_state`), which removes the offset that penalising
 ``psi, v`` towards zero leaves; on a route the stages past a corner take the next leg's
-target instead (:mod:`auv_domp.guidance`). ``P`` is zero or the discrete LQR cost-to-go (at
+target instead (:mod:`auv_domp.control.guidance`). ``P`` is zero or the discrete LQR cost-to-go (at
 the nominal speed). The surge speed ``u`` of a step (the measured one, or the nominal
 ``vehicle.u``) is an input of the built problem: the model, ``N_max(u)`` and the target follow
 it without a rebuild.
@@ -37,10 +37,10 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from auv_domp.condensed import CondensedSolver, RateLimit
-from auv_domp.native import NativeStep, NativeUnavailable
+from auv_domp.control.condensed import CondensedSolver, RateLimit
+from auv_domp.control.native import NativeStep, NativeUnavailable
 from auv_domp.model import discrete_model, linearise, NX, steady_state
-from auv_domp.params import MpcParams, VehicleParams
+from auv_domp.config import MpcParams, VehicleParams
 
 Array = npt.NDArray[np.float64]
 
@@ -92,7 +92,7 @@ class Mpc:
         self._condensed: CondensedSolver | None = None
         self._native: NativeStep | None = None
         if params.solver == 'condensed':
-            # The whole step in one native call (auv_domp/native.py); the Python-driven
+            # The whole step in one native call (auv_domp/control/native.py); the Python-driven
             # solver where that cannot be built, and for the rate limit's general QP.
             try:
                 self._native = NativeStep(self._F, vehicle, params.Np, params.Nc, params.Q,
@@ -109,6 +109,12 @@ class Mpc:
         self.failures = 0
         self._last: tuple[float, float] | None = None  # (N, u) of the last command
         self.reset()
+
+    @property
+    def uses_native(self) -> bool:
+        """True when the step runs as one compiled native call (:mod:`auv_domp.control.native`);
+        False on the Python-driven solvers (no C compiler, another ``mpc.solver``)."""
+        return self._native is not None
 
     @property
     def last_command(self) -> tuple[float, float] | None:
@@ -164,7 +170,7 @@ class Mpc:
         surge speed ``u`` (m/s; default the nominal ``vehicle.u``).
 
         ``targets`` are per-stage ``(x_t (Np, 4), N_t (Np,))`` for stages 1..Np, for example
-        a route's next leg in this leg's frame (:mod:`auv_domp.guidance`); by default every
+        a route's next leg in this leg's frame (:mod:`auv_domp.control.guidance`); by default every
         stage has :meth:`target`.
         """
         x = np.asarray(x, dtype=float)

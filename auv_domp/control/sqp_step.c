@@ -1,5 +1,5 @@
 /* One control step of the Gauss-Newton SQP over the torques, in one native call
- * (auv_domp/native.py).
+ * (auv_domp/control/native.py).
  *
  * Compiled after the CasADi-generated functions of the vehicle's model, in the same
  * translation unit:

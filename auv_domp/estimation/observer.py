@@ -14,7 +14,8 @@ Between updates the measurement and ``f`` are held (zero-order hold), so each ch
 linear system with constant input over the observer period ``T``. Method ``exact`` steps it with
 its matrix exponential (stable for any positive gains, at any rate); method ``euler`` takes
 forward-Euler sub-steps, which is only stable when ``|1 + lambda T / substeps| < 1`` for both
-error eigenvalues: :func:`check_discrete_stability` refuses settings that are not.
+error eigenvalues: :func:`check_discrete_stability` refuses settings that are not
+(:mod:`auv_domp.estimation.stability`).
 """
 
 from __future__ import annotations
@@ -23,41 +24,13 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
+from auv_domp.config import ConfigError, ObserverParams, VehicleParams
+from auv_domp.estimation.stability import discrete_stability_problem, error_matrix, gains
 from auv_domp.model import dynamics, NX
-from auv_domp.params import ConfigError, ObserverParams, VehicleParams
 
 Array = npt.NDArray[np.float64]
 
-_CHANNELS = ('e', 'psi', 'v', 'r')
-MAX_SUBSTEPS = 1 << 20
-"""Upper end of the sub-step search for an unstable Euler setting."""
 _ZERO = np.zeros(NX)
-
-
-def error_matrix(h1: float, h2: float) -> Array:
-    """Continuous error dynamics of one channel, (2, 2): ``[[-h1, 1], [-h2, 0]]``."""
-    return np.array([[-h1, 1.0], [-h2, 0.0]])
-
-
-def gains(params: ObserverParams) -> tuple[Array, Array]:
-    """Per-channel injection gains ``h1 = a1 / eps`` (1/s) and ``h2 = a2 / eps^2`` (1/s^2)."""
-    eps = np.asarray(params.eps)
-    return np.asarray(params.a1) / eps, np.asarray(params.a2) / eps ** 2
-
-
-def error_transition(params: ObserverParams) -> Array:
-    """Discrete error transition over one observer period, (4, 2, 2), per channel."""
-    h1, h2 = gains(params)
-    period = 1.0 / params.rate
-    out = np.empty((NX, 2, 2))
-    for i in range(NX):
-        A = error_matrix(h1[i], h2[i])
-        if params.method == 'exact':
-            out[i] = scipy.linalg.expm(A * period)
-        else:
-            step = np.eye(2) + A * period / params.substeps
-            out[i] = np.linalg.matrix_power(step, params.substeps)
-    return out
 
 
 def check_discrete_stability(params: ObserverParams) -> None:
@@ -66,28 +39,12 @@ def check_discrete_stability(params: ObserverParams) -> None:
     Raises
     ------
     ConfigError
-        naming the channel, its gains, the spectral radius and the fix.
+        naming the channel, its gains, the spectral radius and the fix
+        (:func:`~auv_domp.estimation.stability.discrete_stability_problem`).
     """
-    radius = np.max(np.abs(np.linalg.eigvals(error_transition(params))), axis=1)
-    for i in np.flatnonzero(radius >= 1.0 - 1e-9):
-        needed = _euler_substeps_needed(params, i)
-        raise ConfigError(
-            f'observer.eps[{i}] = {params.eps[i]:g} s ({_CHANNELS[i]} channel, a1 = '
-            f'{params.a1[i]:g}, a2 = {params.a2[i]:g}) is unstable at observer.rate = '
-            f'{params.rate:g} Hz with method {params.method} and {params.substeps} sub-steps '
-            f'(spectral radius {radius[i]:.3g} >= 1); set observer.substeps >= {needed}, '
-            'raise eps, or use observer.method: exact')
-
-
-def _euler_substeps_needed(params: ObserverParams, channel: int) -> int:
-    h1, h2 = gains(params)
-    lambdas = np.linalg.eigvals(error_matrix(h1[channel], h2[channel]))
-    period = 1.0 / params.rate
-    substeps = 1
-    while (np.max(np.abs(1.0 + lambdas * period / substeps)) >= 1.0 - 1e-9
-           and substeps < MAX_SUBSTEPS):
-        substeps *= 2
-    return substeps
+    problem = discrete_stability_problem(params)
+    if problem:
+        raise ConfigError(problem)
 
 
 class DisturbanceObserver:

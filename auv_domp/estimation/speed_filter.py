@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from auv_domp.params import Config
+from auv_domp.config import Config
 
 
 class SurgeSpeed:

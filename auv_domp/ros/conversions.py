@@ -27,9 +27,9 @@ from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
-from auv_domp.params import VehicleParams
-from auv_domp.scene import Scene
-from auv_domp.validation import fin_position, GateLimits, OdometryGate, RUDDER_JOINT
+from auv_domp.config import VehicleParams
+from auv_domp.view.scene import Scene
+from auv_domp.estimation.gate import fin_position, GateLimits, OdometryGate, RUDDER_JOINT
 
 Array = npt.NDArray[np.float64]
 
@@ -109,7 +109,7 @@ def fin_command(delta: float, seconds: float, body_frame: str) -> JointState:
 
 
 def fin_angle(msg: JointState) -> float | None:
-    """The fin angle (rad) of a ``rudder_angle`` message (:func:`auv_domp.validation.
+    """The fin angle (rad) of a ``rudder_angle`` message (:func:`auv_domp.estimation.gate.
     fin_position`)."""
     return fin_position(msg.name, msg.position)
 
@@ -230,7 +230,7 @@ def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
 
 
 def gate_odometry(msg: Odometry, gate: OdometryGate, clock) -> tuple[str | None, bool]:
-    """:meth:`auv_domp.validation.OdometryGate.check` of an odometry message arriving now,
+    """:meth:`auv_domp.estimation.gate.OdometryGate.check` of an odometry message arriving now,
     against the node's ``clock`` (sim time under use_sim_time); the gate counts refusals."""
     p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
     return gate.check(to_seconds(msg.header.stamp), msg.header.frame_id, msg.child_frame_id,

@@ -28,7 +28,7 @@ from auv_domp.recording import definitions
 from auv_domp.recording.writer import BagError
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.recorder_node import message_class, parse_topics
-from auv_domp.viewer_options import add_foxglove_arguments, DEFAULT_PORT
+from auv_domp.view.options import add_foxglove_arguments, DEFAULT_PORT
 
 VIEWER = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 """Subscription QoS of the live view."""

@@ -6,7 +6,7 @@ the effective parameters to one params file, starts ``plant_node``, ``observer_n
 matched, starts the plant, follows the run on the topics, then stops the nodes (SIGINT, then
 SIGTERM, then SIGKILL) and returns the trace for :func:`auv_domp.metrics.compute_metrics`.
 
-The caller must have put the DDS isolation variables (:mod:`auv_domp.ros_env`) into
+The caller must have put the DDS isolation variables (:mod:`auv_domp.runtime.dds`) into
 ``os.environ`` before this module imported rclpy.
 """
 
@@ -35,7 +35,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
-from auv_domp.params import Config, dump_config
+from auv_domp.config import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, covers_end, final_diagnostics, trace_metrics

@@ -55,18 +55,18 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
-from auv_domp.guidance import Feasibility, Guidance
-from auv_domp.health import controller_health
+from auv_domp.control.guidance import Feasibility, Guidance
+from auv_domp.control.health import controller_health
 from auv_domp.metrics import percentiles_ms
-from auv_domp.mpc import MpcStep
-from auv_domp.params import Config
+from auv_domp.control.mpc import MpcStep
+from auv_domp.config import Config
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
-from auv_domp.ros.scheduling import normal_scheduling
-from auv_domp.ros.throttle import ThrottledLogger
-from auv_domp.scene import scene
-from auv_domp.speed import SurgeSpeed
+from auv_domp.runtime.scheduling import normal_scheduling
+from auv_domp.runtime.throttle import ThrottledLogger
+from auv_domp.view.scene import scene
+from auv_domp.estimation.speed_filter import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
 """Solve times kept for the diagnostics percentiles (bounded memory on long missions)."""

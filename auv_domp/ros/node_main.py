@@ -24,10 +24,10 @@ from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from auv_domp.blas import single_threaded_blas
-from auv_domp.params import block_names, ConfigError, load_config, NODE_GROUPS
+from auv_domp.runtime.blas import single_threaded_blas
+from auv_domp.config import block_names, ConfigError, load_config, NODE_GROUPS
 from auv_domp.recording.writer import BagError
-from auv_domp.ros.scheduling import raise_priority
+from auv_domp.runtime.scheduling import raise_priority
 
 EXIT_CONFIG = 2
 

@@ -38,14 +38,14 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from auv_domp.observer import DisturbanceObserver
-from auv_domp.params import Config
+from auv_domp.estimation.observer import DisturbanceObserver
+from auv_domp.config import Config
 from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import add_validation, declare_config
-from auv_domp.ros.throttle import ThrottledLogger
-from auv_domp.speed import SurgeSpeed
+from auv_domp.runtime.throttle import ThrottledLogger
+from auv_domp.estimation.speed_filter import SurgeSpeed
 
 
 STAMP_TOLERANCE = 1e-6

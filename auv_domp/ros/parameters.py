@@ -17,7 +17,7 @@ from rclpy.exceptions import ParameterException, ParameterUninitializedException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from auv_domp.params import (Config, config_from_flat, ConfigError, flatten, node_parameters,
+from auv_domp.config import (Config, config_from_flat, ConfigError, flatten, node_parameters,
                              ParamSpec, SPECS)
 
 _TYPES = {bool: ParameterType.PARAMETER_BOOL, int: ParameterType.PARAMETER_INTEGER,

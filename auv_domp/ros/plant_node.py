@@ -47,7 +47,7 @@ from auv_domp.route import Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import declare_config
-from auv_domp.ros.throttle import ThrottledLogger
+from auv_domp.runtime.throttle import ThrottledLogger
 
 
 class PlantNode(Node):

@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8" ?>
-<!-- DDS on this machine only (auv_domp/ros_env.py): the participants' UDP transport listens on
+<!-- DDS on this machine only (auv_domp/runtime/dds.py): the participants' UDP transport listens on
      127.0.0.1, so the locators they announce are loopback ones. rmw_fastrtps adds its own
      shared-memory transport (and, for ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, a UDP transport
      whose send sockets it opens on every interface; it sends to 127.0.0.1 only). -->

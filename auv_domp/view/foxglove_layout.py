@@ -6,7 +6,7 @@ route markers, the vehicle arrow, the predicted path. Right, plots of ``mpc/trac
 psi, N within +-N_max), the estimates against the simulator's truth, and the diagnostics of
 both nodes. It serves a recorded bag and a live session (``auv-domp foxglove``) alike.
 
-Regenerate with ``python -m auv_domp.foxglove_layout config/foxglove_layout.json``.
+Regenerate with ``python -m auv_domp.view.foxglove_layout config/foxglove_layout.json``.
 """
 
 from __future__ import annotations
