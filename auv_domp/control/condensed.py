@@ -22,12 +22,6 @@ by the dual active-set method of Goldfarb and Idnani (``quadprog``), in place of
 
 from __future__ import annotations
 
-import hashlib
-import os
-from pathlib import Path
-import shutil
-import subprocess
-import tempfile
 import time
 
 from dataclasses import dataclass
@@ -36,6 +30,8 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 import quadprog
+
+from auv_domp.control.codegen import compile_function
 
 Array = npt.NDArray[np.float64]
 
@@ -48,37 +44,6 @@ QP_TOLERANCE = 1e-8
 STEP_TOLERANCE = 1e-6
 """Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
 the 1e-2 N m agreement asked of the solvers)."""
-
-
-def cache_dir() -> Path:
-    """Where compiled solvers are kept: ``$AUV_DOMP_CACHE`` or ``~/.cache/auv_domp``."""
-    return Path(os.environ.get('AUV_DOMP_CACHE') or Path.home() / '.cache' / 'auv_domp')
-
-
-def compile_function(function: ca.Function) -> ca.Function:
-    """``function`` compiled to a shared library with gcc, cached by its code; the CasADi
-    virtual machine version when no C compiler is available (same results, slower)."""
-    compiler = shutil.which('gcc') or shutil.which('cc')
-    if compiler is None or os.environ.get('AUV_DOMP_NO_CODEGEN'):
-        return function
-    with tempfile.TemporaryDirectory() as tmp:
-        # Into a directory of its own, never through the working directory: a controller is
-        # rebuilt in a thread beside the running one (mpc_node), and chdir is process-wide.
-        generator = ca.CodeGenerator(f'{function.name()}.c', {'with_header': False})
-        generator.add(function)
-        source = Path(generator.generate(tmp + os.sep))
-        code = source.read_text()
-        digest = hashlib.sha256(code.encode()).hexdigest()[:16]
-        library = cache_dir() / f'{function.name()}_{digest}.so'
-        if not library.is_file():
-            library.parent.mkdir(parents=True, exist_ok=True)
-            partial = library.with_suffix(f'.{os.getpid()}.tmp')
-            result = subprocess.run([compiler, '-O2', '-fPIC', '-shared', str(source), '-o',
-                                     str(partial), '-lm'], capture_output=True, text=True)
-            if result.returncode != 0:
-                return function
-            partial.replace(library)  # atomic: parallel builders never load half a file
-    return ca.external(function.name(), str(library))
 
 
 def projected_gradient(gradient: Array, d: Array, lower: Array, upper: Array) -> Array:

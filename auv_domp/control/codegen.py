@@ -1,0 +1,95 @@
+"""CasADi functions compiled to C once and cached: the one compile-and-cache routine of the
+solvers (the condensed SQP's function, the native step's library).
+
+The C code is generated into a temporary directory of its own (never through the working
+directory: a controller is rebuilt in a thread beside the running one, and chdir is
+process-wide), compiled with gcc (or cc) into ``cache_dir()`` under a name keyed by the code's
+sha256, and moved into place atomically, so that parallel builders never load half a file.
+``AUV_DOMP_NO_CODEGEN`` set, or no C compiler: nothing is compiled (:func:`compiler` is None).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import tempfile
+from typing import Iterable
+
+import casadi as ca
+
+
+class BuildFailed(RuntimeError):
+    """The C compiler refused the code; the message holds the end of its output."""
+
+
+def cache_dir() -> Path:
+    """Where compiled solvers are kept: ``$AUV_DOMP_CACHE`` or ``~/.cache/auv_domp``."""
+    return Path(os.environ.get('AUV_DOMP_CACHE') or Path.home() / '.cache' / 'auv_domp')
+
+
+def compiler() -> str | None:
+    """The C compiler to use, or None (none installed, or ``AUV_DOMP_NO_CODEGEN`` set)."""
+    if os.environ.get('AUV_DOMP_NO_CODEGEN'):
+        return None
+    return shutil.which('gcc') or shutil.which('cc')
+
+
+def generate(functions: Iterable[ca.Function], name: str) -> str:
+    """The C code of ``functions`` in one file (CasADi's CodeGenerator, no header)."""
+    generator = ca.CodeGenerator(f'{name}.c', {'with_header': False})
+    for function in functions:
+        generator.add(function)
+    with tempfile.TemporaryDirectory() as tmp:
+        return Path(generator.generate(tmp + os.sep)).read_text()
+
+
+def build_library(code: str, name: str, flags: Iterable[str], key: str = '') -> Path:
+    """The shared library of C ``code``, compiled once with ``flags`` and cached.
+
+    Parameters
+    ----------
+    code : the whole C source.
+    name : stem of the library's file name (``NAME_<digest>.so``).
+    flags : compiler flags (``-shared`` among them).
+    key : added to the code for the cache key (flags and host of a ``-march=native`` build).
+
+    Raises
+    ------
+    BuildFailed
+        when there is no compiler or it refuses the code.
+    """
+    cc = compiler()
+    if cc is None:
+        raise BuildFailed('no C compiler (or AUV_DOMP_NO_CODEGEN is set)')
+    digest = hashlib.sha256((code + key).encode()).hexdigest()[:16]
+    library = cache_dir() / f'{name}_{digest}.so'
+    if library.is_file():
+        return library
+    library.parent.mkdir(parents=True, exist_ok=True)
+    partial = library.with_suffix(f'.{os.getpid()}.tmp')
+    with tempfile.TemporaryDirectory() as tmp:
+        source = Path(tmp) / f'{name}.c'
+        source.write_text(code)
+        result = subprocess.run([cc, *flags, str(source), '-o', str(partial), '-lm'],
+                                capture_output=True, text=True)
+    if result.returncode != 0:
+        raise BuildFailed(result.stderr[-2000:])
+    partial.replace(library)  # atomic: parallel builders never load half a file
+    return library
+
+
+def compile_function(function: ca.Function) -> ca.Function:
+    """``function`` compiled to a shared library, cached by its code; the CasADi virtual
+    machine version when no C compiler is available or the build fails (same results,
+    slower)."""
+    if compiler() is None:
+        return function
+    try:
+        library = build_library(generate([function], function.name()), function.name(),
+                                ('-O2', '-fPIC', '-shared'))
+    except BuildFailed:
+        return function
+    return ca.external(function.name(), str(library))
