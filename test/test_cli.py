@@ -81,3 +81,21 @@ def test_run_refuses_a_bag_path_it_cannot_use_before_starting_a_node(tmp_path):
         assert proc.returncode == 2, proc.stderr
         assert message in proc.stderr and proc.stderr.count('\n') == 1, proc.stderr
     assert sorted(p.name for p in stray.iterdir()) == ['other.mcap']
+
+
+def test_params_lists_the_schema_and_checks_a_file(tmp_path):
+    from auv_domp.config import SPECS
+
+    proc = auv_domp('params', '--params', str(CONFIG_DIR / 'default.yaml'), '--set',
+                    'mpc.Np=60', '--json')
+    assert proc.returncode == 0, proc.stderr
+    rows = json.loads(proc.stdout)
+    assert list(rows) == list(SPECS)
+    assert rows['mpc.Np']['value'] == 60 and rows['mpc.Np']['default'] == 10
+    assert rows['mpc.Ts'] == {'value': 0.2, 'default': 1.0, 'range': '> 0, <= 10',
+                              'read_only': True, 'description': SPECS['mpc.Ts'].description}
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('/**:\n  ros__parameters:\n    mpc:\n      Np: 0\n')
+    proc = auv_domp('params', '--params', str(bad))
+    assert proc.returncode == 2
+    assert proc.stderr.count('\n') == 1 and 'mpc.Np = 0 must be >= 1' in proc.stderr

@@ -11,7 +11,7 @@ import auv_domp
 
 PACKAGE = Path(auv_domp.__file__).resolve().parent
 
-CORE_MODULES = 55
+CORE_MODULES = 69
 """Modules of the core (packages' ``__init__`` included): a move or a new module changes it,
 and this test with it."""
 
@@ -31,7 +31,7 @@ def test_core_modules_import_no_ros():
     modules = core_modules()
     assert len(modules) == CORE_MODULES, modules
     assert {'auv_domp.control.mpc', 'auv_domp.estimation.observer', 'auv_domp.config.schema',
-            'auv_domp.recording.writer', 'auv_domp.cli.app'} <= set(modules)
+            'auv_domp.recording.writer', 'auv_domp.cli.run'} <= set(modules)
     code = ('import sys\n' + ''.join(f'import {m}\n' for m in modules)
             + 'bad = [m for m in sys.modules if m.split(".")[0] in '
               '("rclpy", "rosidl_runtime_py", "nav_msgs", "geometry_msgs", "std_msgs")]\n'

@@ -1,0 +1,48 @@
+"""``auv-domp compare``: two recorded runs overlaid on the paper's figure set, with their
+metrics side by side."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from auv_domp.cli import options
+
+COLUMNS = ('e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N')
+"""The metrics of the side-by-side table."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """The ``compare`` subcommand."""
+    p = sub.add_parser('compare', help='overlay two recorded runs',
+                       description='Overlay two bags on the paper figure set.')
+    p.add_argument('bag_a')
+    p.add_argument('bag_b')
+    options.add_params(p, 'parameters if the bags have none')
+    p.add_argument('--plot', required=True, metavar='FILE.png', help='figure to write')
+    options.add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plot both runs and print their metrics."""
+    from auv_domp.analysis import analyze, read_run
+    from auv_domp.plots import plot_runs
+
+    config = options.bag_config(args)
+    bags = (args.bag_a, args.bag_b)
+    runs = [read_run(bag, config) for bag in bags]
+    plot_runs([(Path(bag).name, r.t, r.x, r.N) for bag, r in zip(bags, runs)],
+              args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
+              N_max=runs[0].config.vehicle.N_max)
+    rows = {bag: analyze(bag, config) for bag in bags}
+
+    def show_text() -> None:
+        print(f'{"metric":<18}' + ''.join(f'{Path(b).name:>24}' for b in rows))
+        for key in COLUMNS:
+            cells = ''.join(f'{"never" if m[key] is None else f"{m[key]:.4g}":>24}'
+                            for m in rows.values())
+            print(f'{key:<18}{cells}')
+        print(f'plot written to {args.plot}')
+
+    return options.emit(args, {'runs': rows, 'plot': args.plot}, show_text)

@@ -1,0 +1,87 @@
+"""``auv-domp identify``: the prediction model fitted to a recorded excitation, validated on
+held-out data, and written as the vehicle's params file."""
+
+from __future__ import annotations
+
+import argparse
+
+from auv_domp.cli import options
+from auv_domp.config import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """The ``identify`` subcommand."""
+    p = sub.add_parser('identify', help='fit the prediction model to a recorded run and '
+                       'write a params file for the vehicle',
+                       description='Identify the coefficients of the prediction model (damping, '
+                       'coupling, Munk coefficient, rudder gain, fin lag) from the odometry '
+                       'and commands of a bag, with confidence intervals, validated on '
+                       'held-out data; choose mpc.Ts, Np and the observer rate from the '
+                       'identified time constants. Record the bag with a zig-zag or PRBS '
+                       'manoeuvre (guidance.controller: zigzag | prbs).')
+    p.add_argument('bag', help='bag directory or .mcap file')
+    options.add_params(p, 'prior parameters (default: the ones stored in the bag): the sway '
+                       'mass, with fin commands the yaw inertia, the limits and every setting '
+                       'not identified')
+    p.add_argument('--input', choices=('auto', 'fin', 'torque'), default='auto',
+                   help='the command the vehicle took: rudder_angle (fin) or rudder_torque; '
+                   'auto: plant.input of the stored parameters, else fin when recorded')
+    p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
+    p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
+    options.add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Identify, write the file and the figure, and print the coefficients."""
+    from auv_domp.analysis import read_recording
+    from auv_domp.identification import identify, IdentificationError, write_params
+    from auv_domp.plots import plot_identification
+
+    recording, prior = read_recording(args.bag, options.bag_config(args), args.input)
+    try:
+        result = identify(recording, prior)
+    except IdentificationError as err:
+        raise ConfigError(f'{args.bag}: {err}') from None
+    summary = result.summary()
+    if args.out:
+        summary['params_file'] = str(write_params(result, args.out, args.bag))
+    if args.plot:
+        summary['plot'] = str(plot_identification(
+            result.traces['windows'], args.plot, f'{args.bag}: identified model against '
+            'held-out data'))
+    return options.emit(args, summary, lambda: _show(args, recording, result, summary))
+
+
+def _show(args: argparse.Namespace, recording, result, summary: dict) -> None:
+    print(f'auv-domp identify: {args.bag} ({recording.kind} commands, {recording.t.size} '
+          'odometry samples)')
+    for name, c in result.coefficients.items():
+        source = '(prior: not identifiable from this data)' if c.prior else f'+- {c.ci:.3g}'
+        print(f'  {name:<20} {c.value:>12.5g} {source:<14} {c.unit}')
+    print(f'  {"fin time constant":<20} {result.fin_time_constant:>12.3g} s')
+    limit = result.actuator_limit
+    if limit['reached']:
+        print(f'  {"actuator limit":<20} {limit["value"]:>12.4g} {"(saturated)":<14} '
+              f'{limit["unit"]} ({limit["parameter"]})')
+    else:
+        print(f'  {"actuator limit":<20} {">= " + format(limit["value"], ".4g"):>12} '
+              f'{"(not reached)":<14} {limit["unit"]} ({limit["parameter"]}: the prior\'s '
+              'is kept)')
+    for k, d in enumerate(result.disturbances):
+        print(f'  segment {k}: current [{d["current"][0]:+.3f}, {d["current"][1]:+.3f}] m/s, '
+              f'w3 {d["w3"]:+.3g} m/s^2, w4 {d["w4"]:+.3g} rad/s^2')
+    cond, fit = result.condition, result.fit
+    print(f'  conditioning: sway {cond["sway"]:.3g}, yaw {cond["yaw"]:.3g}; R^2 sway '
+          f'{fit["sway_r2"]:.4f}, yaw {fit["yaw_r2"]:.4f}')
+    val = result.validation
+    print(f'  held-out prediction over {val["horizon_s"]:g} s ({val["windows"]} windows): '
+          f'position {val["position_m"]["median"]:.3f} m median, {val["position_m"]["p95"]:.3f}'
+          f' m p95; heading {val["heading_rad"]["median"]:.4f} rad median, '
+          f'{val["heading_rad"]["p95"]:.4f} rad p95')
+    print('  settings:')
+    for reason in result.reasons:
+        print(f'    {reason}')
+    for key in ('params_file', 'plot'):
+        if key in summary:
+            print(f'  {key.replace("_", " ")} written: {summary[key]}')

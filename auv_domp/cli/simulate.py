@@ -1,0 +1,67 @@
+"""``auv-domp simulate``: the closed loop without ROS (plant, observer, MPC), its metrics and
+figure."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from auv_domp.cli import options
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    """The ``simulate`` subcommand."""
+    p = sub.add_parser('simulate', help='run the closed loop without ROS and print metrics',
+                       description='Run the pure-Python closed loop (plant, observer, MPC).')
+    options.add_params(p)
+    options.add_controller(p)
+    p.add_argument('--duration', type=float, metavar='S', help='override sim.duration, s')
+    options.add_set(p)
+    p.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
+    options.add_json(p)
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Simulate, optionally plot, and print the metrics."""
+    from tqdm import tqdm
+
+    import numpy as np
+
+    from auv_domp.control.guidance import controller_label
+    from auv_domp.metrics import format_table
+    from auv_domp.plots import plot_route, plot_runs
+    from auv_domp.simulator import simulate
+
+    config = options.config_from_args(args)
+    with tqdm(total=100, desc='simulate', unit='%', disable=args.json or None,
+              file=sys.stderr) as bar:
+        result = simulate(config, progress=lambda f: bar.update(round(100 * f) - bar.n))
+    metrics = result.metrics()
+    label = controller_label(config)
+    if args.plot:
+        if result.route.is_single_line:
+            plot_runs([(label, result.t, result.x, result.N)], args.plot, label,
+                      N_max=result.N_max)
+        else:
+            waypoints = np.array(config.guidance.waypoints).reshape(-1, 2)
+            plot_route([(label, result.t, result.pose, result.x[:, 0], result.N)], waypoints,
+                       args.plot, f'{label} on a {len(waypoints) - 1}-leg route',
+                       current=(result.t, result.current))
+        metrics['plot'] = str(args.plot)
+
+    def show_text() -> None:
+        title = (f'auv-domp simulate: {args.params or "embedded paper defaults"}, '
+                 f'{config.sim.duration:g} s, {label}')
+        print(format_table(metrics, title))
+        for leg in metrics.get('legs', []):
+            print(f'  leg {leg["leg"]}: {leg["start"]:7.1f} .. {leg["end"]:7.1f} s, max |e| '
+                  f'{leg["max_abs_e"]:6.2f} m, rms e (second half) {leg["rms_e"]:6.2f} m')
+        if 'route_deviation' in metrics:
+            dev = metrics['route_deviation']
+            print(f'  distance from the route: rms {dev["rms"]:.2f} m, p95 {dev["p95"]:.2f} m, '
+                  f'max {dev["max"]:.2f} m')
+        if args.plot:
+            print(f'  plot written to {args.plot}')
+
+    return options.emit(args, metrics, show_text)
