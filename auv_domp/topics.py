@@ -1,18 +1,63 @@
-"""The loop's topics with their message types: what the recorder records and the live view
-serves by default (names relative, as the nodes publish them)."""
+"""The loop's topics: their names (relative, as the nodes publish them, except the global
+``/diagnostics`` and ``/clock``), their types, and which node of the loop takes which, so that
+the nodes, the recorder, the live view and ``auv-domp run``'s readiness check share one
+table."""
+
+from __future__ import annotations
+
+from typing import Any
+
+ODOM = 'odom'
+RUDDER_TORQUE = 'rudder_torque'
+RUDDER_ANGLE = 'rudder_angle'
+JOINT_STATES = 'joint_states'
+CURRENT = 'disturbance/current'
+WRENCH = 'disturbance/wrench'
+TRUTH_CURRENT = 'truth/disturbance/current'
+TRUTH_WRENCH = 'truth/disturbance/wrench'
+PREDICTED_PATH = 'mpc/predicted_path'
+MARKERS = 'mpc/markers'
+TRACKING = 'mpc/tracking'
+DIAGNOSTICS = '/diagnostics'
+CLOCK = '/clock'
 
 LOOP_TOPICS = {
-    'odom': 'nav_msgs/msg/Odometry',
-    'rudder_torque': 'geometry_msgs/msg/WrenchStamped',
-    'rudder_angle': 'sensor_msgs/msg/JointState',
-    'joint_states': 'sensor_msgs/msg/JointState',
-    'disturbance/current': 'geometry_msgs/msg/TwistStamped',
-    'disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'truth/disturbance/current': 'geometry_msgs/msg/TwistStamped',
-    'truth/disturbance/wrench': 'geometry_msgs/msg/WrenchStamped',
-    'mpc/predicted_path': 'nav_msgs/msg/Path',
-    'mpc/markers': 'visualization_msgs/msg/MarkerArray',
-    'mpc/tracking': 'std_msgs/msg/Float64MultiArray',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    ODOM: 'nav_msgs/msg/Odometry',
+    RUDDER_TORQUE: 'geometry_msgs/msg/WrenchStamped',
+    RUDDER_ANGLE: 'sensor_msgs/msg/JointState',
+    JOINT_STATES: 'sensor_msgs/msg/JointState',
+    CURRENT: 'geometry_msgs/msg/TwistStamped',
+    WRENCH: 'geometry_msgs/msg/WrenchStamped',
+    TRUTH_CURRENT: 'geometry_msgs/msg/TwistStamped',
+    TRUTH_WRENCH: 'geometry_msgs/msg/WrenchStamped',
+    PREDICTED_PATH: 'nav_msgs/msg/Path',
+    MARKERS: 'visualization_msgs/msg/MarkerArray',
+    TRACKING: 'std_msgs/msg/Float64MultiArray',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
 """The loop's topics and their types, recorded and viewed by default."""
+
+
+def subscriptions(config: Any) -> dict[str, tuple[str, ...]]:
+    """The topics each control-loop node subscribes to under ``config`` (a Config): the plant
+    takes the torque or the fin angle (``plant.input``), the observer the fin feedback only
+    with ``observer.input: feedback``."""
+    plant_input = RUDDER_ANGLE if config.plant.input == 'fin' else RUDDER_TORQUE
+    feedback = (JOINT_STATES,) if config.observer.input == 'feedback' else ()
+    return {
+        'plant_node': (plant_input,),
+        'observer_node': (RUDDER_TORQUE, ODOM, *feedback),
+        'mpc_node': (CURRENT, WRENCH, ODOM),
+    }
+
+
+def expected_subscribers(config: Any, own: tuple[str, ...] = (),
+                         listeners: int = 0) -> dict[str, int]:
+    """How many subscribers each topic has once the loop is up: the nodes'
+    (:func:`subscriptions`), ``own`` (the caller's), and ``listeners`` processes that take
+    every topic of LOOP_TOPICS (a recorder, a live view)."""
+    counts = {name: listeners for name in LOOP_TOPICS}
+    for topics in (*subscriptions(config).values(), own):
+        for name in topics:
+            counts[name] = counts.get(name, 0) + 1
+    return counts

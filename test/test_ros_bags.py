@@ -25,7 +25,7 @@ import yaml
 
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
-from ros_calls import call_until_success
+from auv_domp.ros.loop import call_until_success
 
 pytestmark = pytest.mark.ros
 

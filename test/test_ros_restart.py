@@ -13,7 +13,7 @@ import pytest
 from auv_domp.config import Config, dump_config
 from auv_domp.recording.reader import BagReader
 from auv_domp.ros.loop import node_command
-from ros_calls import call_until_success
+from auv_domp.ros.loop import call_until_success
 from test_ros_faults import Harness, N_MAX, RELIABLE
 
 pytestmark = pytest.mark.ros

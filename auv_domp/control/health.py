@@ -43,3 +43,43 @@ def controller_health(successes: Sequence[bool], solve_times: Sequence[float],
             return (f'controller cannot keep its period: median solve {median * 1e3:.0f} ms > '
                     f'mpc.Ts = {period * 1e3:.0f} ms')
     return None
+
+
+OK, WARN, ERROR = 0, 1, 2
+"""Status levels, as diagnostic_msgs/DiagnosticStatus numbers them."""
+
+
+def controller_status(*, odom_stale: bool, stale_command: str, health: str | None,
+                      step_status: str | None, fallback: bool, infeasible: str | None,
+                      estimate_stale: bool, estimate_fallback: str, clamped: bool,
+                      rejection: str | None) -> tuple[int, str]:
+    """The level and message of the controller's status: the gravest condition first.
+
+    Parameters
+    ----------
+    odom_stale : odometry older than ``safety.odom_timeout``; ``stale_command`` is then sent.
+    health : why the controller cannot steer (:func:`controller_health`), or None.
+    step_status : the last step's solver status, None before the first step.
+    fallback : the last step fell back to the previous plan.
+    infeasible : the feasibility monitor's reason when the line cannot be held, or None.
+    estimate_stale : the disturbance estimate is stale; ``estimate_fallback`` plans instead.
+    clamped : an estimate was clamped to ``safety.w_bound`` since the last status.
+    rejection : the last odometry rejection when one happened since the last status.
+    """
+    if odom_stale:
+        return ERROR, f'odometry stale: {stale_command} command'
+    if health is not None:
+        return ERROR, health
+    if step_status is None:
+        return WARN, 'waiting for odometry'
+    if fallback:
+        return WARN, f'fallback: {step_status}'
+    if infeasible is not None:
+        return WARN, infeasible
+    if estimate_stale:
+        return WARN, f'estimate stale: {estimate_fallback} model'
+    if clamped:
+        return WARN, 'disturbance estimate beyond safety.w_bound: clamped'
+    if rejection is not None:
+        return WARN, f'odometry rejected: {rejection}'
+    return OK, step_status

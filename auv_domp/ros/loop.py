@@ -35,6 +35,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
+from auv_domp import topics
 from auv_domp.config import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
@@ -156,7 +157,7 @@ def run_loop(config: Config, duration: float, speed: float,
     stopped last, so the bag holds the whole run, and it stores the run's parameters.
     ``on_diagnostics`` receives each MPC diagnostics status (key/values) as it arrives.
     ``foxglove``: a ``foxglove_node`` serves the loop's topics live on this port of
-    127.0.0.1 (README 'Live view').
+    127.0.0.1 (docs/ros.md 'On a vehicle stack').
 
     Raises
     ------
@@ -179,7 +180,7 @@ def run_loop(config: Config, duration: float, speed: float,
                      '--params-text', str(params_file), '--custom',
                      f'auv_domp.run_duration={duration!r}',
                      # The paused plant's odometry and the commands answering it.
-                     '--ready-after', 'odom', 'rudder_torque', '--ros-args', '-p',
+                     '--ready-after', topics.ODOM, topics.RUDDER_TORQUE, '--ros-args', '-p',
                      'use_sim_time:=true'], logs[RECORDER])
             if foxglove is not None:
                 procs[VIEWER] = _popen([sys.executable, '-m', f'auv_domp.ros.{VIEWER}',
@@ -193,7 +194,7 @@ def run_loop(config: Config, duration: float, speed: float,
         finally:
             # One node at a time, the recorder last (so that it has every message of the run):
             # a Fast DDS 2.14 participant tearing down while a peer's endpoints are being
-            # removed can deadlock (README 'Fault handling'), which stopping them all at once
+            # removed can deadlock (docs/faults.md), which stopping them all at once
             # invited.
             exit_codes = {name: _stop(procs[name]) for name in (*NODES, VIEWER, RECORDER)
                           if name in procs}
@@ -236,25 +237,23 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     every = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     interrupted_at = None
     try:
-        node.create_subscription(Odometry, 'odom', on_odom, every)
-        node.create_subscription(WrenchStamped, 'rudder_torque', on_torque, every)
-        node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics_arrived, every)
+        node.create_subscription(Odometry, topics.ODOM, on_odom, every)
+        node.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, on_torque, every)
+        node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diagnostics_arrived,
+                                 every)
         start = node.create_client(Trigger, 'plant_node/start')
         recorder_ready = node.create_client(Trigger, f'{RECORDER}/ready')
 
         recorder = 1 if RECORDER in procs else 0
-        # The viewer subscribes to the same topics: count it, or it could stand in for a node.
-        extra = recorder + (1 if VIEWER in procs else 0)
-        # The plant listens to the torque or to the fin angle (plant.input).
-        fin = 1 if config.plant.input == 'fin' else 0
+        # The recorder and the viewer subscribe to every loop topic: counted, or either could
+        # stand in for a node's subscription.
+        listeners = recorder + (1 if VIEWER in procs else 0)
+        wanted = topics.expected_subscribers(config, own=(topics.ODOM, topics.RUDDER_TORQUE),
+                                             listeners=listeners)
 
         def ready() -> bool:
-            viewer = extra - recorder
-            return (node.count_subscribers('odom') >= 3 + extra
-                    and node.count_publishers('rudder_torque') >= 1
-                    and node.count_subscribers('rudder_torque') >= 3 - fin + extra
-                    and node.count_subscribers('rudder_angle') >= fin * (1 + recorder) + viewer
-                    and node.count_subscribers('disturbance/current') >= 1 + extra
+            return (all(node.count_subscribers(name) >= count for name, count in wanted.items())
+                    and node.count_publishers(topics.RUDDER_TORQUE) >= 1
                     and start.service_is_ready()
                     and (not recorder or recorder_ready.service_is_ready()))
 
@@ -267,10 +266,10 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                     logs, "the controller's first command and the plant's odometry")
         # Likewise the observer's estimates must have reached the controller, or its first
         # seconds are planned without them.
-        _call_until_success(node, executor, 'mpc_node/ready', procs, logs)
+        call_until_success(node, executor, 'mpc_node/ready', procs, logs)
         if recorder:
-            _call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)
-        _call_until_success(node, executor, 'plant_node/start', procs, logs)
+            call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)
+        call_until_success(node, executor, 'plant_node/start', procs, logs)
 
         # The loop runs as fast as the nodes answer (on 2 cores about x5 to x7 whatever
         # ros.speed asks), so a run fails when sim time stops advancing, not after a time
@@ -316,18 +315,29 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                      interrupted_at=interrupted_at)
 
 
-def _call_until_success(node: Node, executor, service: str,
-                        procs: dict[str, subprocess.Popen], logs: dict[str, Any]) -> None:
-    """Call a Trigger service until it answers success (READY_TIMEOUT at most).
+def call_until_success(node: Node, executor, service: str,
+                       procs: dict[str, subprocess.Popen] | None = None,
+                       logs: dict[str, Any] | None = None,
+                       timeout: float = READY_TIMEOUT) -> None:
+    """Call a Trigger service until it answers success (``timeout`` wall seconds at most).
 
     The services called here are idempotent, so a call whose answer does not come within
     CALL_TIMEOUT is made again: Fast DDS drops a response whose writer has not yet matched
-    the client ("failed to send response (timeout)"), seen right after discovery."""
+    the client ("failed to send response (timeout)"), seen right after discovery. A process
+    of ``procs`` that exits meanwhile ends the wait with its log (``logs``).
+
+    Raises
+    ------
+    LoopError
+        when the service has not succeeded within ``timeout`` or a process exited.
+    """
+    procs, logs = procs or {}, logs or {}
     client = node.create_client(Trigger, service)
-    deadline = time.monotonic() + READY_TIMEOUT
+    deadline = time.monotonic() + timeout
     message = 'no answer'
     while time.monotonic() < deadline:
-        _spin_until(executor, client.service_is_ready, READY_TIMEOUT, procs, logs, service)
+        _spin_until(executor, client.service_is_ready, max(deadline - time.monotonic(), 0.0),
+                    procs, logs, service)
         future = client.call_async(Trigger.Request())
         _spin_until(executor, future.done, CALL_TIMEOUT, procs, logs, f'{service} to answer',
                     required=False)
@@ -338,7 +348,7 @@ def _call_until_success(node: Node, executor, service: str,
         else:
             client.remove_pending_request(future)
         _spin_until(executor, lambda: False, 0.1, procs, logs, '', required=False)
-    raise LoopError(f'{service} did not succeed within {READY_TIMEOUT:g} s: {message}')
+    raise LoopError(f'{service} did not succeed within {timeout:g} s: {message}')
 
 
 def _spin_until(executor, condition: Callable[[], bool], timeout: float,

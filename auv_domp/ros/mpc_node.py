@@ -32,8 +32,8 @@ reaches the next control instant, once the estimate with that stamp has arrived 
 observer disabled it uses ``what = 0``). Parameter changes are validated as a whole; the new
 controller is built in a worker thread while the running one keeps commanding, and takes over
 at the next step once ready. Implausible odometry is rejected, stale inputs make it
-publish a safe command or plan with a fallback estimate (README 'Faults'). Parameters: README
-'Parameters'.
+publish a safe command or plan with a fallback estimate (docs/faults.md). Parameters:
+docs/parameters.md.
 """
 
 from __future__ import annotations
@@ -56,9 +56,10 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from auv_domp.control.guidance import Feasibility, Guidance
-from auv_domp.control.health import controller_health
+from auv_domp.control.health import controller_health, controller_status, ERROR, OK, WARN
 from auv_domp.metrics import percentiles_ms
 from auv_domp.control.mpc import MpcStep
+from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
@@ -81,6 +82,10 @@ MARKER_PERIOD = 1.0
 
 STALE_CHECK_PERIOD = 0.1
 """How often the input ages are checked, steady-clock seconds."""
+
+LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
+"""The status levels of :func:`auv_domp.control.health.controller_status` as diagnostic
+levels."""
 
 
 class MpcNode(Node):
@@ -117,7 +122,7 @@ class MpcNode(Node):
         self.steps = 0
         self.late_estimates = 0
         self._reported_rejections = 0
-        # Fault handling (README 'Faults'): input ages on the steady clock, because sim time
+        # Fault handling (docs/faults.md): input ages on the steady clock, because sim time
         # stops with a dead plant.
         self._odom_arrival: float | None = None
         self._estimate_arrival: float | None = None
@@ -129,19 +134,19 @@ class MpcNode(Node):
         self.clamped_estimates = 0
         self._reported_clamps = 0
 
-        self.torque_pub = self.create_publisher(WrenchStamped, 'rudder_torque', qos.PUBLISHER)
-        self.fin_pub = self.create_publisher(JointState, 'rudder_angle', qos.PUBLISHER)
-        self.path_pub = self.create_publisher(Path, 'mpc/predicted_path', qos.PUBLISHER)
-        self.marker_pub = self.create_publisher(MarkerArray, 'mpc/markers', qos.PUBLISHER)
+        self.torque_pub = self.create_publisher(WrenchStamped, topics.RUDDER_TORQUE, qos.PUBLISHER)
+        self.fin_pub = self.create_publisher(JointState, topics.RUDDER_ANGLE, qos.PUBLISHER)
+        self.path_pub = self.create_publisher(Path, topics.PREDICTED_PATH, qos.PUBLISHER)
+        self.marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, qos.PUBLISHER)
         self._marker_leg, self._marker_time = None, -MARKER_PERIOD
-        self.tracking_pub = self.create_publisher(Float64MultiArray, 'mpc/tracking',
+        self.tracking_pub = self.create_publisher(Float64MultiArray, topics.TRACKING,
                                                   qos.PUBLISHER)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
-        self.create_subscription(TwistStamped, 'disturbance/current',
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
+        self.create_subscription(TwistStamped, topics.CURRENT,
                                  lambda m: self._on_estimate_part('current', m), qos.ESTIMATE)
-        self.create_subscription(WrenchStamped, 'disturbance/wrench',
+        self.create_subscription(WrenchStamped, topics.WRENCH,
                                  lambda m: self._on_estimate_part('wrench', m), qos.ESTIMATE)
-        self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_CONTROL)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.ODOMETRY_CONTROL)
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
         self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -257,7 +262,7 @@ class MpcNode(Node):
 
     def _on_odom(self, msg: Odometry) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
-        # The gate (README 'Faults'): plausible, not ahead of this node's clock, and on the
+        # The gate (docs/faults.md): plausible, not ahead of this node's clock, and on the
         # track of the accepted samples; a restarted source or a relocalisation is followed
         # once it has held for a few samples and half a second, junk never.
         reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
@@ -410,28 +415,18 @@ class MpcNode(Node):
         if self.guidance.mpc is not None:
             recent = list(self._solve_times)[-HEALTH_WINDOW:]
             health = controller_health(self._successes, recent, self.config.mpc.Ts)
-        if self.odom_stale:
-            status.level = DiagnosticStatus.ERROR
-            status.message = f'odometry stale: {self.config.safety.stale_command} command'
-        elif health is not None:
-            status.level, status.message = DiagnosticStatus.ERROR, health
-        elif step is None:
-            status.level, status.message = DiagnosticStatus.WARN, 'waiting for odometry'
-        elif step.fallback:
-            status.level, status.message = DiagnosticStatus.WARN, f'fallback: {step.status}'
-        elif self._feasibility is not None and not self._feasibility.feasible:
-            status.level, status.message = DiagnosticStatus.WARN, self._feasibility.reason
-        elif self.estimate_stale:
-            status.level = DiagnosticStatus.WARN
-            status.message = f'estimate stale: {self.config.safety.estimate_fallback} model'
-        elif self.clamped_estimates > self._reported_clamps:
-            status.level = DiagnosticStatus.WARN
-            status.message = 'disturbance estimate beyond safety.w_bound: clamped'
-        elif self.gate.rejected > self._reported_rejections:
-            status.level = DiagnosticStatus.WARN
-            status.message = f'odometry rejected: {self.gate.last_rejection}'
-        else:
-            status.level, status.message = DiagnosticStatus.OK, step.status
+        level, status.message = controller_status(
+            odom_stale=self.odom_stale, stale_command=self.config.safety.stale_command,
+            health=health, step_status=None if step is None else step.status,
+            fallback=step is not None and step.fallback,
+            infeasible=(self._feasibility.reason if self._feasibility is not None
+                        and not self._feasibility.feasible else None),
+            estimate_stale=self.estimate_stale,
+            estimate_fallback=self.config.safety.estimate_fallback,
+            clamped=self.clamped_estimates > self._reported_clamps,
+            rejection=(self.gate.last_rejection if self.gate.rejected > self._reported_rejections
+                       else None))
+        status.level = LEVELS[level]
         self._reported_rejections = self.gate.rejected
         self._reported_clamps = self.clamped_estimates
         solve = percentiles_ms(self._solve_times)

@@ -23,7 +23,7 @@ of the command, so a fin
 that saturates below the controller's limit or moves late is not booked as a disturbance;
 the estimate then waits for the feedback at the interval's end (none is published ahead). On
 a route the node follows the same legs as the MPC (same rule, same odometry) and moves its
-estimate to the new leg at a switch. Parameters: README 'Parameters'.
+estimate to the new leg at a switch. Parameters: docs/parameters.md.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from auv_domp.estimation.observer import DisturbanceObserver
+from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
@@ -85,15 +86,15 @@ class ObserverNode(Node):
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
 
-        self.current_pub = self.create_publisher(TwistStamped, 'disturbance/current',
+        self.current_pub = self.create_publisher(TwistStamped, topics.CURRENT,
                                                  qos.PUBLISHER)
-        self.wrench_pub = self.create_publisher(WrenchStamped, 'disturbance/wrench',
+        self.wrench_pub = self.create_publisher(WrenchStamped, topics.WRENCH,
                                                 qos.PUBLISHER)
-        self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, qos.COMMAND)
+        self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque, qos.COMMAND)
         if self.feedback:
-            self.create_subscription(JointState, 'joint_states', self._on_fin, qos.ESTIMATE)
-        self.create_subscription(Odometry, 'odom', self._on_odom, qos.ODOMETRY_OBSERVER)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', qos.PUBLISHER)
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_fin, qos.ESTIMATE)
+        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.ODOMETRY_OBSERVER)
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
         self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -179,7 +180,7 @@ class ObserverNode(Node):
         # refused.
         silent = (self._arrival is not None
                   and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
-        # The same gate as the MPC's (README 'Faults'): a restarted source is followed once
+        # The same gate as the MPC's (docs/faults.md): a restarted source is followed once
         # confirmed, a sample ahead of the clock or off the track never.
         reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
         if reason is not None:
@@ -202,7 +203,7 @@ class ObserverNode(Node):
         switched = self.tracker.update(X, Y)
         x = conversions.path_state(msg, self.tracker.leg)
         if switched:
-            # The estimate moves to the new leg's frame (README 'Routes'): the state from this
+            # The estimate moves to the new leg's frame (docs/routes.md): the state from this
             # measurement, the current across the new leg from the memory of earlier legs.
             w_hat = self.memory.carry(self.observer.w_hat, old_leg, self.tracker.leg)
             self._ahead = None  # a prediction made in the old leg's frame

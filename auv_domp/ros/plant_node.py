@@ -24,10 +24,10 @@ Topics (names relative, so namespaces and remapping work):
 The plant steps on a steady wall-clock timer, ``1 / observer.rate`` simulated seconds per tick,
 ``ros.speed`` times faster than real time. Each tick integrates the last period with the
 newest torque (RK4 at ``plant.dt``) and publishes the state, with the odometry noise of
-``plant.noise_std``; the current follows ``plant.current_model`` (README 'Currents and
+``plant.noise_std``; the current follows ``plant.current_model`` (docs/routes.md 'Currents and
 noise'). A tick waits (up to ``ros.command_wait`` ticks) for the command that answers the
 last odometry, so that a run faster than real time stays in step with the controller.
-Parameters: README 'Parameters'.
+Parameters: docs/parameters.md.
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from auv_domp import topics
 from auv_domp.plant import lumped_disturbance, Plant
 from auv_domp.route import Route
 from auv_domp.ros import conversions, qos
@@ -69,17 +70,17 @@ class PlantNode(Node):
         self.commanded = False
         self.running = not config.ros.start_paused
 
-        self.odom_pub = self.create_publisher(Odometry, 'odom', qos.PUBLISHER)
-        self.fin_pub = self.create_publisher(JointState, 'joint_states', qos.PUBLISHER)
+        self.odom_pub = self.create_publisher(Odometry, topics.ODOM, qos.PUBLISHER)
+        self.fin_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.PUBLISHER)
         self.truth_pubs = (
-            self.create_publisher(TwistStamped, 'truth/disturbance/current', qos.PUBLISHER),
-            self.create_publisher(WrenchStamped, 'truth/disturbance/wrench', qos.PUBLISHER))
-        self.clock_pub = (self.create_publisher(ClockMsg, '/clock', qos.CLOCK)
+            self.create_publisher(TwistStamped, topics.TRUTH_CURRENT, qos.PUBLISHER),
+            self.create_publisher(WrenchStamped, topics.TRUTH_WRENCH, qos.PUBLISHER))
+        self.clock_pub = (self.create_publisher(ClockMsg, topics.CLOCK, qos.CLOCK)
                           if config.ros.publish_clock else None)
         if config.plant.input == 'fin':
-            self.create_subscription(JointState, 'rudder_angle', self._on_fin, qos.COMMAND)
+            self.create_subscription(JointState, topics.RUDDER_ANGLE, self._on_fin, qos.COMMAND)
         else:
-            self.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque,
+            self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
                                      qos.COMMAND)
         self.create_service(Trigger, '~/start', self._on_start)
         # The plant is the clock source: its timer runs on the steady wall clock.
