@@ -4,9 +4,9 @@ All three solve the identical problem: the paper's model discretised by the same
 ``F(x, N, w)``, the same cost, bounds, ``Np``, ``Ts``, the same closed-loop run from the paper's
 initial state on the same plant, with the disturbance known to the controller. Times are wall
 time per controller call as a user sees it (``Mpc.step``, ``do_mpc`` ``make_step``), measured in
-one process run. ``auv-domp bench`` prints a table or, with ``--json``, one object (README
-'Performance'). do-mpc is a benchmark-only dependency (``pip install -e '.[bench]'``); without it
-its column is null.
+one process run. ``auv-domp bench`` prints a table or, with ``--json``, one object
+(docs/performance.md). do-mpc is a benchmark-only dependency (``pip install -e
+'.[bench]'``); without it its column is null.
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def closed_loop(config: Config, controller: Controller, steps: int) -> dict[str,
 
 
 def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
-    """The three solvers on one horizon setting; ratios and agreement as in the README."""
+    """The three solvers on one horizon setting; ratios and agreement as in docs/performance.md."""
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
     line = Line(tuple(config.line.start), tuple(config.line.end))
     w = lumped_disturbance(config, line)

@@ -238,7 +238,7 @@ def _spread(values: list[float]) -> dict[str, float | None]:
 
 
 def markdown_table(summary: list[dict[str, Any]]) -> str:
-    """The summary as a Markdown table (the README's sweep table)."""
+    """The summary as a Markdown table (the sweep table of docs/routes.md)."""
     def f(value: float | None, digits: int) -> str:
         return 'n/a' if value is None else f'{value:.{digits}f}'
 

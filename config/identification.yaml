@@ -1,4 +1,4 @@
-# Recording identification data (README 'On your vehicle'), here in simulation: the plant is a
+# Recording identification data (docs/vehicle.md), here in simulation: the plant is a
 # vehicle the controller does not know (plant.own_vehicle: its coefficients are the
 # plant_vehicle group, REMUS-100-like: yaw inertia 7.5 kg m^2, yaw damping 7.5 kg m^2/s,
 # quadratic yaw damping, rudder gain 0.68, a 0.1 s fin lag, no Munk moment, 2 m/s) and takes

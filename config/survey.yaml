@@ -1,4 +1,4 @@
-# A lawnmower survey of seven legs in a slowly varying current (README 'Routes').
+# A lawnmower survey of seven legs in a slowly varying current (docs/routes.md).
 # Four 500 m survey lines 150 m apart, joined by three 150 m cross legs; the vehicle starts
 # 20 m left of the first line, heading along it. The current wanders around 0.15 m/s towards
 # the north-east (first-order Gauss-Markov, 0.05 m/s standard deviation per axis, 120 s

@@ -9,7 +9,7 @@ The odometry (nav_msgs/Odometry: pose in odom, twist in base_link relative to th
 remapped from ``odom_topic``; the commands go to ``command_topic`` (geometry_msgs/
 WrenchStamped, torque.z in N m) and ``fin_topic`` (sensor_msgs/JointState, joint ``rudder``,
 rad). On a vehicle the nodes run on the wall clock (``use_sim_time:=false``, the default).
-README 'On a vehicle stack'.
+docs/ros.md 'On a vehicle stack'.
 """
 
 from launch import LaunchDescription

@@ -7,7 +7,7 @@ request.
 
 The plant simulates on the wall clock and publishes /clock (``ros.speed`` times real time);
 observer and MPC run on that clock with ``use_sim_time:=true`` (the default). One params file
-serves all three nodes (README 'Parameters'); ``controller`` overrides
+serves all three nodes (docs/parameters.md); ``controller`` overrides
 ``guidance.controller`` of mpc_node. ``bag:=DIR`` records the loop's topics to a new rosbag2
 MCAP directory; ``foxglove:=true`` serves them on ws://127.0.0.1:8765.
 """

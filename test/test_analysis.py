@@ -32,7 +32,7 @@ def test_analyze_reproduces_the_metrics_printed_at_recording_time(name):
 def test_sample_bags_show_the_observer_effect():
     with_observer = analyze(SAMPLES / 'paper_A_observer')
     without = analyze(SAMPLES / 'paper_A_no_observer')
-    # Run A ends before the DO-MPC has settled (see README): a factor, not zero.
+    # Run A ends before the DO-MPC has settled (see the README's results): a factor, not zero.
     assert abs(without['e_ss']) > 5 * abs(with_observer['e_ss'])
     assert with_observer['estimate_error']['w3']['rms_second_half'] < 0.01
 

@@ -1,4 +1,4 @@
-"""Current models and odometry noise of the plant (README 'Currents')."""
+"""Current models and odometry noise of the plant (docs/routes.md 'Currents and noise')."""
 
 import math
 

@@ -102,7 +102,7 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     node._on_odom(odom(2))                 # waits for the answer to sample 1
     time.sleep(0.1)                        # silence, then the source starts again at 0
     count = len(published)
-    node._on_odom(odom(0))                 # older than the track: refused (README 'Faults')
+    node._on_odom(odom(0))                 # older than the track: refused (docs/faults.md)
     node._on_odom(odom(1))
     assert len(published) == count and node.gate.rejected == 2
     node._on_odom(odom(2))                 # back on the track after the silence

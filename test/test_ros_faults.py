@@ -229,7 +229,7 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
 def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
     """Junk odometry (stamp 0, a pose 5 km away) at 1 kHz between the genuine 20 Hz samples,
     one copy stamped 1000 s ahead and one displaced 50 m: the genuine samples all arrive and
-    drive every control step, the junk none (README 'Faults')."""
+    drive every control step, the junk none (docs/faults.md)."""
     proc = start_mpc(dds_env, 'use_sim_time:=true')
     try:
         harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')

@@ -23,12 +23,14 @@ a stable observer at its rate, distinct line ends, waypoint and speed pairs) are
 
 
 def _value(value: Any) -> str:
+    """A default as a params file writes it (a float with its decimal point)."""
     if isinstance(value, bool):
         return 'true' if value else 'false'
     if isinstance(value, list):
-        return '[' + ', '.join(f'{v:g}' for v in value) + ']'
+        return '[' + ', '.join(_value(v) for v in value) + ']'
     if isinstance(value, float):
-        return f'{value:.6g}'
+        text = f'{value:.6g}'
+        return text if any(c in text for c in '.en') else text + '.0'
     return str(value)
 
 

@@ -342,7 +342,7 @@ class GuidanceParams:
 @dataclass(frozen=True)
 class IlosParams:
     """Integral line-of-sight guidance with a PD heading controller (Borhaug, Pavlov and
-    Pettersen 2008), the classic baseline (README 'Baseline')."""
+    Pettersen 2008), the classic baseline (docs/routes.md 'Baseline')."""
 
     lookahead: float = _p(20.0, 'lookahead distance Delta, m', low=0.0, low_open=True)
     kappa: float = _p(0.3, 'integral gain kappa of the cross-track integral, 1', low=0.0)
@@ -352,7 +352,7 @@ class IlosParams:
 
 @dataclass(frozen=True)
 class ExcitationParams:
-    """Excitation manoeuvres that record identification data (README 'On your vehicle').
+    """Excitation manoeuvres that record identification data (docs/vehicle.md).
 
     Both command the fin angle +-amplitude about a base heading that points back towards the
     line once the vehicle leaves the corridor: ``zigzag`` is the ship-manoeuvring zig-zag test
@@ -388,9 +388,10 @@ class PlantParams:
     yaw_rate_disturbance: float = _p(0.0, 'heading-rate disturbance w2, rad/s')
     dt: float = _p(0.01, 'plant integration step (RK4), s', low=0.0, low_open=True, high=1.0,
                    read_only=True)
-    current_model: str = _p('constant', 'sea current model (README \'Currents\'): constant '
-                            '(plant.current), sinusoidal in time, gauss_markov (first-order '
-                            'random around the mean) or field (varies with position)',
+    current_model: str = _p('constant', 'sea current model (docs/routes.md \'Currents and '
+                            'noise\'): constant (plant.current), sinusoidal in time, '
+                            'gauss_markov (first-order random around the mean) or field '
+                            '(varies with position)',
                             choices=('constant', 'sinusoidal', 'gauss_markov', 'field'),
                             read_only=True)
     current_amplitude: list = _p([0.0, 0.0], 'current variation [a_x, a_y], m/s: sinusoid '
@@ -462,7 +463,7 @@ class RosParams:
 
 @dataclass(frozen=True)
 class SafetyParams:
-    """Fail-safe behaviour of the nodes (README 'Faults')."""
+    """Fail-safe behaviour of the nodes (docs/faults.md)."""
 
     odom_timeout: float = _p(1.0, 'odometry older than this (steady clock since the last '
                              'accepted sample) makes the MPC publish the stale command, s',

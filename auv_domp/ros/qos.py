@@ -12,7 +12,7 @@ Subscribers choose how much they keep:
   when it falls behind.
 - ``ODOMETRY_CONTROL``: best effort, keep last 50. The controller wants the freshest state,
   but with keep-last 1 a flood of junk on the topic overwrote the genuine samples before the
-  node took them (README 'Faults'); 50 samples keep the genuine ones in the queue while the
+  node took them (docs/faults.md); 50 samples keep the genuine ones in the queue while the
   gate throws the junk away, and the node keeps up with the genuine rate, so nothing old
   piles up. A reliable publisher serves it.
 - ``COMMAND``: reliable, keep last 1. The rudder torque must arrive, and only the newest counts.

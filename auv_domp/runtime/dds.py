@@ -33,7 +33,7 @@ def isolated_dds_environment(base: Mapping[str, str], domain_id: int | None = No
     announced every interface's address. ``FASTRTPS_DEFAULT_PROFILES_FILE`` adds
     :data:`FASTDDS_PROFILE`, a UDP transport limited to 127.0.0.1, so that the participants
     listen on and announce loopback only; rmw's transport still opens its send sockets on
-    every interface and sends to 127.0.0.1 (README 'Running the nodes'). SHM stays set for
+    every interface and sends to 127.0.0.1 (docs/ros.md 'Running the nodes'). SHM stays set for
     any participant created outside rmw's localhost path. The domain: ``domain_id``, else
     ``AUV_DOMP_DOMAIN_ID`` from ``base``, else :func:`pick_domain_id` (a ``ROS_DOMAIN_ID``
     in ``base`` is replaced: an inherited one would put every run of a test process in one
