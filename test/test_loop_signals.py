@@ -37,6 +37,8 @@ def test_a_signal_during_a_spin_stops_the_run_after_that_spin(sig):
             loop._spin_until(executor, lambda: False, 10.0, {}, {}, 'a test')
     assert executor.spins_finished == 1
     assert signal.getsignal(sig) is before
+    # The request ends with the run: a later wait in this process is not interrupted by it.
+    assert not loop._stop_requested.is_set()
 
 
 def test_the_bounded_final_wait_is_not_interrupted():

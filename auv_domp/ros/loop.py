@@ -86,6 +86,9 @@ def _signals_as_stop_request():
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        # The request belonged to this run: a later wait in this process (another run, a
+        # test's call_until_success) must not take it for its own.
+        _stop_requested.clear()
 
 
 PR_SET_PDEATHSIG = 1
