@@ -62,3 +62,18 @@ def test_manoeuvres_stay_in_the_corridor_in_a_half_metre_current(kind):
     assert np.max(np.abs(run.x[:, 0])) < 1.5 * corridor
     assert np.max(np.abs(run.delta)) <= config.vehicle.delta_max + 1e-12
     assert np.std(run.x[:, 3]) > MIN_YAW_RATE_STD  # it turned enough to identify
+
+
+@pytest.mark.parametrize('kind', ['zigzag', 'prbs'])
+def test_the_fin_moves_no_faster_than_the_rate_limit(kind):
+    # 0.05 rad/s at 0.2 s periods: 0.01 rad per period (the PRBS moved 0.397 rad in one, the
+    # zig-zag 0.5, before the limit applied to them).
+    params = CONFIG.replace(excitation__amplitude=0.25, excitation__prbs_period=0.2).excitation
+    free = Excitation(params, kind, CONFIG.vehicle, 0.2)
+    bounded = Excitation(params, kind, CONFIG.vehicle, 0.2, fin_rate_limit=0.05)
+    states = [[0.0, psi, 0.0, 0.0] for psi in np.linspace(-0.5, 0.5, 200)]
+    unlimited = np.diff([0.0] + [free.fin_angle(x) for x in states])
+    limited = np.diff([0.0] + [bounded.fin_angle(x) for x in states])
+    assert np.max(np.abs(unlimited)) > 0.3
+    assert np.max(np.abs(limited)) <= 0.01 + 1e-12
+    assert np.max(np.abs(limited)) == pytest.approx(0.01)

@@ -70,13 +70,14 @@ class Harness:
         self.odom = self.node.create_publisher(Odometry, 'odom', RELIABLE,
                                                event_callbacks=events)
         self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
-        self.torques, self.torque_arrivals, self.statuses = [], [], []
+        self.torques, self.torque_arrivals, self.torque_stamps, self.statuses = [], [], [], []
         self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, RELIABLE)
 
     def _on_torque(self, msg):
         self.torques.append(msg.wrench.torque.z)
         self.torque_arrivals.append(time.monotonic())
+        self.torque_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
     def _on_diag(self, msg):
         for status in msg.status:
@@ -107,10 +108,10 @@ class Harness:
         rclpy.try_shutdown(context=self.context)
 
 
-def start_mpc(env, *params):
+def start_mpc(env, *params, config=CONFIG):
     extra = [a for p in params for a in ('-p', p)]
     return subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
-                             '--params-file', str(CONFIG), '-p', 'ros.diagnostics_period:=0.2',
+                             '--params-file', str(config), '-p', 'ros.diagnostics_period:=0.2',
                              '-p', 'safety.odom_timeout:=0.5', *extra],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
 
@@ -167,6 +168,52 @@ def test_bad_odometry_is_rejected_and_stale_inputs_fail_safe(harness, dds_env):
     finally:
         out = stop(proc)
     assert 'odometry rejected' in out and 'no odometry for 0.5 s' in out
+
+
+def slowing(k, u, x):
+    """Odometry sample k (20 Hz) at 30 m off the line, heading along it, at surge speed u
+    (m/s) and position x (m)."""
+    msg = odometry(k)
+    msg.pose.pose.position.x, msg.pose.pose.position.y = x, 30.0
+    q = msg.pose.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(0.0)
+    msg.twist.twist.linear.x, msg.twist.twist.linear.y = u, 0.0
+    return msg
+
+
+def test_every_command_is_limited_at_the_speed_of_the_moment(harness, dds_env):
+    # Paper: one control step a second. The speed falls from 2.5 to 0.5 m/s half-way through
+    # the first period; the commands held until the next step, and the ones repeated on stale
+    # odometry ('hold'), must be limited at N_max(0.5 m/s), not at the step's 10.06 N m.
+    proc = start_mpc(dds_env, 'observer.enabled:=false', 'safety.stale_command:=hold',
+                     config=CONFIG.with_name('paper.yaml'))
+    vehicle = Config().vehicle
+    slow = vehicle.n_max_at(0.5)
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        stream, x = [], 0.0
+        for k in range(1, 41):
+            u = 2.5 if k < 10 else 0.5
+            x += 0.05 * u
+            stream.append(slowing(k, u, x))
+        harness.publish(stream)
+        harness.spin_until(lambda: harness.statuses and harness.statuses[-1][0] == 2, 5,
+                           'stale odometry')
+        count = len(harness.torques)
+        harness.spin_until(lambda: len(harness.torques) > count + 5, 5, 'stale repeats')
+        stamped = list(zip(harness.torque_stamps, harness.torques))
+        fast = [n for s, n in stamped if s < 0.5 - 1e-6]
+        after = [n for s, n in stamped if s >= 0.5 - 1e-6]
+        assert fast and min(fast) == pytest.approx(-vehicle.N_max)  # saturated while fast
+        assert len(after) > 35 and max(abs(n) for n in after) <= slow + 1e-9
+        assert min(after) == pytest.approx(-slow)  # still steering, at the new limit
+        values = harness.statuses[-1][2]
+        assert float(values['surge_speed']) == 0.5
+        assert float(values['N_max']) == pytest.approx(slow, rel=1e-5)
+        assert float(values['last_N']) == pytest.approx(-slow, rel=1e-5)
+        assert int(values['limited_commands']) > 0
+    finally:
+        stop(proc)
 
 
 def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):

@@ -46,6 +46,8 @@ class Excitation:
     vehicle : rudder gain and limit, to turn the fin angle into the torque the controller
         interface carries (``N = k u^2 delta``, so the published fin angle is exact).
     Ts : control period, s.
+    fin_rate_limit : largest fin rate, rad/s (``mpc.fin_rate_limit``; 0: none): the fin
+        moves at most ``fin_rate_limit Ts`` per period towards the sequence's angle.
 
     Attributes
     ----------
@@ -54,7 +56,7 @@ class Excitation:
     """
 
     def __init__(self, params: ExcitationParams, kind: str, vehicle: VehicleParams,
-                 Ts: float) -> None:
+                 Ts: float, fin_rate_limit: float = 0.0) -> None:
         if kind not in KINDS:
             raise ValueError(f'kind = {kind!r} must be one of {", ".join(KINDS)}')
         self.params, self.kind, self.vehicle = params, kind, vehicle
@@ -64,6 +66,8 @@ class Excitation:
         self.reversals = 0
         self._rng = np.random.default_rng([params.seed, PRBS_STREAM])
         self._k = 0
+        self._move = fin_rate_limit * Ts  # rad per period, 0: unbounded
+        self._delta = 0.0  # the fin angle of the last period, rad
 
     def base_heading(self, e: float) -> float:
         """Heading the manoeuvre is centred on for cross-track ``e`` (m), rad."""
@@ -91,7 +95,11 @@ class Excitation:
                 self.level = self._rng.uniform(0.25, 1.0)
         self.sign = sign
         self._k += 1
-        return sign * self.level * min(p.amplitude, self.vehicle.delta_max)
+        delta = sign * self.level * min(p.amplitude, self.vehicle.delta_max)
+        if self._move > 0.0:
+            delta = min(max(delta, self._delta - self._move), self._delta + self._move)
+        self._delta = delta
+        return delta
 
     def step(self, x: npt.ArrayLike, u: float) -> float:
         """Torque (N m) that the fin angle of :meth:`fin_angle` gives at speed ``u`` (m/s),

@@ -132,7 +132,8 @@ class Guidance:
         self.ilos = Ilos(config.ilos, config.vehicle.N_max, config.mpc.Ts) \
             if controller == 'ilos' else None
         self.excitation = Excitation(config.excitation, controller, config.vehicle,
-                                     config.mpc.Ts) if controller in EXCITATIONS else None
+                                     config.mpc.Ts, config.mpc.fin_rate_limit
+                                     ) if controller in EXCITATIONS else None
         self.N_max = config.vehicle.N_max
         self._infeasible_for = 0.0  # s the raw verdict has been 'cannot hold'
         self._verdict: Feasibility | None = None  # the monitor's last verdict

@@ -49,3 +49,10 @@ class SurgeSpeed:
         else:
             self.value += (1.0 - math.exp(-max(dt, 0.0) / self.tau)) * (u - self.value)
         return self.value
+
+    def continue_from(self, other: 'SurgeSpeed') -> None:
+        """Go on from ``other``'s state (a controller rebuilt after a parameter change): its
+        filtered speed, not its raw last sample, which may be the one outlier of the run."""
+        self.measured = other.measured
+        if self.enabled and other.measured is not None:
+            self.value = other.value if other.enabled else other.measured

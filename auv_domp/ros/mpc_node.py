@@ -56,6 +56,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from auv_domp.control.guidance import Feasibility, Guidance
+from auv_domp.control.command import Command, CommandLimiter
 from auv_domp.control.health import controller_health, controller_status, ERROR, OK, WARN
 from auv_domp.metrics import percentiles_ms
 from auv_domp.control.mpc import MpcStep
@@ -100,6 +101,7 @@ class MpcNode(Node):
         self.config = declare_config(self, 'mpc_node')
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
+        self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
         self.guidance = Guidance(self.config)
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
@@ -190,19 +192,23 @@ class MpcNode(Node):
         config, guidance, seconds = built
         guidance.continue_from(self.guidance)
         speed = SurgeSpeed(config)
-        if self.speed.measured is not None:
-            speed.update(self.speed.measured, 0.0)
-        self.config, self.guidance, self.speed = config, guidance, speed
+        speed.continue_from(self.speed)
+        limiter = CommandLimiter(config.vehicle, config.mpc.fin_rate_limit)
+        limiter.continue_from(self.limiter)
+        self.config, self.guidance, self.speed, self.limiter = config, guidance, speed, limiter
         self.rebuilds += 1
         self.get_logger().info(f'new controller in charge (built in {seconds:.2f} s while the '
                                'previous one kept commanding)')
 
-    def _publish_command(self, N: float, seconds: float, u: float) -> None:
-        """The command as torque and as the fin angle that gives it at speed ``u`` (m/s)."""
+    def _publish_command(self, N: float, seconds: float, u: float) -> Command:
+        """Send ``N`` (N m) stamped ``seconds``, limited at ``N_max(u)`` of the speed ``u``
+        (m/s) and the fin rate (:class:`~auv_domp.control.command.CommandLimiter`), as torque
+        and as the fin angle that gives it; the command sent."""
+        command = self.limiter.limit(N, u, seconds)
         frame = self.config.ros.body_frame
-        self.torque_pub.publish(conversions.torque_command(N, seconds, frame))
-        self.fin_pub.publish(conversions.fin_command(self.config.vehicle.fin_angle(N, u),
-                                                     seconds, frame))
+        self.torque_pub.publish(conversions.torque_command(command.N, seconds, frame))
+        self.fin_pub.publish(conversions.fin_command(command.delta, seconds, frame))
+        return command
 
     @property
     def failures(self) -> int:
@@ -301,7 +307,7 @@ class MpcNode(Node):
         elif self._last_step is not None:
             # Between control instants the held command is repeated at the odometry rate, so
             # a consumer that joined late or dropped one still gets the current command.
-            self._publish_command(self._last_step.N, seconds, self._last_step.u)
+            self._publish_command(self.limiter.last.N, seconds, self.speed.value)
 
     def _try_step(self) -> None:
         if self._pending is None:
@@ -347,7 +353,7 @@ class MpcNode(Node):
             self.get_logger().error(
                 f'no odometry for {self.config.safety.odom_timeout:g} s: publishing the '
                 f'{self.config.safety.stale_command} command until it returns')
-        held = self._last_step.N if self._last_step is not None else 0.0
+        held = self.limiter.last.N if self.limiter.last is not None else 0.0
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
         self._publish_command(N, now, self.speed.value)
@@ -366,7 +372,9 @@ class MpcNode(Node):
                                       estimated=not self.estimate_stale)
         step = decision.mpc
         ros = self.config.ros
-        self._publish_command(step.N, seconds, decision.u)
+        command = self._publish_command(step.N, seconds, decision.u)
+        if command.limited and self.guidance.mpc is not None:
+            self.guidance.mpc.applied(command.N, decision.u)
         self._report_feasibility(decision.feasibility)
         if self.guidance.mpc is not None:
             leg = self.guidance.leg
@@ -374,7 +382,7 @@ class MpcNode(Node):
                 step.x_pred, leg, leg.along_track(pose[0], pose[1]), decision.u,
                 self.config.mpc.Ts, seconds, ros.world_frame))
         self._publish_markers(pose, seconds)
-        self.tracking_pub.publish(conversions.tracking(decision.x, step.N, step.N_max))
+        self.tracking_pub.publish(conversions.tracking(decision.x, command.N, command.N_max))
         self._last_step, self._step_stamp = step, seconds
         self._solve_times.append(step.solve_time)
         self._successes.append(step.success)
@@ -410,7 +418,7 @@ class MpcNode(Node):
 
     def _publish_diagnostics(self) -> None:
         status = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='auv_domp')
-        step = self._last_step
+        step, sent = self._last_step, self.limiter.last
         health = None
         if self.guidance.mpc is not None:
             recent = list(self._solve_times)[-HEALTH_WINDOW:]
@@ -447,10 +455,12 @@ class MpcNode(Node):
             'clamped_estimates': self.clamped_estimates,
             'last_solve_ms': None if step is None else step.solve_time * 1e3,
             'last_iterations': None if step is None else step.iterations,
-            'last_N': None if step is None else step.N,
-            'last_delta': None if step is None else self.config.vehicle.fin_angle(step.N,
-                                                                                  step.u),
-            'surge_speed': self.speed.value, 'N_max': None if step is None else step.N_max,
+            # The command as sent and the limit applied to it (held commands are limited
+            # again at the speed of the moment, docs/faults.md).
+            'last_N': None if sent is None else sent.N,
+            'last_delta': None if sent is None else sent.delta,
+            'surge_speed': self.speed.value, 'N_max': None if sent is None else sent.N_max,
+            'limited_commands': self.limiter.limited,
             **{f'solve_ms_{k}': v for k, v in solve.items()},
             'odom_stamp': self._last_odom_time,
             'step_stamp': self._step_stamp,
