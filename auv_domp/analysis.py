@@ -16,10 +16,11 @@ import numpy as np
 import numpy.typing as npt
 import yaml
 
+from auv_domp import safe_yaml
 from auv_domp.geometry import yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
 from auv_domp.recording.reader import BagReader
-from auv_domp.recording.writer import BagError
+from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
 from auv_domp.estimation.gate import fin_position
@@ -68,17 +69,33 @@ def _stamp(msg: Any) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
+def _mapping(text: str, source: Path) -> dict[str, Any]:
+    """The YAML mapping of a bag's metadata ({} when it is not a mapping).
+
+    Raises
+    ------
+    BagError
+        when the text is refused (an alias, too long, too deep) or is not YAML.
+    """
+    try:
+        document = safe_yaml.load(text)
+    except yaml.YAMLError as err:
+        raise BagError(f'{source}: the bag\'s metadata is refused ({err})') from None
+    return document if isinstance(document, dict) else {}
+
+
 def custom_data(bag: Path, reader: BagReader) -> dict[str, str]:
     """The bag's ``custom_data``: from the embedded metadata, else from metadata.yaml (a
     truncated file has no embedded record)."""
     rosbag2 = reader.metadata.get('rosbag2', {}).get('serialized_metadata')
     if rosbag2:
-        return yaml.safe_load(rosbag2).get('custom_data') or {}
+        return _mapping(rosbag2, bag).get('custom_data') or {}
     meta = (bag if bag.is_dir() else bag.parent) / 'metadata.yaml'
     if meta.is_file():
-        info = yaml.safe_load(meta.read_text()).get('rosbag2_bagfile_information', {})
+        info = _mapping(safe_yaml.read(meta), meta).get('rosbag2_bagfile_information', {})
         return info.get('custom_data') or {}
-    return {}
+    # A recording cut short: the copy written at its start.
+    return dict(reader.metadata.get(EARLY_CUSTOM_DATA, {}))
 
 
 def _config(bag: Path, custom: dict[str, str], fallback: Config | None

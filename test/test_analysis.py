@@ -122,3 +122,60 @@ def test_of_commands_with_one_stamp_the_first_is_held():
     # stale with the paused plant's clock still at 40 s.
     commands = [(0.0, 1.0), (0.0, 1.0), (40.0, -10.0), (40.0, 0.0)]
     assert held_values([0.0, 1.0, 40.0], commands).tolist() == [1.0, 1.0, -10.0]
+
+
+def test_a_bag_whose_stored_parameters_are_an_alias_bomb_is_refused(tmp_path):
+    from test_params import BOMB
+    from test_recording import odometry
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.writer import BagWriter
+
+    stored = BOMB + '/**:\n  ros__parameters:\n    mpc: {Np: *g}\n'
+    with BagWriter(tmp_path / 'bomb', custom_data={'auv_domp.params': stored}) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        for i in range(40):
+            writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
+            writer.write('/rudder_torque', torque(i, 1.0), i * 100_000_000 + 1,
+                         i * 100_000_000 + 1)
+    for command in ('analyze', 'identify'):
+        proc = auv_domp(command, str(tmp_path / 'bomb'))
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.count('\n') == 1 and 'aliases are not accepted' in proc.stderr
+
+
+def test_a_recording_cut_short_keeps_its_parameters(tmp_path):
+    # The rosbag2 record with custom_data is written at close: a killed recorder's file has
+    # only the copy written at its start, which analyze and recover must find.
+    from test_recording import odometry
+    from auv_domp.analysis import read_run
+    from auv_domp.config import Config, dump_config
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.recover import recover
+    from auv_domp.recording.writer import BagWriter
+
+    config = Config().replace(line__end=[500.0, 0.0], mpc__R=0.5)
+    stored = dump_config(config, tmp_path / 'run.yaml').read_text()
+    with BagWriter(tmp_path / 'run', custom_data={'auv_domp.params': stored},
+                   chunk_size=4096) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        for i in range(300):
+            writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
+            writer.write('/rudder_torque', torque(i, 1.0), i * 100_000_000 + 1,
+                         i * 100_000_000 + 1)
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = next((tmp_path / 'run').glob('*.mcap')).read_bytes()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])  # no summary, no metadata.yaml
+    metrics = analyze(cut)
+    assert metrics['truncated'] and metrics['params_source'] == 'bag'
+    assert read_run(cut).config == config
+    recover(cut)
+    proc = auv_domp('analyze', str(cut), '--json')
+    assert proc.returncode == 0, proc.stderr
+    again = json.loads(proc.stdout)
+    assert not again['truncated'] and again['params_source'] == 'bag'
+    assert read_run(cut).config == config

@@ -90,3 +90,32 @@ def test_node_blocks_apply_by_name(tmp_path):
                     'mpc_node:\n  ros__parameters:\n    mpc:\n      Nc: 5\n')
     assert load_config(path, 'mpc_node').mpc.Nc == 5
     assert load_config(path, 'observer_node').mpc.Nc == 12
+
+
+BOMB = ''.join(f'{name}: &{name} [{", ".join([f"*{prev}" if prev else "lol"] * 9)}]\n'
+               for prev, name in zip(['', 'a', 'b', 'c', 'd', 'e', 'f'], 'abcdefg'))
+"""A "billion laughs" YAML of under 400 bytes: seven levels of nine aliases (9^7 leaves)."""
+
+
+@pytest.mark.parametrize('text, reason', [
+    (BOMB + '/**:\n  ros__parameters:\n    mpc: {Np: *g}\n', 'aliases are not accepted'),
+    ('/**:\n  ros__parameters:\n    mpc: {Np: ' + '[' * 100_000 + ']' * 100_000 + '}\n',
+     'nested too deep'),
+    ('/**:\n  ros__parameters:\n    mpc: {solver: ' + 'x' * (5 << 20) + '}\n',
+     'more than 4194304 characters'),
+])
+def test_hostile_yaml_is_refused_in_one_short_line(tmp_path, text, reason):
+    from auv_domp.config import config_from_text
+
+    path = tmp_path / 'hostile.yaml'
+    path.write_text(text)
+    for read in (lambda: load_config(path), lambda: config_from_text(text, 'stored')):
+        with pytest.raises(ConfigError, match=reason) as err:
+            read()
+        assert len(str(err.value)) < 300 and '\n' not in str(err.value)
+
+
+def test_a_huge_value_is_not_formatted_into_the_message():
+    with pytest.raises(ConfigError) as err:
+        config_from_flat({'mpc.solver': 'x' * 100_000})
+    assert len(str(err.value)) < 400 and "'xxxxx" in str(err.value)

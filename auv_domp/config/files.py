@@ -10,8 +10,9 @@ from typing import Any, Iterator
 
 import yaml
 
+from auv_domp import safe_yaml
 from auv_domp.config.errors import ConfigError
-from auv_domp.config.schema import Config, config_from_flat, flatten, SPECS
+from auv_domp.config.schema import Config, config_from_flat, flatten, shown, SPECS
 
 
 def dump_config(config: Config, path: str | Path) -> Path:
@@ -41,9 +42,11 @@ def load_config(path: str | Path, node_name: str | None = None) -> Config:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = safe_yaml.read(path)
     except FileNotFoundError:
         raise ConfigError(f'{path}: parameter file not found') from None
+    except safe_yaml.UnsafeYaml as err:
+        raise ConfigError(f'{path}: refused ({err})') from None
     except (OSError, UnicodeDecodeError) as err:
         raise ConfigError(f'{path}: cannot read parameter file ({err})') from None
     return config_from_text(text, str(path), node_name)
@@ -53,7 +56,9 @@ def config_from_text(text: str, source: str, node_name: str | None = None) -> Co
     """Like :func:`load_config` for the text of a params file; ``source`` names it in errors."""
     path = Path(source)
     try:
-        document = yaml.safe_load(text)
+        document = safe_yaml.load(text)
+    except safe_yaml.UnsafeYaml as err:
+        raise ConfigError(f'{path}: refused ({err})') from None
     except yaml.YAMLError as err:
         raise ConfigError(f'{path}: not valid YAML ({err})') from None
     values = {}
@@ -74,14 +79,14 @@ def _check_yaml_types(values: dict[str, Any], path: Path) -> None:
             continue
         items = value if isinstance(value, list) else [value]
         if any(isinstance(v, int) and not isinstance(v, bool) for v in items):
-            raise ConfigError(f'{path}: {name} = {value!r} must be written with a decimal point '
-                              f'(ROS refuses an integer for a double; {spec.description})')
+            raise ConfigError(f'{path}: {name} = {shown(value)} must be written with a decimal '
+                              f'point (ROS refuses an integer for a double; {spec.description})')
 
 
 def block_names(path: str | Path) -> list[str]:
     """The node keys of the ``ros__parameters`` blocks of a params file (it must be valid:
     :func:`load_config` first)."""
-    document = yaml.safe_load(Path(path).read_text())
+    document = safe_yaml.load(safe_yaml.read(path))
     return [key for key, _ in _param_blocks(document, Path(path))]
 
 

@@ -25,6 +25,13 @@ from auv_domp.config.errors import ConfigError
 from auv_domp.config.rules import check_rules
 
 
+def shown(value: Any, limit: int = 60) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters: a hostile file must not
+    make an error message as large as itself."""
+    text = repr(value)
+    return text if len(text) <= limit else f'{text[:limit - 5]} ...{text[-1]}'
+
+
 @dataclass(frozen=True)
 class ParamSpec:
     """Schema of one parameter, derived from a dataclass field.
@@ -61,12 +68,12 @@ class ParamSpec:
         value = self._coerce(value)
         items = value if isinstance(value, list) else [value]
         if self.length is not None and len(items) != self.length:
-            raise ConfigError(f'{self.name} = {value!r} must have {self.length} elements '
+            raise ConfigError(f'{self.name} = {shown(value)} must have {self.length} elements '
                               f'({self.description})')
         for item in items:
             self._check_range(value, item)
         if self.choices is not None and value not in self.choices:
-            raise ConfigError(f'{self.name} = {value!r} must be one of '
+            raise ConfigError(f'{self.name} = {shown(value)} must be one of '
                               f'{", ".join(self.choices)} ({self.description})')
         return value
 
@@ -96,19 +103,19 @@ class ParamSpec:
             if isinstance(value, (list, tuple)) and all(
                     isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
                 return [float(v) for v in value]
-        raise ConfigError(f'{self.name} = {value!r} must be of type {kind.__name__} '
+        raise ConfigError(f'{self.name} = {shown(value)} must be of type {kind.__name__} '
                           f'({self.description})')
 
     def _check_range(self, value: Any, item: Any) -> None:
         if not isinstance(item, (int, float)) or isinstance(item, bool):
             return
         if not math.isfinite(item):
-            raise ConfigError(f'{self.name} = {value!r} must be finite ({self.description})')
+            raise ConfigError(f'{self.name} = {shown(value)} must be finite ({self.description})')
         too_low = self.low is not None and (item <= self.low if self.low_open
                                             else item < self.low)
         too_high = self.high is not None and item > self.high
         if too_low or too_high:
-            raise ConfigError(f'{self.name} = {value!r} must be {self.range_text()} '
+            raise ConfigError(f'{self.name} = {shown(value)} must be {self.range_text()} '
                               f'({self.description})')
 
 
@@ -588,7 +595,7 @@ def config_from_flat(values: dict[str, Any], *, source: str = '') -> Config:
     for name, value in values.items():
         spec = SPECS.get(name)
         if spec is None:
-            raise ConfigError(f'{prefix}unknown parameter {name!r}; known groups: '
+            raise ConfigError(f'{prefix}unknown parameter {shown(name)}; known groups: '
                               f'{", ".join(grouped)}')
         try:
             grouped[name.split('.')[0]][name.split('.', 1)[1]] = spec.check(value)

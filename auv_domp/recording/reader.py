@@ -18,6 +18,7 @@ from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
 import yaml
 
+from auv_domp import safe_yaml
 from auv_domp.recording.writer import BagError
 
 MAGIC = b'\x89MCAP0\r\n'
@@ -50,9 +51,9 @@ def resolve(path: str | Path) -> Path:
         meta = path / 'metadata.yaml'
         if meta.is_file():
             try:
-                info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
+                info = safe_yaml.load(safe_yaml.read(meta))['rosbag2_bagfile_information']
                 candidates = [path / p for p in info.get('relative_file_paths', [])]
-            except (yaml.YAMLError, KeyError, TypeError):
+            except (yaml.YAMLError, OSError, UnicodeDecodeError, KeyError, TypeError):
                 candidates = []
         candidates = [c for c in candidates if c.is_file()] or sorted(path.glob('*.mcap'))
         if not candidates:

@@ -12,8 +12,9 @@ from typing import Any
 
 import yaml
 
+from auv_domp import safe_yaml
 from auv_domp.recording.reader import BagReader, resolve
-from auv_domp.recording.writer import BagError, BagWriter
+from auv_domp.recording.writer import BagError, BagWriter, EARLY_CUSTOM_DATA
 
 
 def recover(bag: str | Path) -> dict[str, Any]:
@@ -47,15 +48,19 @@ def recover(bag: str | Path) -> dict[str, Any]:
     kept = source.with_name(source.name + ('.damaged' if reader.truncated else '.original'))
     source.rename(kept)
     (bag_dir / 'metadata.yaml').unlink(missing_ok=True)
-    custom = {}
+    custom = dict(reader.metadata.get(EARLY_CUSTOM_DATA, {}))  # a cut file has only this
     rosbag2 = reader.metadata.get('rosbag2', {}).get('serialized_metadata')
     if rosbag2:
-        custom = yaml.safe_load(rosbag2).get('custom_data') or {}
+        try:
+            document = safe_yaml.load(rosbag2)
+        except yaml.YAMLError as err:
+            raise BagError(f'{source}: the bag\'s metadata is refused ({err})') from None
+        custom = (document.get('custom_data') if isinstance(document, dict) else None) or {}
     writer = BagWriter(bag_dir, custom_data=custom, file_name=source.name)
     definitions = {s.name: s.data.decode() for s in reader.schemas.values()}
     for topic, type_name in reader.types.items():
         meta = reader.channels[topic]
-        qos = yaml.safe_load(meta.get('offered_qos_profiles') or '') or []
+        qos = _qos(meta.get('offered_qos_profiles') or '', source, topic)
         writer.add_topic(topic, type_name, qos, definition=definitions.get(type_name, ''),
                          type_hash=meta.get('topic_type_hash', ''))
     for message in messages:
@@ -64,3 +69,12 @@ def recover(bag: str | Path) -> dict[str, Any]:
     if not reader.truncated:
         kept.unlink()
     return {**result, 'changed': True}
+
+
+def _qos(text: str, source: Path, topic: str) -> list:
+    """A channel's recorded QoS profiles (a list; [] when there are none)."""
+    try:
+        profiles = safe_yaml.load(text)
+    except yaml.YAMLError as err:
+        raise BagError(f'{source}: the QoS of {topic} is refused ({err})') from None
+    return profiles if isinstance(profiles, list) else []

@@ -31,6 +31,10 @@ class BagError(OSError):
     """The bag cannot be written or read; the message names the path and the problem."""
 
 
+EARLY_CUSTOM_DATA = 'auv_domp.custom_data'
+"""Name of the MCAP metadata record that holds ``custom_data`` from the file's start."""
+
+
 def check_target(bag_dir: str | Path) -> Path:
     """Make sure a new bag can be written at ``bag_dir``, as ``ros2 bag record -o`` does
     before recording: the path is new or an empty directory, and writable (created here).
@@ -93,6 +97,10 @@ class BagWriter:
         self._writer = Writer(self._stream, chunk_size=chunk_size,
                               compression=CompressionType.ZSTD)
         self._writer.start(profile=Profile.ROS2, library=LIBRARY)
+        if self.custom_data:
+            # At the start too: a recording cut short (a killed vehicle's disk) never gets
+            # the rosbag2 record written at close, and its parameters would be lost.
+            self._writer.add_metadata(EARLY_CUSTOM_DATA, self.custom_data)
         self._schemas: dict[str, int] = {}
         self._channels: dict[str, int] = {}
         self.topics: dict[str, TopicInfo] = {}

@@ -29,6 +29,7 @@ from rclpy.utilities import remove_ros_args
 from rosgraph_msgs.msg import Clock
 import yaml
 
+from auv_domp import safe_yaml
 from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.replay_options import add_replay_arguments
 from auv_domp.recording.writer import BagError
@@ -41,8 +42,12 @@ WAIT_TIMEOUT = 30.0
 
 def recorded_qos(channel_metadata: dict[str, str]) -> QoSProfile:
     """Keep-last-10 QoS with the recorded reliability and durability (reliable by default)."""
-    profiles = yaml.safe_load(channel_metadata.get('offered_qos_profiles') or '') or [{}]
+    try:
+        profiles = safe_yaml.load(channel_metadata.get('offered_qos_profiles') or '') or [{}]
+    except yaml.YAMLError:
+        profiles = [{}]  # unreadable: the defaults
     first = profiles[0] if isinstance(profiles, list) and profiles else {}
+    first = first if isinstance(first, dict) else {}
     reliability = (ReliabilityPolicy.BEST_EFFORT if first.get('reliability') == 'best_effort'
                    else ReliabilityPolicy.RELIABLE)
     durability = (DurabilityPolicy.TRANSIENT_LOCAL if first.get('durability') == 'transient_local'
