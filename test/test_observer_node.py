@@ -2,6 +2,8 @@
 message exchange): estimates published ahead, confirmed, deferred until the command over the
 interval arrives, all equal to the core observer fed the same samples and torques."""
 
+import math
+
 import numpy as np
 import pytest
 import rclpy
@@ -124,3 +126,16 @@ def test_diagnostics_warn_for_what_happened_since_the_last_report(node):
     ok, warn = b'\x00', b'\x01'
     assert [level for level, _ in levels] == [ok, warn, ok, warn, ok]
     assert 'reset' in levels[1][1] and 'odometry rejected' in levels[3][1]
+
+
+def test_a_non_finite_command_is_dropped_at_input_and_counted(node):
+    node, published = node
+    N = [5.0, 5.0, -3.0, -3.0]
+    node._on_odom(odom(0))
+    for k, value in enumerate(N):
+        node._on_torque(torque(k, math.nan))       # junk first: never booked ...
+        node._on_torque(torque(k, value))          # ... the genuine answer is
+        node._on_odom(odom(k + 1))
+    assert node.rejected_commands == len(N) and node.observer.resets == 0
+    for (_, w), expected in zip(published[1:], reference(N)):
+        np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-15)

@@ -28,6 +28,7 @@ estimate to the new leg at a switch. Parameters: docs/parameters.md.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -73,6 +74,8 @@ class ObserverNode(Node):
         self.config = declare_config(self, 'observer_node')
         self._build(self.config)
         self.N = 0.0
+        self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
+        self._reported_commands = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self._fins: dict[int, float] = {}  # reported fin angles by stamp, ns (feedback)
         self.feedback = self.config.observer.input == 'feedback'
@@ -122,6 +125,12 @@ class ObserverNode(Node):
         self._rebuild = config
 
     def _on_torque(self, msg: WrenchStamped) -> None:
+        if not math.isfinite(msg.wrench.torque.z):
+            # Never booked: a NaN would have been taken for a diverged estimate and reset it.
+            self.rejected_commands += 1
+            self.log.warn(f'non-finite rudder_torque ({msg.wrench.torque.z}) ignored', 2.0,
+                          key='command rejected')
+            return
         self.N = msg.wrench.torque.z
         self._torques[_ns(conversions.to_seconds(msg.header.stamp))] = self.N
         while len(self._torques) > TORQUE_HISTORY:
@@ -298,9 +307,13 @@ class ObserverNode(Node):
         elif self.gate.rejected > self._reported_rejections:
             status.level = DiagnosticStatus.WARN
             status.message = f'odometry rejected: {self.gate.last_rejection}'
+        elif self.rejected_commands > self._reported_commands:
+            status.level, status.message = DiagnosticStatus.WARN, 'non-finite command rejected'
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
+        self._reported_commands = self.rejected_commands
         values = {'rejected_odometry': self.gate.rejected,
+                  'rejected_commands': self.rejected_commands,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,
