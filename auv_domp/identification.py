@@ -137,6 +137,8 @@ class Identification:
     validation : open-loop prediction errors on held-out data (see :func:`held_out_errors`).
     config : a configuration with the identified vehicle and settings chosen from its time
         constants; ``reasons`` says why.
+    warnings : what the user should know before flying the file (dropped samples, commands
+        beyond the stated limit, a limit the prior's kept over the recording's).
     """
 
     vehicle: VehicleParams
@@ -150,6 +152,7 @@ class Identification:
     config: Config
     reasons: list[str] = field(default_factory=list)
     traces: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """JSON form of everything but the traces."""
@@ -157,7 +160,7 @@ class Identification:
                 'fin_time_constant': self.fin_time_constant,
                 'actuator_limit': self.actuator_limit,
                 'disturbances': self.disturbances, 'condition': self.condition,
-                'fit': self.fit, 'validation': self.validation,
+                'fit': self.fit, 'validation': self.validation, 'warnings': self.warnings,
                 'settings': {'mpc.Ts': self.config.mpc.Ts, 'mpc.Np': self.config.mpc.Np,
                              'mpc.Nc': self.config.mpc.Nc, 'mpc.R': self.config.mpc.R,
                              'mpc.substeps': self.config.mpc.substeps,
@@ -206,6 +209,19 @@ class _Segment:
     v: Array
     r: Array
     command: Array
+
+
+def finite_part(recording: Recording) -> tuple[Recording, int, int]:
+    """``recording`` without its non-finite odometry samples and commands (a NaN from a
+    navigation filter, an Inf from a driver), and how many of each were dropped."""
+    odom = np.isfinite(recording.t) & np.all(np.isfinite(recording.pose), axis=1) & np.all(
+        np.isfinite(recording.twist), axis=1)
+    commands = np.isfinite(recording.command_t) & np.isfinite(recording.command)
+    kept = dataclasses.replace(recording, t=recording.t[odom], pose=recording.pose[odom],
+                               twist=recording.twist[odom],
+                               command_t=recording.command_t[commands],
+                               command=recording.command[commands])
+    return kept, int(np.sum(~odom)), int(np.sum(~commands))
 
 
 def _prepare(recording: Recording) -> list[_Segment]:
@@ -376,7 +392,8 @@ def _r2(b: Array, sigma: float, n_params: int) -> float:
     return 1.0 - sigma ** 2 * max(1, b.size - n_params) / total if total > 0 else 0.0
 
 
-def identify(recording: Recording, prior: Config) -> Identification:
+def identify(recording: Recording, prior: Config,
+             allow_limit_increase: bool = False) -> Identification:
     """Fit the prediction model's coefficients to ``recording``.
 
     Parameters
@@ -385,6 +402,8 @@ def identify(recording: Recording, prior: Config) -> Identification:
     prior : the parameters the run was made with: the sway mass, and with a fin command the
         yaw inertia, are taken from it (see the module docstring), as are ``delta_max``,
         ``torque_limit`` and every setting that identification does not choose.
+    allow_limit_increase : write an actuator limit the recording shows above the prior's
+        (without it the written limit is never above the one the prior states).
 
     Raises
     ------
@@ -392,8 +411,20 @@ def identify(recording: Recording, prior: Config) -> Identification:
         when the recording does not excite the model or the fit is ill-conditioned.
     """
     pv = prior.vehicle
+    recording, bad_odometry, bad_commands = finite_part(recording)
+    warnings = []
+    if bad_odometry or bad_commands:
+        warnings.append(f'dropped {bad_odometry} odometry samples and {bad_commands} commands '
+                        'that were not finite')
     limit = pv.delta_max if recording.kind == 'fin' else pv.N_max
     check_excitation(recording, limit)
+    beyond = int(np.sum(np.abs(recording.command) > limit * (1.0 + 1e-6)))
+    if beyond:
+        name = 'vehicle.delta_max' if recording.kind == 'fin' else 'N_max of the prior'
+        warnings.append(f'{beyond} commands exceed the stated limit ({name} = {limit:.4g} '
+                        f'{"rad" if recording.kind == "fin" else "N m"}; largest '
+                        f'{np.max(np.abs(recording.command)):.4g}): was the prior the '
+                        'vehicle\'s?')
     parts = _prepare(recording)
     if not parts:
         raise IdentificationError('no segment of the recording has 20 odometry samples')
@@ -431,7 +462,8 @@ def identify(recording: Recording, prior: Config) -> Identification:
                              'current': _current(part),
                              'w3': float(phi[2 + k]), 'w4': float(theta[4 + k])})
     u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
-    vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator)
+    vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator,
+                       allow_limit_increase, warnings)
     config, reasons = choose_settings(prior, vehicle, parts[0].dt)
     validation, traces = held_out_errors(parts, vehicle, disturbances, recording.kind,
                                          config.mpc.Np * config.mpc.Ts)
@@ -443,7 +475,8 @@ def identify(recording: Recording, prior: Config) -> Identification:
              'sway_r2': _r2(b_v, sigma_v, A_v.shape[1]),
              'yaw_r2': _r2(b_r, sigma_r, A_r.shape[1]),
              'quadratic_yaw_damping': bool(quadratic)},
-        validation=validation, config=config, reasons=reasons, traces=traces)
+        validation=validation, config=config, reasons=reasons, traces=traces,
+        warnings=warnings)
 
 
 def _best_lag(parts: list[_Segment], masks, kind: str) -> float:
@@ -507,15 +540,31 @@ def _coefficients(theta, cov, phi, cov_s, kind: str, pv: VehicleParams):
 
 
 def _vehicle(prior: VehicleParams, c: dict[str, Coefficient], tau: float, u: float,
-             actuator: dict[str, Any]) -> VehicleParams:
+             actuator: dict[str, Any], allow_increase: bool = False,
+             warnings: list[str] | None = None) -> VehicleParams:
+    """The identified vehicle. An actuator limit the recording shows is written only where it
+    is below the prior's stated one (``allow_increase``: wherever it is), so identification
+    never gives the controller more authority than the user said the actuator has."""
     limits = {}
-    if actuator['reached'] and actuator['parameter'] == 'vehicle.delta_max':
-        limits['delta_max'] = min(prior.delta_max, actuator['value'])
-    elif actuator['reached']:
-        limits['torque_limit'] = actuator['value']
+    if actuator['reached']:
+        name = actuator['parameter'].split('.')[1]
+        stated = getattr(prior, name)
+        found = actuator['value']
+        if name == 'torque_limit' and stated <= 0.0:
+            stated = prior.n_max_at(u)  # no torque limit stated: the fin's at this speed
+        if found <= stated or allow_increase:
+            limits[name] = found
+        elif warnings is not None:
+            warnings.append(f'the recording shows {actuator["parameter"]} = {found:.4g} '
+                            f'{actuator["unit"]}, above the prior\'s {stated:.4g}: the '
+                            'prior\'s is kept (--allow-limit-increase writes the '
+                            'recording\'s)')
+    # Damping floors relative to the inertia they divide (a time constant of at most 1e6 s):
+    # an absolute floor turned a small vehicle's fitted damping into ten times its value.
     return dataclasses.replace(
         prior, coefficients='direct', sway_mass=c['m22'].value, yaw_inertia=c['m33'].value,
-        sway_damping=max(c['d22'].value, 1e-6), yaw_damping=max(c['d33'].value, 1e-6),
+        sway_damping=max(c['d22'].value, 1e-6 * c['m22'].value),
+        yaw_damping=max(c['d33'].value, 1e-6 * c['m33'].value),
         sway_coupling=c['c_r'].value, munk=c['c_v'].value,
         yaw_damping_quadratic=max(c['d33q'].value, 0.0), rudder_gain=c['k'].value,
         fin_time_constant=tau, u=u, **limits)

@@ -156,3 +156,39 @@ def test_lag_is_the_exact_discretisation():
     np.testing.assert_allclose(step, 1.0)
     rise = lagged(np.concatenate(([0.0], np.ones(20))), dt, tau)
     np.testing.assert_allclose(rise[1:], 1.0 - np.exp(-t[:-1] / tau), atol=1e-12)
+
+
+@pytest.fixture(scope='module')
+def torque_recording():
+    """Torque commands up to 0.68 N m into an actuator that stops at 0.408 N m."""
+    config = RECORDING.replace(plant__input='torque', sim__duration=250.0,
+                               vehicle__rudder_gain=TRUE.rudder_gain,
+                               plant_vehicle__torque_limit=0.408)
+    return config, record(config)
+
+
+def test_identify_never_writes_a_limit_above_the_stated_one(torque_recording):
+    config, recording = torque_recording
+    free = identify(recording, config)  # no torque limit stated: the one found is written
+    assert free.actuator_limit['value'] == pytest.approx(0.408, rel=0.02)
+    assert free.vehicle.torque_limit == free.actuator_limit['value'] and not free.warnings
+    stated = config.replace(vehicle__torque_limit=0.272)
+    kept = identify(recording, stated)
+    assert kept.vehicle.torque_limit == 0.272  # the user's word over the recording's
+    assert kept.config.vehicle.N_max <= 0.272
+    assert any('commands exceed the stated limit' in w for w in kept.warnings)
+    assert any('the prior\'s is kept' in w for w in kept.warnings)
+    raised = identify(recording, stated, allow_limit_increase=True)
+    assert raised.vehicle.torque_limit == pytest.approx(0.408, rel=0.02)
+
+
+def test_non_finite_samples_are_dropped_and_counted(prbs):
+    run = record(RECORDING.replace(sim__duration=250.0))
+    twist, command = run.twist.copy(), run.command.copy()
+    twist[100, 1], twist[200, 2], command[300] = np.nan, np.inf, np.nan
+    hostile = Recording(t=run.t, pose=run.pose, twist=twist, command_t=run.command_t,
+                        command=command, kind='fin')
+    result = identify(hostile, RECORDING)
+    assert result.warnings == ['dropped 2 odometry samples and 1 commands that were not finite']
+    assert result.coefficients['k'].value == pytest.approx(prbs.coefficients['k'].value,
+                                                           rel=3e-3)  # measured 1.1e-3

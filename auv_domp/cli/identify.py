@@ -4,6 +4,7 @@ held-out data, and written as the vehicle's params file."""
 from __future__ import annotations
 
 import argparse
+import sys
 
 from auv_domp.cli import options
 from auv_domp.config import ConfigError
@@ -26,6 +27,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--input', choices=('auto', 'fin', 'torque'), default='auto',
                    help='the command the vehicle took: rudder_angle (fin) or rudder_torque; '
                    'auto: plant.input of the stored parameters, else fin when recorded')
+    p.add_argument('--allow-limit-increase', action='store_true',
+                   help='write an actuator limit (vehicle.delta_max or torque_limit) the '
+                   'recording shows above the prior\'s (default: never above it)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
     p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
     options.add_json(p)
@@ -40,10 +44,12 @@ def run(args: argparse.Namespace) -> int:
 
     recording, prior = read_recording(args.bag, options.bag_config(args), args.input)
     try:
-        result = identify(recording, prior)
+        result = identify(recording, prior, args.allow_limit_increase)
     except IdentificationError as err:
         raise ConfigError(f'{args.bag}: {err}') from None
     summary = result.summary()
+    for warning in result.warnings:
+        print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
     if args.out:
         summary['params_file'] = str(write_params(result, args.out, args.bag))
     if args.plot:
