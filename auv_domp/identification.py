@@ -294,6 +294,12 @@ def check_excitation(recording: Recording, limit: float) -> None:
     if recording.command.size == 0:
         raise IdentificationError('the recording holds no commands (rudder_angle or '
                                   'rudder_torque): nothing to relate the motion to')
+    largest = float(np.max(np.abs(recording.command)))
+    if recording.kind == 'fin' and largest > math.pi / 2:
+        raise IdentificationError(
+            f'the fin commands reach {largest:.4g} rad, beyond the +-pi/2 a fin can turn: '
+            'they are not fin angles in rad (degrees? a torque topic?); identify with '
+            '--input torque if they are torques')
     command = held_command(t, recording.command_t, recording.command)
     signs = np.sign(command[np.abs(command) > 1e-3 * max(limit, 1e-9)])
     reversals = int(np.sum(signs[1:] != signs[:-1])) if signs.size else 0

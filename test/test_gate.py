@@ -2,8 +2,11 @@
 
 import math
 
+import pytest
+
+from auv_domp.config import Config, ConfigError
+from auv_domp.estimation.gate import check_odometry, GateLimits, OdometryGate, OdometryLimits
 from auv_domp.geometry import quaternion_from_yaw
-from auv_domp.estimation.gate import GateLimits, OdometryGate
 
 LIMITS = GateLimits(confirm=5, confirm_time=0.5)
 
@@ -83,3 +86,35 @@ def test_a_far_future_stamp_fails_the_track_without_a_clock():
     future = list(sample(5))
     future[0] += 1000.0
     assert 'position jump' in gate.check(*future, now=None, arrival=0.3)[0]
+
+
+def with_surge(s, u):
+    s = list(s)
+    s[5] = u
+    return tuple(s)
+
+
+def test_a_surge_speed_the_track_does_not_show_is_refused():
+    # The probe: odometry claiming 9.9 m/s while the positions advance at 2.5.
+    gate = OdometryGate('odom', 'base_link', LIMITS)
+    assert all(r == (None, False) for r in feed(gate, [sample(k) for k in range(40)]))
+    reason, _ = gate.check(*with_surge(sample(40), 9.9), now=1e9, arrival=2.0)
+    assert 'surge speed 9.9 m/s while the track advances at 2.5 m/s' in reason
+    # Within the margin (a current along the heading, a speed change): accepted.
+    assert gate.check(*with_surge(sample(41), 1.0), now=1e9, arrival=2.05) == (None, False)
+    assert gate.rejected == 1
+
+
+def test_the_surge_check_waits_for_a_track_of_a_second():
+    gate = OdometryGate('odom', 'base_link', LIMITS)
+    results = feed(gate, [with_surge(sample(k), 9.0) for k in range(10)])
+    assert all(r == (None, False) for r in results)  # 0.45 s: too short to judge
+    assert gate.check(*with_surge(sample(30), 9.0), now=1e9, arrival=1.5)[0] is not None
+
+
+def test_max_speed_comes_from_the_parameters():
+    assert 'speed out of range' in check_odometry(
+        0.0, None, 'odom', 'base_link', (0.0, 0.0), (0.0, 0.0, 0.0, 1.0), 6.0, 0.0, 0.0,
+        'odom', 'base_link', OdometryLimits(max_surge=Config().safety.max_speed))
+    with pytest.raises(ConfigError, match='safety.max_speed = 2 m/s is below'):
+        Config().replace(safety__max_speed=2.0)

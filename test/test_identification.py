@@ -125,6 +125,14 @@ def test_noisy_navigation_still_gives_a_usable_model():
     assert c['k'].ci > 0 and c['d33'].ci > 0
 
 
+def test_fin_commands_no_fin_can_take_are_named():
+    run = record(RECORDING.replace(sim__duration=60.0))
+    degrees = Recording(t=run.t, pose=run.pose, twist=run.twist, command_t=run.t,
+                        command=run.command * 200.0, kind='fin')
+    with pytest.raises(IdentificationError, match='beyond the [+]-pi/2 a fin can turn'):
+        identify(degrees, RECORDING)
+
+
 @pytest.mark.parametrize('change, message', [
     (dict(sim__duration=20.0), 'too short'),
     (dict(excitation__amplitude=1e-9), 'rudder never moved'),

@@ -40,6 +40,12 @@ def check_rules(config: Config) -> None:
         raise ConfigError(f'line.end = {end} must differ from line.start = {start}')
     _check_waypoints(config.guidance.waypoints)
     _check_surge_steps(config.plant.surge_steps)
+    fastest = max([config.vehicle.u, config.simulated_vehicle.u,
+                   *config.plant.surge_steps[1::2]])
+    if fastest > config.safety.max_speed:
+        raise ConfigError(f'safety.max_speed = {config.safety.max_speed:g} m/s is below the '
+                          f'vehicle\'s speed of {fastest:g} m/s (vehicle.u, plant_vehicle.u '
+                          'or plant.surge_steps): every odometry sample would be refused')
     # Observer discrete stability is a property of gains and rate together.
     problem = discrete_stability_problem(obs)
     if problem:

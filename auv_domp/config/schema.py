@@ -490,6 +490,11 @@ class SafetyParams:
                                 'this is refused (it would become the reference every '
                                 'genuine sample is older than), s; 0: not checked', low=0.0,
                                 high=3600.0)
+    max_speed: float = _p(5.0, 'largest surge speed odometry may report, m/s: a sample beyond '
+                          'it, or whose surge speed differs by more than 2 m/s from the speed '
+                          'at which its positions advance, is refused (its N_max(u) would '
+                          'promise torque the fin does not have)', low=0.0, low_open=True,
+                          high=10.0)
     min_speed: float = _p(0.3, 'below this measured surge speed the rudder has no authority: '
                           'the controller publishes the stale command and reports WARN, m/s',
                           low=0.0, high=10.0)

@@ -7,6 +7,7 @@ count, report and warn with that reason.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 import math
 
@@ -101,6 +102,13 @@ class GateLimits:
         restarted source or a relocalisation) while the old track receives none...
     confirm_time : ...arriving over at least this long, s of the arrival (steady) clock, so
         that a burst between two genuine samples cannot.
+    surge_margin : largest difference between the reported surge speed and the speed at which
+        the accepted positions advance along the heading, m/s (the current and the sway
+        make the two differ; a speed log that says 9.9 m/s while the track moves at 2.5
+        does not come from the vehicle, and its N_max(u) would promise torque the fin does
+        not have).
+    surge_window : the track the surge speed is compared with, s of stamps...
+    surge_span : ...once it covers at least this long, s.
     """
 
     max_ahead: float = 1.0
@@ -111,6 +119,9 @@ class GateLimits:
     horizon: float = 2.0
     confirm: int = 5
     confirm_time: float = 0.5
+    surge_margin: float = 2.0
+    surge_window: float = 2.0
+    surge_span: float = 1.0
 
 
 @dataclass
@@ -170,6 +181,7 @@ class OdometryGate:
         self.limits, self.plausible = limits, plausible
         self._track: _Track | None = None
         self._candidate: _Track | None = None
+        self._history: deque[tuple[float, float, float, float]] = deque()  # (t, x, y, yaw)
         self.rejected = 0
         self.restarts = 0
         self.last_rejection = ''
@@ -182,6 +194,7 @@ class OdometryGate:
     def reset(self) -> None:
         """Forget the track (the next plausible sample starts a new one)."""
         self._track = self._candidate = None
+        self._history.clear()
 
     def check(self, stamp: float, frame_id: str, child_frame_id: str,
               position: tuple[float, float], quaternion: tuple[float, float, float, float],
@@ -203,10 +216,15 @@ class OdometryGate:
                         since=arrival)
         if self._track is None:
             self._track, self._candidate = sample, None
+            self._history = deque([(stamp, *position, yaw)])
             return None, False
         reason = self._track.consistent(stamp, *position, yaw, self.limits)
         if reason is None:
+            reason = self._surge_mismatch(stamp, position, yaw, surge)
+            if reason is not None:
+                return self._refuse(reason), False
             self._track, self._candidate = sample, None
+            self._history.append((stamp, *position, yaw))
             return None, False
         # Off the track: the start, or the continuation, of a candidate track.
         candidate = self._candidate
@@ -217,9 +235,29 @@ class OdometryGate:
         if (sample.count >= self.limits.confirm
                 and arrival - sample.since >= self.limits.confirm_time):
             self._track, self._candidate = sample, None
+            self._history = deque([(stamp, *position, yaw)])
             self.restarts += 1
             return None, True
         return self._refuse(reason), False
+
+    def _surge_mismatch(self, stamp: float, position: tuple[float, float], yaw: float,
+                        surge: float) -> str | None:
+        """Why the reported ``surge`` (m/s) cannot be the vehicle's, judged against the
+        speed along the heading at which the accepted positions advanced over the last
+        ``surge_window`` seconds; None when it fits or the track is too short to judge."""
+        history, limits = self._history, self.limits
+        while history and stamp - history[0][0] > limits.surge_window:
+            history.popleft()
+        if not history or stamp - history[0][0] < limits.surge_span:
+            return None
+        t0, x0, y0, yaw0 = history[0]
+        heading = yaw0 + 0.5 * math.remainder(yaw - yaw0, math.tau)  # the chord's heading
+        along = ((position[0] - x0) * math.cos(heading)
+                 + (position[1] - y0) * math.sin(heading)) / (stamp - t0)
+        if abs(surge - along) > limits.surge_margin:
+            return (f'surge speed {surge:.3g} m/s while the track advances at {along:.3g} m/s '
+                    f'(more than {limits.surge_margin:g} m/s apart)')
+        return None
 
     def _refuse(self, reason: str) -> str:
         self.rejected += 1

@@ -29,7 +29,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
 from auv_domp.config import VehicleParams
 from auv_domp.view.scene import Scene
-from auv_domp.estimation.gate import fin_position, GateLimits, OdometryGate, RUDDER_JOINT
+from auv_domp.estimation.gate import (fin_position, GateLimits, OdometryGate, OdometryLimits,
+                                      RUDDER_JOINT)
 
 Array = npt.NDArray[np.float64]
 
@@ -239,9 +240,11 @@ def gate_odometry(msg: Odometry, gate: OdometryGate, clock) -> tuple[str | None,
 
 
 def odometry_gate(config) -> OdometryGate:
-    """The gate of a node's configuration (frames, ``safety.max_stamp_ahead``)."""
+    """The gate of a node's configuration (frames, ``safety.max_stamp_ahead``,
+    ``safety.max_speed``)."""
     return OdometryGate(config.ros.world_frame, config.ros.body_frame,
-                        GateLimits(max_ahead=config.safety.max_stamp_ahead or math.inf))
+                        GateLimits(max_ahead=config.safety.max_stamp_ahead or math.inf),
+                        OdometryLimits(max_surge=config.safety.max_speed))
 
 
 def diagnostics(status: DiagnosticStatus, values: dict, stamp: Time) -> DiagnosticArray:
