@@ -139,3 +139,53 @@ def test_a_non_finite_command_is_dropped_at_input_and_counted(node):
     assert node.rejected_commands == len(N) and node.observer.resets == 0
     for (_, w), expected in zip(published[1:], reference(N)):
         np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-15)
+
+
+def feedback_node(tolerance=None):
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    config = CONFIG.replace(observer__input='feedback')
+    if tolerance is not None:
+        config = config.replace(observer__feedback_tolerance=tolerance)
+    node = ObserverNode(context=context, parameter_overrides=overrides(config))
+    published = []
+    node._publish = lambda seconds: published.append((round(seconds, 9),
+                                                      node.observer.w_hat.copy()))
+    return context, node, published
+
+
+@pytest.mark.parametrize('offset', [0.0, 0.001, -0.001])
+def test_fin_feedback_stamped_a_little_off_the_odometry_is_the_interval_s(offset):
+    # A driver stamps joint_states with its own clock: 1 ms off the odometry. The fin over
+    # each interval is the one reported at its end, and the command (2.0) is never booked.
+    fins = [0.05, 0.05, -0.03, -0.03]
+    context, node, published = feedback_node()
+    try:
+        node._on_odom(odom(0))
+        for k, delta in enumerate(fins):
+            node._on_torque(torque(k, 2.0))
+            node._on_fin(conversions.fin_command(delta, (k + 1) * PERIOD + offset, 'base_link'))
+            node._on_odom(odom(k + 1))
+        assert node.feedback_fallbacks == 0
+        torques = [CONFIG.vehicle.fin_torque(d, CONFIG.vehicle.u) for d in fins]
+        for (_, w), expected in zip(published[1:], reference(torques)):
+            np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-15)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_an_interval_without_feedback_books_the_command_and_counts_it():
+    context, node, published = feedback_node(tolerance=0.0)  # exact stamps only
+    try:
+        node._on_odom(odom(0))
+        node._on_torque(torque(0, 2.0))
+        node._on_fin(conversions.fin_command(0.05, PERIOD + 0.001, 'base_link'))
+        node._on_odom(odom(1))             # waits for the feedback at its end ...
+        node._on_torque(torque(1, 2.0))
+        node._on_odom(odom(2))             # ... which never comes: the command, counted
+        assert node.feedback_fallbacks == 1
+        np.testing.assert_allclose(published[1][1], reference([2.0])[-1], rtol=1e-12)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

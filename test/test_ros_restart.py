@@ -128,7 +128,9 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
         # The plant slows down while nobody answers (ros.command_wait): a gap of a few
         # samples of sim time, where the topic otherwise has one per odometry sample.
         gaps = np.flatnonzero(np.diff(times) > 0.3)
-        assert gaps.size >= 1, topic            # the kill shows as a gap ...
+        # ... the kill shows as a gap (what was recorded, should it not):
+        assert gaps.size >= 1, (topic, times.size, times[:3], times[-3:],
+                                np.max(np.diff(times)) if times.size > 1 else None)
         assert times[-1] > times[gaps[-1]] + 10.0, topic   # ... and recording went on
 
 

@@ -269,6 +269,10 @@ class ObserverParams:
                     'end, N = k u^2 delta: '
                     'saturation and late application are seen; no estimate is published '
                     'ahead)', choices=('command', 'feedback'), read_only=True)
+    feedback_tolerance: float = _p(0.25, 'input feedback: a joint_states sample stamped within '
+                                   'this fraction of the observer period 1/rate of an '
+                                   'interval\'s end is the fin over that interval (a driver '
+                                   'stamps with its own clock), 1', low=0.0, high=0.49)
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,8 @@ class ObserverNode(Node):
         self.N = 0.0
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
+        self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
+        self._reported_fallbacks = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self._fins: dict[int, float] = {}  # reported fin angles by stamp, ns (feedback)
         self.feedback = self.config.observer.input == 'feedback'
@@ -159,11 +161,24 @@ class ObserverNode(Node):
             return None
         if not self.feedback:
             return self._torques.get(_ns(self._previous[0]))
-        delta = None if end is None else self._fins.get(_ns(end))
+        delta = None if end is None else self._fin_at(end)
         if delta is None:
             return None
         u = self.config.vehicle.u if self._u_prev is None else self._u_prev
         return self.config.vehicle.fin_torque(delta, u)
+
+    def _fin_at(self, end: float) -> float | None:
+        """The fin angle reported for the interval ending at ``end`` (s): stamped within
+        ``observer.feedback_tolerance`` of an odometry period of it (a driver stamps its
+        joint_states with its own clock, not the odometry's), the nearest; None when none is."""
+        tolerance = _ns(self.config.observer.feedback_tolerance / self.config.observer.rate)
+        target = _ns(end)
+        delta = self._fins.get(target)
+        if delta is not None or tolerance <= 0:
+            return delta
+        near = [(abs(stamp - target), stamp) for stamp in self._fins
+                if abs(stamp - target) <= tolerance]
+        return self._fins[min(near)[1]] if near else None
 
     def _predict(self) -> None:
         """Publish the estimate for the next odometry stamp as soon as the torque over the
@@ -255,6 +270,12 @@ class ObserverNode(Node):
         self._deferred = None
         t_prev, x_prev = self._previous
         N = self._interval_torque(seconds)
+        if N is None and self.feedback:
+            # No fin reported for this interval: the command is booked instead, and said.
+            self.feedback_fallbacks += 1
+            self.log.warn('no joint_states for the interval ending at '
+                          f'{seconds:.3f} s: booking the command instead', 5.0,
+                          key='feedback fallback')
         self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
                              u=self._u_prev)
         self._guard(x)
@@ -309,11 +330,16 @@ class ObserverNode(Node):
             status.message = f'odometry rejected: {self.gate.last_rejection}'
         elif self.rejected_commands > self._reported_commands:
             status.level, status.message = DiagnosticStatus.WARN, 'non-finite command rejected'
+        elif self.feedback_fallbacks > self._reported_fallbacks:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'no fin feedback for an interval: the command was booked'
+        self._reported_fallbacks = self.feedback_fallbacks
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
         self._reported_commands = self.rejected_commands
         values = {'rejected_odometry': self.gate.rejected,
                   'rejected_commands': self.rejected_commands,
+                  'feedback_fallbacks': self.feedback_fallbacks,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,
