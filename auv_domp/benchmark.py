@@ -188,12 +188,15 @@ def ros_latency(params: Path, duration: float, thread_priority: int = 0
             table.setdefault(stamp, message.publish_time)
         solve = json.loads(proc.stdout)['solve_ms']
         Ts = load_config(params).mpc.Ts  # inside: params may be in tmp
-    instants = [t for t in sorted(odom) if t in torque and t > 0
-                and abs(t / Ts - round(t / Ts)) < 1e-6]
+    control = [t for t in sorted(odom) if t > 0 and abs(t / Ts - round(t / Ts)) < 1e-6]
+    instants = [t for t in control if t in torque]
     latency = np.array([torque[t] - odom[t] for t in instants]) * 1e-9
     figures = percentiles_ms(latency)
-    return {'median': figures['median'], 'p99': figures['p99'], 'samples': len(instants),
-            'solve_median_ms': solve['median'], 'thread_priority': thread_priority}
+    return {'median': figures['median'], 'p99': figures['p99'], 'max': figures['max'],
+            'min': float(np.min(latency)) * 1e3 if latency.size else None,
+            'samples': len(instants), 'unanswered': len(control) - len(instants),
+            'period_ms': Ts * 1e3, 'solve_median_ms': solve['median'],
+            'thread_priority': thread_priority}
 
 
 COLD_PROCESS = """
@@ -237,7 +240,10 @@ def threads() -> list[dict[str, Any]]:
     """The thread pools of this process's native libraries (BLAS, OpenMP) and their sizes:
     the benchmark limits BLAS to one thread itself
     (:func:`auv_domp.runtime.blas.single_threaded_blas`)."""
-    from threadpoolctl import threadpool_info
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:
+        return []  # not installed (the blas extra): nothing to report
     return [{'api': pool.get('internal_api'), 'library': Path(pool.get('filepath', '')).name,
              'threads': pool.get('num_threads')} for pool in threadpool_info()]
 

@@ -14,7 +14,7 @@ def test_bench_quick_json_has_the_fields():
                           capture_output=True, text=True, timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout)
-    assert result['sim_realtime_factor'] > 0
+    assert result['sim_realtime_factor'] > 10  # 260 measured: the simulation runs at all
     assert [(p['Np'], p['Nc']) for p in result['problems']] == [(10, 10), (50, 50)]
     for problem in result['problems']:
         assert set(problem) >= {'Np', 'Nc', 'solvers', 'ratio_ipopt', 'ratio_do_mpc',
@@ -22,7 +22,9 @@ def test_bench_quick_json_has_the_fields():
         for name in ('auv_domp', 'casadi_ipopt', 'do_mpc'):
             assert set(problem['solvers'][name]) == {'median_ms', 'p90_ms', 'p99_ms', 'max_ms'}
         # The same problem: the closed loops agree to solver tolerance.
-        assert problem['max_dN'] < 1e-2 and problem['max_dfinal'] < 1e-3
+        # The same problem: the closed loops agree to solver tolerance (2.5e-6 N m and 5.4e-7
+        # measured at 10x10; the 100x100 loop, not in --quick, parts at a second minimum).
+        assert problem['max_dN'] < 1e-4 and problem['max_dfinal'] < 1e-4
     assert result['native_step'] is True
     assert all(pool['threads'] == 1 for pool in result['threads'] if pool['api'] == 'blas')
     cold = {c['cached']: c for c in result['cold_process']}
@@ -33,7 +35,7 @@ def test_bench_quick_json_has_the_fields():
         # The real-time-iteration loop, timed beside, and its IAE against the converged one.
         assert set(problem['solvers']['auv_domp_rti']) == {'median_ms', 'p90_ms', 'p99_ms',
                                                            'max_ms'}
-        assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=0.05)
+        assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=1e-3)  # 1e-4 measured
 
 
 def test_ros_latency_pairs_each_control_odometry_with_its_torque():
@@ -44,7 +46,8 @@ def test_ros_latency_pairs_each_control_odometry_with_its_torque():
         if 'error' in result:  # SCHED_FIFO refused to this user
             assert priority and 'CAP_SYS_NICE' in result['error'], result
             continue
-        # 4 s at Ts = 0.2 s: about 20 control steps, each answered within the period.
-        assert result['samples'] >= 10, result
-        assert 0.0 < result['median'] < 200.0, result
+        # 4 s at Ts = 0.2 s: about 20 control steps, every one answered, within the period
+        # (the latencies are a few ms here), and never before its odometry went out.
+        assert result['samples'] >= 15 and result['unanswered'] == 0, result
+        assert 0.0 < result['min'] and result['max'] < result['period_ms'], result
         assert result['thread_priority'] == priority

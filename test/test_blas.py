@@ -18,9 +18,16 @@ def test_the_cli_runs_with_one_blas_thread():
     assert out.stdout.strip().splitlines()[-1] == '[1]'
 
 
-def test_sweep_workers_start_with_one_blas_thread():
-    from auv_domp.runtime.blas import single_threaded_blas
+def test_sweep_workers_start_with_one_blas_thread(monkeypatch):
+    # Asked of a worker itself: the thread pools it runs its tasks with.
+    from threadpoolctl import threadpool_info
+
     from auv_domp.sweep import local_executor
+    monkeypatch.setenv('OPENBLAS_NUM_THREADS', '2')
     executor = local_executor(1)
-    assert executor._initializer is single_threaded_blas
-    executor.shutdown()
+    try:
+        info = executor.submit(threadpool_info).result(timeout=120)
+    finally:
+        executor.shutdown()
+    blas = [p for p in info if p['user_api'] == 'blas']
+    assert blas and {p['num_threads'] for p in blas} == {1}, blas

@@ -76,8 +76,9 @@ def test_validation_predicts_the_held_out_data_over_the_horizon(prbs):
     val = prbs.validation
     assert val['horizon_s'] == pytest.approx(prbs.config.mpc.Np * prbs.config.mpc.Ts)
     assert val['windows'] >= 10
-    assert val['position_m']['p95'] < 0.2
-    assert val['heading_rad']['p95'] < 0.02
+    # 0.0048 m and 0.00059 rad measured: about twice that.
+    assert val['position_m']['p95'] < 0.01
+    assert val['heading_rad']['p95'] < 0.0012
 
 
 def test_settings_follow_the_identified_time_constants(prbs):
@@ -119,9 +120,13 @@ def test_torque_commands_identify_the_inertia():
 def test_noisy_navigation_still_gives_a_usable_model():
     noise = np.array(RECORDING.replace().plant.noise_std) + [0.2, 0.2, 0.0087, 0.01, 0.0035]
     result = identify(record(RECORDING.replace(sim__duration=250.0), noise), RECORDING)
-    c = result.coefficients
-    assert c['k'].value / result.vehicle.m33 == pytest.approx(
-        TRUE.rudder_gain / TRUE.m33, rel=0.1)
+    c, m33 = result.coefficients, result.vehicle.m33
+    # Measured: k/m33 3.3 % low, d33/m33 0.8 % low; the held-out error is dominated by the
+    # 0.2 m position noise it is measured against (p95 0.81 m, heading 0.029 rad).
+    assert c['k'].value / m33 == pytest.approx(TRUE.rudder_gain / TRUE.m33, rel=0.07)
+    assert c['d33'].value / m33 == pytest.approx(TRUE.d33 / TRUE.m33, rel=0.02)
+    assert result.validation['position_m']['p95'] < 1.6
+    assert result.validation['heading_rad']['p95'] < 0.06
     assert c['k'].ci > 0 and c['d33'].ci > 0
 
 

@@ -108,7 +108,9 @@ def test_discrete_models_agree_near_the_origin():
     x = np.array([0.1, 0.001, 0.0, 0.0])
     a = nonlinear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
     b = linear(x, 0.1, np.zeros(4), VEHICLE.u).full().ravel()
-    np.testing.assert_allclose(a, b, atol=5e-4)
+    # Measured 1.4e-5; without the rudder input the difference is 4.6e-4, with its gain x1.3
+    # about 1e-4: the tolerance tells them apart.
+    np.testing.assert_allclose(a, b, atol=5e-5)
 
 
 def test_direct_coefficients_reproduce_the_masses_form():

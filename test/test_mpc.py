@@ -26,8 +26,9 @@ def test_step_returns_a_bounded_command_and_a_prediction(model, solver):
     assert step.solve_time > 0 and step.iterations >= 1
 
 
-def test_sqp_and_ipopt_agree():
-    config = CONFIG
+@pytest.mark.parametrize('solver', ['sqp', 'condensed'])
+def test_sqp_and_ipopt_agree(solver):
+    config = CONFIG.replace(mpc__solver=solver)
     sqp = Mpc(config.mpc, config.vehicle)
     ipopt = Mpc(config.replace(mpc__solver='ipopt').mpc, config.vehicle)
     x = np.array([2.0, 0.1, 0.05, 0.0])
@@ -36,11 +37,17 @@ def test_sqp_and_ipopt_agree():
 
 
 def test_offset_free_target_is_the_steady_state():
+    # By hand, for w = [0.1, 0, 0.4, 0]: sway 0 = -d22 v / m22 + w3 gives v = m22 w3 / d22;
+    # yaw 0 = (c_v u v + N) / m33 gives N = -(m22 - m11) u v; the line
+    # 0 = u sin(psi) + v cos(psi) + w1 gives psi = asin(-w1 / |(u, v)|) - atan2(v, u).
+    u, m22, m11, d22 = 2.5, 30.5 + 35.5, 30.5 + 0.93, 262.0
+    v = m22 * 0.4 / d22
+    psi = np.arcsin(-0.1 / np.hypot(u, v)) - np.arctan2(v, u)
     mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
     x_t, N_t = mpc.target(W)
-    x_ss, N_ss = steady_state(W, CONFIG.vehicle)
-    np.testing.assert_allclose(x_t, x_ss)
-    assert N_t == N_ss
+    np.testing.assert_allclose(x_t, [0.0, psi, v, 0.0], atol=1e-12)
+    assert N_t == pytest.approx(-(m22 - m11) * u * v, abs=1e-12)
+    assert (round(psi, 4), round(v, 4), round(N_t, 3)) == (-0.0803, 0.1008, -8.708)
     plain = Mpc(CONFIG.replace(mpc__offset_free=False).mpc, CONFIG.vehicle)
     assert plain.target(W)[1] == 0.0
 

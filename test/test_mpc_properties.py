@@ -47,12 +47,17 @@ def test_garbage_input_never_escapes_as_nan(x, w):
 @given(m=finite, eps=st.lists(finite, min_size=4, max_size=4), Np=st.integers(-5, 600))
 @settings(max_examples=60, deadline=None)
 def test_parameters_are_valid_or_refused_by_name(m, eps, Np):
+    # The schema checks in its own order (vehicle, observer, mpc): the first field out of
+    # its range is the one named, at the start of the message.
+    expected = ('vehicle.m' if not m > 0 else
+                'observer.eps' if not all(1e-4 <= e <= 1e3 for e in eps) else
+                'mpc.Np' if not 1 <= Np <= 500 else None)
     try:
         config = Config().replace(vehicle__m=m, observer__eps=eps, mpc__Np=Np, mpc__Nc=1)
     except ConfigError as err:
-        assert any(name in str(err) for name in ('vehicle.m', 'observer.eps', 'mpc.Np',
-                                                 'observer.substeps'))
+        assert expected is not None and str(err).startswith(f'{expected} = '), (expected, err)
         return
+    assert expected is None
     assert config.vehicle.m > 0 and config.mpc.Np >= 1
     with pytest.raises(ConfigError, match='mpc.Nc'):
         config.replace(mpc__Nc=config.mpc.Np + 1)

@@ -52,11 +52,19 @@ def test_an_impossible_budget_fails_and_falls_back():
     assert step.N == 0.0
 
 
-def test_a_speed_change_needs_no_new_library():
+def test_a_speed_change_needs_no_new_library(tmp_path, monkeypatch):
+    monkeypatch.setenv('AUV_DOMP_CACHE', str(tmp_path))
     native = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    cache = {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()}
+    assert native.uses_native and len(cache) == 1  # the step's library, built once
+    fast = native.step(X0, W)
     slow = native.step(X0, W, u=1.5)
+    again = Mpc(CONFIG.mpc, CONFIG.vehicle)  # another controller finds it in the cache
+    assert again.uses_native
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.iterdir()} == cache
     assert slow.success and abs(slow.N) <= CONFIG.vehicle.n_max_at(1.5) + 1e-12
     assert slow.N_max == pytest.approx(CONFIG.vehicle.n_max_at(1.5))
+    assert slow.N != fast.N  # the speed reached the compiled model
 
 
 def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
@@ -72,3 +80,17 @@ def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
         x_rti, x_conv = a.x_pred[1], b.x_pred[1]
     # One Gauss-Newton step per sample tracks the converged plans closely here.
     assert np.max(np.abs(x_rti - x_conv)) < 0.05
+
+
+def test_without_a_compiler_the_python_path_finds_the_ipopt_optimum(monkeypatch):
+    # AUV_DOMP_NO_CODEGEN: no native step, the condensed solver on CasADi's virtual machine.
+    monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
+    python = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    assert not python.uses_native
+    ipopt = Mpc(CONFIG.replace(mpc__solver='ipopt').mpc, CONFIG.vehicle)
+    x = X0
+    for _ in range(5):
+        a, b = python.step(x, W), ipopt.step(x, W)
+        assert a.success and b.success
+        np.testing.assert_allclose(a.N_pred, b.N_pred, atol=1e-4)
+        x = a.x_pred[1]

@@ -5,8 +5,7 @@ import pytest
 import scipy.linalg
 
 from auv_domp.model import rk4, dynamics, steady_state
-from auv_domp.estimation.observer import (check_discrete_stability, DisturbanceObserver,
-                                          error_matrix, gains)
+from auv_domp.estimation.observer import check_discrete_stability, DisturbanceObserver, gains
 from auv_domp.config import Config, ConfigError, ObserverParams
 
 VEHICLE = Config().vehicle
@@ -26,12 +25,19 @@ def test_error_decays_as_the_gains_predict(method, substeps):
     steps = 100
     for _ in range(steps):
         observer.update(x_ss, N_ss)
-    h1, h2 = gains(params)
+    # The method's gains by hand: h1 = a1 / eps, h2 = a2 / eps^2, so s^2 + h1 s + h2 has the
+    # poles -1 and -2 (channel e), -2 twice (psi), -1.25 and -2.5 (v), -0.5 and -1.5 (r).
+    h1, h2 = [3.0, 4.0, 3.75, 2.0], [2.0, 4.0, 3.125, 0.75]
+    poles = [(-1.0, -2.0), (-2.0, -2.0), (-1.25, -2.5), (-0.5, -1.5)]
+    np.testing.assert_allclose(gains(params), [h1, h2])
     for i in range(4):
+        A = np.array([[-h1[i], 1.0], [-h2[i], 0.0]])
+        np.testing.assert_allclose(sorted(np.linalg.eigvals(A).real), sorted(poles[i]),
+                                   atol=1e-6)
         if method == 'exact':
-            transition = scipy.linalg.expm(error_matrix(h1[i], h2[i]) * steps / params.rate)
+            transition = scipy.linalg.expm(A * steps / params.rate)
         else:
-            step = np.eye(2) + error_matrix(h1[i], h2[i]) / params.rate / substeps
+            step = np.eye(2) + A / params.rate / substeps
             transition = np.linalg.matrix_power(step, steps * substeps)
         predicted = transition @ np.array([0.0, W[i]])
         assert W[i] - observer.w_hat[i] == pytest.approx(predicted[1], abs=1e-12)

@@ -40,7 +40,7 @@ def test_do_mpc_ends_on_the_line_at_the_steady_state(with_observer):
 def test_without_observer_a_parallel_offset_with_the_same_attitude(without_observer):
     metrics = without_observer.metrics()
     x_ss, N_ss = steady_state(W, PAPER.vehicle)
-    assert abs(metrics['e_ss']) > 1.0
+    assert metrics['e_ss'] > 15.0  # 20.8 m measured (the paper's figure: about 19 m)
     final = metrics['final']
     assert final['psi'] == pytest.approx(x_ss[1], rel=0.01)
     assert final['v'] == pytest.approx(x_ss[2], rel=0.01)
@@ -58,8 +58,11 @@ def test_command_within_limits_at_every_step(run, request):
     assert np.max(np.abs(result.N)) <= result.N_max + 1e-12
 
 
-def test_lmpc_runs_the_same_scenario():
-    result = simulate(PAPER.replace(mpc__model='linear', sim__duration=100.0))
+def test_lmpc_holds_the_line_in_the_same_scenario():
+    # Run B of the paper: the LMPC ends on the line too (e_ss 0.0023 m measured at 500 s).
+    result = simulate(PAPER.replace(mpc__model='linear'))
+    metrics = result.metrics()
+    assert abs(metrics['e_ss']) < 0.05
     assert np.max(np.abs(result.N)) <= result.N_max + 1e-12
     assert result.fallbacks.sum() == 0
 
