@@ -99,6 +99,7 @@ def trace_metrics(t: Array, x: Array, N: Array, N_max: float,
                            for k in ('median', 'p90', 'p99', 'max')}
     metrics['solver_failures'] = int(diagnostics.get('solver_failures') or 0)
     metrics['infeasible_steps'] = int(diagnostics.get('infeasible_steps') or 0)
+    metrics['controller'] = diagnostics.get('controller') or None  # guidance.controller
     # The status these counts come from: its control steps and the odometry stamp it had.
     metrics['control_steps'] = int(diagnostics.get('steps') or 0)
     metrics['diagnostics_stamp'] = (float(diagnostics['odom_stamp'])

@@ -217,6 +217,37 @@ def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
     assert span == pytest.approx(2.0 / rate, abs=0.1)
 
 
+def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, dds_env):
+    from rosgraph_msgs.msg import Clock
+    from test_recording import odometry
+    node, executor = ros
+    bag = tmp_path / 'bag'
+    with BagWriter(bag) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        for i in range(21):
+            writer.write('/odom', odometry(i), log_time=i * 100_000_000, publish_time=0)
+    received, clock = [], []
+    node.create_subscription(Odometry, 'odom', lambda m: received.append(
+        m.pose.pose.position.x), RELIABLE)
+    node.create_subscription(Clock, '/clock', lambda m: clock.append(
+        m.clock.sec + m.clock.nanosec * 1e-9), RELIABLE)
+    replay = subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.replay_node', str(bag),
+                               '--rate', '5', '--start', '1.0', '--clock', '--loop',
+                               '--wait-for-subscribers', '1'],
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                              env=dds_env)
+    STARTED.append(replay)
+    spin_until(executor, lambda: len(received) >= 25, 60, 'two passes of the replay')
+    replay.send_signal(signal.SIGINT)
+    out, _ = replay.communicate(timeout=30)
+    assert replay.returncode == 0, out
+    # --start 1.0: from the sample logged at 1 s; --loop: then from there again.
+    assert received[:14] == [float(i) for i in range(10, 21)] + [10.0, 11.0, 12.0]
+    # --clock: the log time of each sample, from the start on (the first may be missed).
+    assert clock and min(clock) >= 1.0 - 1e-9 and max(clock) <= 2.0 + 1e-9
+    assert any(abs(c - 1.5) < 1e-9 for c in clock)
+
+
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
     exe = str(Path(sys.executable).with_name('auv-domp'))
     bag = tmp_path / 'run'

@@ -8,8 +8,10 @@ Foxglove WebSocket protocol: serverInfo, advertise, subscribe, binary message da
 
 import json
 from pathlib import Path
+import os
 import re
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -106,3 +108,22 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
+
+
+def test_run_serves_the_loop_live_in_the_domain_it_is_given(dds_env):
+    # auv-domp run --foxglove starts the viewer with the nodes, in the --domain-id asked for
+    # (another than this test process's), and stops it with them.
+    domain = (int(os.environ['ROS_DOMAIN_ID']) + 50) % 100 + 1
+    with socket.socket() as probe:  # a free port on this machine
+        probe.bind(('127.0.0.1', 0))
+        port = probe.getsockname()[1]
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.run([str(exe), 'run', '--duration', '5', '--speed', '20', '--domain-id',
+                           str(domain), '--foxglove', str(port), '--json'],
+                          capture_output=True, text=True, timeout=300, env=dds_env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = json.loads(proc.stdout)
+    assert metrics['domain_id'] == domain
+    assert metrics['exit_codes'] == {'plant_node': 0, 'observer_node': 0, 'mpc_node': 0,
+                                     'foxglove_node': 0}
+    assert metrics['control_steps'] >= 5

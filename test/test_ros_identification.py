@@ -1,7 +1,8 @@
-"""On a vehicle the controller does not know (issue 11's acceptance), through the ROS loop:
-record a PRBS manoeuvre to a bag, identify the model from it with ``auv-domp identify``, and
-hold the line in a 0.5 m/s cross current with the identified params file; the paper's file
-on the same vehicle is the failing baseline."""
+"""On a vehicle the controller does not know (issue 11's acceptance): record a PRBS
+manoeuvre through the ROS loop to a bag, identify the model from it with ``auv-domp
+identify``, and hold the line in a 0.5 m/s cross current with the identified params file
+through the ROS loop. The paper's file on the same vehicle, in the pure simulation, rings
+where the identified file settles."""
 
 import json
 import os
@@ -62,6 +63,19 @@ def test_identify_recovers_the_vehicle_from_the_recorded_bag(identified):
     assert Path(summary['plot']).is_file()
 
 
+def test_identify_takes_the_command_it_is_told_to(identified):
+    # The bag holds both commands; --input picks one: with the torque the yaw inertia is
+    # identified (the rudder gain is the prior's), with the fin angle only k/m33 is.
+    bag = identified[0]
+    torque = json.loads(auv_domp('identify', str(bag), '--input', 'torque', '--json').stdout)
+    fin = json.loads(auv_domp('identify', str(bag), '--input', 'fin', '--json').stdout)
+    assert not torque['coefficients']['m33']['from_prior']
+    assert torque['coefficients']['k']['from_prior']
+    assert fin['coefficients']['m33']['from_prior'] and not fin['coefficients']['k']['from_prior']
+    assert torque['actuator_limit']['parameter'] == 'vehicle.torque_limit'
+    assert fin['actuator_limit']['parameter'] == 'vehicle.delta_max'
+
+
 def test_identified_file_holds_the_line_in_a_half_metre_current(identified):
     _, params, _ = identified
     args = [item for pair in zip(['--set'] * 2, CROSS_CURRENT) for item in pair]
@@ -78,7 +92,7 @@ def test_identified_file_holds_the_line_in_a_half_metre_current(identified):
     assert config.vehicle.fin_angle(ros['max_abs_N'], 2.0) <= RECORDING.plant_vehicle.delta_max
 
 
-def test_paper_file_on_the_same_vehicle_is_the_baseline(identified):
+def test_paper_file_on_the_same_vehicle_rings_in_the_simulation(identified):
     # The same vehicle, current and start, in the pure simulation (the ROS loop is the
     # simulation step for step, test_ros_loop): the paper's file (its time constants, Ts = 1 s)
     # rings for minutes where the identified one settles.

@@ -50,9 +50,10 @@ def test_mpc_follows_a_line_that_is_not_the_x_axis(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     ros = json.loads(proc.stdout)
     sim = simulate(config).metrics()
-    assert sim['max_abs_e'] == pytest.approx(20.0, abs=0.01)
     assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.05)
-    assert abs(ros["final"]["e"]) < 5.0  # it turned towards the line (from 20 m)
+    # From 20 m to the left it crossed the line and is turning back, 3.68 m to the right
+    # after 60 s (simulated): the line's frame is the one at 135 degrees.
+    assert ros['final']['e'] == pytest.approx(-3.68, abs=0.2)
 
 
 def test_bad_params_file_exits_nonzero_naming_the_parameter(tmp_path, dds_env):

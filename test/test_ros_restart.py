@@ -136,8 +136,10 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
 
 def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
     # A restarted simulator starts its clock and its vehicle again; the observer and the MPC
-    # take the new clock after the odometry timeout, and the loop runs on.
-    config = Config().replace(plant__initial_pose=[0.0, 0.5, -0.04], ros__speed=2.0,
+    # take the new clock after the odometry timeout, and the loop runs on. It starts 5 m off
+    # and parallel to the line, where the uncontrolled vehicle stays (and the current carries
+    # it away): back on the line means the restarted loop steers it there.
+    config = Config().replace(plant__initial_pose=[0.0, 5.0, 0.0], ros__speed=2.0,
                               plant__sway_force=0.0, ros__diagnostics_period=0.2,
                               safety__odom_timeout=0.5, safety__estimate_timeout=0.5)
     params = dump_config(config, tmp_path / 'params.yaml')
@@ -159,12 +161,14 @@ def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
         harness.spin_until(lambda: len(harness.torques) > count + 100, 60,
                            'commands for the restarted plant')
         harness.spin_until(lambda: harness.statuses[-1][0] != 2, 10, 'the MPC to resume')
+        harness.spin_until(lambda: len(odometry) > before + 40 and all(
+            abs(y) < 0.5 for _, y in odometry[-40:]), 60, 'the vehicle back on the line')
     finally:
         codes = loop.stop()
         harness.close()
     # The new plant's clock started again (its first samples may reach this test node a
     # discovery announcement later, 3 s of wall time).
     assert odometry[before][0] < odometry[before - 1][0]
-    assert abs(odometry[-1][1]) < 1.0
+    assert all(abs(y) < 0.5 for _, y in odometry[-40:])  # brought back to the line
     assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in harness.torques)
     assert codes == {name: 0 for name in NODES}

@@ -45,10 +45,18 @@ def test_the_loop_follows_a_route_around_the_corner_as_the_simulation(tmp_path):
 
 
 def test_mpc_node_runs_the_ilos_baseline(tmp_path):
-    config = Config().replace(sim__duration=60.0)
+    # A current without the sway force (test_ilos's scenario), where the two controllers part:
+    # after 60 s ILOS heads at -0.031 rad and the MPC at -0.137 (simulated; in the paper's
+    # scenario both sit at -N_max throughout and end in the same state).
+    config = Config().replace(sim__duration=60.0, plant__sway_force=0.0,
+                              plant__current=[0.0, 0.3])
     ros = run(config, tmp_path, '--controller', 'ilos')
-    sim = simulate(config.replace(guidance__controller='ilos')).metrics()
-    assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.1)
+    ilos = simulate(config.replace(guidance__controller='ilos')).metrics()
+    mpc = simulate(config).metrics()
+    assert ros['controller'] == 'ilos'
+    assert ros['final']['psi'] == pytest.approx(ilos['final']['psi'], abs=0.02)
+    assert abs(ros['final']['psi'] - mpc['final']['psi']) > 0.08
+    assert ros['final']['e'] == pytest.approx(ilos['final']['e'], abs=0.1)
     assert ros['max_abs_N'] <= ros['N_max'] + 1e-12
 
 
