@@ -19,7 +19,7 @@ $(STAMP): setup.py setup.cfg package.xml
 	@command -v $(PYTHON) >/dev/null || { echo "error: $(PYTHON) not found; the ROS 2 Jazzy wheels need CPython 3.11 (set PYTHON=/path/to/python3.11)"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[ros,test,bench,sweep]'
+	$(BIN)/python -m pip install --quiet -e '.[ros,blas,test,bench,sweep]'
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -10,6 +10,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -22,13 +23,15 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>python3-threadpoolctl</exec_depend>
-  <exec_depend>python3-quadprog</exec_depend>
-  <exec_depend>python3-casadi-pip</exec_depend>
-  <exec_depend>python3-mcap-pip</exec_depend>
+  <!-- rosdistro's pip rules: casadi, quadprog, and mcap-ros2-support (which brings mcap). -->
+  <exec_depend>casadi-pip</exec_depend>
+  <exec_depend>quadprog-pip</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -32,7 +32,6 @@ setup(
         'pyyaml>=6,<7',
         'matplotlib>=3.8,<4',
         'tqdm>=4.66,<5',
-        'threadpoolctl>=3.1,<4',
         'quadprog>=0.1.11,<0.2',
         'mcap>=1.2,<2',
         'mcap-ros2-support>=0.5,<1',
@@ -45,6 +44,11 @@ setup(
             # The live view (foxglove_node, auv-domp run --foxglove).
             'foxglove-sdk>=0.30,<0.31',
         ],
+        # One BLAS thread per process (auv_domp/runtime/blas.py); rosdistro has no rule for
+        # threadpoolctl, so a rosdep install goes without it unless pip brings it.
+        'blas': [
+            'threadpoolctl>=3.1,<4',
+        ],
         'bench': [
             'do-mpc>=5,<6',
         ],
@@ -53,6 +57,7 @@ setup(
             'distributed>=2024.1',
         ],
         'test': [
+            'threadpoolctl>=3.1,<4',
             'pytest>=8,<10',
             'flake8>=7,<8',
             'hypothesis>=6.100,<7',

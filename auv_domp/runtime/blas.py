@@ -11,14 +11,23 @@ from __future__ import annotations
 
 import numpy  # noqa: F401  (loads NumPy's BLAS, so that the limit reaches it)
 import scipy.linalg  # noqa: F401  (and SciPy's, which may be another library)
-from threadpoolctl import threadpool_limits
+
+try:
+    from threadpoolctl import threadpool_limits
+except ImportError:  # a rosdep install: rosdistro has no rule for threadpoolctl
+    threadpool_limits = None
 
 _LIMITS = None
 
 
-def single_threaded_blas() -> None:
+def single_threaded_blas() -> bool:
     """Limit the BLAS libraries of NumPy and SciPy to one thread in this process
-    (idempotent; threadpoolctl reaches only libraries already loaded, hence the imports)."""
+    (idempotent; threadpoolctl reaches only libraries already loaded, hence the imports).
+    False when threadpoolctl is not installed (``pip install threadpoolctl``, the ``blas``
+    extra): BLAS then keeps its own thread count (``OPENBLAS_NUM_THREADS=1`` sets it)."""
     global _LIMITS
+    if threadpool_limits is None:
+        return False
     if _LIMITS is None:
         _LIMITS = threadpool_limits(limits=1, user_api='blas')
+    return True
