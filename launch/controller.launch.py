@@ -3,12 +3,15 @@ actuator takes the command.
 
     ros2 launch auv_domp controller.launch.py [params_file:=FILE] [namespace:=NS]
         [odom_topic:=odom] [command_topic:=rudder_torque] [fin_topic:=rudder_angle]
-        [use_sim_time:=false]
+        [use_sim_time:=false] [autostart:=true]
 
 The odometry (nav_msgs/Odometry: pose in odom, twist in base_link relative to the water) is
 remapped from ``odom_topic``; the commands go to ``command_topic`` (geometry_msgs/
 WrenchStamped, torque.z in N m) and ``fin_topic`` (sensor_msgs/JointState, joint ``rudder``,
 rad). On a vehicle the nodes run on the wall clock (``use_sim_time:=false``, the default).
+Both are managed (lifecycle) nodes: ``autostart:=false`` leaves them unconfigured for a
+lifecycle manager (nav2's, or ``ros2 lifecycle set /mpc_node configure``, then ``activate``);
+the MPC commands only while active, and a deactivation sends one zero command.
 docs/ros.md 'On a vehicle stack'.
 """
 
@@ -26,6 +29,7 @@ def generate_launch_description():
     command_topic = LaunchConfiguration('command_topic')
     fin_topic = LaunchConfiguration('fin_topic')
     use_sim_time = LaunchConfiguration('use_sim_time')
+    autostart = LaunchConfiguration('autostart')
 
     arguments = [
         DeclareLaunchArgument(
@@ -43,8 +47,11 @@ def generate_launch_description():
                               description='rudder (fin) angle command'),
         DeclareLaunchArgument('use_sim_time', default_value='false',
                               description='true only against a simulator publishing /clock'),
+        DeclareLaunchArgument('autostart', default_value='true', choices=['true', 'false'],
+                              description='configure and activate the managed nodes at start '
+                              '(false: a lifecycle manager does)'),
     ]
-    parameters = [params_file, {'use_sim_time': use_sim_time}]
+    parameters = [params_file, {'use_sim_time': use_sim_time, 'ros.autostart': autostart}]
     odometry = ('odom', odom_topic)
     nodes = [
         Node(package='auv_domp', executable='observer_node', name='observer_node',

@@ -3,7 +3,7 @@ request.
 
     ros2 launch auv_domp simulation.launch.py [params_file:=FILE] [namespace:=NS]
         [use_sim_time:=true|false] [bag:=DIR] [controller:=mpc|ilos|zigzag|prbs]
-        [foxglove:=true|false]
+        [foxglove:=true|false] [autostart:=true|false]
 
 The plant simulates on the wall clock and publishes /clock (``ros.speed`` times real time);
 observer and MPC run on that clock with ``use_sim_time:=true`` (the default). One params file
@@ -27,6 +27,7 @@ def generate_launch_description():
     bag = LaunchConfiguration('bag')
     controller = LaunchConfiguration('controller')
     foxglove = LaunchConfiguration('foxglove')
+    autostart = LaunchConfiguration('autostart')
 
     arguments = [
         DeclareLaunchArgument(
@@ -45,8 +46,11 @@ def generate_launch_description():
                               description='guidance.controller of mpc_node'),
         DeclareLaunchArgument('foxglove', default_value='false', choices=['true', 'false'],
                               description='serve the topics live to Foxglove'),
+        DeclareLaunchArgument('autostart', default_value='true', choices=['true', 'false'],
+                              description='configure and activate observer and MPC at start '
+                              '(false: a lifecycle manager does)'),
     ]
-    sim_time = {'use_sim_time': use_sim_time}
+    sim_time = {'use_sim_time': use_sim_time, 'ros.autostart': autostart}
     nodes = [
         Node(package='auv_domp', executable='plant_node', name='plant_node',
              namespace=namespace, output='screen',

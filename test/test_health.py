@@ -62,3 +62,10 @@ def test_the_gravest_condition_is_reported():
     assert _status(clamped=True, rejection='junk', estimate_stale=True)[1].startswith(
         'estimate stale')
     assert _status(clamped=True, rejection='junk')[1].endswith('clamped')
+
+
+def test_a_controller_that_is_not_active_says_so_and_an_error_is_an_error():
+    assert _status(lifecycle='inactive', odom_stale=True) == (OK, 'inactive: not commanding')
+    assert _status(lifecycle='unconfigured') == (OK, 'unconfigured: not commanding')
+    assert _status(lifecycle='unconfigured', error='building the controller failed: x') == (
+        ERROR, 'unconfigured after an error: building the controller failed: x')

@@ -470,6 +470,10 @@ class RosParams:
                               'observer_node, 1-99 (0: the normal scheduler); needs root, '
                               'CAP_SYS_NICE or an rtprio limit, else a warning', low=0, high=99,
                               read_only=True)
+    autostart: bool = _p(True, 'mpc_node and observer_node (managed, lifecycle nodes) configure '
+                         'and activate themselves at start; false: they wait unconfigured for '
+                         'a lifecycle manager (ros2 lifecycle set /mpc_node configure, then '
+                         'activate)', read_only=True)
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,13 @@ class CommandLimiter:
         self.last = Command(float(sent), float(delta), float(N_max), changed)
         return self.last
 
+    def centred(self, u: float, t: float) -> Command:
+        """The zero command of a controller that stops commanding (the fin centred at once,
+        whatever the rate limit: the set-point is the controller's last word)."""
+        self._set = (0.0, t)
+        self.last = Command(0.0, 0.0, float(self.vehicle.n_max_at(u)), False)
+        return self.last
+
     def continue_from(self, other: 'CommandLimiter') -> None:
         """Carry the fin set-point of ``other`` (a rebuilt controller moves on from where the
         fin is)."""

@@ -52,11 +52,15 @@ OK, WARN, ERROR = 0, 1, 2
 def controller_status(*, odom_stale: bool, stale_command: str, health: str | None,
                       step_status: str | None, fallback: bool, infeasible: str | None,
                       estimate_stale: bool, estimate_fallback: str, clamped: bool,
-                      rejection: str | None) -> tuple[int, str]:
+                      rejection: str | None, lifecycle: str = 'active',
+                      error: str = '') -> tuple[int, str]:
     """The level and message of the controller's status: the gravest condition first.
 
     Parameters
     ----------
+    lifecycle : the managed node's state; only an active controller commands, and the rest
+        of the ladder applies to it alone.
+    error : why the last transition failed ('' for none): ERROR while unconfigured by it.
     odom_stale : odometry older than ``safety.odom_timeout``; ``stale_command`` is then sent.
     health : why the controller cannot steer (:func:`controller_health`), or None.
     step_status : the last step's solver status, None before the first step.
@@ -66,6 +70,10 @@ def controller_status(*, odom_stale: bool, stale_command: str, health: str | Non
     clamped : an estimate was clamped to ``safety.w_bound`` since the last status.
     rejection : the last odometry rejection when one happened since the last status.
     """
+    if lifecycle != 'active':
+        if error and lifecycle == 'unconfigured':
+            return ERROR, f'unconfigured after an error: {error}'
+        return OK, f'{lifecycle}: not commanding'
     if odom_stale:
         return ERROR, f'odometry stale: {stale_command} command'
     if health is not None:

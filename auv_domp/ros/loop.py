@@ -168,7 +168,10 @@ def run_loop(config: Config, duration: float, speed: float,
         when a node exits early or the loop does not become ready in time; the message
         carries the end of that node's stderr.
     """
-    config = config.replace(ros__speed=speed, ros__start_paused=True, ros__pause_at=duration)
+    # The run manages its nodes itself: observer and MPC configure and activate at start
+    # (ros.autostart), whatever the file says for a vehicle's lifecycle manager.
+    config = config.replace(ros__speed=speed, ros__start_paused=True, ros__pause_at=duration,
+                            ros__autostart=True)
     with _signals_as_stop_request(), \
             tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')

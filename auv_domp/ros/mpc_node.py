@@ -49,7 +49,7 @@ from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry, Path
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
@@ -63,7 +63,7 @@ from auv_domp.control.mpc import MpcStep
 from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.ros import conversions, qos
-from auv_domp.ros.node_main import run_node
+from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
 from auv_domp.runtime.scheduling import normal_scheduling
 from auv_domp.runtime.throttle import ThrottledLogger
@@ -89,8 +89,10 @@ LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: Diagnosti
 levels."""
 
 
-class MpcNode(Node):
-    """The controller; a Node subclass so tests can compose it with the plant and observer."""
+class MpcNode(LifecycleNode):
+    """The controller, a managed (lifecycle) node: configured, it has built its solver and
+    takes odometry and estimates; active, it commands (``ros.autostart`` does both at start).
+    A Node subclass so tests can compose it with the plant and the observer."""
 
     CONTROL = True
     """In the control path: ``ros.thread_priority`` applies (node_main)."""
@@ -102,7 +104,11 @@ class MpcNode(Node):
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
         self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
-        self.guidance = Guidance(self.config)
+        self.guidance: Guidance | None = None  # built at configure
+        self.active = False  # commands go out only in the active state
+        self.lifecycle_state = 'unconfigured'
+        self.last_error = ''
+        self._entities: list = []  # publishers, subscriptions and timers of the command path
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
         self._requests: queue.Queue[Config] = queue.Queue()
@@ -136,26 +142,54 @@ class MpcNode(Node):
         self.clamped_estimates = 0
         self._reported_clamps = 0
 
+        self._marker_leg, self._marker_time = None, -MARKER_PERIOD
+        # In every state: the diagnostics (on the steady clock: they must go on when sim time
+        # stops with a dead plant), ~/ready and the parameter validation.
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
+        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_service(Trigger, '~/ready', self._on_ready)
+        add_validation(self, self._on_config)
+        if self.config.ros.autostart:
+            start_managed(self)
+
+    # -- Lifecycle (a managed node: ros2 lifecycle set /mpc_node configure | activate ...) ----
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Build the controller (the solver compiled or taken from the cache) and create the
+        command path's publishers, subscriptions and timers; nothing is commanded yet."""
+        try:
+            self.guidance = Guidance(self.config)
+        except Exception as err:  # noqa: BLE001 - to ErrorProcessing, with the reason
+            self.last_error = f'building the controller failed: {err}'
+            return TransitionCallbackReturn.ERROR
+        self.last_error = ''
+        self.gate = conversions.odometry_gate(self.config)
+        self.speed = SurgeSpeed(self.config)
+        self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
+        self._next_time, self._pending = None, None
         self.torque_pub = self.create_publisher(WrenchStamped, topics.RUDDER_TORQUE, qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, topics.RUDDER_ANGLE, qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_PATH, qos.PUBLISHER)
         self.marker_pub = self.create_publisher(MarkerArray, topics.MARKERS, qos.PUBLISHER)
-        self._marker_leg, self._marker_time = None, -MARKER_PERIOD
         self.tracking_pub = self.create_publisher(Float64MultiArray, topics.TRACKING,
                                                   qos.PUBLISHER)
-        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
-        self.create_subscription(TwistStamped, topics.CURRENT,
-                                 lambda m: self._on_estimate_part('current', m), qos.ESTIMATE)
-        self.create_subscription(WrenchStamped, topics.WRENCH,
-                                 lambda m: self._on_estimate_part('wrench', m), qos.ESTIMATE)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.ODOMETRY_CONTROL)
-        # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
-        self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.create_service(Trigger, '~/ready', self._on_ready)
-        add_validation(self, self._on_config)
+        publishers = [self.torque_pub, self.fin_pub, self.path_pub, self.marker_pub,
+                      self.tracking_pub]
+        subscriptions = [
+            self.create_subscription(TwistStamped, topics.CURRENT,
+                                     lambda m: self._on_estimate_part('current', m),
+                                     qos.ESTIMATE),
+            self.create_subscription(WrenchStamped, topics.WRENCH,
+                                     lambda m: self._on_estimate_part('wrench', m),
+                                     qos.ESTIMATE),
+            self.create_subscription(Odometry, topics.ODOM, self._on_odom,
+                                     qos.ODOMETRY_CONTROL)]
+        timer = self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
+                                  clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._entities = ([(self.destroy_publisher, e) for e in publishers]
+                          + [(self.destroy_subscription, e) for e in subscriptions]
+                          + [(self.destroy_timer, timer)])
         mpc = self.config.mpc
         route = self.guidance.route
         self.get_logger().info(
@@ -164,6 +198,57 @@ class MpcNode(Node):
             f'observer {self.config.observer.enabled}, N_max {self.guidance.N_max:.3f} N m, '
             + (f'line {self.config.line.start} -> {self.config.line.end}'
                if route.is_single_line else f'route of {len(route.legs)} legs'))
+        return self._entered('inactive')
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Command from the next control instant on."""
+        self._next_time, self._pending = None, None
+        self.active = True
+        self.get_logger().info('active: commanding')
+        return self._entered('active')
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """One zero command (the fin centred), then silence; the inputs are still taken."""
+        self.active = False
+        now = self.get_clock().now().nanoseconds * 1e-9
+        command = self.limiter.centred(self.speed.value, now)
+        frame = self.config.ros.body_frame
+        self.torque_pub.publish(conversions.torque_command(command.N, now, frame))
+        self.fin_pub.publish(conversions.fin_command(command.delta, now, frame))
+        if self.guidance.mpc is not None:
+            self.guidance.mpc.applied(0.0, self.speed.value)
+        self.get_logger().info('inactive: one zero command sent, then silence')
+        return self._entered('inactive')
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Drop the controller and the command path (back to unconfigured)."""
+        self._release()
+        return self._entered('unconfigured')
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.active:
+            self.on_deactivate(state)
+        self._release()
+        return self._entered('finalized')
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """A transition raised: the command path is dropped, the node unconfigured, and the
+        reason stays in the diagnostics (``last_error``)."""
+        self.active = False
+        self._release()
+        self.last_error = self.last_error or 'a transition failed'
+        self.get_logger().error(f'lifecycle error ({self.last_error}): unconfigured')
+        return self._entered('unconfigured')
+
+    def _entered(self, label: str) -> TransitionCallbackReturn:
+        self.lifecycle_state = label
+        return TransitionCallbackReturn.SUCCESS
+
+    def _release(self) -> None:
+        for destroy, entity in self._entities:
+            destroy(entity)
+        self._entities = []
+        self.guidance = None
 
     def _builder(self) -> None:
         """Worker thread: build the controller of the newest requested configuration (a new
@@ -213,9 +298,14 @@ class MpcNode(Node):
     @property
     def failures(self) -> int:
         """Solver steps that fell back since the controller was built."""
-        return 0 if self.guidance.mpc is None else self.guidance.mpc.failures
+        if self.guidance is None or self.guidance.mpc is None:
+            return 0
+        return self.guidance.mpc.failures
 
     def _on_config(self, config: Config) -> None:
+        if self.guidance is None:  # unconfigured: the next configure builds with it
+            self.config = config
+            return
         self.get_logger().info('parameters changed: building the new controller beside the '
                                'running one')
         self._requests.put(config)
@@ -227,6 +317,8 @@ class MpcNode(Node):
         node's reader has matched the writer: a run started before that planned its first
         seconds without the estimate."""
         missing = []
+        if not self.active:
+            missing.append(f'not active (lifecycle state {self.lifecycle_state})')
         if self._odom_arrival is None:
             missing.append('no odometry received yet')
         if self.config.observer.enabled and self._estimate_is_stale():
@@ -293,6 +385,8 @@ class MpcNode(Node):
         if self.guidance.track(X, Y):
             self.get_logger().info(f'leg {self.guidance.tracker.index} of '
                                    f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
+        if not self.active:
+            return  # inactive: the inputs are taken, nothing is commanded
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is.
             self.late_estimates += 1
@@ -310,7 +404,7 @@ class MpcNode(Node):
             self._publish_command(self.limiter.last.N, seconds, self.speed.value)
 
     def _try_step(self) -> None:
-        if self._pending is None:
+        if self._pending is None or not self.active:
             return
         seconds = conversions.to_seconds(self._pending.header.stamp)
         if (not self.config.observer.enabled or self._estimate_is_stale() or (
@@ -353,6 +447,8 @@ class MpcNode(Node):
             self.get_logger().error(
                 f'no odometry for {self.config.safety.odom_timeout:g} s: publishing the '
                 f'{self.config.safety.stale_command} command until it returns')
+        if not self.active:
+            return
         held = self.limiter.last.N if self.limiter.last is not None else 0.0
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
@@ -420,10 +516,12 @@ class MpcNode(Node):
         status = DiagnosticStatus(name=f'{self.get_name()}: solver', hardware_id='auv_domp')
         step, sent = self._last_step, self.limiter.last
         health = None
-        if self.guidance.mpc is not None:
+        guidance = self.guidance
+        if guidance is not None and guidance.mpc is not None:
             recent = list(self._solve_times)[-HEALTH_WINDOW:]
             health = controller_health(self._successes, recent, self.config.mpc.Ts)
         level, status.message = controller_status(
+            lifecycle=self.lifecycle_state, error=self.last_error,
             odom_stale=self.odom_stale, stale_command=self.config.safety.stale_command,
             health=health, step_status=None if step is None else step.status,
             fallback=step is not None and step.fallback,
@@ -443,7 +541,9 @@ class MpcNode(Node):
             'steps': self.steps, 'solver_failures': self.failures,
             'controller_health': health or 'ok', 'rebuilds': self.rebuilds,
             'controller': self.config.guidance.controller,
-            'leg': self.guidance.tracker.index, 'legs': len(self.guidance.route.legs),
+            'lifecycle_state': self.lifecycle_state, 'last_error': self.last_error,
+            'leg': None if guidance is None else guidance.tracker.index,
+            'legs': None if guidance is None else len(guidance.route.legs),
             'feasible': None if self._feasibility is None else self._feasibility.feasible,
             'N_ss': None if self._feasibility is None else self._feasibility.N_ss,
             'infeasible_steps': self.infeasible_steps,

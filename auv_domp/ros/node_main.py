@@ -21,6 +21,7 @@ from typing import Callable, Sequence
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.experimental import EventsExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -84,6 +85,22 @@ def usage(node_name: str, doc: str) -> str:
             f'[-r FROM:=TO ...]]\n\n{doc.strip()}\n\nParameters: the groups '
             f'{", ".join(NODE_GROUPS.get(node_name, ("all",)))} (docs/parameters.md); one '
             'params file serves every node; exit code 2 for a bad parameter or file.')
+
+
+def start_managed(node) -> None:
+    """Configure and activate a managed node at start (``ros.autostart``), as nav2's
+    lifecycle manager does with its ``autostart``.
+
+    Raises
+    ------
+    ConfigError
+        naming the transition that failed and why (the node's ``last_error``).
+    """
+    for name, trigger in (('configure', node.trigger_configure),
+                          ('activate', node.trigger_activate)):
+        if trigger() != TransitionCallbackReturn.SUCCESS:
+            raise ConfigError(f'{node.get_name()} could not {name}: '
+                              f'{getattr(node, "last_error", "") or "the transition failed"}')
 
 
 def _raise_priority(node: Node) -> None:

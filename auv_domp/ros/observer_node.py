@@ -36,7 +36,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 
 from auv_domp.estimation.observer import DisturbanceObserver
@@ -44,7 +44,7 @@ from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
-from auv_domp.ros.node_main import run_node
+from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.estimation.speed_filter import SurgeSpeed
@@ -62,8 +62,12 @@ def _ns(seconds: float) -> int:
     return round(seconds * 1e9)
 
 
-class ObserverNode(Node):
-    """Disturbance observer; a Node subclass so tests can compose it with the others."""
+class ObserverNode(LifecycleNode):
+    """Disturbance observer, a managed (lifecycle) node: configured, it estimates from
+    odometry and commands; active, it publishes the estimates; deactivated, it goes on
+    estimating without publishing, so that a later activation starts from a converged
+    estimate (``ros.autostart`` configures and activates it at start). A Node subclass so
+    tests can compose it with the others."""
 
     CONTROL = True
     """In the control path: ``ros.thread_priority`` applies (node_main)."""
@@ -72,6 +76,11 @@ class ObserverNode(Node):
         super().__init__('observer_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
         self.config = declare_config(self, 'observer_node')
+        self.active = False  # estimates go out only in the active state
+        self.lifecycle_state = 'unconfigured'
+        self.last_error = ''
+        self._entities: list = []
+        self.gate = conversions.odometry_gate(self.config)
         self._build(self.config)
         self.N = 0.0
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
@@ -91,22 +100,76 @@ class ObserverNode(Node):
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
 
-        self.current_pub = self.create_publisher(TwistStamped, topics.CURRENT,
-                                                 qos.PUBLISHER)
-        self.wrench_pub = self.create_publisher(WrenchStamped, topics.WRENCH,
-                                                qos.PUBLISHER)
-        self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque, qos.COMMAND)
-        if self.feedback:
-            self.create_subscription(JointState, topics.JOINT_STATES, self._on_fin, qos.ESTIMATE)
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos.ODOMETRY_OBSERVER)
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
         self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         add_validation(self, self._on_config)
+        if self.config.ros.autostart:
+            start_managed(self)
+
+    # -- Lifecycle (a managed node: ros2 lifecycle set /observer_node configure | ...) --------
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """A fresh estimator, and the subscriptions and publishers of the estimate."""
+        try:
+            self._build(self.config)
+        except Exception as err:  # noqa: BLE001 - to ErrorProcessing, with the reason
+            self.last_error = f'building the observer failed: {err}'
+            return TransitionCallbackReturn.ERROR
+        self.last_error = ''
+        self._previous = self._ahead = self._deferred = None
+        self.current_pub = self.create_publisher(TwistStamped, topics.CURRENT, qos.PUBLISHER)
+        self.wrench_pub = self.create_publisher(WrenchStamped, topics.WRENCH, qos.PUBLISHER)
+        subscriptions = [
+            self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
+                                     qos.COMMAND),
+            self.create_subscription(Odometry, topics.ODOM, self._on_odom,
+                                     qos.ODOMETRY_OBSERVER)]
+        if self.feedback:
+            subscriptions.append(self.create_subscription(JointState, topics.JOINT_STATES,
+                                                          self._on_fin, qos.ESTIMATE))
+        self._entities = ([(self.destroy_publisher, e) for e in (self.current_pub,
+                                                                 self.wrench_pub)]
+                          + [(self.destroy_subscription, e) for e in subscriptions])
         obs = self.config.observer
         self.get_logger().info(f'observer a1 {obs.a1}, a2 {obs.a2}, eps {obs.eps} s, '
                                f'{obs.method} at {obs.rate:g} Hz')
+        return self._entered('inactive')
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = True
+        return self._entered('active')
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Silence; the estimator goes on, so that the next activation starts converged."""
+        self.active = False
+        return self._entered('inactive')
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._release()
+        return self._entered('unconfigured')
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self._release()
+        return self._entered('finalized')
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.active = False
+        self._release()
+        self.last_error = self.last_error or 'a transition failed'
+        self.get_logger().error(f'lifecycle error ({self.last_error}): unconfigured')
+        return self._entered('unconfigured')
+
+    def _entered(self, label: str) -> TransitionCallbackReturn:
+        self.lifecycle_state = label
+        return TransitionCallbackReturn.SUCCESS
+
+    def _release(self) -> None:
+        for destroy, entity in self._entities:
+            destroy(entity)
+        self._entities = []
 
     def _build(self, config: Config) -> None:
         previous = getattr(self, 'tracker', None)
@@ -310,6 +373,8 @@ class ObserverNode(Node):
         return False
 
     def _publish(self, seconds: float) -> None:
+        if not self.active:
+            return  # inactive: estimating, not publishing
         frame = conversions.leg_frame(self.config.ros.path_frame, self.tracker.index,
                                       self.route.is_single_line)
         current, wrench = conversions.disturbance_messages(
@@ -323,7 +388,13 @@ class ObserverNode(Node):
         status.level = DiagnosticStatus.OK
         status.message = 'estimating'
         # WARN for what happened since the last report, not for the life of the process.
-        if self.observer.resets > self._reported_resets:
+        if self.lifecycle_state != 'active':
+            status.message = {'inactive': 'inactive: estimating, not publishing'}.get(
+                self.lifecycle_state, f'{self.lifecycle_state}: not estimating')
+            if self.last_error:
+                status.level = DiagnosticStatus.ERROR
+                status.message = f'unconfigured after an error: {self.last_error}'
+        elif self.observer.resets > self._reported_resets:
             status.level, status.message = DiagnosticStatus.WARN, 'estimate was reset'
         elif self.gate.rejected > self._reported_rejections:
             status.level = DiagnosticStatus.WARN
@@ -339,6 +410,7 @@ class ObserverNode(Node):
         self._reported_commands = self.rejected_commands
         values = {'rejected_odometry': self.gate.rejected,
                   'rejected_commands': self.rejected_commands,
+                  'lifecycle_state': self.lifecycle_state, 'last_error': self.last_error,
                   'feedback_fallbacks': self.feedback_fallbacks,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,

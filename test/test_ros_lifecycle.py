@@ -1,0 +1,80 @@
+"""mpc_node as a managed node (real process, real DDS): with ros.autostart false it waits
+unconfigured; configure builds it without commanding; only the active state commands;
+deactivate sends one zero command, then silence; a later activation commands again; cleanup
+takes it back to unconfigured. Commands are counted in every state."""
+
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState, GetState
+import pytest
+
+from test_ros_faults import Harness, odometry, start_mpc, stop
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def manager():
+    """A test node in the role of a lifecycle manager, counting the commands."""
+    harness = Harness()
+    yield harness
+    harness.close()
+
+
+def call(harness, service_type, name, request, timeout=30.0):
+    client = harness.node.create_client(service_type, name)
+    try:
+        harness.spin_until(client.service_is_ready, timeout, f'{name} to be offered')
+        future = client.call_async(request)
+        harness.spin_until(future.done, timeout, f'{name} to answer')
+        return future.result()
+    finally:
+        harness.node.destroy_client(client)
+
+
+def state(harness):
+    return call(harness, GetState, '/mpc_node/get_state', GetState.Request()).current_state.label
+
+
+def transition(harness, transition_id):
+    request = ChangeState.Request()
+    request.transition.id = transition_id
+    assert call(harness, ChangeState, '/mpc_node/change_state', request).success
+
+
+def test_commands_only_in_the_active_state(manager, dds_env):
+    harness = manager
+    proc = start_mpc(dds_env, 'ros.autostart:=false', 'observer.enabled:=false')
+    k = 0
+
+    def publish(count):
+        nonlocal k
+        harness.publish([odometry(i) for i in range(k + 1, k + count + 1)])
+        k += count
+        return len(harness.torques)
+
+    try:
+        assert state(harness) == 'unconfigured'
+        assert publish(20) == 0  # nobody is subscribed yet: nothing to command from
+        transition(harness, Transition.TRANSITION_CONFIGURE)
+        assert state(harness) == 'inactive'
+        harness.spin_until(lambda: harness.matched >= 1, 30, 'the configured node to subscribe')
+        assert publish(20) == 0  # configured, taking odometry, silent
+        transition(harness, Transition.TRANSITION_ACTIVATE)
+        active = publish(20)
+        assert active >= 15  # one per odometry sample (held between steps)
+        transition(harness, Transition.TRANSITION_DEACTIVATE)
+        harness.spin_until(lambda: len(harness.torques) > active, 5, 'the zero command')
+        assert harness.torques[active:] == [0.0]
+        assert publish(20) == active + 1  # then silence
+        transition(harness, Transition.TRANSITION_ACTIVATE)
+        again = publish(20)
+        assert again >= active + 1 + 15 and any(n != 0.0 for n in harness.torques[active + 1:])
+        transition(harness, Transition.TRANSITION_DEACTIVATE)
+        transition(harness, Transition.TRANSITION_CLEANUP)
+        assert state(harness) == 'unconfigured'
+        count = publish(20)
+        assert count == again + 1
+        harness.spin_until(lambda: harness.statuses and 'unconfigured' in
+                           harness.statuses[-1][1], 5, 'the unconfigured status')
+    finally:
+        stop(proc)
