@@ -58,6 +58,22 @@ MIN_YAW_RATE_STD = 0.01
 MAX_CONDITION = 1e6
 """Largest condition number of the (column-scaled) regressors that is still a fit."""
 
+INERTIA_RANGE = (1e-2, 1e6)
+"""Plausible sway mass (kg) and yaw inertia (kg m^2) of a vehicle, prior or identified: a
+REMUS 100 has 66 of each; outside, the solvers' absolute tolerances (1e-6 N m) no longer
+resolve its torques."""
+
+TORQUE_RANGE = (1e-3, 1e5)
+"""Plausible torque limit N_max at the recorded speed, N m."""
+
+TIME_CONSTANT_MAX = 1e4
+"""Longest plausible yaw or sway time constant, s (the shortest: two odometry periods)."""
+
+HELD_OUT_HEADING = 0.05
+"""Median held-out heading error beyond which ``auv-domp identify`` does not write the file
+without ``--force``, rad (0.0014 on a clean recording, 0.010 with REMUS-like navigation
+noise; 0.098 for a model that could not steer the vehicle)."""
+
 HOLDOUT = 0.3
 """Final fraction of each segment kept for validation."""
 
@@ -153,6 +169,16 @@ class Identification:
     reasons: list[str] = field(default_factory=list)
     traces: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
+
+    def refusal(self) -> str | None:
+        """Why the identified file should not be written without ``--force``, or None: a
+        held-out heading error beyond :data:`HELD_OUT_HEADING` (median)."""
+        heading = self.validation['heading_rad']['median']
+        if heading > HELD_OUT_HEADING:
+            return (f'the identified model predicts the held-out heading {heading:.3g} rad off '
+                    f'(median, more than {HELD_OUT_HEADING:g}): it would not steer this '
+                    'vehicle; nothing is written (--force writes it)')
+        return None
 
     def summary(self) -> dict[str, Any]:
         """JSON form of everything but the traces."""
@@ -274,6 +300,49 @@ def _windows(per_interval: Array, L: int) -> Array:
 
 def _window_length(part: _Segment) -> int:
     return max(1, int(round(WINDOW / part.dt)))
+
+
+def check_prior(vehicle: VehicleParams, kind: str) -> None:
+    """Refuse a prior whose masses no vehicle has (they are taken, not identified: the sway
+    mass always, the yaw inertia with fin commands, and k scales with it).
+
+    Raises
+    ------
+    IdentificationError
+        naming the prior's parameter, its value and the range.
+    """
+    low, high = INERTIA_RANGE
+    named = [('vehicle.sway_mass (m22)', vehicle.m22, 'kg')]
+    if kind == 'fin':
+        named.append(('vehicle.yaw_inertia (m33)', vehicle.m33, 'kg m^2'))
+    for name, value, unit in named:
+        if not low <= value <= high:
+            raise IdentificationError(
+                f'the prior\'s {name} = {value:.4g} {unit} is not a vehicle\'s ({low:g} to '
+                f'{high:g}): it is taken, not identified, so give the vehicle\'s (rigid body '
+                'and added) in --params')
+
+
+def check_plausible(vehicle: VehicleParams, odom_period: float) -> None:
+    """Refuse an identified vehicle no controller should be given: time constants the
+    sampling cannot show or longer than any vehicle's, masses or a torque limit out of range.
+
+    Raises
+    ------
+    IdentificationError
+        naming the quantity, its value and the range.
+    """
+    T_r, T_v = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    shortest = 2.0 * odom_period
+    checks = [('yaw time constant m33/d33', T_r, shortest, TIME_CONSTANT_MAX, 's'),
+              ('sway time constant m22/d22', T_v, shortest, TIME_CONSTANT_MAX, 's'),
+              ('yaw inertia m33', vehicle.m33, *INERTIA_RANGE, 'kg m^2'),
+              ('torque limit N_max', vehicle.N_max, *TORQUE_RANGE, 'N m')]
+    for name, value, low, high, unit in checks:
+        if not (math.isfinite(value) and low <= value <= high):
+            raise IdentificationError(
+                f'the identified {name} = {value:.4g} {unit} is implausible ({low:.3g} to '
+                f'{high:.3g}): check the recording and the prior; nothing is written')
 
 
 def check_excitation(recording: Recording, limit: float) -> None:
@@ -422,6 +491,7 @@ def identify(recording: Recording, prior: Config,
     if bad_odometry or bad_commands:
         warnings.append(f'dropped {bad_odometry} odometry samples and {bad_commands} commands '
                         'that were not finite')
+    check_prior(pv, recording.kind)
     limit = pv.delta_max if recording.kind == 'fin' else pv.N_max
     check_excitation(recording, limit)
     beyond = int(np.sum(np.abs(recording.command) > limit * (1.0 + 1e-6)))
@@ -470,6 +540,7 @@ def identify(recording: Recording, prior: Config,
     u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
     vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator,
                        allow_limit_increase, warnings)
+    check_plausible(vehicle, parts[0].dt)
     config, reasons = choose_settings(prior, vehicle, parts[0].dt)
     validation, traces = held_out_errors(parts, vehicle, disturbances, recording.kind,
                                          config.mpc.Np * config.mpc.Ts)

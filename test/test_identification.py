@@ -205,3 +205,32 @@ def test_non_finite_samples_are_dropped_and_counted(prbs):
     assert result.warnings == ['dropped 2 odometry samples and 1 commands that were not finite']
     assert result.coefficients['k'].value == pytest.approx(prbs.coefficients['k'].value,
                                                            rel=3e-3)  # measured 1.1e-3
+
+
+def test_a_prior_no_vehicle_has_is_refused_by_name():
+    # The issue's probe: direct coefficients with a yaw inertia of 1e-7 kg m^2 (valid by the
+    # schema) gave rudder_gain 8.6e-9 and N_max 8.4e-9 N m: a file that never steered.
+    prior = RECORDING.replace(vehicle__coefficients='direct', vehicle__yaw_inertia=1e-7)
+    with pytest.raises(IdentificationError, match=r'vehicle.yaw_inertia \(m33\) = 1e-07'):
+        identify(record(RECORDING.replace(sim__duration=60.0)), prior)
+
+
+def test_an_implausible_identified_vehicle_is_refused():
+    from auv_domp.identification import check_plausible
+    good = Config().vehicle
+    check_plausible(good, 0.05)
+    for change, name in ((dict(yaw_damping=1e-5), 'yaw time constant'),
+                         (dict(sway_damping=1e4), 'sway time constant'),
+                         (dict(rudder_gain=1e-8), 'torque limit N_max')):
+        vehicle = Config().replace(vehicle__coefficients='direct',
+                                   **{f'vehicle__{k}': v for k, v in change.items()}).vehicle
+        with pytest.raises(IdentificationError, match=name):
+            check_plausible(vehicle, 0.05)
+
+
+def test_a_model_far_off_on_held_out_data_is_not_written_without_force(prbs):
+    import dataclasses
+    assert prbs.refusal() is None  # 0.00017 rad median
+    off = dataclasses.replace(prbs, validation={**prbs.validation, 'heading_rad': {
+        **prbs.validation['heading_rad'], 'median': 0.098}})
+    assert 'held-out heading 0.098 rad off' in off.refusal()

@@ -30,6 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--allow-limit-increase', action='store_true',
                    help='write an actuator limit (vehicle.delta_max or torque_limit) the '
                    'recording shows above the prior\'s (default: never above it)')
+    p.add_argument('--force', action='store_true',
+                   help='write the file even when the held-out prediction is too far off')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
     p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
     options.add_json(p)
@@ -50,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
     summary = result.summary()
     for warning in result.warnings:
         print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
+    refusal = result.refusal()
+    if args.out and refusal and not args.force:
+        raise ConfigError(f'{args.bag}: {refusal}')
     if args.out:
         summary['params_file'] = str(write_params(result, args.out, args.bag))
     if args.plot:
