@@ -12,6 +12,9 @@ import time
 
 import pytest
 
+from auv_domp.recording.reader import BagReader
+from auv_domp.recording.writer import BagError
+
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config' / 'paper.yaml'
@@ -33,6 +36,16 @@ def node_processes() -> dict[int, str]:
     return found
 
 
+def recorded_odometry(mcap: Path) -> bool:
+    """Whether the recording in progress holds odometry from after the start (the file is
+    read as a cut one: up to its last complete chunk)."""
+    try:
+        reader = BagReader(mcap)
+        return any(reader.decode(m).header.stamp.sec >= 1 for m in reader.messages({'/odom'}))
+    except BagError:
+        return False
+
+
 def start_run(bag: Path) -> tuple[subprocess.Popen, dict[int, str]]:
     exe = Path(sys.executable).with_name('auv-domp')
     proc = subprocess.Popen([str(exe), 'run', '--params', str(CONFIG), '--duration', '1000',
@@ -43,7 +56,9 @@ def start_run(bag: Path) -> tuple[subprocess.Popen, dict[int, str]]:
     mcap = bag / f'{bag.name}_0.mcap'
     while time.monotonic() < deadline:
         nodes = node_processes()
-        if len(nodes) == 4 and mcap.is_file() and mcap.stat().st_size > 20_000:
+        # The loop runs once a chunk of messages is in the file (the schemas and the run's
+        # parameters are written at its start, before any message).
+        if len(nodes) == 4 and mcap.is_file() and recorded_odometry(mcap):
             return proc, nodes
         assert proc.poll() is None, proc.communicate()
         time.sleep(0.2)
