@@ -90,6 +90,13 @@ LIMIT_GAIN = 0.05
 """Relative drop of the yaw residual that a limit below the largest command must bring
 before the actuator is reported as saturating there."""
 
+LIMIT_EVIDENCE = (0.97, 0.05)
+"""And the commands must have gone beyond it: the limit at most 97 % of the largest command,
+and at least 5 % of the samples commanded more than 3 % above it. A fin's nonlinear lift near
+its largest angle lowers the residual of a clipped fit too, and a limit just below the
+largest command (0.2475 rad for a PRBS of 0.25 into a fin that never stopped) is not one the
+recording has shown."""
+
 CONTROL_PERIODS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
 """Control periods the settings choose from, s."""
 
@@ -541,9 +548,19 @@ def identify(recording: Recording, prior: Config,
     vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator,
                        allow_limit_increase, warnings)
     check_plausible(vehicle, parts[0].dt)
-    config, reasons = choose_settings(prior, vehicle, parts[0].dt)
-    validation, traces = held_out_errors(parts, vehicle, disturbances, recording.kind,
-                                         config.mpc.Np * config.mpc.Ts)
+    turn_rate = float(np.sqrt(np.mean(np.concatenate(
+        [p.r[mask] for p, mask in zip(parts, train)]) ** 2)))
+    config, reasons = choose_settings(prior, vehicle, parts[0].dt, turn_rate)
+    # Validated over the MPC horizon where the held-out data hold it: at most half the
+    # longest held-out part, so that several windows start in it.
+    held = max(HOLDOUT * (p.t[-1] - p.t[0]) for p in parts)
+    horizon = config.mpc.Np * config.mpc.Ts
+    shown = min(horizon, 0.5 * held)
+    if shown < horizon:
+        reasons.append(f'validated over {shown:.3g} s, less than the {horizon:g} s horizon: the '
+                       f'held-out {HOLDOUT:.0%} of the recording ({held:.3g} s) holds no more '
+                       '(record longer to validate the whole horizon)')
+    validation, traces = held_out_errors(parts, vehicle, disturbances, recording.kind, shown)
     return Identification(
         vehicle=vehicle, coefficients=coefficients, disturbances=disturbances,
         fin_time_constant=tau, actuator_limit=actuator,
@@ -551,7 +568,8 @@ def identify(recording: Recording, prior: Config,
         fit={'sway_residual_std': sigma_v, 'yaw_residual_std': sigma_r,
              'sway_r2': _r2(b_v, sigma_v, A_v.shape[1]),
              'yaw_r2': _r2(b_r, sigma_r, A_r.shape[1]),
-             'quadratic_yaw_damping': bool(quadratic)},
+             'quadratic_yaw_damping': bool(quadratic),
+             'damping_correlation': _correlation(cov, 1, 2), 'turn_rate_rms': turn_rate},
         validation=validation, config=config, reasons=reasons, traces=traces,
         warnings=warnings)
 
@@ -562,6 +580,13 @@ def _best_lag(parts: list[_Segment], masks, kind: str) -> float:
     return float(LAGS[int(np.argmin(sigmas))])
 
 
+def _correlation(cov: Array, i: int, j: int) -> float | None:
+    """Correlation of estimates i and j (None when one is fixed): near +-1, the data cannot
+    tell them apart (the linear and quadratic yaw damping in turns of one rate)."""
+    scale = math.sqrt(max(cov[i, i], 0.0) * max(cov[j, j], 0.0))
+    return float(cov[i, j] / scale) if scale > 0.0 else None
+
+
 def _clipped(parts: list[_Segment], limit: float) -> list[_Segment]:
     return [dataclasses.replace(p, command=np.clip(p.command, -limit, limit)) for p in parts]
 
@@ -569,8 +594,8 @@ def _clipped(parts: list[_Segment], limit: float) -> list[_Segment]:
 def _actuator_limit(parts: list[_Segment], masks, kind: str, tau: float) -> dict[str, Any]:
     """The saturation level of the actuator: the limit whose clipped command (before the
     lag, as a servo stops at its end stop) explains the yaw rate best, kept when it lowers
-    the residual by :data:`LIMIT_GAIN` against no limit; otherwise the largest command,
-    marked not reached."""
+    the residual by :data:`LIMIT_GAIN` against no limit and the commands went beyond it
+    (:data:`LIMIT_EVIDENCE`); otherwise the largest command, marked not reached."""
     peak = float(max(np.max(np.abs(p.command)) for p in parts))
     parameter, unit = ('delta_max', 'rad') if kind == 'fin' else ('torque_limit', 'N m')
     out = {'parameter': f'vehicle.{parameter}', 'unit': unit, 'largest_command': peak,
@@ -581,8 +606,12 @@ def _actuator_limit(parts: list[_Segment], masks, kind: str, tau: float) -> dict
     sigmas = np.array([_yaw_fit(_clipped(parts, L), masks, kind, tau, True)[2]
                        for L in limits])
     best = int(np.argmin(sigmas))
-    if sigmas[best] < (1.0 - LIMIT_GAIN) * sigmas[-1]:
-        out.update(value=float(limits[best]), reached=True)
+    limit = float(limits[best])
+    commands = np.abs(np.concatenate([p.command for p in parts]))
+    beyond = float(np.mean(commands > (2.0 - LIMIT_EVIDENCE[0]) * limit))
+    if (sigmas[best] < (1.0 - LIMIT_GAIN) * sigmas[-1] and limit <= LIMIT_EVIDENCE[0] * peak
+            and beyond >= LIMIT_EVIDENCE[1]):
+        out.update(value=limit, reached=True)
     return out
 
 
@@ -649,11 +678,20 @@ def _vehicle(prior: VehicleParams, c: dict[str, Coefficient], tau: float, u: flo
 
 # -- Settings from the time constants ------------------------------------------------------
 
-def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float
-                    ) -> tuple[Config, list[str]]:
+def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float,
+                    turn_rate: float = 0.0) -> tuple[Config, list[str]]:
     """The prior configuration with the identified vehicle and controller settings that
-    follow from its time constants; the reasons, one line each."""
-    T_r, T_v = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    follow from its time constants; the reasons, one line each.
+
+    The yaw time constant is the effective one at the turn rate ``turn_rate`` (rad/s, the
+    recording's RMS yaw rate): ``m33 / (d33 + d33q |r|)``, the quadratic damping included.
+    A vehicle whose damping is mostly quadratic has a long linear time constant that its
+    turns never show; where the data cannot split the two terms (they trade against each
+    other between recordings), their sum at the recorded turn rate is what they agree on.
+    """
+    linear = vehicle.m33 / vehicle.d33
+    T_r = vehicle.m33 / (vehicle.d33 + vehicle.yaw_damping_quadratic * abs(turn_rate))
+    T_v = vehicle.m22 / vehicle.d22
     fastest = min(T_r, T_v)
     rate = float(min(100.0, max(1.0, round(1.0 / odom_period))))
     # The period follows the yaw mode, the one the rudder drives; the faster, passive sway
@@ -669,7 +707,9 @@ def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float
     N_max = vehicle.N_max
     R = 25.0 / N_max ** 2
     reasons = [
-        f'yaw time constant m33/d33 = {T_r:.3f} s, sway m22/d22 = {T_v:.3f} s',
+        f'yaw time constant m33/(d33 + d33q |r|) = {T_r:.3f} s at the recorded turn rate |r| '
+        f'= {abs(turn_rate):.3f} rad/s (m33/d33 alone: {linear:.3f} s), sway m22/d22 = '
+        f'{T_v:.3f} s',
         f'observer.rate = {rate:g} Hz: the odometry rate of the recording',
         f'mpc.Ts = {Ts:g} s: the longest period <= a quarter of the yaw time constant '
         f'({T_r / 4.0:.3f} s, the mode the rudder drives) that the observer rate divides',

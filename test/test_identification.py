@@ -83,7 +83,11 @@ def test_validation_predicts_the_held_out_data_over_the_horizon(prbs):
 
 def test_settings_follow_the_identified_time_constants(prbs):
     mpc, vehicle = prbs.config.mpc, prbs.vehicle
-    yaw, sway = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    # The effective yaw time constant at the recorded turn rate, the quadratic damping in it.
+    turn = prbs.fit['turn_rate_rms']
+    assert 0.01 < turn < 0.5  # 0.036 rad/s RMS measured
+    yaw = vehicle.m33 / (vehicle.d33 + vehicle.yaw_damping_quadratic * turn)
+    sway = vehicle.m22 / vehicle.d22
     assert mpc.Ts <= yaw / 4 and mpc.Ts * 2 > yaw / 4  # the longest that fits
     assert mpc.Ts / mpc.substeps <= min(yaw, sway) / 2
     assert mpc.Np * mpc.Ts >= 10.0
@@ -234,3 +238,14 @@ def test_a_model_far_off_on_held_out_data_is_not_written_without_force(prbs):
     off = dataclasses.replace(prbs, validation={**prbs.validation, 'heading_rad': {
         **prbs.validation['heading_rad'], 'median': 0.098}})
     assert 'held-out heading 0.098 rad off' in off.refusal()
+
+
+def test_a_fin_that_never_stops_is_never_given_a_limit_below_its_largest_command():
+    # PRBS seed 4 (benchmarks/identification_repeat.py): the clipped fit at 0.2475 rad, just
+    # below the 0.25 commanded, lowered the residual by more than 5 % although the plant's
+    # fin (0.2618 rad) never stopped: the recording shows no such limit.
+    config = RECORDING.replace(excitation__seed=4, plant__current=[0.0, 0.3])
+    result = identify(record(config), config)
+    limit = result.actuator_limit
+    assert not limit['reached'] and limit['largest_command'] == pytest.approx(0.25)
+    assert result.vehicle.delta_max == RECORDING.vehicle.delta_max

@@ -85,6 +85,11 @@ def _show(args: argparse.Namespace, recording, result, summary: dict) -> None:
     cond, fit = result.condition, result.fit
     print(f'  conditioning: sway {cond["sway"]:.3g}, yaw {cond["yaw"]:.3g}; R^2 sway '
           f'{fit["sway_r2"]:.4f}, yaw {fit["yaw_r2"]:.4f}')
+    if fit.get('damping_correlation') is not None:
+        rho = fit['damping_correlation']
+        print(f'  linear and quadratic yaw damping correlated {rho:+.2f}'
+              + (': the data hardly tell them apart (their sum at the recorded turn rate is '
+                 'what they fix)' if abs(rho) > 0.9 else ''))
     val = result.validation
     print(f'  held-out prediction over {val["horizon_s"]:g} s ({val["windows"]} windows): '
           f'position {val["position_m"]["median"]:.3f} m median, {val["position_m"]["p95"]:.3f}'
