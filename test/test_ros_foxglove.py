@@ -127,3 +127,21 @@ def test_run_serves_the_loop_live_in_the_domain_it_is_given(dds_env):
     assert metrics['exit_codes'] == {'plant_node': 0, 'observer_node': 0, 'mpc_node': 0,
                                      'foxglove_node': 0}
     assert metrics['control_steps'] >= 5
+
+
+def test_a_server_that_does_not_stop_does_not_hold_the_node():
+    # A WebSocket server whose stop never returns (many clients that do not answer the close
+    # handshake): the node is destroyed within the grace all the same.
+    from auv_domp.ros.foxglove_node import FoxgloveNode, STOP_GRACE
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    try:
+        node = FoxgloveNode({'odom': 'nav_msgs/msg/Odometry'}, port=0, context=context)
+        real = node.server
+        node.server = type('Stuck', (), {'stop': lambda self: time.sleep(30)})()
+        start = time.monotonic()
+        node.destroy_node()
+        assert time.monotonic() - start < STOP_GRACE + 1.0
+        real.stop()
+    finally:
+        rclpy.try_shutdown(context=context)

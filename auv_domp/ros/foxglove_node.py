@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 import time
 
 from rclpy.node import Node
@@ -32,6 +33,11 @@ from auv_domp.view.options import add_foxglove_arguments, DEFAULT_PORT
 
 VIEWER = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
 """Subscription QoS of the live view."""
+
+STOP_GRACE = 1.5
+"""Longest wait for the WebSocket server to close its connections at a stop, s: a server
+with many clients (150 idle ones in issue 24) had held the node past its 4 s stop watchdog;
+what is still open then closes with the process."""
 
 
 class FoxgloveNode(Node):
@@ -75,7 +81,12 @@ class FoxgloveNode(Node):
         self.forwarded[topic] += 1
 
     def destroy_node(self) -> None:
-        self.server.stop()
+        stopper = threading.Thread(target=self.server.stop, name='foxglove_stop', daemon=True)
+        stopper.start()
+        stopper.join(STOP_GRACE)
+        if stopper.is_alive():
+            self.get_logger().warn(f'the WebSocket server did not close its connections within '
+                                   f'{STOP_GRACE:g} s; they close with the process')
         super().destroy_node()
 
 
