@@ -108,6 +108,8 @@ class Plant:
         (periods, 5) state at the end of each period; the last row is the new ``s``.
         """
         limit = self.vehicle.delta_max
+        if not math.isfinite(delta):
+            delta = self.fin  # no command: the fin stays where it is (never a NaN state)
         delta = min(max(float(delta), -limit), limit)
         if not self.currents.is_constant or self._config.plant.surge_steps:
             states = np.empty((periods, 5))

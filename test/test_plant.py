@@ -99,3 +99,13 @@ def test_over_a_ground_relative_twist_the_current_is_lumped_and_the_line_still_h
     # The kinematics hold without a current term: w1 reads zero, w3 takes the current.
     assert abs(result.w_hat[late, 0].mean()) < 0.05 and result.w_true[0] == pytest.approx(0.5)
     assert result.w_hat[late, 2].mean() > 2 * result.w_true[2]
+
+
+def test_a_non_finite_command_holds_the_fin_and_never_poisons_the_state():
+    plant = Plant(Config(), period=0.05)
+    plant.advance(5.0, 20)
+    command = plant.vehicle.fin_angle(5.0, plant.u)
+    plant.advance_fin(float('nan'), 20)  # a NaN fin command: the fin held where it is
+    assert np.all(np.isfinite(plant.s)) and plant.fin == pytest.approx(command, abs=1e-6)
+    plant.advance(float('nan'))  # a NaN torque: the same
+    assert np.all(np.isfinite(plant.s))

@@ -32,6 +32,7 @@ Parameters: docs/parameters.md.
 
 from __future__ import annotations
 
+import math
 import sys
 
 from geometry_msgs.msg import TwistStamped, WrenchStamped
@@ -108,6 +109,10 @@ class PlantNode(Node):
         return response
 
     def _on_torque(self, msg: WrenchStamped) -> None:
+        if not math.isfinite(msg.wrench.torque.z):
+            # The simulated vehicle would integrate it into a NaN state for ever.
+            self.log.warn(f'non-finite rudder_torque ({msg.wrench.torque.z}) ignored', 5.0)
+            return
         self.N = msg.wrench.torque.z
         self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
         self.commanded = True
