@@ -22,7 +22,9 @@ setup(
          sorted(glob('config/*.yaml') + glob('config/*.json') + glob('config/*.rviz'))),
         (os.path.join('share', package_name, 'launch'), sorted(glob('launch/*.launch.py'))),
     ],
-    python_requires='>=3.11,<3.12',
+    # The core runs on 3.11 to 3.13 (Jazzy's Ubuntu 24.04 ships 3.12); the ROS wheels of the
+    # 'ros' extra exist for 3.11 only, where a ROS install brings its own rclpy.
+    python_requires='>=3.11',
     # The core needs these everywhere. On a ROS 2 install rclpy and the messages come from the
     # distribution; from PyPI they are the 'ros' extra (the Jazzy meta-packages, pinned).
     install_requires=[

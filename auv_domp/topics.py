@@ -18,6 +18,9 @@ TRUTH_WRENCH = 'truth/disturbance/wrench'
 PREDICTED_PATH = 'mpc/predicted_path'
 MARKERS = 'mpc/markers'
 TRACKING = 'mpc/tracking'
+FIN_COMMANDS = 'fin_commands'
+"""The fin angle for a ros2_control forward command controller (``ros.fin_command_joints``;
+not in LOOP_TOPICS: published only when asked for)."""
 DIAGNOSTICS = '/diagnostics'
 CLOCK = '/clock'
 

@@ -78,3 +78,30 @@ def test_commands_only_in_the_active_state(manager, dds_env):
                            harness.statuses[-1][1], 5, 'the unconfigured status')
     finally:
         stop(proc)
+
+
+def test_the_fin_angle_for_a_ros2_control_forward_command_controller(manager, dds_env):
+    # ros.fin_command_joints: fin_commands carries the fin angle of rudder_angle once for each
+    # joint of the controller, in its order, with every command.
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    from test_ros_faults import RELIABLE
+    harness = manager
+    forward, joint = [], []
+    harness.node.create_subscription(Float64MultiArray, 'fin_commands',
+                                     lambda m: forward.append(m), RELIABLE)
+    harness.node.create_subscription(JointState, 'rudder_angle',
+                                     lambda m: joint.append(m.position[0]), RELIABLE)
+    proc = start_mpc(dds_env, 'observer.enabled:=false',
+                     'ros.fin_command_joints:=rudder_upper,rudder_lower')
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.publish([odometry(i) for i in range(1, 21)])
+        harness.spin_until(lambda: len(forward) >= 15 and len(joint) >= len(forward), 10,
+                           'the forward commands')
+    finally:
+        stop(proc)
+    assert forward[0].layout.dim[0].label == 'rudder_upper,rudder_lower'
+    assert all(len(m.data) == 2 and m.data[0] == m.data[1] for m in forward)
+    assert [m.data[0] for m in forward] == joint[:len(forward)]
+    assert any(m.data[0] != 0.0 for m in forward)

@@ -79,3 +79,11 @@ def test_every_ros_interface_the_code_imports_is_an_exec_key():
                     imported.add(top)
     assert imported and imported <= keys, sorted(imported - keys)
     assert imported <= set(DATA['jazzy_packages']), sorted(imported - set(DATA['jazzy_packages']))
+
+
+def test_what_the_launch_files_import_is_an_exec_key():
+    keys = {key for key, tag in package_keys().items() if tag == 'exec_depend'}
+    imported = {node.module.split('.')[0] for path in (REPO / 'launch').glob('*.launch.py')
+                for node in ast.walk(ast.parse(path.read_text()))
+                if isinstance(node, ast.ImportFrom) and node.module}
+    assert imported == {'launch', 'launch_ros'} and imported <= keys, imported - keys

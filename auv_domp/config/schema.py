@@ -470,6 +470,12 @@ class RosParams:
                               'observer_node, 1-99 (0: the normal scheduler); needs root, '
                               'CAP_SYS_NICE or an rtprio limit, else a warning', low=0, high=99,
                               read_only=True)
+    fin_command_joints: str = _p('', 'joints of a ros2_control forward command controller '
+                                 'that take the fin angle, comma-separated in its order (for '
+                                 'example rudder_upper,rudder_lower): mpc_node then also '
+                                 'publishes fin_commands (std_msgs/Float64MultiArray, the '
+                                 'angle for each, rad; remap it to the controller\'s '
+                                 '~/commands); empty: not published', read_only=True)
     autostart: bool = _p(True, 'mpc_node and observer_node (managed, lifecycle nodes) configure '
                          'and activate themselves at start; false: they wait unconfigured for '
                          'a lifecycle manager (ros2 lifecycle set /mpc_node configure, then '

@@ -109,6 +109,15 @@ def fin_command(delta: float, seconds: float, body_frame: str) -> JointState:
     return msg
 
 
+def forward_command(delta: float, joints: list[str]) -> Float64MultiArray:
+    """Fin angle command for a ros2_control forward command controller: ``delta`` (rad) for
+    each of its ``joints``, in its order (the joint names as the layout's label)."""
+    msg = Float64MultiArray(data=[float(delta)] * len(joints))
+    msg.layout.dim = [MultiArrayDimension(label=','.join(joints), size=len(joints),
+                                          stride=len(joints))]
+    return msg
+
+
 def fin_angle(msg: JointState) -> float | None:
     """The fin angle (rad) of a ``rudder_angle`` message (:func:`auv_domp.estimation.gate.
     fin_position`)."""

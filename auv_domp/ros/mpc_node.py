@@ -14,6 +14,9 @@ Topics (relative names, except ``/diagnostics``):
 - out ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, ``position = delta`` in
   rad, body frame): the same command as a fin angle ``delta = N / (k u^2)`` at the measured
   speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
+- out ``fin_commands`` (std_msgs/Float64MultiArray, with ``ros.fin_command_joints``): the same
+  fin angle for each joint of a ros2_control forward command controller, in its order
+  (remap to the controller's ``~/commands``).
 - out ``mpc/predicted_path`` (nav_msgs/Path, world frame), ``mpc/markers``
   (visualization_msgs/MarkerArray, world frame: the vehicle arrow every control step; route,
   waypoints, active leg and acceptance circle at a leg change and every second),
@@ -176,6 +179,13 @@ class MpcNode(LifecycleNode):
                                                   qos.PUBLISHER)
         publishers = [self.torque_pub, self.fin_pub, self.path_pub, self.marker_pub,
                       self.tracking_pub]
+        self.fin_joints = [j.strip() for j in self.config.ros.fin_command_joints.split(',')
+                           if j.strip()]
+        self.forward_pub = None
+        if self.fin_joints:  # a ros2_control forward command controller takes the fin
+            self.forward_pub = self.create_publisher(Float64MultiArray, topics.FIN_COMMANDS,
+                                                     qos.PUBLISHER)
+            publishers.append(self.forward_pub)
         subscriptions = [
             self.create_subscription(TwistStamped, topics.CURRENT,
                                      lambda m: self._on_estimate_part('current', m),
@@ -211,10 +221,7 @@ class MpcNode(LifecycleNode):
         """One zero command (the fin centred), then silence; the inputs are still taken."""
         self.active = False
         now = self.get_clock().now().nanoseconds * 1e-9
-        command = self.limiter.centred(self.speed.value, now)
-        frame = self.config.ros.body_frame
-        self.torque_pub.publish(conversions.torque_command(command.N, now, frame))
-        self.fin_pub.publish(conversions.fin_command(command.delta, now, frame))
+        self._send(self.limiter.centred(self.speed.value, now), now)
         if self.guidance.mpc is not None:
             self.guidance.mpc.applied(0.0, self.speed.value)
         self.get_logger().info('inactive: one zero command sent, then silence')
@@ -290,10 +297,15 @@ class MpcNode(LifecycleNode):
         (m/s) and the fin rate (:class:`~auv_domp.control.command.CommandLimiter`), as torque
         and as the fin angle that gives it; the command sent."""
         command = self.limiter.limit(N, u, seconds)
+        self._send(command, seconds)
+        return command
+
+    def _send(self, command: Command, seconds: float) -> None:
         frame = self.config.ros.body_frame
         self.torque_pub.publish(conversions.torque_command(command.N, seconds, frame))
         self.fin_pub.publish(conversions.fin_command(command.delta, seconds, frame))
-        return command
+        if self.forward_pub is not None:
+            self.forward_pub.publish(conversions.forward_command(command.delta, self.fin_joints))
 
     @property
     def failures(self) -> int:

@@ -83,6 +83,8 @@ jazzy_packages:
   builtin_interfaces: rcl_interfaces
   diagnostic_msgs: common_interfaces
   geometry_msgs: common_interfaces
+  launch: launch
+  launch_ros: launch_ros
   lifecycle_msgs: rcl_interfaces
   nav_msgs: common_interfaces
   rcl_interfaces: rcl_interfaces
