@@ -99,3 +99,14 @@ def test_params_lists_the_schema_and_checks_a_file(tmp_path):
     proc = auv_domp('params', '--params', str(bad))
     assert proc.returncode == 2
     assert proc.stderr.count('\n') == 1 and 'mpc.Np = 0 must be >= 1' in proc.stderr
+
+
+def test_version_and_a_compare_without_a_figure():
+    proc = auv_domp('--version')
+    assert proc.returncode == 0 and proc.stdout.strip() == 'auv-domp 0.1.0'
+    samples = CONFIG_DIR.parent / 'bags' / 'samples'
+    proc = auv_domp('compare', str(samples / 'paper_A_observer'),
+                    str(samples / 'paper_A_no_observer'), '--json')
+    assert proc.returncode == 0, proc.stderr
+    out = json.loads(proc.stdout)
+    assert out['plot'] is None and len(out['runs']) == 2

@@ -119,3 +119,11 @@ def test_a_huge_value_is_not_formatted_into_the_message():
     with pytest.raises(ConfigError) as err:
         config_from_flat({'mpc.solver': 'x' * 100_000})
     assert len(str(err.value)) < 400 and "'xxxxx" in str(err.value)
+
+
+def test_a_misspelled_parameter_is_named_with_the_nearest_one():
+    with pytest.raises(ConfigError, match="unknown parameter 'mpc.NP'; did you mean 'mpc.Np'"):
+        config_from_flat({'mpc.NP': 5})
+    with pytest.raises(ConfigError) as err:
+        config_from_flat({'nothing.like.it': 5})
+    assert 'did you mean' not in str(err.value)

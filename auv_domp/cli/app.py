@@ -23,10 +23,20 @@ SUBCOMMANDS = (simulate, reproduce, run, foxglove, analyze, compare, identify, r
 ``run``."""
 
 
+def version() -> str:
+    """The installed package's version (package.xml's, through setup.py)."""
+    from importlib.metadata import PackageNotFoundError, version as installed
+    try:
+        return installed('auv_domp')
+    except PackageNotFoundError:
+        return 'unknown (not installed)'
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``auv-domp`` with all subcommands."""
     parser = argparse.ArgumentParser(
         prog='auv-domp', description='Disturbance-observer-based MPC for AUV cross tracking.')
+    parser.add_argument('--version', action='version', version=f'%(prog)s {version()}')
     sub = parser.add_subparsers(dest='command', required=True, metavar='COMMAND')
     for module in SUBCOMMANDS:
         module.add_parser(sub)

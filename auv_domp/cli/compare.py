@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('bag_a')
     p.add_argument('bag_b')
     options.add_params(p, 'parameters if the bags have none')
-    p.add_argument('--plot', required=True, metavar='FILE.png', help='figure to write')
+    p.add_argument('--plot', metavar='FILE.png', help='write the figure of both runs')
     options.add_json(p)
     p.set_defaults(func=run)
 
@@ -31,10 +31,11 @@ def run(args: argparse.Namespace) -> int:
 
     config = options.bag_config(args)
     bags = (args.bag_a, args.bag_b)
-    runs = [read_run(bag, config) for bag in bags]
-    plot_runs([(Path(bag).name, r.t, r.x, r.N) for bag, r in zip(bags, runs)],
-              args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
-              N_max=runs[0].config.vehicle.N_max)
+    if args.plot:
+        runs = [read_run(bag, config) for bag in bags]
+        plot_runs([(Path(bag).name, r.t, r.x, r.N) for bag, r in zip(bags, runs)],
+                  args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
+                  N_max=runs[0].config.vehicle.N_max)
     rows = {bag: analyze(bag, config) for bag in bags}
 
     def show_text() -> None:
@@ -43,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
             cells = ''.join(f'{"never" if m[key] is None else f"{m[key]:.4g}":>24}'
                             for m in rows.values())
             print(f'{key:<18}{cells}')
-        print(f'plot written to {args.plot}')
+        if args.plot:
+            print(f'plot written to {args.plot}')
 
     return options.emit(args, {'runs': rows, 'plot': args.plot}, show_text)

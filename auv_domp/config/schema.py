@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
+import difflib
 import math
 from typing import Any, Iterator
 
@@ -614,7 +615,9 @@ def config_from_flat(values: dict[str, Any], *, source: str = '') -> Config:
     for name, value in values.items():
         spec = SPECS.get(name)
         if spec is None:
-            raise ConfigError(f'{prefix}unknown parameter {shown(name)}; known groups: '
+            near = difflib.get_close_matches(str(name), SPECS, n=1, cutoff=0.75)
+            hint = f'did you mean {near[0]!r}? ' if near else ''
+            raise ConfigError(f'{prefix}unknown parameter {shown(name)}; {hint}known groups: '
                               f'{", ".join(grouped)}')
         try:
             grouped[name.split('.')[0]][name.split('.', 1)[1]] = spec.check(value)

@@ -200,12 +200,14 @@ class MpcNode(LifecycleNode):
         self._entities = ([(self.destroy_publisher, e) for e in publishers]
                           + [(self.destroy_subscription, e) for e in subscriptions]
                           + [(self.destroy_timer, timer)])
-        mpc = self.config.mpc
+        mpc, controller = self.config.mpc, self.config.guidance.controller
         route = self.guidance.route
+        what = (f'{mpc.model} MPC, Ts {mpc.Ts:g} s, Np {mpc.Np}, Nc {mpc.Nc}, solver '
+                f'{mpc.solver}, offset-free {mpc.offset_free}, observer '
+                f'{self.config.observer.enabled}' if controller == 'mpc'
+                else f'no prediction, Ts {mpc.Ts:g} s')
         self.get_logger().info(
-            f'{self.config.guidance.controller}: {mpc.model} MPC, Ts {mpc.Ts:g} s, Np '
-            f'{mpc.Np}, Nc {mpc.Nc}, solver {mpc.solver}, offset-free {mpc.offset_free}, '
-            f'observer {self.config.observer.enabled}, N_max {self.guidance.N_max:.3f} N m, '
+            f'{controller}: {what}, N_max {self.guidance.N_max:.3f} N m, '
             + (f'line {self.config.line.start} -> {self.config.line.end}'
                if route.is_single_line else f'route of {len(route.legs)} legs'))
         return self._entered('inactive')

@@ -81,8 +81,9 @@ def check_params_files(args: Sequence[str], node_name: str) -> None:
 
 def usage(node_name: str, doc: str) -> str:
     """``--help`` text of a node: how to start it, then its module docstring."""
+    text = doc.strip().replace('``', '')  # the docstring's literals, as plain text
     return (f'usage: {node_name} [--help] [--ros-args --params-file FILE [-p NAME:=VALUE ...] '
-            f'[-r FROM:=TO ...]]\n\n{doc.strip()}\n\nParameters: the groups '
+            f'[-r FROM:=TO ...]]\n\n{text}\n\nParameters: the groups '
             f'{", ".join(NODE_GROUPS.get(node_name, ("all",)))} (docs/parameters.md); one '
             'params file serves every node; exit code 2 for a bad parameter or file.')
 
