@@ -58,6 +58,9 @@ MIN_YAW_RATE_STD = 0.01
 MAX_CONDITION = 1e6
 """Largest condition number of the (column-scaled) regressors that is still a fit."""
 
+MASSES_FORM = ('m', 'X_udot', 'Y_vdot', 'Z_wdot', 'm33_override', 'Y_v', 'N_r')
+"""The vehicle parameters of ``coefficients: masses``, unused by a direct vehicle."""
+
 INERTIA_RANGE = (1e-2, 1e6)
 """Plausible sway mass (kg) and yaw inertia (kg m^2) of a vehicle, prior or identified: a
 REMUS 100 has 66 of each; outside, the solvers' absolute tolerances (1e-6 N m) no longer
@@ -808,7 +811,10 @@ def write_params(result: Identification, path: str | Path, source: str) -> Path:
     """Write the identified configuration as a params file for every node and ``simulate``,
     with a comment header: where it came from, the fit's quality and why each setting."""
     path = Path(path)
-    dump_config(result.config, path)
+    # Only what is in force: with direct coefficients the masses form is not read.
+    unused = tuple(f'vehicle.{name}' for name in MASSES_FORM) \
+        if result.config.vehicle.coefficients == 'direct' else ()
+    dump_config(result.config, path, omit=unused)
     val = result.validation
     lines = [f'# Identified by auv-domp identify from {source}.',
              '# vehicle: coefficients direct; m22 and, with fin commands, m33 are the prior\'s '

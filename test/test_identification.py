@@ -249,3 +249,13 @@ def test_a_fin_that_never_stops_is_never_given_a_limit_below_its_largest_command
     limit = result.actuator_limit
     assert not limit['reached'] and limit['largest_command'] == pytest.approx(0.25)
     assert result.vehicle.delta_max == RECORDING.vehicle.delta_max
+
+
+def test_the_written_file_holds_only_what_is_in_force(prbs, tmp_path):
+    from auv_domp.identification import write_params
+    import yaml
+    path = write_params(prbs, tmp_path / 'identified.yaml', 'a test')
+    vehicle = yaml.safe_load(path.read_text())['/**']['ros__parameters']['vehicle']
+    assert vehicle['coefficients'] == 'direct' and 'yaw_inertia' in vehicle
+    assert not {'m', 'X_udot', 'Y_vdot', 'Z_wdot', 'm33_override', 'Y_v', 'N_r'} & set(vehicle)
+    assert load_config(path) == prbs.config  # the omitted ones were not in force

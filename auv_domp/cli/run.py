@@ -9,6 +9,7 @@ import os
 from pathlib import Path
 import signal
 import sys
+import time
 
 from auv_domp.cli import options
 from auv_domp.recording.writer import check_target
@@ -63,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     duration = config.sim.duration
     with tqdm(total=100, desc=f'ROS loop x{args.speed:g}', unit='%', disable=args.json or None,
               file=sys.stderr) as bar:
+        started = time.monotonic()
         try:
             trace = run_loop(config, duration, args.speed,
                              progress=lambda f: bar.update(round(100 * f) - bar.n),
@@ -73,6 +75,7 @@ def run(args: argparse.Namespace) -> int:
     for name, log in trace.failed_logs.items():
         print(f'auv-domp run: {name} exited with code {trace.exit_codes[name]}:\n{log}',
               file=sys.stderr)
+    wall = time.monotonic() - started
     metrics = trace.metrics()
     metrics['exit_codes'] = trace.exit_codes
     metrics['domain_id'] = int(os.environ['ROS_DOMAIN_ID'])
@@ -81,6 +84,9 @@ def run(args: argparse.Namespace) -> int:
         duration = trace.interrupted_at
         print(f'auv-domp: interrupted at {duration:g} s sim time; metrics of the run so far',
               file=sys.stderr)
+    # What the machine achieved, start-up and stop included (a loaded one runs slower than
+    # --speed asks).
+    metrics['realtime_factor'] = duration / wall if wall > 0 else None
     if args.plot:
         plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
                   f'ROS closed loop x{args.speed:g}', N_max=trace.N_max)
@@ -90,8 +96,8 @@ def run(args: argparse.Namespace) -> int:
         (Path(args.bag) / RUN_METRICS).write_text(json.dumps(metrics, indent=2) + '\n')
     options.emit(args, metrics, lambda: print(format_table(
         metrics, f'auv-domp run: {args.params or "embedded paper defaults"}, {duration:g} s '
-        f'sim time at x{args.speed:g}, ROS domain {metrics["domain_id"]}, exit codes '
-        f'{trace.exit_codes}')))
+        f'sim time at x{args.speed:g} (achieved x{metrics["realtime_factor"]:.1f} with start '
+        f'and stop), ROS domain {metrics["domain_id"]}, exit codes {trace.exit_codes}')))
     if trace.interrupted_at is not None:
         return 130
     return 0 if all(code == 0 for code in trace.exit_codes.values()) else 1

@@ -15,11 +15,12 @@ from auv_domp.config.errors import ConfigError
 from auv_domp.config.schema import Config, config_from_flat, flatten, shown, SPECS
 
 
-def dump_config(config: Config, path: str | Path) -> Path:
-    """Write ``config`` as a ROS 2 params file that applies to every node (``/**``)."""
+def dump_config(config: Config, path: str | Path, omit: tuple[str, ...] = ()) -> Path:
+    """Write ``config`` as a ROS 2 params file that applies to every node (``/**``), without
+    the parameters named in ``omit`` (their defaults apply when it is read)."""
     nested: dict[str, dict[str, Any]] = {}
     for name, value in flatten(config).items():
-        if value == []:
+        if value == [] or name in omit:
             continue  # ROS params files cannot hold an empty array; empty is the default
         group, key = name.split('.', 1)
         nested.setdefault(group, {})[key] = value

@@ -46,9 +46,30 @@ def to_seconds(stamp: Time) -> float:
     return stamp.sec + stamp.nanosec * 1e-9
 
 
+COVARIANCE_FLOOR = 1e-6
+"""Smallest variance in an odometry covariance: a zero reads as 'unknown' to a consumer such
+as robot_localization, whatever noise the simulated vehicle has (m^2, rad^2, ...)."""
+
+
+def covariances(noise_std: npt.ArrayLike) -> tuple[list[float], list[float]]:
+    """Row-major 6x6 pose and twist covariances of odometry whose noise standard deviations
+    are ``noise_std = [X m, Y m, yaw rad, v m/s, r rad/s]`` (``plant.noise_std``): each
+    variance at least :data:`COVARIANCE_FLOOR`, the planar motion's other axes at it."""
+    X, Y, yaw, v, r = (max(float(a) ** 2, COVARIANCE_FLOOR) for a in noise_std)
+    floor = COVARIANCE_FLOOR
+    pose, twist = [0.0] * 36, [0.0] * 36
+    for index, value in enumerate((X, Y, floor, floor, floor, yaw)):
+        pose[7 * index] = value
+    for index, value in enumerate((floor, v, floor, floor, floor, r)):
+        twist[7 * index] = value
+    return pose, twist
+
+
 def odometry(s: npt.ArrayLike, u: float, seconds: float, world_frame: str,
-             body_frame: str) -> Odometry:
-    """Odometry of the world-frame state ``s = [X, Y, yaw, v, r]`` with surge speed ``u``."""
+             body_frame: str, covariance: tuple[list[float], list[float]] | None = None
+             ) -> Odometry:
+    """Odometry of the world-frame state ``s = [X, Y, yaw, v, r]`` with surge speed ``u``;
+    ``covariance``: the pose and twist covariances (:func:`covariances`), else zeros."""
     X, Y, yaw, v, r = (float(a) for a in s)
     msg = Odometry()
     msg.header.stamp = to_stamp(seconds)
@@ -59,6 +80,8 @@ def odometry(s: npt.ArrayLike, u: float, seconds: float, world_frame: str,
     q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
     msg.twist.twist.linear.x, msg.twist.twist.linear.y = u, v
     msg.twist.twist.angular.z = r
+    if covariance is not None:
+        msg.pose.covariance, msg.twist.covariance = covariance
     return msg
 
 

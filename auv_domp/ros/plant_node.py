@@ -71,6 +71,8 @@ class PlantNode(Node):
         self.commanded = False
         self.running = not config.ros.start_paused
 
+        # The odometry's covariance from the simulated navigation noise (plant.noise_std).
+        self._covariance = conversions.covariances(config.plant.noise_std)
         self.odom_pub = self.create_publisher(Odometry, topics.ODOM, qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, topics.JOINT_STATES, qos.PUBLISHER)
         self.truth_pubs = (
@@ -159,8 +161,8 @@ class PlantNode(Node):
         ros = self.config.ros
         measured = self.plant.measured()
         surge = self.plant.reported_surge(self.plant.u, measured[2])
-        self.odom_pub.publish(conversions.odometry(measured, surge, seconds,
-                                                   ros.world_frame, ros.body_frame))
+        self.odom_pub.publish(conversions.odometry(measured, surge, seconds, ros.world_frame,
+                                                   ros.body_frame, self._covariance))
         fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
         fin.effort = [self.plant.vehicle.fin_torque(self.plant.fin_mean, self.plant.u)]
         self.fin_pub.publish(fin)
