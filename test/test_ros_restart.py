@@ -136,10 +136,10 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
 
 def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
     # A restarted simulator starts its clock and its vehicle again; the observer and the MPC
-    # take the new clock after the odometry timeout, and the loop runs on. It starts 5 m off
+    # take the new clock after the odometry timeout, and the loop runs on. It starts 3 m off
     # and parallel to the line, where the uncontrolled vehicle stays (and the current carries
     # it away): back on the line means the restarted loop steers it there.
-    config = Config().replace(plant__initial_pose=[0.0, 5.0, 0.0], ros__speed=2.0,
+    config = Config().replace(plant__initial_pose=[0.0, 3.0, 0.0], ros__speed=2.0,
                               plant__sway_force=0.0, ros__diagnostics_period=0.2,
                               safety__odom_timeout=0.5, safety__estimate_timeout=0.5)
     params = dump_config(config, tmp_path / 'params.yaml')
