@@ -219,3 +219,29 @@ def test_a_full_disk_stops_the_writer_with_a_readable_recoverable_bag(tmp_path, 
     assert kept == [odometry(i) for i in range(len(kept))]   # every kept message intact
     assert recover(bag)['messages'] == len(kept)
     assert len(list(BagReader(bag).messages())) == len(kept)
+
+
+def test_recover_without_room_leaves_the_original_and_succeeds_once_there_is(tmp_path,
+                                                                             monkeypatch):
+    # recover writes beside and puts the bag in place only once complete: a full disk must
+    # not leave a half-written file for a second recover to take for the bag (and rename it
+    # over the kept original).
+    import auv_domp.recording.writer as writer_module
+    write_bag(tmp_path / 'full', 400, chunk_size=8 * 1024)
+    data = (tmp_path / 'full' / 'full_0.mcap').read_bytes()
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    (cut / 'cut_0.mcap').write_bytes(data[:len(data) // 2])
+    monkeypatch.setattr(writer_module, 'open',
+                        lambda path, mode: FillingDisk(path, 4_000), raising=False)
+    with pytest.raises(BagError, match='the original is unchanged'):
+        recover(cut)
+    assert sorted(p.name for p in cut.iterdir()) == ['cut_0.mcap']
+    assert (cut / 'cut_0.mcap').read_bytes() == data[:len(data) // 2]
+    monkeypatch.undo()
+    result = recover(cut)
+    assert result['changed'] and result['messages'] > 0
+    assert sorted(p.name for p in cut.iterdir()) == ['cut_0.mcap', 'cut_0.mcap.damaged',
+                                                     'metadata.yaml']
+    with AnyReader([cut], default_typestore=STORE) as reader:
+        assert reader.message_count == result['messages']
