@@ -105,3 +105,42 @@ def test_the_fin_angle_for_a_ros2_control_forward_command_controller(manager, dd
     assert all(len(m.data) == 2 and m.data[0] == m.data[1] for m in forward)
     assert [m.data[0] for m in forward] == joint[:len(forward)]
     assert any(m.data[0] != 0.0 for m in forward)
+
+
+def test_a_failed_configure_goes_through_error_processing_with_its_reason(monkeypatch):
+    # In-process: the controller cannot be built; the transition ends unconfigured, the
+    # reason in last_error and the diagnostics' ERROR, and a later configure can succeed.
+    import rclpy
+    from lifecycle_msgs.msg import State
+    from rclpy.lifecycle import TransitionCallbackReturn
+    from auv_domp.config import Config
+    from auv_domp.control.health import controller_status, ERROR
+    from auv_domp.ros import mpc_node
+    from auv_domp.ros.parameters import overrides
+
+    def broken(config):
+        raise RuntimeError('no solver today')
+
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = None
+    try:
+        node = mpc_node.MpcNode(context=context, parameter_overrides=overrides(
+            Config().replace(ros__autostart=False)))
+        real = mpc_node.Guidance
+        monkeypatch.setattr(mpc_node, 'Guidance', broken)
+        assert node.trigger_configure() == TransitionCallbackReturn.ERROR
+        assert node._state_machine.current_state[0] == State.PRIMARY_STATE_UNCONFIGURED
+        assert node.last_error == 'building the controller failed: no solver today'
+        assert controller_status(
+            lifecycle=node.lifecycle_state, error=node.last_error, odom_stale=False,
+            stale_command='zero', health=None, step_status=None, fallback=False,
+            infeasible=None, estimate_stale=False, estimate_fallback='nominal', clamped=False,
+            rejection=None)[0] == ERROR
+        monkeypatch.setattr(mpc_node, 'Guidance', real)
+        assert node.trigger_configure() == TransitionCallbackReturn.SUCCESS
+        assert node.lifecycle_state == 'inactive' and node.last_error == ''
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)

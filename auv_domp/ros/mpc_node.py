@@ -66,6 +66,7 @@ from auv_domp.control.mpc import MpcStep
 from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.ros import conversions, qos
+from auv_domp.ros.managed import Managed
 from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
 from auv_domp.runtime.scheduling import normal_scheduling
@@ -92,7 +93,7 @@ LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: Diagnosti
 levels."""
 
 
-class MpcNode(LifecycleNode):
+class MpcNode(Managed, LifecycleNode):
     """The controller, a managed (lifecycle) node: configured, it has built its solver and
     takes odometry and estimates; active, it commands (``ros.autostart`` does both at start).
     A Node subclass so tests can compose it with the plant and the observer."""
@@ -108,10 +109,7 @@ class MpcNode(LifecycleNode):
         self.speed = SurgeSpeed(self.config)
         self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
         self.guidance: Guidance | None = None  # built at configure
-        self.active = False  # commands go out only in the active state
-        self.lifecycle_state = 'unconfigured'
-        self.last_error = ''
-        self._entities: list = []  # publishers, subscriptions and timers of the command path
+        self._init_managed()  # commands go out only in the active state
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
         self._requests: queue.Queue[Config] = queue.Queue()
@@ -240,23 +238,8 @@ class MpcNode(LifecycleNode):
         self._release()
         return self._entered('finalized')
 
-    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """A transition raised: the command path is dropped, the node unconfigured, and the
-        reason stays in the diagnostics (``last_error``)."""
-        self.active = False
-        self._release()
-        self.last_error = self.last_error or 'a transition failed'
-        self.get_logger().error(f'lifecycle error ({self.last_error}): unconfigured')
-        return self._entered('unconfigured')
-
-    def _entered(self, label: str) -> TransitionCallbackReturn:
-        self.lifecycle_state = label
-        return TransitionCallbackReturn.SUCCESS
-
     def _release(self) -> None:
-        for destroy, entity in self._entities:
-            destroy(entity)
-        self._entities = []
+        super()._release()
         self.guidance = None
 
     def _builder(self) -> None:

@@ -44,6 +44,7 @@ from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.route import CurrentMemory, LegTracker, Route
 from auv_domp.ros import conversions, qos
+from auv_domp.ros.managed import Managed
 from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
 from auv_domp.runtime.throttle import ThrottledLogger
@@ -62,7 +63,7 @@ def _ns(seconds: float) -> int:
     return round(seconds * 1e9)
 
 
-class ObserverNode(LifecycleNode):
+class ObserverNode(Managed, LifecycleNode):
     """Disturbance observer, a managed (lifecycle) node: configured, it estimates from
     odometry and commands; active, it publishes the estimates; deactivated, it goes on
     estimating without publishing, so that a later activation starts from a converged
@@ -76,10 +77,7 @@ class ObserverNode(LifecycleNode):
         super().__init__('observer_node', **kwargs)
         self.log = ThrottledLogger(self.get_logger())
         self.config = declare_config(self, 'observer_node')
-        self.active = False  # estimates go out only in the active state
-        self.lifecycle_state = 'unconfigured'
-        self.last_error = ''
-        self._entities: list = []
+        self._init_managed()  # estimates go out only in the active state
         self.gate = conversions.odometry_gate(self.config)
         self._build(self.config)
         self.N = 0.0
@@ -154,22 +152,6 @@ class ObserverNode(LifecycleNode):
         self.active = False
         self._release()
         return self._entered('finalized')
-
-    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self.active = False
-        self._release()
-        self.last_error = self.last_error or 'a transition failed'
-        self.get_logger().error(f'lifecycle error ({self.last_error}): unconfigured')
-        return self._entered('unconfigured')
-
-    def _entered(self, label: str) -> TransitionCallbackReturn:
-        self.lifecycle_state = label
-        return TransitionCallbackReturn.SUCCESS
-
-    def _release(self) -> None:
-        for destroy, entity in self._entities:
-            destroy(entity)
-        self._entities = []
 
     def _build(self, config: Config) -> None:
         previous = getattr(self, 'tracker', None)
