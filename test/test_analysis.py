@@ -92,20 +92,27 @@ def torque(i: int, value: float) -> bytes:
     return bytes(STORE.serialize_cdr(msg, 'geometry_msgs/msg/WrenchStamped'))
 
 
-def test_non_finite_and_excessive_commands_are_reported_not_hidden(tmp_path):
+def loop_bag(path, torques, custom_data=None, **writer_options):
+    """A bag of odometry at 10 Hz with the torque command ``torques[i]`` (N m) after each
+    sample, and ``custom_data`` stored."""
     from test_recording import odometry
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter
-    values = [1.0] * 40
-    values[10], values[20] = float('nan'), 99.0
-    with BagWriter(tmp_path / 'hostile') as writer:
+    with BagWriter(path, custom_data=custom_data, **writer_options) as writer:
         writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
         writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
                          [qos_profile(depth=0)])
-        for i, value in enumerate(values):
+        for i, value in enumerate(torques):
             writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
             writer.write('/rudder_torque', torque(i, value), i * 100_000_000 + 1,
                          i * 100_000_000 + 1)
+    return path
+
+
+def test_non_finite_and_excessive_commands_are_reported_not_hidden(tmp_path):
+    values = [1.0] * 40
+    values[10], values[20] = float('nan'), 99.0
+    loop_bag(tmp_path / 'hostile', values)
     metrics = analyze(tmp_path / 'hostile')
     assert metrics['non_finite_N'] >= 1 and metrics['beyond_limit_N'] >= 1
     assert metrics['max_abs_N'] == 99.0 and metrics['params_source'] == 'defaults'
@@ -126,19 +133,9 @@ def test_of_commands_with_one_stamp_the_first_is_held():
 
 def test_a_bag_whose_stored_parameters_are_an_alias_bomb_is_refused(tmp_path):
     from test_params import BOMB
-    from test_recording import odometry
-    from auv_domp.recording.metadata import qos_profile
-    from auv_domp.recording.writer import BagWriter
 
     stored = BOMB + '/**:\n  ros__parameters:\n    mpc: {Np: *g}\n'
-    with BagWriter(tmp_path / 'bomb', custom_data={'auv_domp.params': stored}) as writer:
-        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
-        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
-                         [qos_profile(depth=0)])
-        for i in range(40):
-            writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
-            writer.write('/rudder_torque', torque(i, 1.0), i * 100_000_000 + 1,
-                         i * 100_000_000 + 1)
+    loop_bag(tmp_path / 'bomb', [1.0] * 40, {'auv_domp.params': stored})
     for command in ('analyze', 'identify'):
         proc = auv_domp(command, str(tmp_path / 'bomb'))
         assert proc.returncode == 2, proc.stderr
@@ -148,24 +145,13 @@ def test_a_bag_whose_stored_parameters_are_an_alias_bomb_is_refused(tmp_path):
 def test_a_recording_cut_short_keeps_its_parameters(tmp_path):
     # The rosbag2 record with custom_data is written at close: a killed recorder's file has
     # only the copy written at its start, which analyze and recover must find.
-    from test_recording import odometry
     from auv_domp.analysis import read_run
     from auv_domp.config import Config, dump_config
-    from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.recover import recover
-    from auv_domp.recording.writer import BagWriter
 
     config = Config().replace(line__end=[500.0, 0.0], mpc__R=0.5)
     stored = dump_config(config, tmp_path / 'run.yaml').read_text()
-    with BagWriter(tmp_path / 'run', custom_data={'auv_domp.params': stored},
-                   chunk_size=4096) as writer:
-        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
-        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
-                         [qos_profile(depth=0)])
-        for i in range(300):
-            writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
-            writer.write('/rudder_torque', torque(i, 1.0), i * 100_000_000 + 1,
-                         i * 100_000_000 + 1)
+    loop_bag(tmp_path / 'run', [1.0] * 300, {'auv_domp.params': stored}, chunk_size=4096)
     cut = tmp_path / 'cut'
     cut.mkdir()
     data = next((tmp_path / 'run').glob('*.mcap')).read_bytes()

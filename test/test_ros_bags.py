@@ -193,15 +193,20 @@ def publish_odometry_more(node, executor, count=200):
     executor.spin_once(timeout_sec=0.0)
 
 
-@pytest.mark.parametrize('rate', [1.0, 5.0])
-def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
-    node, executor = ros
-    bag = tmp_path / 'bag'
+def odometry_bag(bag):
+    """A bag of 21 odometry samples logged 0.1 s apart, position x = their index."""
     from test_recording import odometry
     with BagWriter(bag) as writer:
         writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
         for i in range(21):
             writer.write('/odom', odometry(i), log_time=i * 100_000_000, publish_time=0)
+    return bag
+
+
+@pytest.mark.parametrize('rate', [1.0, 5.0])
+def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
+    node, executor = ros
+    bag = odometry_bag(tmp_path / 'bag')
     received = []
     node.create_subscription(Odometry, 'odom', lambda m: received.append(
         (time.monotonic(), m.pose.pose.position.x)), RELIABLE)
@@ -219,13 +224,8 @@ def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
 
 def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, dds_env):
     from rosgraph_msgs.msg import Clock
-    from test_recording import odometry
     node, executor = ros
-    bag = tmp_path / 'bag'
-    with BagWriter(bag) as writer:
-        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
-        for i in range(21):
-            writer.write('/odom', odometry(i), log_time=i * 100_000_000, publish_time=0)
+    bag = odometry_bag(tmp_path / 'bag')
     received, clock = [], []
     node.create_subscription(Odometry, 'odom', lambda m: received.append(
         m.pose.pose.position.x), RELIABLE)
