@@ -434,7 +434,8 @@ class MpcNode(Managed, LifecycleNode):
         return np.zeros(4), None
 
     def _check_stale(self) -> None:
-        if self._odom_arrival is None:
+        """The safe command while odometry is stale; an inactive node commands nothing."""
+        if self._odom_arrival is None or not self.active:
             return
         if time.monotonic() - self._odom_arrival <= self.config.safety.odom_timeout:
             return
@@ -444,8 +445,6 @@ class MpcNode(Managed, LifecycleNode):
             self.get_logger().error(
                 f'no odometry for {self.config.safety.odom_timeout:g} s: publishing the '
                 f'{self.config.safety.stale_command} command until it returns')
-        if not self.active:
-            return
         held = self.limiter.last.N if self.limiter.last is not None else 0.0
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
