@@ -29,6 +29,21 @@ def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0)
 
 
+def pitch_from_quaternion(x: float, y: float, z: float, w: float) -> float:
+    """Pitch (about the body y axis after the yaw, z-y-x Euler angles) of a quaternion, rad,
+    positive nose down (REP-103, z up); the quaternion need not be normalised."""
+    sine = 2.0 * (w * y - z * x) / (w * w + x * x + y * y + z * z)
+    return math.asin(min(1.0, max(-1.0, sine)))
+
+
+def quaternion_from_pitch_yaw(pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Quaternion (x, y, z, w) of the yaw ``yaw`` about z followed by the pitch ``pitch``
+    about the new y axis (rad; no roll)."""
+    cy, sy = math.cos(yaw / 2.0), math.sin(yaw / 2.0)
+    cp, sp = math.cos(pitch / 2.0), math.sin(pitch / 2.0)
+    return -sy * sp, cy * sp, sy * cp, cy * cp
+
+
 @dataclass(frozen=True)
 class Line:
     """A straight reference line in the world frame.

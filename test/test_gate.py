@@ -118,3 +118,22 @@ def test_max_speed_comes_from_the_parameters():
         'odom', 'base_link', OdometryLimits(max_surge=Config().safety.max_speed))
     with pytest.raises(ConfigError, match='safety.max_speed = 2 m/s is below'):
         Config().replace(safety__max_speed=2.0)
+
+
+def test_the_vertical_motion_is_checked_like_the_horizontal():
+    # A pitching vehicle (a descent) continues its track; its height, heave and pitch rate
+    # are refused when not finite or out of range.
+    from auv_domp.geometry import quaternion_from_pitch_yaw
+    gate = OdometryGate('odom', 'base_link', LIMITS, vertical=True)
+    level = [sample(k, yaw=1.0) for k in range(10)]
+    pitched = [(*s[:4], quaternion_from_pitch_yaw(0.3, 1.0), *s[5:]) for s in
+               (sample(k, yaw=1.0) for k in range(10, 20))]
+    assert all(r == (None, False) for r in feed(gate, level + pitched))
+    checks = [gate.check(*sample(20 + k, yaw=1.0), now=1e9, arrival=2.0 + 0.05 * k,
+                         vertical=v)
+              for k, v in enumerate([(-10.0, 0.1, 0.02), (math.nan, 0.0, 0.0),
+                                     (-10.0, 9.0, 0.0), (-10.0, 0.0, 4.0)])]
+    assert checks[0] == (None, False)
+    assert checks[1][0] == 'non-finite value (NaN or Inf)'
+    assert checks[2][0].startswith('vertical motion out of range')
+    assert checks[3][0].startswith('vertical motion out of range')

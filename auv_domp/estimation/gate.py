@@ -11,6 +11,8 @@ from collections import deque
 from dataclasses import dataclass
 import math
 
+from auv_domp.geometry import yaw_from_quaternion
+
 
 @dataclass(frozen=True)
 class OdometryLimits:
@@ -36,14 +38,17 @@ def check_odometry(stamp: float, previous_stamp: float | None, frame_id: str,
                    child_frame_id: str, position: tuple[float, float],
                    quaternion: tuple[float, float, float, float], surge: float, sway: float,
                    yaw_rate: float, world_frame: str, body_frame: str,
-                   limits: OdometryLimits = OdometryLimits()) -> str | None:
+                   limits: OdometryLimits = OdometryLimits(),
+                   vertical: tuple[float, float, float] | None = None) -> str | None:
     """The reason an odometry sample is refused, or None.
 
     Checked in order: non-finite values, a zero or unnormalised quaternion, speeds or rates far
     outside the model's range, frame ids other than the configured ones, a stamp that goes
-    backwards (an equal stamp is a repeat, not an error).
+    backwards (an equal stamp is a repeat, not an error). ``vertical``: the height, heave
+    velocity and pitch rate (m, m/s, rad/s) of a vehicle whose vertical plane is controlled,
+    checked like their horizontal twins (None: not used, not checked).
     """
-    values = (stamp, *position, *quaternion, surge, sway, yaw_rate)
+    values = (stamp, *position, *quaternion, surge, sway, yaw_rate, *(vertical or ()))
     if not all(math.isfinite(v) for v in values):
         return 'non-finite value (NaN or Inf)'
     norm = math.sqrt(sum(q * q for q in quaternion))
@@ -57,6 +62,13 @@ def check_odometry(stamp: float, previous_stamp: float | None, frame_id: str,
         return f'yaw rate out of range ({yaw_rate:.3g} rad/s)'
     if max(abs(position[0]), abs(position[1])) > limits.max_position:
         return 'position out of range'
+    if vertical is not None:
+        height, heave, pitch_rate = vertical
+        if abs(heave) > limits.max_sway or abs(pitch_rate) > limits.max_yaw_rate:
+            return (f'vertical motion out of range (w {heave:.3g} m/s, q {pitch_rate:.3g} '
+                    'rad/s)')
+        if abs(height) > limits.max_position:
+            return 'position out of range'
     if frame_id != world_frame or child_frame_id != body_frame:
         return (f'frames {frame_id!r} -> {child_frame_id!r}, expected {world_frame!r} -> '
                 f'{body_frame!r}')
@@ -68,14 +80,19 @@ def check_odometry(stamp: float, previous_stamp: float | None, frame_id: str,
 RUDDER_JOINT = 'rudder'
 """Joint name of the fin in a ``rudder_angle`` JointState."""
 
+STERN_JOINT = 'stern_plane'
+"""Joint name of the stern planes in a ``stern_angle`` JointState (both planes move as one:
+positive pitches the nose down)."""
 
-def fin_position(names: list[str], positions: list[float]) -> float | None:
-    """The fin angle (rad) of a JointState's ``name`` and ``position`` lists: the ``rudder``
-    joint, or the only position of an unnamed one; None when it holds neither or the value
-    is not finite."""
+
+def fin_position(names: list[str], positions: list[float], joint: str = RUDDER_JOINT
+                 ) -> float | None:
+    """The fin angle (rad) of a JointState's ``name`` and ``position`` lists: the ``joint``
+    (the rudder by default), or the only position of an unnamed one; None when it holds
+    neither or the value is not finite."""
     names, positions = list(names), list(positions)
-    if RUDDER_JOINT in names and names.index(RUDDER_JOINT) < len(positions):
-        value = positions[names.index(RUDDER_JOINT)]
+    if joint in names and names.index(joint) < len(positions):
+        value = positions[names.index(joint)]
     elif not names and len(positions) == 1:
         value = positions[0]
     else:
@@ -176,8 +193,10 @@ class OdometryGate:
 
     def __init__(self, world_frame: str, body_frame: str,
                  limits: GateLimits = GateLimits(),
-                 plausible: OdometryLimits = OdometryLimits()) -> None:
+                 plausible: OdometryLimits = OdometryLimits(), vertical: bool = False
+                 ) -> None:
         self.world_frame, self.body_frame = world_frame, body_frame
+        self.vertical = vertical  # the vertical motion is used, so checked
         self.limits, self.plausible = limits, plausible
         self._track: _Track | None = None
         self._candidate: _Track | None = None
@@ -199,19 +218,21 @@ class OdometryGate:
     def check(self, stamp: float, frame_id: str, child_frame_id: str,
               position: tuple[float, float], quaternion: tuple[float, float, float, float],
               surge: float, sway: float, yaw_rate: float, now: float | None,
-              arrival: float) -> tuple[str | None, bool]:
+              arrival: float, vertical: tuple[float, float, float] | None = None
+              ) -> tuple[str | None, bool]:
         """``(reason, restarted)``: why the sample is refused (None when it passes), and
         whether it passes as the first sample of a new track. ``now`` is the node's clock,
-        s (None: not checked); ``arrival`` the steady-clock time it arrived, s."""
+        s (None: not checked); ``arrival`` the steady-clock time it arrived, s;
+        ``vertical`` as in :func:`check_odometry`."""
         reason = check_odometry(stamp, None, frame_id, child_frame_id, position, quaternion,
                                 surge, sway, yaw_rate, self.world_frame, self.body_frame,
-                                self.plausible)
+                                self.plausible, vertical)
         if reason is None and now is not None and stamp > now + self.limits.max_ahead:
             reason = (f'stamp {stamp - now:.3f} s ahead of the clock (more than '
                       f'{self.limits.max_ahead:g} s)')
         if reason is not None:
             return self._refuse(reason), False
-        yaw = 2.0 * math.atan2(quaternion[2], quaternion[3])
+        yaw = yaw_from_quaternion(*quaternion)  # z-y-x yaw, of a vehicle that rolls too
         sample = _Track(stamp, position[0], position[1], yaw, surge, sway, yaw_rate,
                         since=arrival)
         if self._track is None:

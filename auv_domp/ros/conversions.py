@@ -2,9 +2,14 @@
 
 - ``nav_msgs/Odometry``: pose in the world frame (``odom``), twist in the body frame
   (``base_link``, FLU): ``linear.x = u``, ``linear.y = v`` (m/s), ``angular.z = r`` (rad/s).
-- ``geometry_msgs/WrenchStamped`` rudder torque: ``torque.z = N`` (N m), body frame.
+  With the vertical plane (``vertical.enabled``) also ``position.z = Z`` (m, up: depth is
+  ``-Z``), the pitch in the orientation (z-y-x Euler angles, positive nose down),
+  ``linear.z = w`` (m/s, body z up) and ``angular.y = q`` (rad/s).
+- ``geometry_msgs/WrenchStamped`` rudder torque: ``torque.z = N`` (N m), body frame; with the
+  vertical plane ``torque.y = M``, the stern-plane pitch moment (N m, positive nose down).
 - ``sensor_msgs/JointState`` fin command: one joint ``rudder`` with ``position = delta``
-  (rad), positive turning the vehicle to port (a positive yaw torque), body frame.
+  (rad), positive turning the vehicle to port (a positive yaw torque), body frame; the stern
+  planes as joint ``stern_plane`` (rad, positive pitching the nose down).
 - Disturbance: ``TwistStamped`` in the path frame with ``linear.y = w1`` (m/s) and
   ``angular.z = w2`` (rad/s); on a route the path frame of leg ``k`` is ``<path_frame>_<k>``
   (:func:`leg_frame`), so a consumer knows which leg ``w1`` is across; ``WrenchStamped`` in
@@ -26,11 +31,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Float64MultiArray, MultiArrayDimension
 from visualization_msgs.msg import Marker, MarkerArray
 
-from auv_domp.geometry import Line, quaternion_from_yaw, yaw_from_quaternion
+from auv_domp.geometry import (Line, pitch_from_quaternion, quaternion_from_pitch_yaw,
+                               quaternion_from_yaw, yaw_from_quaternion)
 from auv_domp.config import VehicleParams
 from auv_domp.view.scene import Scene
 from auv_domp.estimation.gate import (fin_position, GateLimits, OdometryGate, OdometryLimits,
-                                      RUDDER_JOINT)
+                                      RUDDER_JOINT, STERN_JOINT)
 
 Array = npt.NDArray[np.float64]
 
@@ -66,20 +72,26 @@ def covariances(noise_std: npt.ArrayLike) -> tuple[list[float], list[float]]:
 
 
 def odometry(s: npt.ArrayLike, u: float, seconds: float, world_frame: str,
-             body_frame: str, covariance: tuple[list[float], list[float]] | None = None
-             ) -> Odometry:
+             body_frame: str, covariance: tuple[list[float], list[float]] | None = None,
+             vertical: npt.ArrayLike | None = None) -> Odometry:
     """Odometry of the world-frame state ``s = [X, Y, yaw, v, r]`` with surge speed ``u``;
-    ``covariance``: the pose and twist covariances (:func:`covariances`), else zeros."""
+    ``covariance``: the pose and twist covariances (:func:`covariances`), else zeros;
+    ``vertical``: the vertical state ``[Z, theta, w, q]`` (m up, rad, m/s, rad/s), else a
+    level vehicle at ``Z = 0``."""
     X, Y, yaw, v, r = (float(a) for a in s)
+    Z, pitch, heave, pitch_rate = (0.0,) * 4 if vertical is None else (
+        float(a) for a in vertical)
     msg = Odometry()
     msg.header.stamp = to_stamp(seconds)
     msg.header.frame_id = world_frame
     msg.child_frame_id = body_frame
-    msg.pose.pose.position.x, msg.pose.pose.position.y = X, Y
+    position = msg.pose.pose.position
+    position.x, position.y, position.z = X, Y, Z
     q = msg.pose.pose.orientation
-    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+    q.x, q.y, q.z, q.w = quaternion_from_pitch_yaw(pitch, yaw)
     msg.twist.twist.linear.x, msg.twist.twist.linear.y = u, v
-    msg.twist.twist.angular.z = r
+    msg.twist.twist.linear.z = heave
+    msg.twist.twist.angular.y, msg.twist.twist.angular.z = pitch_rate, r
     if covariance is not None:
         msg.pose.covariance, msg.twist.covariance = covariance
     return msg
@@ -91,6 +103,14 @@ def pose_twist(msg: Odometry) -> tuple[float, float, float, float, float]:
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
     return (p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), msg.twist.twist.linear.y,
             msg.twist.twist.angular.z)
+
+
+def vertical_state(msg: Odometry) -> Array:
+    """The vertical state ``[Z, theta, w, q]`` of an odometry message: height in the world
+    frame (m, up), pitch (rad, positive nose down), heave velocity (m/s, body z up) and pitch
+    rate (rad/s, about body y)."""
+    p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    return np.array([p.z, pitch_from_quaternion(q.x, q.y, q.z, q.w), t.linear.z, t.angular.y])
 
 
 def path_state(msg: Odometry, line: Line) -> Array:
@@ -113,13 +133,33 @@ def leg_from_frame(frame_id: str, path_frame: str) -> int | None:
     return None
 
 
-def torque_command(N: float, seconds: float, body_frame: str) -> WrenchStamped:
-    """Rudder torque command ``torque.z = N`` (N m) in the body frame."""
+def torque_command(N: float, seconds: float, body_frame: str, M: float = 0.0
+                   ) -> WrenchStamped:
+    """Rudder torque command ``torque.z = N`` (N m) in the body frame, and the stern-plane
+    pitch moment ``torque.y = M`` (N m, positive nose down)."""
     msg = WrenchStamped()
     msg.header.stamp = to_stamp(seconds)
     msg.header.frame_id = body_frame
+    msg.wrench.torque.y = float(M)
     msg.wrench.torque.z = float(N)
     return msg
+
+
+def stern_command(delta: float, seconds: float, body_frame: str) -> JointState:
+    """Stern-plane angle command: joint ``stern_plane`` at ``position = delta`` (rad,
+    positive pitching the nose down)."""
+    msg = JointState()
+    msg.header.stamp = to_stamp(seconds)
+    msg.header.frame_id = body_frame
+    msg.name = [STERN_JOINT]
+    msg.position = [float(delta)]
+    return msg
+
+
+def stern_angle(msg: JointState) -> float | None:
+    """The stern-plane angle (rad) of a ``stern_angle`` or ``joint_states`` message: its
+    ``stern_plane`` joint (or its only, unnamed position); None without a finite one."""
+    return fin_position(msg.name, msg.position, STERN_JOINT)
 
 
 def fin_command(delta: float, seconds: float, body_frame: str) -> JointState:
@@ -207,6 +247,25 @@ def tracking(x: npt.ArrayLike, N: float, N_max: float) -> Float64MultiArray:
     return msg
 
 
+VERTICAL_LABEL = ('e_z [m], theta_r [rad], w [m/s], q [rad/s], M [N m], M_max [N m], '
+                  'depth [m], depth_reference [m], w1 [m/s], w2 [rad/s], w3 [m/s^2], '
+                  'w4 [rad/s^2]')
+"""Label of the one dimension of ``mpc/vertical``: what each entry holds."""
+
+
+def vertical_tracking(x: npt.ArrayLike, M: float, M_max: float, depth: float,
+                      reference: float, w_hat: npt.ArrayLike) -> Float64MultiArray:
+    """The vertical step for plots and analysis: path state ``x`` [e_z, theta_r, w, q], the
+    moment ``M`` and its limit (N m), the depth and the reference's (m, positive down) and the
+    vertical estimate ``w_hat``, labelled by :data:`VERTICAL_LABEL`."""
+    data = ([float(a) for a in np.asarray(x)[:4]] + [float(M), float(M_max), float(depth),
+                                                     float(reference)]
+            + [float(a) for a in np.asarray(w_hat)[:4]])
+    msg = Float64MultiArray(data=data)
+    msg.layout.dim = [MultiArrayDimension(label=VERTICAL_LABEL, size=12, stride=12)]
+    return msg
+
+
 MARKER_NAMESPACE = 'auv_domp'
 """Namespace of every marker in :func:`markers`."""
 
@@ -266,9 +325,10 @@ def gate_odometry(msg: Odometry, gate: OdometryGate, clock) -> tuple[str | None,
     """:meth:`auv_domp.estimation.gate.OdometryGate.check` of an odometry message arriving now,
     against the node's ``clock`` (sim time under use_sim_time); the gate counts refusals."""
     p, q, t = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+    vertical = (p.z, t.linear.z, t.angular.y) if gate.vertical else None
     return gate.check(to_seconds(msg.header.stamp), msg.header.frame_id, msg.child_frame_id,
                       (p.x, p.y), (q.x, q.y, q.z, q.w), t.linear.x, t.linear.y, t.angular.z,
-                      clock.now().nanoseconds * 1e-9, time.monotonic())
+                      clock.now().nanoseconds * 1e-9, time.monotonic(), vertical)
 
 
 def odometry_gate(config) -> OdometryGate:
@@ -276,7 +336,8 @@ def odometry_gate(config) -> OdometryGate:
     ``safety.max_speed``)."""
     return OdometryGate(config.ros.world_frame, config.ros.body_frame,
                         GateLimits(max_ahead=config.safety.max_stamp_ahead or math.inf),
-                        OdometryLimits(max_surge=config.safety.max_speed))
+                        OdometryLimits(max_surge=config.safety.max_speed),
+                        vertical=config.vertical.enabled)
 
 
 def diagnostics(status: DiagnosticStatus, values: dict, stamp: Time) -> DiagnosticArray:
