@@ -238,7 +238,8 @@ class _VerticalRun:
         self.plant = VerticalPlant(config, period)
         self.guidance = VerticalGuidance(config, guidance.route)
         self.horizontal = guidance
-        self.ticks = round(config.vertical.Ts / period)
+        self.period = period
+        self.fin_input = config.plant.input == 'fin'
         self.M, self.delta, self.M_max = 0.0, 0.0, 0.0
         self.x, self.depth, self.reference, self.pitch = (np.empty((n, 4)), np.empty(n),
                                                           np.empty(n), np.empty(n))
@@ -251,15 +252,17 @@ class _VerticalRun:
         """Sample ``i``: the horizontal state ``s`` at its start, the plant's surge speed
         and the one the controller sees (m/s)."""
         leg = self.horizontal.tracker.index
-        x = self.guidance.path_state(leg, s[0], s[1], self.plant.s)
-        if i % self.ticks == 0:
-            command = self.guidance.step(leg, s[0], s[1], x, u_measured)
+        x, command = self.guidance.sample(i * self.period, leg, s[0], s[1], self.plant.s,
+                                          u_measured)
+        if command is not None:
             self.M, self.delta, self.M_max = command.M, command.delta, command.M_max
             self.solve_times.append(command.solve_time)
             self.failures += not command.success
         self.log(i, s, x)
-        self.guidance.observe(x, self.M, u_measured)
-        self.plant.advance(self.delta, u_true)
+        # The plant turns the moment into its stern-plane angle at its own speed, as the
+        # plant node does; with plant.input: fin it takes the controller's angle.
+        self.plant.advance(self.delta if self.fin_input
+                           else self.guidance.params.fin_angle(self.M, u_true), u_true)
 
     def log(self, i: int, s: Array, x: Array | None = None) -> None:
         """Record sample ``i`` (the path state of the present plant state by default)."""

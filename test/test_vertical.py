@@ -168,3 +168,31 @@ def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does():
     reference, step = ipopt_plan(np.array([1.0, 0.0, 0.0, 0.0]), w, 0.0, (-1e9, 0.5), params)
     assert step.success
     assert np.max(np.abs(step.M_pred[:params.Nc] - reference)) < 1e-5 * params.n_max_at(U)
+
+
+def test_the_loop_books_each_period_once_and_steps_every_vertical_ts():
+    # The loop mpc_node runs on odometry: a repeated stamp (a paused plant) books nothing,
+    # the controller steps at 0, 0.2, 0.4 s of a 20 Hz stream, and a rebuilt guidance goes on
+    # from the estimate of the one it replaces. (The PID: the schedule is the controller's
+    # either way, and it builds no solver.)
+    from auv_domp.control.vertical_guidance import VerticalGuidance
+    config = Config().replace(vertical__enabled=True, vertical__initial_state=[8.0, 0, 0, 0],
+                              vertical__controller='pid')
+    route = Route.from_config(config)
+    guidance = VerticalGuidance(config, route)
+    state = np.array([-8.0, 0.0, 0.0, 0.0])
+    steps = []
+    for k in range(9):
+        _, command = guidance.sample(0.05 * k, 0, 100.0 + 0.125 * k, 0.0, state, 2.5)
+        steps.append(command is not None)
+        if k == 4:
+            before = guidance.observer.w_hat.copy(), guidance.observer.x_hat.copy()
+            assert guidance.sample(0.2, 0, 100.5, 0.0, state, 2.5)[1] is None
+            np.testing.assert_array_equal(guidance.observer.w_hat, before[0])
+            np.testing.assert_array_equal(guidance.observer.x_hat, before[1])
+    assert steps == [True, False, False, False, True, False, False, False, True]
+    assert np.any(guidance.observer.w_hat != 0.0)
+    rebuilt = VerticalGuidance(config.replace(vertical__pid_depth=[0.1, 0.004]), route)
+    rebuilt.continue_from(guidance)
+    np.testing.assert_array_equal(rebuilt.observer.w_hat, guidance.observer.w_hat)
+    assert rebuilt.sample(0.45, 0, 101.1, 0.0, state, 2.5)[1] is None  # same schedule

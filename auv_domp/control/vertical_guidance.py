@@ -2,6 +2,9 @@
 controller (DO-MPC or the PID baseline) stepped together, for the simulator (and, later, a
 node).
 
+:meth:`VerticalGuidance.sample` is the plane's loop, the same for :func:`auv_domp.simulator.
+simulate` and mpc_node: at each measurement it books the last period in the observer, and at
+each control instant (every ``vertical.Ts`` of the measurements' time) it steps the controller.
 Every observer period :meth:`VerticalGuidance.observe` takes the measured vertical state
 (``[Z, theta, w, q]`` in ``odom``, REP-103) and updates the estimate of the vertical
 disturbances ``[w1, w2, w3, w4]`` (the current normal to the leg, a pitch-rate disturbance,
@@ -78,6 +81,48 @@ class VerticalGuidance:
         self.pitch = 0.0  # of the segment the vehicle is on, rad
         self.w_hat = np.zeros(4)
         self._segment: VerticalSegment | None = None
+        self.command: VerticalCommand | None = None  # the last step's
+        self._next_time: float | None = None  # the next control instant, s
+        self._last: tuple[Array, float, float] | None = None  # (x, M, u) of the last sample
+        self._last_time = -np.inf  # its time, s
+
+    def continue_from(self, previous: 'VerticalGuidance') -> None:
+        """Take over from the guidance of an earlier configuration: its estimate, segment,
+        last command and schedule (a parameter change must not restart the observer)."""
+        self.observer.x_hat = previous.observer.x_hat.copy()
+        self.observer.w_hat = previous.observer.w_hat.copy()
+        self.w_hat, self.pitch = previous.w_hat.copy(), previous.pitch
+        self._segment, self.command = previous._segment, previous.command
+        self._next_time, self._last = previous._next_time, previous._last
+        self._last_time = previous._last_time
+
+    def restart(self) -> None:
+        """Forget the last sample and the schedule (an odometry source that restarted its
+        clock): the next sample starts the estimate from its measurement and is a control
+        instant."""
+        self._last, self._next_time, self._segment = None, None, None
+
+    def sample(self, t: float, leg: int, X: float, Y: float, s_vertical: Array, u: float
+               ) -> tuple[Array, VerticalCommand | None]:
+        """One measurement at time ``t`` (s) on leg ``leg`` at (X, Y) with vertical state
+        ``s_vertical = [Z, theta, w, q]`` and surge speed ``u`` (m/s): the period since the
+        last one is booked in the observer with the moment held over it, then at a control
+        instant the controller steps. Returns the path state and the new command (None
+        between control instants)."""
+        if self._last is not None and t <= self._last_time + 1e-6:
+            return self._last[0], None  # a repeated stamp (a paused source): nothing new
+        if self._last is not None:
+            self.observe(*self._last)
+        x = self.path_state(leg, X, Y, s_vertical)
+        command = None
+        if self._next_time is None or t + 1e-6 >= self._next_time:
+            command = self.command = self.step(leg, X, Y, x, u)
+            self._next_time = (t if self._next_time is None else self._next_time) \
+                + self.params.Ts
+            if self._next_time <= t:
+                self._next_time = t + self.params.Ts
+        self._last, self._last_time = (x, self.command.M, u), t
+        return x, command
 
     def path_state(self, leg: int, X: float, Y: float, s_vertical: Array) -> Array:
         """Vertical path state ``[e_z, theta_r, w, q]`` on leg ``leg`` at (X, Y); moves the
