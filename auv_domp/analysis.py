@@ -17,12 +17,12 @@ import numpy.typing as npt
 import yaml
 
 from auv_domp import safe_yaml
-from auv_domp.geometry import yaw_from_quaternion
+from auv_domp.geometry import pitch_from_quaternion, yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
 from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
-from auv_domp.trace import build_trace, final_diagnostics, trace_metrics
+from auv_domp.trace import build_trace, final_diagnostics, trace_metrics, vertical_trace_metrics
 from auv_domp.estimation.gate import fin_position
 
 if TYPE_CHECKING:
@@ -51,6 +51,8 @@ class BagRun:
         ``defaults`` (neither: the embedded defaults, N_max included).
     truncated : the bag file ended before its summary.
     counts : messages per topic.
+    vertical : the vertical plane's metrics (a run with ``vertical.enabled``,
+        :func:`auv_domp.trace.vertical_trace_metrics`), else None.
     """
 
     t: Array
@@ -63,6 +65,7 @@ class BagRun:
     truncated: bool
     counts: dict[str, int]
     params_source: str = 'bag'
+    vertical: dict[str, Any] | None = None
 
 
 def _stamp(msg: Any) -> float:
@@ -128,7 +131,7 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
     """
     bag = Path(bag)
     reader = BagReader(bag)
-    odometry, torques, statuses = [], [], []
+    odometry, torques, statuses, vertical, moments = [], [], [], [], []
     estimates: dict[float, dict[str, Any]] = {}
     truths: dict[float, dict[str, Any]] = {}
     counts: dict[str, int] = {}
@@ -141,8 +144,12 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
             p, q = msg.pose.pose.position, msg.pose.pose.orientation
             odometry.append((_stamp(msg), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
                              msg.twist.twist.linear.y, msg.twist.twist.angular.z))
+            vertical.append((odometry[-1][0], p.x, p.y, p.z,
+                             pitch_from_quaternion(q.x, q.y, q.z, q.w), msg.twist.twist.linear.z,
+                             msg.twist.twist.angular.y, msg.twist.twist.linear.x))
         elif message.topic == TORQUE:
             torques.append((_stamp(msg), msg.wrench.torque.z))
+            moments.append((torques[-1][0], msg.wrench.torque.y))
         elif message.topic == DIAGNOSTICS:
             statuses.extend({kv.key: kv.value for kv in status.values} for status in msg.status
                             if status.name.startswith('mpc_node'))
@@ -160,10 +167,12 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
     # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
     end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
     t, x, N = build_trace(odometry, torques, route, end=end)
+    diagnostics = final_diagnostics(statuses, t[-1], config.mpc.Ts)
     return BagRun(t=t, x=x, N=N, w_hat=_disturbances(estimates, config),
-                  w_true=_disturbances(truths, config),
-                  diagnostics=final_diagnostics(statuses, t[-1], config.mpc.Ts), config=config,
-                  truncated=reader.truncated, counts=counts, params_source=source)
+                  w_true=_disturbances(truths, config), diagnostics=diagnostics, config=config,
+                  truncated=reader.truncated, counts=counts, params_source=source,
+                  vertical=vertical_trace_metrics(vertical, moments, config, diagnostics, end)
+                  if config.vertical.enabled else None)
 
 
 def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
@@ -191,6 +200,8 @@ def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
     """
     run = read_run(bag, config)
     metrics = trace_metrics(run.t, run.x, run.N, run.config.vehicle.N_max, run.diagnostics)
+    if run.vertical is not None:
+        metrics['vertical'] = run.vertical
     metrics['estimate_error'] = estimate_errors(run)
     metrics['truncated'] = run.truncated
     metrics['message_counts'] = run.counts

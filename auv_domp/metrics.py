@@ -144,6 +144,20 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
     ]
     if 'infeasible_steps' in metrics:
         rows.append(('steps the line could not be held', str(metrics['infeasible_steps']), ''))
+    vertical = metrics.get('vertical')
+    if vertical:
+        depth, solve_z = vertical['depth'], vertical['solve_ms']
+        rows += [
+            ('vertical: final e_z', f'{vertical["final"]["e_z"]:.4f}', 'm'),
+            ('vertical: e_z_ss (last 10 %)', f'{vertical["e_z_ss"]:.4f}', 'm'),
+            ('vertical: max |e_z|', f'{vertical["max_abs_e_z"]:.3f}', 'm'),
+            ('vertical: depth min / max', f'{depth["min"]:.2f} / {depth["max"]:.2f}', 'm'),
+            ('vertical: max |pitch| / |stern|', f'{vertical["max_abs_pitch"]:.3f} / '
+                                                f'{vertical["max_abs_stern"]:.3f}', 'rad'),
+            ('vertical: solve median / max', f'{ms(solve_z["median"])} / '
+                                             f'{ms(solve_z["max"])}', 'ms'),
+            ('vertical: solver failures', str(vertical.get('solver_failures', 0)), ''),
+        ]
     width = max(len(name) for name, _, _ in rows)
     lines = [title] if title else []
     lines += [f'  {name:<{width}}  {value:>22} {unit}' for name, value, unit in rows]

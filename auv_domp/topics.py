@@ -10,6 +10,7 @@ from typing import Any
 ODOM = 'odom'
 RUDDER_TORQUE = 'rudder_torque'
 RUDDER_ANGLE = 'rudder_angle'
+STERN_ANGLE = 'stern_angle'
 JOINT_STATES = 'joint_states'
 CURRENT = 'disturbance/current'
 WRENCH = 'disturbance/wrench'
@@ -18,6 +19,7 @@ TRUTH_WRENCH = 'truth/disturbance/wrench'
 PREDICTED_PATH = 'mpc/predicted_path'
 MARKERS = 'mpc/markers'
 TRACKING = 'mpc/tracking'
+VERTICAL = 'mpc/vertical'
 FIN_COMMANDS = 'fin_commands'
 """The fin angle for a ros2_control forward command controller (``ros.fin_command_joints``;
 not in LOOP_TOPICS: published only when asked for)."""
@@ -40,15 +42,33 @@ LOOP_TOPICS = {
 }
 """The loop's topics and their types, recorded and viewed by default."""
 
+VERTICAL_TOPICS = {
+    STERN_ANGLE: 'sensor_msgs/msg/JointState',
+    VERTICAL: 'std_msgs/msg/Float64MultiArray',
+}
+"""The vertical plane's topics (``vertical.enabled``): published, recorded and viewed only
+with it."""
+
+KNOWN_TOPICS = {**LOOP_TOPICS, **VERTICAL_TOPICS}
+"""Every topic the recorder and the live view know the type of."""
+
+
+def loop_topics(config: Any) -> dict[str, str]:
+    """The topics of the loop under ``config`` (a Config) and their types: LOOP_TOPICS, and
+    VERTICAL_TOPICS with the vertical plane."""
+    return {**LOOP_TOPICS, **(VERTICAL_TOPICS if config.vertical.enabled else {})}
+
 
 def subscriptions(config: Any) -> dict[str, tuple[str, ...]]:
     """The topics each control-loop node subscribes to under ``config`` (a Config): the plant
     takes the torque or the fin angle (``plant.input``), the observer the fin feedback only
     with ``observer.input: feedback``."""
-    plant_input = RUDDER_ANGLE if config.plant.input == 'fin' else RUDDER_TORQUE
+    plant_input = (RUDDER_ANGLE,) if config.plant.input == 'fin' else (RUDDER_TORQUE,)
+    if config.plant.input == 'fin' and config.vertical.enabled:
+        plant_input += (STERN_ANGLE,)
     feedback = (JOINT_STATES,) if config.observer.input == 'feedback' else ()
     return {
-        'plant_node': (plant_input,),
+        'plant_node': plant_input,
         'observer_node': (RUDDER_TORQUE, ODOM, *feedback),
         'mpc_node': (CURRENT, WRENCH, ODOM),
     }
@@ -58,8 +78,8 @@ def expected_subscribers(config: Any, own: tuple[str, ...] = (),
                          listeners: int = 0) -> dict[str, int]:
     """How many subscribers each topic has once the loop is up: the nodes'
     (:func:`subscriptions`), ``own`` (the caller's), and ``listeners`` processes that take
-    every topic of LOOP_TOPICS (a recorder, a live view)."""
-    counts = {name: listeners for name in LOOP_TOPICS}
+    every topic of :func:`loop_topics` (a recorder, a live view)."""
+    counts = {name: listeners for name in loop_topics(config)}
     for topics in (*subscriptions(config).values(), own):
         for name in topics:
             counts[name] = counts.get(name, 0) + 1

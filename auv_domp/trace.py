@@ -14,8 +14,9 @@ from typing import Any, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.metrics import compute_metrics
+from auv_domp.metrics import compute_metrics, vertical_metrics
 from auv_domp.route import LegTracker, Route
+from auv_domp.vertical_route import DepthProfile
 
 Array = npt.NDArray[np.float64]
 
@@ -61,6 +62,40 @@ def build_trace(odometry: Sequence[tuple[float, float, float, float, float, floa
         states.append(tracker.leg.path_state(*sample[1:]))
     x = np.array(states).reshape(-1, 4)
     return t, x, held_values(t, torques)
+
+
+def vertical_trace_metrics(odometry: Sequence[tuple[float, ...]],
+                           moments: Sequence[tuple[float, float]], config: Any,
+                           diagnostics: dict[str, str], end: float | None = None
+                           ) -> dict[str, Any]:
+    """:func:`auv_domp.metrics.vertical_metrics` of a run with the vertical plane, from
+    odometry samples (stamp, X, Y, Z, pitch, w, q, u) and the stern-plane moments (stamp, M),
+    the same for the live loop and for bags: the vertical path states against the depth
+    profile of ``config``'s route (the legs switched by the route's rule along the samples),
+    the stern-plane angle of the moment held at each sample at its measured speed. The solver
+    figures (``solve_ms``, ``solver_failures``) come from the MPC's diagnostics status."""
+    unique = {}
+    for sample in odometry:
+        if end is None or sample[0] <= end + STAMP_TOLERANCE:
+            unique[sample[0]] = sample
+    samples = np.array([unique[t] for t in sorted(unique)], dtype=float).reshape(-1, 8)
+    route = Route.from_config(config)
+    profile = DepthProfile.from_config(config, route.legs)
+    tracker = LegTracker(route)
+    legs, states = [], []
+    for t, X, Y, Z, pitch, heave, q, _ in samples:
+        tracker.update(X, Y)
+        legs.append(tracker.index)
+        states.append(profile.path_state(tracker.index, X, Y, np.array([Z, pitch, heave, q]))[0])
+    M = held_values(samples[:, 0], moments)
+    delta = [config.vertical.fin_angle(m, u) for m, u in zip(M, samples[:, 7])]
+    metrics = vertical_metrics(samples[:, 0], np.array(states).reshape(-1, 4), -samples[:, 3],
+                               samples[:, 4], delta, legs)
+    metrics['solve_ms'] = {k: float(diagnostics[f'vertical_solve_ms_{k}'])
+                           if diagnostics.get(f'vertical_solve_ms_{k}') else None
+                           for k in ('median', 'p90', 'p99', 'max')}
+    metrics['solver_failures'] = int(diagnostics.get('vertical_failures') or 0)
+    return metrics
 
 
 def covers_end(status: dict[str, str], end: float, Ts: float) -> bool:

@@ -21,8 +21,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_typestore, Stores
+import numpy as np
 import yaml
 
+from auv_domp.config import Config
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
 from auv_domp.ros.loop import call_until_success
@@ -248,11 +250,19 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
     assert any(abs(c - 1.5) < 1e-9 for c in clock)
 
 
+# The paper's run with the vertical plane on (issue 21): it starts 2 m above its 10 m depth
+# in a vertical current, with a pitch moment; the horizontal plane is the paper's, unchanged.
+# The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments).
+VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
+            'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin']
+
+
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
     exe = str(Path(sys.executable).with_name('auv-domp'))
     bag = tmp_path / 'run'
+    overrides = [arg for item in VERTICAL for arg in ('--set', item)]
     proc = subprocess.run([exe, 'run', '--duration', '40', '--speed', '20', '--bag', str(bag),
-                           '--json'], capture_output=True, text=True, timeout=300,
+                           '--json', *overrides], capture_output=True, text=True, timeout=300,
                           env=dict(os.environ))
     assert proc.returncode == 0, proc.stderr[-3000:]
     printed = json.loads(proc.stdout)
@@ -262,22 +272,48 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     for key in ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'solve_ms',
                 'solver_failures', 'duration'):
         assert analyzed[key] == printed[key], key
+    assert analyzed['vertical'] == printed['vertical']
+    # The vertical plane through the nodes is the pure simulation's (measured: equal to
+    # 1e-13 m; a plant that stepped before the stern_angle answering its odometry had come
+    # was off by 1.3e-3 m in e_z_ss and 1.2e-3 rad in pitch).
+    sim = json.loads(subprocess.run([exe, 'simulate', '--duration', '40', '--json',
+                                     *overrides], capture_output=True, text=True,
+                                    timeout=300).stdout)['vertical']
+    for key in ('max_abs_e_z', 'e_z_ss', 'max_abs_pitch', 'max_abs_stern'):
+        assert printed['vertical'][key] == pytest.approx(sim[key], abs=1e-4), key
+    assert printed['vertical']['depth']['min'] == pytest.approx(8.0, abs=0.1)
+    assert abs(printed['vertical']['final']['e_z']) < 0.05
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in info['topics_with_message_count']}
     assert set(counts) >= {'/odom', '/rudder_torque', '/disturbance/current',
                            '/disturbance/wrench', '/mpc/predicted_path', '/mpc/markers',
-                           '/diagnostics'}
+                           '/diagnostics', '/stern_angle', '/mpc/vertical'}
     with AnyReader([bag], default_typestore=STORE) as reader:
-        decoded, poses, views = {}, {}, []
+        decoded, poses, views, moments, sterns = {}, {}, [], {}, {}
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
+            stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec) if hasattr(
+                msg, 'header') else None
             decoded[connection.topic] = decoded.get(connection.topic, 0) + 1
             if connection.topic == '/odom':
-                poses[(msg.header.stamp.sec, msg.header.stamp.nanosec)] = msg.pose.pose
+                poses[stamp] = msg.pose.pose
             elif connection.topic == '/mpc/markers':
                 views.append(msg)
+            elif connection.topic == '/rudder_torque':
+                moments.setdefault(stamp, msg.wrench.torque.y)
+            elif connection.topic == '/stern_angle':
+                assert (list(msg.name), msg.header.frame_id) == (['stern_plane'], 'base_link')
+                sterns.setdefault(stamp, msg.position[0])
     assert decoded == counts
+    # Depth as z up (REP-103), and the stern-plane angle of each stamp's moment (torque.y):
+    # M = k_s u^2 delta at 2.5 m/s, with the rudder's stamps.
+    assert max(p.position.z for p in poses.values()) == pytest.approx(-8.0, abs=0.1)
+    assert sterns.keys() == moments.keys()
+    gain = 2.5 ** 2 * Config().vertical.stern_gain
+    np.testing.assert_allclose([sterns[k] * gain for k in moments], list(moments.values()),
+                               atol=1e-9)
+    assert max(abs(m) for m in moments.values()) > 1.0
     # The view: route, waypoints, active leg, acceptance circle (at the start and every
     # second), and the vehicle arrow in every message at the pose of the odometry its control
     # step answered, all in odom.

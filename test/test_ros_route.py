@@ -16,10 +16,14 @@ from auv_domp.simulator import simulate
 
 pytestmark = pytest.mark.ros
 
+# The turn in 3-D: level at 10 m on the first leg, descending to 15 m along the second (1.4
+# deg) and level beyond; the vertical plane does not act on the horizontal one.
 TURN = Config().replace(guidance__waypoints=[0.0, 0.0, 200.0, 0.0, 200.0, 200.0],
                         guidance__acceptance_radius=5.0, plant__initial_pose=[0.0, 0.0, 0.0],
                         plant__sway_force=0.0, plant__current=[0.0, 0.1], mpc__Np=20,
-                        mpc__Nc=5, sim__duration=220.0)
+                        mpc__Nc=5, sim__duration=220.0, vertical__enabled=True,
+                        vertical__depths=[10.0, 10.0, 15.0], vertical__current=0.05,
+                        vertical__initial_state=[10.0, 0.0, 0.0, 0.0])
 
 
 def run(config, tmp_path, *args):
@@ -60,6 +64,17 @@ def test_the_loop_follows_a_route_around_the_corner_as_the_simulation(route_and_
     assert ros['final']['e'] == pytest.approx(sim.metrics()['final']['e'], abs=0.1)
     assert ros['final']['psi'] == pytest.approx(sim.metrics()['final']['psi'], abs=0.02)
     assert ros['max_abs_e'] == pytest.approx(sim.metrics()['max_abs_e'], rel=0.1)
+    # The depth profile follows the same legs in mpc_node: level at 15 m at the end, as in the
+    # pure simulation. The reference is a function of the progress along the route, so the
+    # errors at the kinks follow the horizontal path, which around the corner differs from
+    # the simulation's as max |e| does (measured: max |e_z| 0.256 m against 0.269, the bottom
+    # equal to 1e-6 m).
+    vertical, sim_vertical = ros['vertical'], sim.metrics()['vertical']
+    assert abs(vertical['final']['e_z']) < 0.05
+    assert vertical['depth']['max'] == pytest.approx(sim_vertical['depth']['max'], abs=0.01)
+    assert 14.9 < vertical['depth']['max'] < 15.3  # 0.13 m past the bottom (measured)
+    for key in ('max_abs_e_z', 'max_abs_pitch', 'iae_z'):
+        assert vertical[key] == pytest.approx(sim_vertical[key], rel=0.1), key
 
 
 def test_mpc_node_runs_the_ilos_baseline(route_and_ilos):

@@ -689,10 +689,11 @@ def parameter_specs() -> list[ParamSpec]:
 SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in parameter_specs()}
 
 NODE_GROUPS: dict[str, tuple[str, ...]] = {
-    'plant_node': ('vehicle', 'observer', 'line', 'guidance', 'plant', 'plant_vehicle', 'ros'),
+    'plant_node': ('vehicle', 'observer', 'line', 'guidance', 'plant', 'plant_vehicle', 'ros',
+                   'vertical'),
     'observer_node': ('vehicle', 'observer', 'line', 'guidance', 'ros', 'safety'),
     'mpc_node': ('vehicle', 'observer', 'mpc', 'line', 'guidance', 'ilos', 'excitation', 'ros',
-                 'safety'),
+                 'safety', 'vertical'),
 }
 """The parameter groups each node uses, and declares: ``ros2 param list /mpc_node`` shows
 the controller's. One params file still serves every node; a node keeps the values of the

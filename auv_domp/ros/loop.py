@@ -39,7 +39,8 @@ from auv_domp import topics
 from auv_domp.config import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
-from auv_domp.trace import build_trace, covers_end, final_diagnostics, trace_metrics
+from auv_domp.trace import (build_trace, covers_end, final_diagnostics, trace_metrics,
+                            vertical_trace_metrics)
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
@@ -127,6 +128,8 @@ class LoopTrace:
     failed_logs : the end of the log of each node that exited non-zero.
     interrupted_at : sim time at which Ctrl-C or SIGTERM stopped the run, s (None: ran to
         the end); the trace and metrics cover the run up to there.
+    vertical : the vertical plane's metrics (``vertical.enabled``,
+        :func:`auv_domp.trace.vertical_trace_metrics`), else None.
     """
 
     t: np.ndarray
@@ -137,10 +140,15 @@ class LoopTrace:
     exit_codes: dict[str, int] = field(default_factory=dict)
     failed_logs: dict[str, str] = field(default_factory=dict)
     interrupted_at: float | None = None
+    vertical: dict[str, Any] | None = None
 
     def metrics(self) -> dict[str, Any]:
-        """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics."""
-        return trace_metrics(self.t, self.x, self.N, self.N_max, self.diagnostics)
+        """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics
+        (and ``vertical`` with the vertical plane)."""
+        metrics = trace_metrics(self.t, self.x, self.N, self.N_max, self.diagnostics)
+        if self.vertical is not None:
+            metrics['vertical'] = self.vertical
+        return metrics
 
 
 def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
@@ -183,14 +191,16 @@ def run_loop(config: Config, duration: float, speed: float,
             if bag is not None:
                 procs[RECORDER] = _popen(
                     [sys.executable, '-m', f'auv_domp.ros.{RECORDER}', '--output', str(bag),
-                     '--params-text', str(params_file), '--custom',
+                     '--params-text', str(params_file),
+                     '--topics', *topics.loop_topics(config), '--custom',
                      f'auv_domp.run_duration={duration!r}',
                      # The paused plant's odometry and the commands answering it.
                      '--ready-after', topics.ODOM, topics.RUDDER_TORQUE, '--ros-args', '-p',
                      'use_sim_time:=true'], logs[RECORDER])
             if foxglove is not None:
                 procs[VIEWER] = _popen([sys.executable, '-m', f'auv_domp.ros.{VIEWER}',
-                                        '--port', str(foxglove)], logs[VIEWER])
+                                        '--port', str(foxglove),
+                                        '--topics', *topics.loop_topics(config)], logs[VIEWER])
             for name in NODES:
                 sim_time = 'false' if name == 'plant_node' else 'true'
                 procs[name] = _popen(
@@ -218,14 +228,20 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     route = Route.from_config(config)
     odometry: list[tuple[float, ...]] = []
     torques: list[tuple[float, float]] = []
+    vertical: list[tuple[float, ...]] = []  # (stamp, X, Y, Z, pitch, w, q, u)
+    moments: list[tuple[float, float]] = []
     statuses: list[dict[str, str]] = []
 
     def on_odom(msg: Odometry) -> None:
         odometry.append((conversions.to_seconds(msg.header.stamp),
                          *conversions.pose_twist(msg)))
+        if config.vertical.enabled:
+            vertical.append((odometry[-1][0], *odometry[-1][1:3],
+                             *conversions.vertical_state(msg), msg.twist.twist.linear.x))
 
     def on_torque(msg: WrenchStamped) -> None:
         torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
+        moments.append((torques[-1][0], msg.wrench.torque.y))
 
     def diagnostics_arrived(msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -316,9 +332,11 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         rclpy.try_shutdown(context=context)
 
     t, x, N = build_trace(odometry, torques, route, end=duration)
-    return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max,
-                     diagnostics=final_diagnostics(statuses, duration, config.mpc.Ts),
-                     interrupted_at=interrupted_at)
+    diagnostics = final_diagnostics(statuses, duration, config.mpc.Ts)
+    return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max, diagnostics=diagnostics,
+                     interrupted_at=interrupted_at,
+                     vertical=vertical_trace_metrics(vertical, moments, config, diagnostics,
+                                                     end=duration) if vertical else None)
 
 
 def call_until_success(node: Node, executor, service: str,

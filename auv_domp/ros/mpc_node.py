@@ -14,6 +14,16 @@ Topics (relative names, except ``/diagnostics``):
 - out ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, ``position = delta`` in
   rad, body frame): the same command as a fin angle ``delta = N / (k u^2)`` at the measured
   speed, within ``+-vehicle.delta_max``; positive turns to port. Same stamps and hold.
+- with ``vertical.enabled`` (docs/vertical.md): the odometry's ``position.z``, pitch,
+  ``linear.z`` and ``angular.y`` drive the vertical plane (its observer and its DO-MPC, or
+  the PID baseline, in this node), every ``vertical.Ts`` of odometry time. Out: the
+  stern-plane moment as ``torque.y = M`` of ``rudder_torque`` (N m, positive pitching the
+  nose down), the stern-plane angle as ``stern_angle`` (sensor_msgs/JointState, joint
+  ``stern_plane``, rad, at the measured speed, within ``+-vertical.stern_max``), both with
+  the rudder's stamps and hold (held moments limited again at the speed of the moment), and
+  ``mpc/vertical`` (std_msgs/Float64MultiArray, every vertical step: ``[e_z, theta_r, w, q,
+  M, M_max, depth, depth_reference, w1, w2, w3, w4]`` in m, rad, m/s, rad/s, N m, N m, m, m,
+  and the vertical estimate in the model's units).
 - out ``fin_commands`` (std_msgs/Float64MultiArray, with ``ros.fin_command_joints``): the same
   fin angle for each joint of a ros2_control forward command controller, in its order
   (remap to the controller's ``~/commands``).
@@ -59,6 +69,7 @@ from std_srvs.srv import Trigger
 from visualization_msgs.msg import MarkerArray
 
 from auv_domp.control.guidance import Feasibility, Guidance
+from auv_domp.control.vertical_guidance import VerticalCommand, VerticalGuidance
 from auv_domp.control.command import Command, CommandLimiter
 from auv_domp.control.health import controller_health, controller_status, ERROR, OK, WARN
 from auv_domp.metrics import percentiles_ms
@@ -109,6 +120,13 @@ class MpcNode(Managed, LifecycleNode):
         self.speed = SurgeSpeed(self.config)
         self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
         self.guidance: Guidance | None = None  # built at configure
+        self.vertical: VerticalGuidance | None = None  # with vertical.enabled
+        self._vertical_step: VerticalCommand | None = None
+        self._vertical_x: np.ndarray | None = None
+        self._vertical_state: np.ndarray | None = None  # [Z, theta, w, q] of the last sample
+        self._vertical_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
+        self.vertical_steps = 0
+        self.vertical_failures = 0
         self._init_managed()  # commands go out only in the active state
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
@@ -161,6 +179,8 @@ class MpcNode(Managed, LifecycleNode):
         command path's publishers, subscriptions and timers; nothing is commanded yet."""
         try:
             self.guidance = Guidance(self.config)
+            self.vertical = (VerticalGuidance(self.config, self.guidance.route)
+                             if self.config.vertical.enabled else None)
         except Exception as err:  # noqa: BLE001 - to ErrorProcessing, with the reason
             self.last_error = f'building the controller failed: {err}'
             return TransitionCallbackReturn.ERROR
@@ -177,6 +197,12 @@ class MpcNode(Managed, LifecycleNode):
                                                   qos.PUBLISHER)
         publishers = [self.torque_pub, self.fin_pub, self.path_pub, self.marker_pub,
                       self.tracking_pub]
+        self.stern_pub = self.vertical_pub = None
+        if self.vertical is not None:
+            self.stern_pub = self.create_publisher(JointState, topics.STERN_ANGLE, qos.PUBLISHER)
+            self.vertical_pub = self.create_publisher(Float64MultiArray, topics.VERTICAL,
+                                                      qos.PUBLISHER)
+            publishers += [self.stern_pub, self.vertical_pub]
         self.fin_joints = [j.strip() for j in self.config.ros.fin_command_joints.split(',')
                            if j.strip()]
         self.forward_pub = None
@@ -213,6 +239,8 @@ class MpcNode(Managed, LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Command from the next control instant on."""
         self._next_time, self._pending = None, None
+        if self.vertical is not None:
+            self.vertical.restart()  # no moment was applied while inactive
         self.active = True
         self.get_logger().info('active: commanding')
         return self._entered('active')
@@ -221,7 +249,7 @@ class MpcNode(Managed, LifecycleNode):
         """One zero command (the fin centred), then silence; the inputs are still taken."""
         self.active = False
         now = self.get_clock().now().nanoseconds * 1e-9
-        self._send(self.limiter.centred(self.speed.value, now), now)
+        self._send(self.limiter.centred(self.speed.value, now), now, self.speed.value)
         if self.guidance.mpc is not None:
             self.guidance.mpc.applied(0.0, self.speed.value)
         self.get_logger().info('inactive: one zero command sent, then silence')
@@ -240,7 +268,7 @@ class MpcNode(Managed, LifecycleNode):
 
     def _release(self) -> None:
         super()._release()
-        self.guidance = None
+        self.guidance = self.vertical = None
 
     def _builder(self) -> None:
         """Worker thread: build the controller of the newest requested configuration (a new
@@ -253,12 +281,14 @@ class MpcNode(Managed, LifecycleNode):
             start = time.monotonic()
             try:
                 guidance = Guidance(config)
+                vertical = (VerticalGuidance(config, guidance.route)
+                            if config.vertical.enabled else None)
             except Exception as err:  # noqa: BLE001 - the running controller must go on
                 self.get_logger().error(f'building the new controller failed ({err}); the '
                                         'running one keeps commanding')
                 continue
             with self._built_lock:
-                self._built = (config, guidance, time.monotonic() - start)
+                self._built = (config, guidance, vertical, time.monotonic() - start)
 
     def _take_over(self) -> None:
         """Put a controller built by :meth:`_builder` in charge, between two steps."""
@@ -266,8 +296,11 @@ class MpcNode(Managed, LifecycleNode):
             built, self._built = self._built, None
         if built is None:
             return
-        config, guidance, seconds = built
+        config, guidance, vertical, seconds = built
         guidance.continue_from(self.guidance)
+        if vertical is not None and self.vertical is not None:
+            vertical.continue_from(self.vertical)
+        self.vertical = vertical
         speed = SurgeSpeed(config)
         speed.continue_from(self.speed)
         limiter = CommandLimiter(config.vehicle, config.mpc.fin_rate_limit)
@@ -277,18 +310,33 @@ class MpcNode(Managed, LifecycleNode):
         self.get_logger().info(f'new controller in charge (built in {seconds:.2f} s while the '
                                'previous one kept commanding)')
 
-    def _publish_command(self, N: float, seconds: float, u: float) -> Command:
+    def _publish_command(self, N: float, seconds: float, u: float, stern: bool = True
+                         ) -> Command:
         """Send ``N`` (N m) stamped ``seconds``, limited at ``N_max(u)`` of the speed ``u``
         (m/s) and the fin rate (:class:`~auv_domp.control.command.CommandLimiter`), as torque
-        and as the fin angle that gives it; the command sent."""
+        and as the fin angle that gives it, with the held stern-plane moment (``stern``
+        false: zero); the command sent."""
         command = self.limiter.limit(N, u, seconds)
-        self._send(command, seconds)
+        self._send(command, seconds, u, self._stern_moment(u) if stern else 0.0)
         return command
 
-    def _send(self, command: Command, seconds: float) -> None:
+    def _stern_moment(self, u: float) -> float:
+        """The stern-plane moment to send now (N m): the last vertical step's, limited at
+        ``M_max(u)`` of the speed ``u`` (m/s) of the moment; zero without the plane."""
+        if self.vertical is None or self.vertical.command is None:
+            return 0.0
+        limit = self.config.vertical.n_max_at(u)
+        return min(max(self.vertical.command.M, -limit), limit)
+
+    def _send(self, command: Command, seconds: float, u: float, M: float = 0.0) -> None:
+        """Publish the rudder command (and with the vertical plane the stern-plane moment
+        ``M``, N m, and its angle at the speed ``u``, m/s)."""
         frame = self.config.ros.body_frame
-        self.torque_pub.publish(conversions.torque_command(command.N, seconds, frame))
+        self.torque_pub.publish(conversions.torque_command(command.N, seconds, frame, M))
         self.fin_pub.publish(conversions.fin_command(command.delta, seconds, frame))
+        if self.stern_pub is not None:
+            self.stern_pub.publish(conversions.stern_command(
+                self.config.vertical.fin_angle(M, u), seconds, frame))
         if self.forward_pub is not None:
             self.forward_pub.publish(conversions.forward_command(command.delta, self.fin_joints))
 
@@ -371,6 +419,8 @@ class MpcNode(Managed, LifecycleNode):
             self._next_time, self._pending = None, None
             if self.guidance.mpc is not None:
                 self.guidance.mpc.reset()
+            if self.vertical is not None:
+                self.vertical.restart()
         if self.odom_stale:
             self.get_logger().info('odometry is back; control resumes')
             self.odom_stale = False
@@ -384,6 +434,8 @@ class MpcNode(Managed, LifecycleNode):
                                    f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
         if not self.active:
             return  # inactive: the inputs are taken, nothing is commanded
+        if self.vertical is not None:
+            self._vertical_sample(msg, seconds, X, Y)
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is.
             self.late_estimates += 1
@@ -399,6 +451,25 @@ class MpcNode(Managed, LifecycleNode):
             # Between control instants the held command is repeated at the odometry rate, so
             # a consumer that joined late or dropped one still gets the current command.
             self._publish_command(self.limiter.last.N, seconds, self.speed.value)
+
+    def _vertical_sample(self, msg: Odometry, seconds: float, X: float, Y: float) -> None:
+        """The vertical plane's observer and, at its control instants, its controller, on
+        this odometry (its command goes out with the rudder's)."""
+        state = conversions.vertical_state(msg)
+        x, command = self.vertical.sample(seconds, self.guidance.tracker.index, X, Y, state,
+                                          self.speed.value)
+        self._vertical_x, self._vertical_state = x, state
+        if command is None:
+            return
+        self._vertical_step = command
+        self.vertical_steps += 1
+        self.vertical_failures += not command.success
+        self._vertical_times.append(command.solve_time)
+        profile = self.vertical.profile
+        progress = profile.progress(self.guidance.tracker.index, X, Y)
+        self.vertical_pub.publish(conversions.vertical_tracking(
+            x, command.M, command.M_max, -state[0], profile.reference_depth(progress),
+            self.vertical.w_hat))
 
     def _try_step(self) -> None:
         if self._pending is None or not self.active:
@@ -448,7 +519,8 @@ class MpcNode(Managed, LifecycleNode):
         held = self.limiter.last.N if self.limiter.last is not None else 0.0
         N = held if self.config.safety.stale_command == 'hold' else 0.0
         now = self.get_clock().now().nanoseconds * 1e-9
-        self._publish_command(N, now, self.speed.value)
+        self._publish_command(N, now, self.speed.value,
+                              stern=self.config.safety.stale_command == 'hold')
         if self.guidance.mpc is not None:
             self.guidance.mpc.applied(N, self.speed.value)
 
@@ -567,8 +639,48 @@ class MpcNode(Managed, LifecycleNode):
             'estimate_age_s': (None if self._estimate_arrival is None
                                else arrived - self._estimate_arrival),
         }
+        if self.vertical is not None:
+            values.update(self._vertical_values())
+            warning = self._vertical_warning()
+            if warning and status.level == DiagnosticStatus.OK:
+                status.level, status.message = DiagnosticStatus.WARN, warning
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))
+
+    def _vertical_values(self) -> dict:
+        """The vertical plane's diagnostics: depth, pitch, the command and its use of the
+        stern planes, the solver's figures and the estimate."""
+        step, state, x = self._vertical_step, self._vertical_state, self._vertical_x
+        vertical = self.config.vertical
+        M = None if step is None else self._stern_moment(self.speed.value)
+        return {
+            'depth': None if state is None else float(-state[0]),
+            'pitch': None if state is None else float(state[1]),
+            'e_z': None if x is None else float(x[0]),
+            'stern_moment': M, 'stern_moment_max': None if step is None else step.M_max,
+            'stern_angle': None if M is None else vertical.fin_angle(M, self.speed.value),
+            'stern_saturated': None if M is None else abs(M) >= 0.999 * step.M_max,
+            'vertical_steps': self.vertical_steps,
+            'vertical_failures': self.vertical_failures,
+            **{f'vertical_solve_ms_{k}': v
+               for k, v in percentiles_ms(self._vertical_times).items()},
+            **{f'vertical_w{k + 1}': float(v) for k, v in enumerate(self.vertical.w_hat)},
+        }
+
+    def _vertical_warning(self) -> str:
+        """Why the vertical plane needs attention ('' when it does not): a failed step, a
+        pitch beyond ``vertical.theta_max``, a depth outside the envelope."""
+        vertical, state, step = self.config.vertical, self._vertical_state, self._vertical_step
+        if step is not None and not step.success:
+            return 'vertical: the stern-plane solver did not converge (previous plan used)'
+        if state is None:
+            return ''
+        if abs(state[1]) > vertical.theta_max + 1e-3:
+            return f'vertical: pitch {state[1]:.3f} rad beyond theta_max {vertical.theta_max:g}'
+        if not vertical.min_depth - 0.5 <= -state[0] <= vertical.max_depth + 0.5:
+            return (f'vertical: depth {-state[0]:.2f} m outside the envelope '
+                    f'[{vertical.min_depth:g}, {vertical.max_depth:g}] m')
+        return ''
 
 
 def main(args=None) -> int:

@@ -10,7 +10,14 @@ Topics (names relative, so namespaces and remapping work):
 - out ``joint_states`` (sensor_msgs/JointState): joint ``rudder`` with the fin angle applied
   over the period ending at the stamp (``position``, rad, its mean) and the torque it gave
   (``effort``, N m), stamped like the odometry: the actuator feedback a vehicle reports
-  (``observer.input: feedback``).
+  (``observer.input: feedback``); with the vertical plane also joint ``stern_plane`` (the
+  stern-plane angle acting at the stamp, rad, and its pitch moment, N m).
+- With ``vertical.enabled`` the vertical plane is simulated beside the horizontal one
+  (:class:`~auv_domp.vertical_plant.VerticalPlant`, the ``vertical`` group's coefficients and
+  environment): the odometry carries ``position.z`` (m, up), the pitch in the orientation,
+  ``linear.z = w`` and ``angular.y = q``; the stern planes take ``torque.y`` of
+  ``rudder_torque`` (N m), or with ``plant.input: fin`` ``stern_angle`` (sensor_msgs/
+  JointState, joint ``stern_plane``, rad).
 - out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
 - in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held; or, with
   ``plant.input: fin``, ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, rad).
@@ -44,12 +51,13 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from auv_domp import topics
-from auv_domp.plant import lumped_disturbance, Plant
+from auv_domp.plant import lumped_disturbance, Plant, surge_speed
 from auv_domp.route import Route
 from auv_domp.ros import conversions, qos
 from auv_domp.ros.node_main import run_node
 from auv_domp.ros.parameters import declare_config
 from auv_domp.runtime.throttle import ThrottledLogger
+from auv_domp.vertical_plant import VerticalPlant
 
 
 class PlantNode(Node):
@@ -64,6 +72,13 @@ class PlantNode(Node):
         self.line = Route.from_config(config).legs[0]
         self.N = 0.0
         self.delta = 0.0  # fin command (plant.input: fin), rad
+        self.vertical = (VerticalPlant(config, self.period) if config.vertical.enabled
+                         else None)
+        self.M = 0.0  # stern-plane moment command, N m
+        self.stern = 0.0  # stern-plane angle command (plant.input: fin), rad
+        # The stern-plane angle comes on a topic of its own: a tick waits for both answers.
+        self._stern_stamp = math.inf if self.vertical is None or config.plant.input != 'fin' \
+            else -1.0
         self._N_stamp = -1.0  # stamp of the odometry the newest command answers, s
         self._waited = 0
         self.waits = 0
@@ -82,6 +97,9 @@ class PlantNode(Node):
                           if config.ros.publish_clock else None)
         if config.plant.input == 'fin':
             self.create_subscription(JointState, topics.RUDDER_ANGLE, self._on_fin, qos.COMMAND)
+            if self.vertical is not None:
+                self.create_subscription(JointState, topics.STERN_ANGLE, self._on_stern,
+                                         qos.COMMAND)
         else:
             self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
                                      qos.COMMAND)
@@ -116,6 +134,8 @@ class PlantNode(Node):
             self.log.warn(f'non-finite rudder_torque ({msg.wrench.torque.z}) ignored', 5.0)
             return
         self.N = msg.wrench.torque.z
+        if math.isfinite(msg.wrench.torque.y):
+            self.M = msg.wrench.torque.y
         self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
         self.commanded = True
 
@@ -127,6 +147,14 @@ class PlantNode(Node):
         self.delta = delta
         self._N_stamp = max(self._N_stamp, conversions.to_seconds(msg.header.stamp))
         self.commanded = True
+
+    def _on_stern(self, msg: JointState) -> None:
+        delta = conversions.stern_angle(msg)
+        if delta is None:
+            self.log.warn('stern_angle without a finite "stern_plane" position ignored', 5.0)
+            return
+        self.stern = delta
+        self._stern_stamp = max(self._stern_stamp, conversions.to_seconds(msg.header.stamp))
 
     def _on_timer(self) -> None:
         # While paused the initial state is published again and again, so that late joiners
@@ -141,18 +169,29 @@ class PlantNode(Node):
             # Faster than real time a tick can come before the controller has answered the
             # last odometry: wait up to ros.command_wait ticks for it, then go on with the
             # held command (a dead controller slows the simulation, it does not stop it).
-            answered = self._N_stamp >= self.sim_time - 1e-6
+            answered = min(self._N_stamp, self._stern_stamp) >= self.sim_time - 1e-6
             if not answered and self._waited < self.config.ros.command_wait:
                 self._waited += 1
                 self.waits += 1
                 return
             self._waited = 0
+            self._advance_vertical()
             if self.config.plant.input == 'fin':
                 self.plant.advance_fin(self.delta)
             else:
                 self.plant.advance(self.N)
             self.ticks += 1
         self._publish(self.sim_time)
+
+    def _advance_vertical(self) -> None:
+        """The vertical plane over the period about to be integrated, at the surge speed of
+        its start, with the stern-plane angle commanded or the one giving the moment."""
+        if self.vertical is None:
+            return
+        u = surge_speed(self.config, self.plant.t)
+        delta = (self.stern if self.config.plant.input == 'fin'
+                 else self.config.vertical.fin_angle(self.M, u))
+        self.vertical.advance(delta, u)
 
     def _publish(self, seconds: float) -> None:
         stamp = conversions.to_stamp(seconds)
@@ -161,10 +200,16 @@ class PlantNode(Node):
         ros = self.config.ros
         measured = self.plant.measured()
         surge = self.plant.reported_surge(self.plant.u, measured[2])
+        vertical = None if self.vertical is None else self.vertical.s
         self.odom_pub.publish(conversions.odometry(measured, surge, seconds, ros.world_frame,
-                                                   ros.body_frame, self._covariance))
+                                                   ros.body_frame, self._covariance, vertical))
         fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
         fin.effort = [self.plant.vehicle.fin_torque(self.plant.fin_mean, self.plant.u)]
+        if self.vertical is not None:
+            stern = self.vertical.fin
+            fin.name.append(conversions.STERN_JOINT)
+            fin.position.append(stern)
+            fin.effort.append(self.config.vertical.stern_gain * self.plant.u ** 2 * stern)
         self.fin_pub.publish(fin)
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)

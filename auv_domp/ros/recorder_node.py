@@ -35,7 +35,7 @@ from rclpy.utilities import remove_ros_args
 from std_srvs.srv import Trigger
 
 from auv_domp.recording.metadata import qos_profile
-from auv_domp.topics import LOOP_TOPICS
+from auv_domp.topics import KNOWN_TOPICS, LOOP_TOPICS
 from auv_domp.recording.writer import BagWriter
 from auv_domp.ros.node_main import run_node
 
@@ -52,15 +52,16 @@ def message_class(type_name: str) -> type:
 
 
 def parse_topics(specs: list[str]) -> dict[str, str]:
-    """``name`` (a default topic) or ``name:pkg/msg/Type`` to {name: type}."""
+    """``name`` (a topic of the loop, :data:`auv_domp.topics.KNOWN_TOPICS`) or
+    ``name:pkg/msg/Type`` to {name: type}."""
     topics = {}
     for spec in specs:
         name, _, type_name = spec.partition(':')
         if not type_name:
-            if name not in DEFAULT_TOPICS:
+            if name not in KNOWN_TOPICS:
                 raise SystemExit(f'recorder_node: error: topic {name!r} needs a type '
-                                 f'(name:pkg/msg/Type); known: {", ".join(DEFAULT_TOPICS)}')
-            type_name = DEFAULT_TOPICS[name]
+                                 f'(name:pkg/msg/Type); known: {", ".join(KNOWN_TOPICS)}')
+            type_name = KNOWN_TOPICS[name]
         topics[name] = type_name
     return topics
 
