@@ -11,6 +11,9 @@ vehicle follows one leg at a time, and switches to the next when (``guidance.swi
   along the leg (a vehicle that misses the circle still goes on).
 
 The last leg is never left: past its end the vehicle keeps holding its line.
+
+A route can also arrive at run time (the nodes' ``route`` topic): :func:`route_config` checks
+it and returns the configuration that flies it, or says why it is refused.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.geometry import Line
-from auv_domp.config import Config
+from auv_domp.config import Config, ConfigError
 
 Array = npt.NDArray[np.float64]
 
@@ -164,3 +167,39 @@ class CurrentMemory:
         self.observe(source, w[0])
         w[0] = self.across(target)
         return w
+
+
+def route_config(points: npt.ArrayLike, frame_id: str, config: Config) -> Config:
+    """The configuration that flies the route ``points`` received at run time.
+
+    Parameters
+    ----------
+    points : (n, 3) waypoints [x, y, z] in ``frame_id``, m (z up: the depth is ``-z``, used
+        with ``vertical.enabled`` as ``vertical.depths``, ignored without it).
+    frame_id : the frame the points are given in; it must be ``ros.world_frame``.
+    config : the configuration in force.
+
+    Raises
+    ------
+    ConfigError
+        saying why the route is refused: another frame, fewer than 2 or more than
+        ``guidance.max_route_poses`` poses, a non-finite coordinate, or what the parameter
+        rules refuse in ``guidance.waypoints`` and ``vertical.depths`` (a repeated waypoint,
+        a depth outside the envelope), as for a params file.
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    world, limit = config.ros.world_frame, config.guidance.max_route_poses
+    if frame_id != world:
+        raise ConfigError(f'route in frame {frame_id!r}; routes are taken in {world!r} '
+                          '(ros.world_frame)')
+    if not 2 <= len(points) <= limit:
+        raise ConfigError(f'route of {len(points)} poses; a route has 2 to {limit} poses '
+                          '(guidance.max_route_poses)')
+    used = points if config.vertical.enabled else points[:, :2]
+    bad = np.flatnonzero(~np.all(np.isfinite(used), axis=1))
+    if bad.size:
+        raise ConfigError(f'route pose {bad[0]} is not finite ({points[bad[0]].tolist()})')
+    changes = {'guidance__waypoints': points[:, :2].ravel().tolist()}
+    if config.vertical.enabled:
+        changes['vertical__depths'] = (-points[:, 2]).tolist()
+    return config.replace(**changes)

@@ -11,6 +11,9 @@ ODOM = 'odom'
 RUDDER_TORQUE = 'rudder_torque'
 RUDDER_ANGLE = 'rudder_angle'
 STERN_ANGLE = 'stern_angle'
+ROUTE = 'route'
+"""Routes sent at run time (nav_msgs/Path in ``ros.world_frame``; not in LOOP_TOPICS: a
+mission planner publishes it, the loop does not)."""
 JOINT_STATES = 'joint_states'
 CURRENT = 'disturbance/current'
 WRENCH = 'disturbance/wrench'

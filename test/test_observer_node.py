@@ -189,3 +189,32 @@ def test_an_interval_without_feedback_books_the_command_and_counts_it():
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_a_route_received_moves_the_estimate_to_its_first_leg(node):
+    # A reversed line: the current across it is the one across the old line, negated (the
+    # memory of the world current), and the leg is the new route's first from the next sample.
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    node, published = node
+    node._on_odom(odom(0))
+    for k in range(40):
+        node._on_torque(torque(k, 2.0))
+        node._on_odom(odom(k + 1))
+    before = node.observer.w_hat.copy()
+    route = Path()
+    route.header.frame_id = 'odom'
+    for x in (1000.0, 0.0):
+        pose = PoseStamped()
+        pose.pose.position.x, pose.pose.position.y = x, 10.0
+        route.poses.append(pose)
+    node._on_route(route)
+    assert node.tracker.leg == conversions.Line((0.0, 0.0), (1000.0, 0.0))  # until a sample
+    node._on_torque(torque(40, 2.0))
+    node._on_odom(odom(41))
+    assert node.tracker.leg == conversions.Line((1000.0, 10.0), (0.0, 10.0))
+    assert node.observer.w_hat[0] == pytest.approx(-before[0], abs=1e-12)
+    assert node.routes.values(node.config)['route_source'] == 'topic'
+    route.header.frame_id = 'map'
+    node._on_route(route)
+    assert node.routes.rejected == 1 and "frame 'map'" in node.routes.last_rejection

@@ -387,3 +387,75 @@ def test_ready_says_what_the_controller_still_lacks(harness, dds_env):
                                 'safety.estimate_timeout = 0.5 s)')
     finally:
         stop(proc)
+
+
+def route_message(points, frame='odom'):
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path as PathMsg
+    msg = PathMsg()
+    msg.header.frame_id = frame
+    for x, y, z in points:
+        pose = PoseStamped()
+        pose.header.frame_id = frame
+        pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = x, y, z
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
+    # Issue 21: a mission planner's nav_msgs/Path on `route`. The vehicle runs east at
+    # y = 5 m, 10 m deep, 5 m left of the params file's line; the route along y = 5 m makes the
+    # cross-track error zero from the next control step (0.2 s) on. A route with a NaN, more
+    # than guidance.max_route_poses poses, a depth outside the envelope or in another frame
+    # is refused with its reason, and the route in force is kept.
+    from std_msgs.msg import Float64MultiArray
+    from nav_msgs.msg import Path as PathMsg
+    proc = start_mpc(dds_env, 'observer.enabled:=false', 'vertical.enabled:=true',
+                     'guidance.max_route_poses:=5')
+    tracking = []  # (arrival, e)
+    harness.node.create_subscription(
+        Float64MultiArray, 'mpc/tracking',
+        lambda m: tracking.append((time.monotonic(), m.data[0])), RELIABLE)
+    route_pub = harness.node.create_publisher(PathMsg, 'route', RELIABLE)
+
+    def deep(k):
+        msg = odometry(k)
+        msg.pose.pose.position.z = -10.0
+        return msg
+
+    def rejected():
+        return int(harness.statuses[-1][2]['rejected_routes']) if harness.statuses else 0
+
+    try:
+        harness.spin_until(lambda: harness.matched >= 1 and route_pub.get_subscription_count(),
+                           60, 'mpc_node to subscribe')
+        harness.publish([deep(k) for k in range(1, 21)])
+        assert tracking and tracking[-1][1] == pytest.approx(5.0, abs=1e-9)
+        route_pub.publish(route_message([(0.0, 5.0, -10.0), (1000.0, 5.0, -10.0)]))
+        sent = time.monotonic()
+        harness.publish([deep(k) for k in range(21, 41)])
+        after = [e for arrival, e in tracking if arrival > sent]
+        # At most the step under way when the route came is on the old line (measured: that
+        # one, three runs of three), every later one on the new.
+        assert abs(after[-1]) < 1e-9 and sum(abs(e) > 1e-9 for e in after) <= 1, after
+        bad = [(route_message([(0.0, 5.0, -10.0), (math.nan, 5.0, -10.0)]), 'not finite'),
+               (route_message([(100.0 * i, 0.0, -10.0) for i in range(6)]),
+                'a route has 2 to 5 poses'),
+               (route_message([(0.0, 5.0, -10.0), (500.0, 5.0, -500.0)]), 'outside the envelope'),
+               (route_message([(0.0, 0.0, -10.0), (500.0, 0.0, -10.0)], 'map'), "frame 'map'")]
+        k = 41
+        for count, (msg, reason) in enumerate(bad, start=1):
+            route_pub.publish(msg)
+            while rejected() < count:
+                assert k < 400, f'route {count} never refused'
+                harness.publish([deep(k)])
+                k += 1
+            assert reason in harness.statuses[-1][2]['last_route_rejection']
+        harness.publish([deep(j) for j in range(k, k + 10)])
+        assert max(abs(e) for _, e in tracking[-5:]) < 1e-9  # the good route still flown
+        values = harness.statuses[-1][2]
+        assert (values['route_source'], values['route_updates']) == ('topic', '1')
+        assert any('route refused' in message for _, message, _ in harness.statuses)
+    finally:
+        stop(proc)

@@ -9,7 +9,7 @@ import pytest
 from auv_domp.geometry import Line
 from auv_domp.control.guidance import Guidance
 from auv_domp.config import Config, ConfigError
-from auv_domp.route import CurrentMemory, LegTracker, Route
+from auv_domp.route import CurrentMemory, LegTracker, Route, route_config
 from auv_domp.simulator import simulate
 
 L_ROUTE = [0.0, 0.0, 200.0, 0.0, 200.0, 200.0]
@@ -129,3 +129,24 @@ def test_an_estimate_from_an_unknown_leg_is_taken_for_the_active_one():
     guidance = Guidance(Config().replace(guidance__waypoints=L_ROUTE))
     np.testing.assert_allclose(guidance.leg_disturbance([0.2, 0.0, 0.0, 0.0], 7),
                                [0.2, 0.0, 0.0, 0.0])
+
+
+def test_a_route_received_at_run_time_is_checked_as_a_params_file_is():
+    config = Config().replace(vertical__enabled=True, vertical__max_depth=40.0,
+                              guidance__max_route_poses=4)
+    flown = route_config([(0.0, 5.0, -10.0), (500.0, 5.0, -12.0)], 'odom', config)
+    assert flown.guidance.waypoints == [0.0, 5.0, 500.0, 5.0]
+    assert flown.vertical.depths == [10.0, 12.0]  # z up: depth is -z
+    refused = {
+        'map': ([(0.0, 0.0, -10.0), (1.0, 0.0, -10.0)], 'map'),
+        'a route has 2 to 4 poses': ([(float(i), 0.0, -10.0) for i in range(5)], 'odom'),
+        'pose 1 is not finite': ([(0.0, 0.0, -10.0), (1.0, 0.0, math.nan)], 'odom'),
+        'outside the envelope': ([(0.0, 0.0, -10.0), (1.0, 0.0, -41.0)], 'odom'),
+        'repeats waypoint 0': ([(0.0, 0.0, -10.0), (0.0, 0.0, -10.0)], 'odom'),
+    }
+    for reason, (points, frame) in refused.items():
+        with pytest.raises(ConfigError, match=reason):
+            route_config(points, frame, config)
+    # Without the vertical plane z is not used: a planner's NaN depth is no reason to refuse.
+    level = route_config([(0.0, 0.0, math.nan), (1.0, 0.0, math.nan)], 'odom', Config())
+    assert level.guidance.waypoints == [0.0, 0.0, 1.0, 0.0] and level.vertical.depths == []

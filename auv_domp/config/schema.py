@@ -347,6 +347,9 @@ class GuidanceParams:
                          choices=('mpc', 'ilos', 'zigzag', 'prbs'))
     waypoints: list = _p([], 'route waypoints [x0, y0, x1, y1, ...] in the world frame, m; '
                          'empty: the single line line.start -> line.end', read_only=True)
+    max_route_poses: int = _p(1000, 'most poses a route received on the route topic may have '
+                              '(a longer one is refused and the route in force kept)',
+                              low=2, high=100000)
     acceptance_radius: float = _p(10.0, 'leg switching distance, m (see guidance.switch)',
                                   low=0.0, low_open=True)
     predict_corners: bool = _p(True, 'the MPC targets follow the route around the next corner '

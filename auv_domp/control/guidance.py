@@ -218,8 +218,10 @@ class Guidance:
 
     def continue_from(self, other: 'Guidance') -> None:
         """Take over the active leg and the current memory of ``other`` (a rebuild after a
-        parameter change must not restart the route)."""
-        self.tracker.index = min(other.tracker.index, len(self.route.legs) - 1)
+        parameter change must not restart the route); a new route starts at its first leg,
+        with the world current remembered."""
+        same = self.route.legs == other.route.legs
+        self.tracker.index = min(other.tracker.index, len(self.route.legs) - 1) if same else 0
         self.tracker.switches = other.tracker.switches
         self.memory.c = other.memory.c.copy()
         if self.mpc is not None and other.mpc is not None and other.mpc.last_command:

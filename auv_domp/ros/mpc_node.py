@@ -33,6 +33,11 @@ Topics (relative names, except ``/diagnostics``):
   ``mpc/tracking`` (std_msgs/Float64MultiArray, every control step: ``[e, psi, v, r, N,
   N_max]`` in m, rad, m/s, rad/s, N m, N m, for plots) and ``/diagnostics``
   (diagnostic_msgs/DiagnosticArray: solve time, status, iterations, failures, input ages).
+- in ``route`` (nav_msgs/Path in ``ros.world_frame``, z up): a route sent at run time,
+  flown from the next control step on from its first leg; refused with the reason (log,
+  ``/diagnostics``) and the route in force kept when it is in another frame, has fewer than 2
+  or more than ``guidance.max_route_poses`` poses, a non-finite coordinate, a repeated
+  waypoint or (``vertical.enabled``) a depth outside the envelope (auv_domp/ros/route_input.py).
 - service ``~/ready`` (std_srvs/Trigger): success once odometry and, with the observer
   enabled, a current disturbance estimate have arrived (``auv-domp run`` starts the plant
   only then).
@@ -80,6 +85,7 @@ from auv_domp.ros import conversions, qos
 from auv_domp.ros.managed import Managed
 from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.ros.route_input import RouteInput
 from auv_domp.runtime.scheduling import normal_scheduling
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.view.scene import scene
@@ -131,6 +137,8 @@ class MpcNode(Managed, LifecycleNode):
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
         self._requests: queue.Queue[Config] = queue.Queue()
+        self._requested: Config | None = None  # the newest configuration asked for
+        self.routes = RouteInput()
         self._built: tuple[Config, Guidance, float] | None = None
         self._built_lock = threading.Lock()
         self.rebuilds = 0
@@ -218,7 +226,8 @@ class MpcNode(Managed, LifecycleNode):
                                      lambda m: self._on_estimate_part('wrench', m),
                                      qos.ESTIMATE),
             self.create_subscription(Odometry, topics.ODOM, self._on_odom,
-                                     qos.ODOMETRY_CONTROL)]
+                                     qos.ODOMETRY_CONTROL),
+            self.create_subscription(Path, topics.ROUTE, self._on_route, qos.ROUTE)]
         timer = self.create_timer(STALE_CHECK_PERIOD, self._check_stale,
                                   clock=Clock(clock_type=ClockType.STEADY_TIME))
         self._entities = ([(self.destroy_publisher, e) for e in publishers]
@@ -348,12 +357,27 @@ class MpcNode(Managed, LifecycleNode):
         return self.guidance.mpc.failures
 
     def _on_config(self, config: Config) -> None:
+        config, dropped = self.routes.apply(config)
+        if dropped:
+            self.get_logger().warn(f'{dropped}: flying the parameters\' route')
+        self._request(config, 'parameters changed')
+
+    def _request(self, config: Config, why: str) -> None:
+        """Fly ``config`` from the next control step (built beside the running controller)."""
+        self._requested = config
         if self.guidance is None:  # unconfigured: the next configure builds with it
             self.config = config
             return
-        self.get_logger().info('parameters changed: building the new controller beside the '
-                               'running one')
+        self.get_logger().info(f'{why}: building the new controller beside the running one')
         self._requests.put(config)
+
+    def _on_route(self, msg: Path) -> None:
+        config = self.routes.receive(msg, self._requested or self.config)
+        if config is None:
+            self.log.warn(f'route refused, the route in force kept: '
+                          f'{self.routes.last_rejection}', 2.0, key='route refused')
+            return
+        self._request(config, f'route of {len(msg.poses)} poses received')
 
     def _on_ready(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
@@ -639,6 +663,10 @@ class MpcNode(Managed, LifecycleNode):
             'estimate_age_s': (None if self._estimate_arrival is None
                                else arrived - self._estimate_arrival),
         }
+        values.update(self.routes.values(self.config))
+        refused = self.routes.refused_since_report()
+        if refused and status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, f'route refused: {refused}'
         if self.vertical is not None:
             values.update(self._vertical_values())
             warning = self._vertical_warning()

@@ -10,6 +10,9 @@ Topics (relative names):
   ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
   (geometry_msgs/WrenchStamped, ``ros.body_frame``): ``force.y = m22 w3`` (N),
   ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they are for.
+- in ``route`` (nav_msgs/Path): a route sent at run time, checked and taken as mpc_node takes
+  it (auv_domp/ros/route_input.py), at the next odometry: the estimate moves to the new
+  route's first leg as at a leg switch.
 
 On each odometry message the estimate is propagated over the interval since the previous one
 from the previous measurement and the torque the plant applied over that interval (the
@@ -34,7 +37,7 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
@@ -47,6 +50,7 @@ from auv_domp.ros import conversions, qos
 from auv_domp.ros.managed import Managed
 from auv_domp.ros.node_main import run_node, start_managed
 from auv_domp.ros.parameters import add_validation, declare_config
+from auv_domp.ros.route_input import RouteInput
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.estimation.speed_filter import SurgeSpeed
 
@@ -97,6 +101,7 @@ class ObserverNode(Managed, LifecycleNode):
         self._arrival: float | None = None
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
+        self.routes = RouteInput()
 
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
@@ -123,7 +128,8 @@ class ObserverNode(Managed, LifecycleNode):
             self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
                                      qos.COMMAND),
             self.create_subscription(Odometry, topics.ODOM, self._on_odom,
-                                     qos.ODOMETRY_OBSERVER)]
+                                     qos.ODOMETRY_OBSERVER),
+            self.create_subscription(Path, topics.ROUTE, self._on_route, qos.ROUTE)]
         if self.feedback:
             subscriptions.append(self.create_subscription(JointState, topics.JOINT_STATES,
                                                           self._on_fin, qos.ESTIMATE))
@@ -157,7 +163,7 @@ class ObserverNode(Managed, LifecycleNode):
         previous = getattr(self, 'tracker', None)
         self.route = Route.from_config(config)
         self.tracker = LegTracker(self.route)
-        if previous is not None:
+        if previous is not None and previous.route.legs == self.route.legs:
             self.tracker.index = min(previous.index, len(self.route.legs) - 1)
         else:
             self.memory = CurrentMemory()
@@ -169,6 +175,17 @@ class ObserverNode(Managed, LifecycleNode):
         self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
 
     def _on_config(self, config: Config) -> None:
+        config, dropped = self.routes.apply(config)
+        if dropped:
+            self.get_logger().warn(f'{dropped}: following the parameters\' route')
+        self._rebuild = config
+
+    def _on_route(self, msg: Path) -> None:
+        config = self.routes.receive(msg, self._rebuild or self.config)
+        if config is None:
+            self.log.warn(f'route refused, the route in force kept: '
+                          f'{self.routes.last_rejection}', 2.0, key='route refused')
+            return
         self._rebuild = config
 
     def _on_torque(self, msg: WrenchStamped) -> None:
@@ -280,11 +297,17 @@ class ObserverNode(Managed, LifecycleNode):
             self._previous = None
             self.get_logger().info(f'leg {self.tracker.index} of {len(self.route.legs)}')
         if self._rebuild is not None:
-            self.config, w_hat = self._rebuild, self.observer.w_hat
+            self.config, w_hat, leg = self._rebuild, self.observer.w_hat, self.tracker.leg
             self._build(self.config)
-            self.observer.reset(x, w_hat)
             self._rebuild = None
             self._ahead = None
+            if self.tracker.leg != leg:
+                # A new route: its first leg, as at a switch.
+                self.tracker.update(X, Y)
+                w_hat = self.memory.carry(w_hat, leg, self.tracker.leg)
+                x = conversions.path_state(msg, self.tracker.leg)
+                self._previous, switched = None, True
+            self.observer.reset(x, w_hat)
         if self._previous is None:
             self._ahead = None
             if not switched:
@@ -386,6 +409,9 @@ class ObserverNode(Managed, LifecycleNode):
         elif self.feedback_fallbacks > self._reported_fallbacks:
             status.level = DiagnosticStatus.WARN
             status.message = 'no fin feedback for an interval: the command was booked'
+        refused = self.routes.refused_since_report()
+        if refused and status.level == DiagnosticStatus.OK:
+            status.level, status.message = DiagnosticStatus.WARN, f'route refused: {refused}'
         self._reported_fallbacks = self.feedback_fallbacks
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
@@ -397,7 +423,7 @@ class ObserverNode(Managed, LifecycleNode):
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,
-                  'predictions': self.predictions,
+                  'predictions': self.predictions, **self.routes.values(self.config),
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))

@@ -20,6 +20,9 @@ Subscribers choose how much they keep:
   the same stamp, so a few stay queued.
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
 - ``DIAGNOSTICS``: reliable, keep last 10, as diagnostic_updater publishes.
+- ``ROUTE``: reliable, keep last 1, volatile: a planner's route must arrive, only the newest
+  counts, and a volatile reader matches a transient-local (latched) writer as well as a
+  volatile one.
 
 REP-2003 asks sensor sources for reliable (system default) QoS so that reliable and
 best-effort subscribers both connect, which is why odometry is published reliable.
@@ -40,3 +43,4 @@ COMMAND = _keep_last(1)
 ESTIMATE = _keep_last(5)
 CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 DIAGNOSTICS = _keep_last(10)
+ROUTE = _keep_last(1)
