@@ -23,7 +23,7 @@ from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics, vertical_trace_metrics
-from auv_domp.estimation.gate import fin_position
+from auv_domp.estimation.gate import fin_position, STERN_JOINT
 
 if TYPE_CHECKING:
     from auv_domp.identification import Recording
@@ -32,7 +32,7 @@ Array = npt.NDArray[np.float64]
 
 CHANNELS = ('w1', 'w2', 'w3', 'w4')
 ODOM, TORQUE, DIAGNOSTICS = '/odom', '/rudder_torque', '/diagnostics'
-FIN = '/rudder_angle'
+FIN, STERN = '/rudder_angle', '/stern_angle'
 ESTIMATE = ('/disturbance/current', '/disturbance/wrench')
 TRUTH = ('/truth/disturbance/current', '/truth/disturbance/wrench')
 
@@ -257,3 +257,58 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     command = np.array(commands[kind])
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind), config
+
+
+def read_vertical_recording(bag: str | Path, config: Config | None = None,
+                            kind: str = 'auto'):
+    """The vertical odometry and stern-plane commands of a bag for
+    :func:`auv_domp.vertical_identification.identify_vertical`, and the run's parameters.
+
+    ``kind``: ``fin`` (``stern_angle``), ``torque`` (``torque.y`` of ``rudder_torque``) or
+    ``auto`` (what the plant took, ``plant.input``, when the bag stores parameters, else the
+    stern-plane angle when the bag has one).
+
+    Raises
+    ------
+    BagError
+        for a missing or non-MCAP path, or a bag without odometry or the chosen command.
+    """
+    from auv_domp.vertical_identification import VerticalRecording
+
+    bag = Path(bag)
+    reader = BagReader(bag)
+    odometry, commands = [], {'fin': [], 'torque': []}
+    for message in reader.messages():
+        if message.topic not in (ODOM, TORQUE, STERN):
+            continue
+        msg = reader.decode(message)
+        if message.topic == ODOM:
+            p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+            odometry.append((_stamp(msg), p.z, pitch_from_quaternion(q.x, q.y, q.z, q.w),
+                             tw.linear.z, tw.angular.y, tw.linear.x))
+        elif message.topic == TORQUE:
+            commands['torque'].append((_stamp(msg), msg.wrench.torque.y))
+        else:
+            delta = fin_position(msg.name, msg.position, STERN_JOINT)
+            if delta is not None:
+                commands['fin'].append((_stamp(msg), delta))
+    custom = custom_data(bag, reader)
+    stored = 'auv_domp.params' in custom
+    config, _ = _config(bag, custom, config)
+    if kind == 'auto':
+        kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
+    topic = STERN if kind == 'fin' else f'{TORQUE} (torque.y)'
+    if not odometry or not commands[kind]:
+        missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
+                            if not have)
+        raise BagError(f'{bag}: no messages on {missing}; vertical identification needs '
+                       'odometry and the stern-plane commands (a run with vertical.enabled)')
+    odom, command = np.array(odometry), np.array(commands[kind])
+    return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
+                             command_t=command[:, 0], command=command[:, 1], kind=kind), config
+
+
+def read_run_config(bag: str | Path, config: Config | None = None) -> Config:
+    """The run's parameters: ``config``, else the bag's stored ones, else the defaults."""
+    bag = Path(bag)
+    return _config(bag, custom_data(bag, BagReader(bag)), config)[0]

@@ -100,6 +100,15 @@ its largest angle lowers the residual of a clipped fit too, and a limit just bel
 largest command (0.2475 rad for a PRBS of 0.25 into a fin that never stopped) is not one the
 recording has shown."""
 
+
+def no_excitation(prior: Config) -> dict[str, str]:
+    """The controllers of a written file: it flies no excitation (a recording made with the
+    manoeuvre in one plane, or in both at once, is flown with the DO-MPC in both)."""
+    return {'guidance__controller': 'mpc',
+            **({'vertical__controller': 'mpc'} if prior.vertical.controller == 'zigzag'
+               else {})}
+
+
 CONTROL_PERIODS = (0.05, 0.1, 0.2, 0.25, 0.5, 1.0)
 """Control periods the settings choose from, s."""
 
@@ -729,7 +738,7 @@ def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float,
         config = prior.replace(
             **{f'vehicle__{k}': v for k, v in _vehicle_flat(vehicle).items()},
             mpc__Ts=Ts, mpc__Np=Np, mpc__Nc=Nc, mpc__substeps=substeps, mpc__R=R,
-            observer__rate=rate, guidance__controller='mpc')
+            observer__rate=rate, **no_excitation(prior))
     except ConfigError as err:
         raise IdentificationError(f'the identified model gives invalid settings: {err}'
                                   ) from None

@@ -262,7 +262,7 @@ class _VerticalRun:
         # The plant turns the moment into its stern-plane angle at its own speed, as the
         # plant node does; with plant.input: fin it takes the controller's angle.
         self.plant.advance(self.delta if self.fin_input
-                           else self.guidance.params.fin_angle(self.M, u_true), u_true)
+                           else self.plant.vehicle.fin_angle(self.M, u_true), u_true)
 
     def log(self, i: int, s: Array, x: Array | None = None) -> None:
         """Record sample ``i`` (the path state of the present plant state by default)."""

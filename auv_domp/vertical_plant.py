@@ -27,8 +27,8 @@ class VerticalPlant:
 
     Parameters
     ----------
-    config : the ``vertical`` group (coefficients, environment, initial state) and
-        ``plant.dt``.
+    config : the coefficients of :attr:`~auv_domp.config.Config.simulated_vertical`, the
+        ``vertical`` group's environment and initial state, and ``plant.dt``.
     period : time of one :meth:`advance` step, s (a whole multiple of ``plant.dt``).
 
     Attributes
@@ -37,12 +37,12 @@ class VerticalPlant:
     """
 
     def __init__(self, config: Config, period: float) -> None:
-        vertical = config.vertical
+        vertical, vehicle = config.vertical, config.simulated_vertical
         substeps = max(1, round(period / config.plant.dt))
-        self.vehicle = vertical
-        self._step = plant_step_function(vertical, period / substeps, substeps)
-        self._d = np.array([vertical.current, 0.0, vertical.heave_force / vertical.heave_mass,
-                            vertical.pitch_moment / vertical.pitch_inertia])
+        self.vehicle = vehicle
+        self._step = plant_step_function(vehicle, period / substeps, substeps)
+        self._d = np.array([vertical.current, 0.0, vertical.heave_force / vehicle.heave_mass,
+                            vertical.pitch_moment / vehicle.pitch_inertia])
         depth, pitch, heave, q = vertical.initial_state
         self.s = np.array([-depth, pitch, heave, q], dtype=float)
         self.fin = 0.0

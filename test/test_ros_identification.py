@@ -21,6 +21,17 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 CONFIG_DIR = Path(__file__).resolve().parents[1] / 'config'
 RECORDING = load_config(CONFIG_DIR / 'identification.yaml')
 CROSS_CURRENT = ('plant.current=[0.0,0.5]', 'plant.initial_pose=[0.0,10.0,0.5236]')
+# The vertical plane recorded at once (issue 21), a vertical zig-zag on a vehicle whose
+# vertical coefficients the controller does not know: pitch inertia and damping x0.5, stern
+# gain x0.7, restoring moment x1.5; in a vertical current and with a pitch moment.
+PRIOR = RECORDING.vertical
+VERTICAL = {'vertical.enabled': True, 'vertical.controller': 'zigzag',
+            'plant.own_vertical': True, 'vertical.current': 0.1, 'vertical.pitch_moment': 1.5,
+            'plant_vertical.pitch_inertia': 0.5 * PRIOR.pitch_inertia,
+            'plant_vertical.pitch_damping': 0.5 * PRIOR.pitch_damping,
+            'plant_vertical.pitch_damping_quadratic': 0.5 * PRIOR.pitch_damping_quadratic,
+            'plant_vertical.stern_gain': 0.7 * PRIOR.stern_gain,
+            'plant_vertical.restoring': 1.5 * PRIOR.restoring}
 
 
 def auv_domp(*args):
@@ -31,12 +42,13 @@ def auv_domp(*args):
 
 @pytest.fixture(scope='module')
 def identified(tmp_path_factory):
-    """The bag of a 200 s PRBS run through the three nodes and the recorder, and the
-    params file identified from it."""
+    """The bag of a 200 s PRBS run (and a vertical zig-zag) through the three nodes and the
+    recorder, and the params file identified from it."""
     folder = tmp_path_factory.mktemp('identification')
     bag, params = folder / 'prbs', folder / 'identified.yaml'
+    both = [item for name, value in VERTICAL.items() for item in ('--set', f'{name}={value}')]
     proc = auv_domp('run', '--params', str(CONFIG_DIR / 'identification.yaml'), '--duration',
-                    '200', '--speed', '20', '--bag', str(bag), '--json')
+                    '200', '--speed', '20', '--bag', str(bag), '--json', *both)
     assert proc.returncode == 0, proc.stderr[-3000:]
     proc = auv_domp('identify', str(bag), '--out', str(params), '--plot',
                     str(folder / 'fit.png'), '--json')
@@ -118,3 +130,46 @@ def test_identify_refuses_a_run_without_excitation():
     assert proc.returncode == 2
     assert 'reversed only' in proc.stderr and 'zigzag' in proc.stderr
     assert 'Traceback' not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_the_vertical_plane_is_identified_and_holds_the_depth_better(identified, tmp_path):
+    # Issue 21's mismatch acceptance: the vertical zig-zag of the same bag -> identify
+    # --plane vertical -> hold 10 m from 2 m above in the vertical current, against the
+    # defaults on the same vehicle (pure simulation; the nodes equal it, test_ros_bags).
+    bag, out = identified[0], tmp_path / 'vertical.yaml'
+    proc = auv_domp('identify', str(bag), '--plane', 'vertical', '--out', str(out), '--json')
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    summary = json.loads(proc.stdout)
+    c, true = summary['coefficients'], load_config(out).plant_vertical
+    m_q = c['pitch_inertia']['value']
+    assert c['pitch_inertia']['from_prior']  # stern-plane angles: only ratios to m_q
+    # Measured 0.7 %, 0.6 %, 0.8 % and 0.5 % off.
+    for name in ('stern_gain', 'restoring', 'munk', 'pitch_damping'):
+        assert c[name]['value'] / m_q == pytest.approx(
+            getattr(true, name) / true.pitch_inertia, rel=0.03), name
+    assert summary['validation']['pitch_rad']['median'] < 0.005  # measured 0.0002
+    # The prior's weight on the moment, in the identified model's units: the law it gives is
+    # slower (measured IAE 74.9 m s against 7.22 for the chosen 0.0375).
+    assert summary['R'] < PRIOR.R
+    hold = ['--set', 'vertical.initial_state=[8.0,0.0,0.0,0.0]', '--set', 'sim.duration=200.0',
+            '--json']
+    defaults = [item for name, value in {**VERTICAL, 'vertical.controller': 'mpc',
+                                         'guidance.controller': 'mpc'}.items()
+                for item in ('--set', f'{name}={value}')]
+    # Without compiling the two vertical solvers (15 s each): the same steps, in Python.
+    env = {'AUV_DOMP_NO_CODEGEN': '1'}
+    ours = _simulate('--params', str(out), *hold, env=env)['vertical']
+    theirs = _simulate('--params', str(CONFIG_DIR / 'identification.yaml'), *defaults, *hold,
+                       env=env)['vertical']
+    assert abs(ours['e_z_ss']) < 0.05 and abs(ours['final']['e_z']) < 0.05
+    assert ours['depth']['max'] < 10.5 and ours['max_abs_pitch'] <= PRIOR.theta_max + 0.01
+    # Measured IAE 7.41 against 12.0 m s.
+    assert ours['iae_z'] < 0.8 * theirs['iae_z']
+
+
+def _simulate(*args, env):
+    exe = Path(sys.executable).with_name('auv-domp')
+    proc = subprocess.run([str(exe), 'simulate', *args], capture_output=True, text=True,
+                          timeout=600, env={**os.environ, **env})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout)

@@ -196,3 +196,44 @@ def test_the_loop_books_each_period_once_and_steps_every_vertical_ts():
     rebuilt.continue_from(guidance)
     np.testing.assert_array_equal(rebuilt.observer.w_hat, guidance.observer.w_hat)
     assert rebuilt.sample(0.45, 0, 101.1, 0.0, state, 2.5)[1] is None  # same schedule
+
+
+def _vertical_recording(result):
+    from auv_domp.vertical_identification import VerticalRecording
+    v = result.vertical
+    state = np.column_stack((-v.depth, v.pitch, v.x[:, 2], v.x[:, 3]))
+    return VerticalRecording(t=result.t, state=state, u=result.u, command_t=result.t,
+                             command=v.delta, kind='fin')
+
+
+def test_the_vertical_zigzag_identifies_the_ratios_and_an_mpc_run_is_refused():
+    # The vertical identification without ROS (the bag path: test_ros_identification): a
+    # vehicle with half the pitch inertia and damping, 0.7 of the stern gain and 1.5 of the
+    # restoring moment; only ratios to the pitch inertia are identifiable from stern angles.
+    from auv_domp.identification import IdentificationError
+    from auv_domp.vertical_identification import identify_vertical
+    prior = Config().replace(vertical__enabled=True, plant__input='fin', vertical__current=0.1,
+                             vertical__pitch_moment=1.5)
+    v = prior.vertical
+    plant = prior.replace(plant__own_vertical=True,
+                          plant_vertical__pitch_inertia=0.5 * v.pitch_inertia,
+                          plant_vertical__pitch_damping=0.5 * v.pitch_damping,
+                          plant_vertical__pitch_damping_quadratic=0.5
+                          * v.pitch_damping_quadratic,
+                          plant_vertical__stern_gain=0.7 * v.stern_gain,
+                          plant_vertical__restoring=1.5 * v.restoring, sim__duration=200.0)
+    result = identify_vertical(_vertical_recording(
+        simulate(plant.replace(vertical__controller='zigzag'))), prior)
+    true, found = plant.plant_vertical, result.vertical
+    assert found.pitch_inertia == v.pitch_inertia  # the prior's
+    for name in ('stern_gain', 'restoring', 'munk', 'pitch_damping'):  # measured 2-8 % off
+        assert getattr(found, name) / found.pitch_inertia == pytest.approx(
+            getattr(true, name) / true.pitch_inertia, rel=0.1), name
+    assert result.disturbances[0]['current'] == pytest.approx(0.1, abs=1e-3)
+    assert result.validation['pitch_rad']['median'] < 0.005 and result.refusal() is None
+    # The prior's weight is an unstable law on the identified model (measured: inf).
+    assert result.config.vertical.R < v.R and 'vertical.R' in result.reasons[0]
+    assert result.config.vertical.controller == 'mpc'  # the file flies no excitation
+    with pytest.raises(IdentificationError, match='reversed .* vertical zig-zag'):
+        identify_vertical(_vertical_recording(simulate(plant.replace(sim__duration=60.0))),
+                          prior)

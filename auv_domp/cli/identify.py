@@ -19,11 +19,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        'and commands of a bag, with confidence intervals, validated on '
                        'held-out data; choose mpc.Ts, Np and the observer rate from the '
                        'identified time constants. Record the bag with a zig-zag or PRBS '
-                       'manoeuvre (guidance.controller: zigzag | prbs).')
+                       'manoeuvre (guidance.controller: zigzag | prbs); with --plane vertical the '
+                       'vertical-plane coefficients (heave and pitch damping, couplings, '
+                       'restoring moment, stern-plane gain and lag) from a vertical zig-zag '
+                       '(vertical.controller: zigzag), and vertical.R for them.')
     p.add_argument('bag', help='bag directory or .mcap file')
     options.add_params(p, 'prior parameters (default: the ones stored in the bag): the sway '
                        'mass, with fin commands the yaw inertia, the limits and every setting '
                        'not identified')
+    p.add_argument('--plane', choices=('auto', 'horizontal', 'vertical'), default='auto',
+                   help='the plane to identify; auto: vertical when the stored parameters '
+                   'fly the vertical zig-zag and no horizontal excitation, else horizontal')
     p.add_argument('--input', choices=('auto', 'fin', 'torque'), default='auto',
                    help='the command the vehicle took: rudder_angle (fin) or rudder_torque; '
                    'auto: plant.input of the stored parameters, else fin when recorded')
@@ -40,6 +46,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Identify, write the file and the figure, and print the coefficients."""
+    if _plane(args) == 'vertical':
+        return _run_vertical(args)
     from auv_domp.analysis import read_recording
     from auv_domp.identification import identify, IdentificationError, write_params
     from auv_domp.plots import plot_identification
@@ -62,6 +70,62 @@ def run(args: argparse.Namespace) -> int:
             result.traces['windows'], args.plot, f'{args.bag}: identified model against '
             'held-out data'))
     return options.emit(args, summary, lambda: _show(args, recording, result, summary))
+
+
+def _plane(args: argparse.Namespace) -> str:
+    if args.plane != 'auto':
+        return args.plane
+    from auv_domp.analysis import read_run_config
+
+    config = read_run_config(args.bag, options.bag_config(args))
+    vertical = config.vertical.enabled and config.vertical.controller == 'zigzag'
+    excited = config.guidance.controller in ('zigzag', 'prbs')
+    return 'vertical' if vertical and not excited else 'horizontal'
+
+
+def _run_vertical(args: argparse.Namespace) -> int:
+    from auv_domp.analysis import read_vertical_recording
+    from auv_domp.identification import IdentificationError
+    from auv_domp.vertical_identification import identify_vertical, write_vertical_params
+
+    recording, prior = read_vertical_recording(args.bag, options.bag_config(args), args.input)
+    try:
+        result = identify_vertical(recording, prior)
+    except IdentificationError as err:
+        raise ConfigError(f'{args.bag}: {err}') from None
+    summary = result.summary()
+    for warning in result.warnings:
+        print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
+    refusal = result.refusal()
+    if args.out and refusal and not args.force:
+        raise ConfigError(f'{args.bag}: {refusal}')
+    if args.out:
+        summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))
+    if args.plot:
+        print('auv-domp identify: warning: --plot draws the horizontal plane only; no figure '
+              'for --plane vertical yet', file=sys.stderr)
+    return options.emit(args, summary, lambda: _show_vertical(args, recording, result, summary))
+
+
+def _show_vertical(args: argparse.Namespace, recording, result, summary: dict) -> None:
+    print(f'auv-domp identify --plane vertical: {args.bag} ({recording.kind} commands, '
+          f'{recording.t.size} odometry samples)')
+    for name, c in result.coefficients.items():
+        source = '(prior: not identifiable from this data)' if c.prior else f'+- {c.ci:.3g}'
+        print(f'  {name:<24} {c.value:>12.5g} {source:<14} {c.unit}')
+    print(f'  {"stern time constant":<24} {result.stern_time_constant:>12.3g} s')
+    for k, d in enumerate(result.disturbances):
+        print(f'  segment {k}: vertical current {d["current"]:+.3f} m/s, w3 {d["w3"]:+.3g} '
+              f'm/s^2, w4 {d["w4"]:+.3g} rad/s^2')
+    val = result.validation
+    print(f'  held-out prediction over {val["horizon_s"]:g} s ({val["windows"]} windows): '
+          f'depth {val["depth_m"]["median"]:.4f} m median, {val["depth_m"]["p95"]:.4f} m p95; '
+          f'pitch {val["pitch_rad"]["median"]:.4f} rad median, {val["pitch_rad"]["p95"]:.4f} '
+          'rad p95')
+    for reason in result.reasons:
+        print(f'  {reason}')
+    if 'params_file' in summary:
+        print(f'  params file written: {summary["params_file"]}')
 
 
 def _show(args: argparse.Namespace, recording, result, summary: dict) -> None:

@@ -433,6 +433,9 @@ class PlantParams:
     own_vehicle: bool = _p(False, 'the plant simulates the plant_vehicle group (a vehicle the '
                            'controller does not know); false: the controller\'s vehicle group',
                            read_only=True)
+    own_vertical: bool = _p(False, 'the plant simulates the coefficients of the plant_vertical '
+                            'group in the vertical plane (its environment stays the vertical '
+                            'group\'s); false: the controller\'s vertical group', read_only=True)
     input: str = _p('torque', 'what the plant takes: torque (rudder_torque, N m) or fin '
                     '(rudder_angle, rad; N = k u^2 delta through the fin lag)',
                     choices=('torque', 'fin'), read_only=True)
@@ -460,9 +463,11 @@ class VerticalParams:
 
     enabled: bool = _p(False, 'steer depth and pitch with the stern planes as well; false: the '
                        'horizontal plane only (the paper)', read_only=True)
-    controller: str = _p('mpc', 'vertical controller: mpc (the DO-MPC in the vertical plane) '
-                         'or pid (a depth autopilot by successive loop closure: depth error '
-                         '-> pitch set-point -> stern plane)', choices=('mpc', 'pid'))
+    controller: str = _p('mpc', 'vertical controller: mpc (the DO-MPC in the vertical plane), '
+                         'pid (a depth autopilot by successive loop closure: depth error '
+                         '-> pitch set-point -> stern plane), or zigzag (the vertical '
+                         'zig-zag manoeuvre that records identification data)',
+                         choices=('mpc', 'pid', 'zigzag'))
     heave_mass: float = _p(66.0, 'heave mass m_w = m - Z_wdot, kg', low=0.0, low_open=True)
     pitch_inertia: float = _p(8.33, 'pitch inertia m_q = I_yy - M_qdot, kg m^2', low=0.0,
                               low_open=True)
@@ -534,6 +539,14 @@ class VerticalParams:
                          '-> pitch set-point, clipped to theta_max', low=0.0, length=2)
     pid_pitch: list = _p([30.0, 15.0], 'PID pitch loop [Kp N m/rad, Kd N m s/rad]: pitch error '
                          '-> stern-plane moment', low=0.0, length=2)
+    zigzag_amplitude: float = _p(0.15, 'vertical zig-zag: stern-plane angle of the manoeuvre, '
+                                 'rad (clipped to stern_max)', low=0.0, low_open=True,
+                                 high=math.pi / 2)
+    zigzag_pitch: float = _p(0.15, 'vertical zig-zag: pitch about the base pitch at which the '
+                             'stern plane reverses, rad', low=0.0, low_open=True, high=1.4)
+    zigzag_corridor: float = _p(2.0, 'vertical zig-zag: half-height of the depth corridor about '
+                                'the reference, m: at its edge the base pitch points back at '
+                                'zigzag_pitch', low=0.0, low_open=True)
     current: float = _p(0.0, 'plant: vertical current, m/s (positive up)', low=-5.0, high=5.0)
     heave_force: float = _p(0.0, 'plant: external heave force (w3 = force / m_w), N (positive '
                             'up)')
@@ -648,6 +661,7 @@ class Config:
     plant: PlantParams = field(default_factory=PlantParams)
     plant_vehicle: VehicleParams = field(default_factory=VehicleParams)
     vertical: VerticalParams = field(default_factory=VerticalParams)
+    plant_vertical: VerticalParams = field(default_factory=VerticalParams)
     sim: SimParams = field(default_factory=SimParams)
     ros: RosParams = field(default_factory=RosParams)
     safety: SafetyParams = field(default_factory=SafetyParams)
@@ -662,6 +676,13 @@ class Config:
         """The vehicle the plant simulates: ``plant_vehicle`` when ``plant.own_vehicle``,
         else the controller's ``vehicle``."""
         return self.plant_vehicle if self.plant.own_vehicle else self.vehicle
+
+    @property
+    def simulated_vertical(self) -> VerticalParams:
+        """The vertical coefficients the plant simulates: ``plant_vertical`` when
+        ``plant.own_vertical``, else the controller's ``vertical`` group (the environment,
+        initial state and ``enabled`` are always the ``vertical`` group's)."""
+        return self.plant_vertical if self.plant.own_vertical else self.vertical
 
     def replace(self, **flat: Any) -> 'Config':
         """Return a copy with dotted parameters changed, for example ``mpc__Np=20``.
@@ -693,7 +714,7 @@ SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in parameter_specs()}
 
 NODE_GROUPS: dict[str, tuple[str, ...]] = {
     'plant_node': ('vehicle', 'observer', 'line', 'guidance', 'plant', 'plant_vehicle', 'ros',
-                   'vertical'),
+                   'vertical', 'plant_vertical'),
     'observer_node': ('vehicle', 'observer', 'line', 'guidance', 'ros', 'safety'),
     'mpc_node': ('vehicle', 'observer', 'mpc', 'line', 'guidance', 'ilos', 'excitation', 'ros',
                  'safety', 'vertical'),

@@ -1,6 +1,6 @@
 """The vertical plane's guidance: the depth profile, the vertical observer and the vertical
-controller (DO-MPC or the PID baseline) stepped together, for the simulator (and, later, a
-node).
+controller (DO-MPC, the PID baseline, or the vertical zig-zag) stepped together, for the
+simulator and mpc_node.
 
 :meth:`VerticalGuidance.sample` is the plane's loop, the same for :func:`auv_domp.simulator.
 simulate` and mpc_node: at each measurement it books the last period in the observer, and at
@@ -23,6 +23,7 @@ import numpy.typing as npt
 
 from auv_domp.config import Config, ObserverParams
 from auv_domp.control.depth_pid import DepthPid
+from auv_domp.control.vertical_excitation import VerticalZigzag
 from auv_domp.control.vertical_mpc import VerticalMpc
 from auv_domp.estimation.observer import DisturbanceObserver
 from auv_domp.route import Route
@@ -75,7 +76,9 @@ class VerticalGuidance:
                            substeps=observer.substeps),
             vertical, rates=lambda x, M, u: dynamics(x, M, _ZERO, vertical, u, self.pitch))
         if vertical.controller == 'pid':
-            self.controller: VerticalMpc | DepthPid = DepthPid(vertical)
+            self.controller: VerticalMpc | DepthPid | VerticalZigzag = DepthPid(vertical)
+        elif vertical.controller == 'zigzag':
+            self.controller = VerticalZigzag(vertical, vertical.Ts)
         else:
             self.controller = VerticalMpc(vertical, config.mpc.offset_free, config.mpc.max_iter)
         self.pitch = 0.0  # of the segment the vehicle is on, rad
@@ -147,6 +150,9 @@ class VerticalGuidance:
         """The stern-plane command for the vertical path state ``x`` on leg ``leg`` at
         (X, Y) and surge speed ``u`` (m/s)."""
         vertical = self.params
+        if isinstance(self.controller, VerticalZigzag):
+            M, delta = self.controller.step(x, u)
+            return VerticalCommand(M, delta, True, 0.0, 0, vertical.n_max_at(u))
         if isinstance(self.controller, DepthPid):
             M, _ = self.controller.step(x, u, self.pitch)
             return VerticalCommand(M, vertical.fin_angle(M, u), True, 0.0, 0,

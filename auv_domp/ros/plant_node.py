@@ -13,11 +13,12 @@ Topics (names relative, so namespaces and remapping work):
   (``observer.input: feedback``); with the vertical plane also joint ``stern_plane`` (the
   stern-plane angle acting at the stamp, rad, and its pitch moment, N m).
 - With ``vertical.enabled`` the vertical plane is simulated beside the horizontal one
-  (:class:`~auv_domp.vertical_plant.VerticalPlant`, the ``vertical`` group's coefficients and
+  (:class:`~auv_domp.vertical_plant.VerticalPlant`: the ``vertical`` group's coefficients, or
+  ``plant_vertical``'s with ``plant.own_vertical``, and the ``vertical`` group's
   environment): the odometry carries ``position.z`` (m, up), the pitch in the orientation,
   ``linear.z = w`` and ``angular.y = q``; the stern planes take ``torque.y`` of
-  ``rudder_torque`` (N m), or with ``plant.input: fin`` ``stern_angle`` (sensor_msgs/
-  JointState, joint ``stern_plane``, rad).
+  ``rudder_torque`` (N m, turned into the plant's own stern-plane angle), or with
+  ``plant.input: fin`` ``stern_angle`` (sensor_msgs/JointState, joint ``stern_plane``, rad).
 - out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
 - in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held; or, with
   ``plant.input: fin``, ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, rad).
@@ -190,7 +191,7 @@ class PlantNode(Node):
             return
         u = surge_speed(self.config, self.plant.t)
         delta = (self.stern if self.config.plant.input == 'fin'
-                 else self.config.vertical.fin_angle(self.M, u))
+                 else self.vertical.vehicle.fin_angle(self.M, u))
         self.vertical.advance(delta, u)
 
     def _publish(self, seconds: float) -> None:
@@ -209,7 +210,7 @@ class PlantNode(Node):
             stern = self.vertical.fin
             fin.name.append(conversions.STERN_JOINT)
             fin.position.append(stern)
-            fin.effort.append(self.config.vertical.stern_gain * self.plant.u ** 2 * stern)
+            fin.effort.append(self.vertical.vehicle.stern_gain * self.plant.u ** 2 * stern)
         self.fin_pub.publish(fin)
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
