@@ -56,11 +56,12 @@ def odometry(k, kind='good'):
 
 
 class Harness:
-    """Test-side node: publishes odometry, records commands and MPC diagnostics."""
+    """Test-side node: publishes odometry, records commands and MPC diagnostics (in the test
+    process's ROS domain, or ``domain_id``)."""
 
-    def __init__(self):
+    def __init__(self, domain_id=None):
         self.context = rclpy.context.Context()
-        rclpy.init(context=self.context)
+        rclpy.init(context=self.context, domain_id=domain_id)
         self.node = Node('fault_injector', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)

@@ -1,7 +1,11 @@
 """Killing (SIGKILL) and restarting the observer and the MPC of a running loop: the loop
-recovers by itself, and a recorder running throughout keeps what it had and goes on."""
+recovers by itself, and a recorder running throughout keeps what it had and goes on. The two
+scenarios run at once, each in a ROS domain of its own (most of their time is waiting for
+wall-clock timeouts)."""
 
+from concurrent.futures import ThreadPoolExecutor
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -65,7 +69,23 @@ class Loop:
         return codes
 
 
-def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
+@pytest.fixture(scope='module')
+def restarts(tmp_path_factory):
+    """The two scenarios' records: (observer and MPC restarted, plant restarted)."""
+    base = int(os.environ['ROS_DOMAIN_ID'])
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        runs = [pool.submit(scenario, tmp_path_factory.mktemp(scenario.__name__.strip('_')),
+                            (base + offset) % 100 + 1)
+                for scenario, offset in ((_observer_and_mpc, 20), (_plant, 30))]
+        return [run.result() for run in runs]
+
+
+def _environment(domain):
+    return {**os.environ, 'ROS_DOMAIN_ID': str(domain)}
+
+
+def _observer_and_mpc(tmp_path, domain):
+    dds_env = _environment(domain)
     # Start near the line, in a current but without the paper's sway force (which leaves
     # almost no rudder authority to recover), so that "keeps tracking" shows within seconds.
     config = Config().replace(plant__initial_pose=[0.0, 0.5, -0.04], ros__speed=2.0,
@@ -74,7 +94,7 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
                               safety__estimate_timeout=0.5)
     params = dump_config(config, tmp_path / 'params.yaml')
     bag = tmp_path / 'bag'
-    harness = Harness()
+    harness = Harness(domain)
     odometry = []
     harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
         (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
@@ -105,7 +125,12 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
     finally:
         codes = loop.stop()
         harness.close()
-    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in harness.torques)
+    return harness.torques, odometry, restarted, codes, bag
+
+
+def test_observer_and_mpc_killed_and_restarted_mid_run(restarts):
+    torques, odometry, restarted, codes, bag = restarts[0]
+    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in torques)
     # Keeps tracking: after the restarts (each about 2 s of wall time, 4 s of sim time without
     # a working observer or controller) the vehicle is brought back to the line.
     after = [abs(y) for _, y in odometry[restarted:]]
@@ -134,7 +159,8 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(tmp_path, dds_env):
         assert times[-1] > times[gaps[-1]] + 10.0, topic   # ... and recording went on
 
 
-def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
+def _plant(tmp_path, domain):
+    dds_env = _environment(domain)
     # A restarted simulator starts its clock and its vehicle again; the observer and the MPC
     # take the new clock after the odometry timeout, and the loop runs on. It starts 3 m off
     # and parallel to the line, where the uncontrolled vehicle stays (and the current carries
@@ -143,7 +169,7 @@ def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
                               plant__sway_force=0.0, ros__diagnostics_period=0.2,
                               safety__odom_timeout=0.5, safety__estimate_timeout=0.5)
     params = dump_config(config, tmp_path / 'params.yaml')
-    harness = Harness()
+    harness = Harness(domain)
     odometry = []
     harness.node.create_subscription(Odometry, 'odom', lambda m: odometry.append(
         (m.header.stamp.sec + m.header.stamp.nanosec * 1e-9, m.pose.pose.position.y)), RELIABLE)
@@ -166,9 +192,14 @@ def test_plant_killed_and_restarted_mid_run(tmp_path, dds_env):
     finally:
         codes = loop.stop()
         harness.close()
+    return harness.torques, odometry, before, codes
+
+
+def test_plant_killed_and_restarted_mid_run(restarts):
+    torques, odometry, before, codes = restarts[1]
     # The new plant's clock started again (its first samples may reach this test node a
     # discovery announcement later, 3 s of wall time).
     assert odometry[before][0] < odometry[before - 1][0]
     assert all(abs(y) < 0.5 for _, y in odometry[-40:])  # brought back to the line
-    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in harness.torques)
+    assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in torques)
     assert codes == {name: 0 for name in NODES}
