@@ -146,6 +146,35 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
     }
 
 
+THREE_D_DURATION = 60.0
+"""Simulated seconds of each run of :func:`three_d_step`."""
+
+
+def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION
+                 ) -> dict[str, Any]:
+    """The control step with the vertical plane against the horizontal one alone, at the
+    horizontal horizon ``Np``, ``Nc`` (the vertical MPC at its own ``vertical.Np``, ``Nc``):
+    the paper's line with the vertical plane holding 10 m from 2 m above in a vertical current
+    and a pitch moment, simulated for ``duration`` s. A 3-D step is the horizontal solve plus
+    the vertical solves of its control period (ms, median and p99 over the steps)."""
+    from auv_domp.simulator import simulate
+
+    config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
+    flat = simulate(config)
+    spatial = simulate(config.replace(vertical__enabled=True, vertical__current=0.1,
+                                      vertical__pitch_moment=1.5,
+                                      vertical__initial_state=[8.0, 0.0, 0.0, 0.0]))
+    per_period = round(config.mpc.Ts / config.vertical.Ts)
+    vertical = spatial.vertical.solve_times
+    usable = len(vertical) // per_period * per_period
+    steps = min(len(spatial.solve_times), usable // per_period)
+    three = spatial.solve_times[:steps] + vertical[:usable].reshape(-1, per_period)[:steps].sum(1)
+    two, three_ms = percentiles_ms(flat.solve_times), percentiles_ms(three)
+    return {'Np': Np, 'Nc': Nc, 'vertical_Np': config.vertical.Np,
+            'vertical_Nc': config.vertical.Nc, 'step_2d_ms': two, 'step_3d_ms': three_ms,
+            'ratio_median': three_ms['median'] / two['median']}
+
+
 def realtime_factor(config: Config) -> float:
     """Simulated seconds per wall second of the pure simulation of ``config`` (500 s)."""
     from auv_domp.simulator import simulate
@@ -267,6 +296,10 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
                               'sim_realtime_factor': realtime_factor(base),
                               'threads': threads(),
                               'native_step': Mpc(base.mpc, base.vehicle).uses_native}
+    for Np, Nc in QUICK_HORIZONS:
+        if progress:
+            progress(f'3-D step, Np = {Np}, Nc = {Nc}')
+        result.setdefault('three_d', []).append(three_d_step(base, Np, Nc))
     if progress:
         progress('cold process, Np = Nc = 10')
     result['cold_process'] = [cold_process(10, 10, cached) for cached in (True, False)]
@@ -307,6 +340,13 @@ def format_table(result: dict[str, Any]) -> str:
                  'paper scenario)')
     pools = ', '.join(f'{t["library"]} ({t["api"]}) {t["threads"]}' for t in result['threads'])
     lines.append(f'native step: {result["native_step"]}; threads: {pools or "none reported"}')
+    for step in result.get('three_d', []):
+        lines.append(f'3-D step at Np = {step["Np"]}, Nc = {step["Nc"]} (vertical Np = '
+                     f'{step["vertical_Np"]}, Nc = {step["vertical_Nc"]}): median '
+                     f'{step["step_3d_ms"]["median"]:.3f} ms against '
+                     f'{step["step_2d_ms"]["median"]:.3f} ms in 2-D '
+                     f'(x{step["ratio_median"]:.2f}), p99 {step["step_3d_ms"]["p99"]:.3f} '
+                     f'against {step["step_2d_ms"]["p99"]:.3f} ms')
     for cold in result.get('cold_process', []):
         if 'error' in cold:
             lines.append(f'cold process: {cold["error"]}')

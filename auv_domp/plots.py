@@ -127,6 +127,54 @@ def plot_route(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.Array
     return _save(fig, path, title)
 
 
+VerticalRun = tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike,
+                    npt.ArrayLike]
+"""(label, t s, depth m, reference m, pitch rad, stern-plane angle rad) of one run."""
+
+
+def plot_vertical(runs: Sequence[VerticalRun], path: str | Path, title: str = '',
+                  theta_max: float | None = None,
+                  stern_max: float | None = None,
+                  envelope: tuple[float, float] | None = None) -> Path:
+    """The vertical plane of runs: depth against its reference (depth down), the pitch and
+    the stern-plane angle over time; writes a PNG.
+
+    Parameters
+    ----------
+    runs : (label, t (n,) s, depth (n,) m, reference (n,) m, pitch (n,) rad, stern (n,) rad)
+        for each run.
+    theta_max, stern_max : the pitch and stern-plane limits drawn dashed, rad.
+    envelope : (min_depth, max_depth) drawn dotted, m.
+    """
+    fig, (ax_z, ax_p, ax_s) = plt.subplots(3, 1, figsize=(9, 9), sharex=True,
+                                           gridspec_kw={'height_ratios': (1.6, 1.0, 1.0)})
+    for k, (label, t, depth, reference, pitch, stern) in enumerate(runs):
+        if k == 0:
+            ax_z.plot(t, reference, 'k--', linewidth=0.9, label='reference')
+        ax_z.plot(t, depth, linewidth=1.2, label=label)
+        ax_p.plot(t, pitch, linewidth=1.0, label=label)
+        ax_s.plot(t, stern, linewidth=0.8, label=label)
+    if envelope is not None:
+        for bound in envelope:
+            ax_z.axhline(bound, color='grey', linestyle=':', linewidth=0.8)
+    for ax, bound in ((ax_p, theta_max), (ax_s, stern_max)):
+        if bound is not None:
+            for b in (-bound, bound):
+                ax.axhline(b, color='k', linestyle='--', linewidth=0.8)
+    low = min(float(np.min(r[2])) for r in runs)
+    high = max(float(np.max(r[2])) for r in runs)
+    margin = max(1.0, 0.1 * (high - low))
+    ax_z.set_ylim(high + margin, low - margin)  # depth grows downwards
+    ax_z.set_ylabel('depth [m] (down)')
+    ax_p.set_ylabel('pitch theta [rad] (+ nose down)')
+    ax_s.set_ylabel('stern-plane angle [rad]')
+    ax_s.set_xlabel('time [s]')
+    ax_z.legend(loc='best')
+    for ax in (ax_z, ax_p, ax_s):
+        ax.grid(True, alpha=0.3)
+    return _save(fig, path, title)
+
+
 def plot_sweep(rows: Sequence[dict], path: str | Path, title: str = '') -> Path:
     """Box plots of a robustness sweep per controller: |e_ss| (log scale), IAE and settling
     time (settled runs only); writes a PNG."""

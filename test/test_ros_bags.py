@@ -325,5 +325,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     arrow = views[-1].markers[-1]
     pose = poses[(arrow.header.stamp.sec, arrow.header.stamp.nanosec)]
     assert (arrow.pose.position.x, arrow.pose.position.y) == (pose.position.x, pose.position.y)
-    assert [(p.x, p.y) for p in view[0].points] == [(0.0, 0.0), (1000.0, 0.0)]
+    # In 3-D: the vehicle at its height and pitch, the route at its depth (10 m).
+    assert arrow.pose.position.z == pose.position.z and arrow.pose.orientation == pose.orientation
+    assert [(p.x, p.y, p.z) for p in view[0].points] == [(0.0, 0.0, -10.0), (1000.0, 0.0, -10.0)]
     assert analyzed['message_counts'] == counts

@@ -437,8 +437,9 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         sent = time.monotonic()
         harness.publish([deep(k) for k in range(21, 41)])
         after = [e for arrival, e in tracking if arrival > sent]
-        # At most the step under way when the route came is on the old line (measured: that
-        # one, three runs of three), every later one on the new.
+        # At most a step under way when the route came is on the old line, every later one on
+        # the new (measured: the first after sending, five runs of five, two with the cores
+        # loaded; when the route waited for a rebuilt controller, two steps under load).
         assert abs(after[-1]) < 1e-9 and sum(abs(e) > 1e-9 for e in after) <= 1, after
         bad = [(route_message([(0.0, 5.0, -10.0), (math.nan, 5.0, -10.0)]), 'not finite'),
                (route_message([(100.0 * i, 0.0, -10.0) for i in range(6)]),

@@ -17,7 +17,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     options.add_controller(p)
     p.add_argument('--duration', type=float, metavar='S', help='override sim.duration, s')
     options.add_set(p)
-    p.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
+    p.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure (with '
+                   'the vertical plane also FILE_vertical.png: depth, pitch, stern plane)')
     options.add_json(p)
     p.set_defaults(func=run)
 
@@ -49,6 +50,8 @@ def run(args: argparse.Namespace) -> int:
                        args.plot, f'{label} on a {len(waypoints) - 1}-leg route',
                        current=(result.t, result.current))
         metrics['plot'] = str(args.plot)
+        if result.vertical is not None:
+            metrics['plot_vertical'] = str(_vertical_figure(args.plot, result, config, label))
 
     def show_text() -> None:
         title = (f'auv-domp simulate: {args.params or "embedded paper defaults"}, '
@@ -63,5 +66,22 @@ def run(args: argparse.Namespace) -> int:
                   f'max {dev["max"]:.2f} m')
         if args.plot:
             print(f'  plot written to {args.plot}')
+        if 'plot_vertical' in metrics:
+            print(f'  depth and pitch written to {metrics["plot_vertical"]}')
 
     return options.emit(args, metrics, show_text)
+
+
+def _vertical_figure(plot: str, result, config, label: str):
+    """The depth and pitch figure beside the plan view: ``FILE_vertical.png``."""
+    from pathlib import Path
+
+    from auv_domp.plots import plot_vertical
+
+    path = Path(plot)
+    v, vertical = result.vertical, config.vertical
+    return plot_vertical([(label, result.t, v.depth, v.reference, v.pitch, v.delta)],
+                         path.with_name(f'{path.stem}_vertical{path.suffix or ".png"}'),
+                         f'{label}: the vertical plane', theta_max=vertical.theta_max,
+                         stern_max=vertical.stern_max,
+                         envelope=(vertical.min_depth, vertical.max_depth))

@@ -138,6 +138,16 @@ class Guidance:
         self._infeasible_for = 0.0  # s the raw verdict has been 'cannot hold'
         self._verdict: Feasibility | None = None  # the monitor's last verdict
 
+    def follow(self, config: Config) -> None:
+        """Fly the route of ``config`` from its first leg (a route received at run time, the
+        rest of ``config`` as in force): the controller is kept, the world current
+        remembered; nothing is rebuilt."""
+        self.config = config
+        self.route = Route.from_config(config)
+        self.tracker = LegTracker(self.route)
+        if self.ilos is not None:
+            self.ilos.reset()
+
     @property
     def leg(self):
         """The active leg (a :class:`~auv_domp.geometry.Line`)."""

@@ -99,6 +99,12 @@ class VerticalGuidance:
         self._next_time, self._last = previous._next_time, previous._last
         self._last_time = previous._last_time
 
+    def follow(self, config: Config, route: Route) -> None:
+        """The depth profile of ``config`` along ``route`` (received at run time): the
+        estimate moves to its segment at the next sample, the controller is kept."""
+        self.profile = DepthProfile.from_config(config, route.legs)
+        self._segment = None
+
     def restart(self) -> None:
         """Forget the last sample and the schedule (an odometry source that restarted its
         clock): the next sample starts the estimate from its measurement and is a control

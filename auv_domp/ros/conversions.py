@@ -283,37 +283,46 @@ def _marker(kind: int, marker_id: int, stamp: Time, frame: str, color: tuple, sc
     return marker
 
 
-def _points(marker: Marker, xy: npt.ArrayLike, z: float = 0.0) -> Marker:
-    marker.points = [Point(x=float(x), y=float(y), z=z) for x, y in np.asarray(xy)]
+def _points(marker: Marker, xy: npt.ArrayLike, z: npt.ArrayLike = 0.0) -> Marker:
+    xy = np.asarray(xy)
+    heights = np.broadcast_to(np.asarray(z, dtype=float), (len(xy),))
+    marker.points = [Point(x=float(x), y=float(y), z=float(h)) for (x, y), h in zip(xy, heights)]
     return marker
 
 
-def vehicle_marker(pose: tuple[float, float, float], seconds: float, world_frame: str
-                   ) -> Marker:
+def vehicle_marker(pose: tuple[float, float, float], seconds: float, world_frame: str,
+                   vertical: tuple[float, float] | None = None) -> Marker:
     """The vehicle as marker 4 of :func:`markers`: an arrow of length ``VEHICLE_LENGTH`` at
-    ``pose`` (X, Y, yaw; m, m, rad) in ``world_frame``, stamped ``seconds``. Published alone
-    it moves the vehicle and leaves the rest of the view (markers replace those of the same
-    namespace and id)."""
+    ``pose`` (X, Y, yaw; m, m, rad) in ``world_frame``, stamped ``seconds``, with
+    ``vertical`` = (Z m up, pitch rad) at its height and pitch (else level at z = 0).
+    Published alone it moves the vehicle and leaves the rest of the view (markers replace
+    those of the same namespace and id)."""
     vehicle = _marker(Marker.ARROW, 4, to_stamp(seconds), world_frame, (1.0, 0.3, 0.1, 1.0),
                       0.0)
     X, Y, yaw = pose
-    vehicle.pose.position.x, vehicle.pose.position.y = X, Y
+    Z, pitch = vertical if vertical is not None else (0.0, 0.0)
+    position = vehicle.pose.position
+    position.x, position.y, position.z = X, Y, float(Z)
     q = vehicle.pose.orientation
-    q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
+    q.x, q.y, q.z, q.w = quaternion_from_pitch_yaw(float(pitch), yaw)
     vehicle.scale.x, vehicle.scale.y, vehicle.scale.z = VEHICLE_LENGTH, 0.4, 0.4
     return vehicle
 
 
-def markers(view: Scene, seconds: float, world_frame: str) -> MarkerArray:
+def markers(view: Scene, seconds: float, world_frame: str,
+            vertical: tuple[float, float] | None = None,
+            heights: npt.ArrayLike | None = None) -> MarkerArray:
     """The scene as markers in ``world_frame`` stamped ``seconds``: 0 route (grey line strip),
     1 waypoints (spheres), 2 active leg (green), 3 acceptance circle (yellow), 4 vehicle
-    (:func:`vehicle_marker`)."""
+    (:func:`vehicle_marker`, ``vertical`` its height and pitch). ``heights``: z of each
+    waypoint (m, up: minus its depth, with the vertical plane), else 0."""
     stamp = to_stamp(seconds)
-    vehicle = vehicle_marker(view.vehicle, seconds, world_frame)
+    vehicle = vehicle_marker(view.vehicle, seconds, world_frame, vertical)
+    z = 0.0 if heights is None else np.asarray(heights, dtype=float)
     route = _points(_marker(Marker.LINE_STRIP, 0, stamp, world_frame, (0.6, 0.6, 0.6, 1.0),
-                            0.3), view.route)
+                            0.3), view.route, z)
     waypoints = _points(_marker(Marker.SPHERE_LIST, 1, stamp, world_frame,
-                                (0.2, 0.4, 1.0, 1.0), 2.0), view.route)
+                                (0.2, 0.4, 1.0, 1.0), 2.0), view.route, z)
     leg = _points(_marker(Marker.LINE_STRIP, 2, stamp, world_frame, (0.1, 0.9, 0.2, 1.0),
                           0.6), view.active_leg, 0.05)
     circle = _points(_marker(Marker.LINE_STRIP, 3, stamp, world_frame, (1.0, 0.85, 0.1, 1.0),

@@ -138,6 +138,7 @@ class MpcNode(Managed, LifecycleNode):
         # running one keeps commanding, and takes over at the next control step once ready.
         self._requests: queue.Queue[Config] = queue.Queue()
         self._requested: Config | None = None  # the newest configuration asked for
+        self._route: Config | None = None  # a received route waiting for the next step
         self.routes = RouteInput()
         self._built: tuple[Config, Guidance, float] | None = None
         self._built_lock = threading.Lock()
@@ -306,6 +307,11 @@ class MpcNode(Managed, LifecycleNode):
         if built is None:
             return
         config, guidance, vertical, seconds = built
+        config, _ = self.routes.apply(config)  # a route received while it was being built
+        if config.guidance.waypoints != guidance.config.guidance.waypoints:
+            guidance.follow(config)
+            if vertical is not None:
+                vertical.follow(config, guidance.route)
         guidance.continue_from(self.guidance)
         if vertical is not None and self.vertical is not None:
             vertical.continue_from(self.vertical)
@@ -377,7 +383,24 @@ class MpcNode(Managed, LifecycleNode):
             self.log.warn(f'route refused, the route in force kept: '
                           f'{self.routes.last_rejection}', 2.0, key='route refused')
             return
-        self._request(config, f'route of {len(msg.poses)} poses received')
+        self.get_logger().info(f'route of {len(msg.poses)} poses received: flown from the '
+                               'next control step')
+        self._requested = config
+        if self.guidance is None:  # unconfigured: the next configure builds with it
+            self.config = config
+            return
+        self._route = config  # taken between two steps; nothing to build
+
+    def _follow_route(self) -> None:
+        """Put a received route in force, between two steps (the controller is kept)."""
+        config, self._route = self._route, None
+        if config is None:
+            return
+        self.config = self.config.replace(guidance__waypoints=config.guidance.waypoints,
+                                          vertical__depths=config.vertical.depths)
+        self.guidance.follow(self.config)
+        if self.vertical is not None:
+            self.vertical.follow(self.config, self.guidance.route)
 
     def _on_ready(self, request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
@@ -554,6 +577,7 @@ class MpcNode(Managed, LifecycleNode):
         self._pending = None
         seconds = conversions.to_seconds(msg.header.stamp)
         self._take_over()
+        self._follow_route()
         w_hat, estimate_leg = self._disturbance()
         pose = conversions.pose_twist(msg)
         decision = self.guidance.step(pose, w_hat, estimate_leg, u=self.speed.value,
@@ -588,13 +612,16 @@ class MpcNode(Managed, LifecycleNode):
         now = time.monotonic()
         full = leg != self._marker_leg or now - self._marker_time >= MARKER_PERIOD
         frame = self.config.ros.world_frame
+        state = self._vertical_state
+        vertical = None if state is None else (float(state[0]), float(state[1]))
         if not full:
             self.marker_pub.publish(MarkerArray(
-                markers=[conversions.vehicle_marker(pose[:3], seconds, frame)]))
+                markers=[conversions.vehicle_marker(pose[:3], seconds, frame, vertical)]))
             return
         self._marker_leg, self._marker_time = leg, now
         view = scene(self.guidance.route, leg, pose[:3])
-        self.marker_pub.publish(conversions.markers(view, seconds, frame))
+        heights = None if self.vertical is None else -np.asarray(self.vertical.profile.depths)
+        self.marker_pub.publish(conversions.markers(view, seconds, frame, vertical, heights))
 
     def _report_feasibility(self, verdict: Feasibility) -> None:
         if not verdict.feasible:

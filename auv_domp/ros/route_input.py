@@ -3,11 +3,12 @@
 A mission planner sends ``nav_msgs/Path`` in ``ros.world_frame`` (odom, z up): the poses'
 positions are the waypoints, ``-z`` their depths (with ``vertical.enabled``). A route is
 checked by :func:`auv_domp.route.route_config` (frame, number of poses, finite, the parameter
-rules of ``guidance.waypoints`` and ``vertical.depths``); a good one becomes the node's next
-configuration, taken at its next step as a parameter change is, and stays in force across
-later parameter changes; a bad one is refused with the reason (log, diagnostics) and the
-route in force is kept. ``guidance.waypoints`` stays read-only: ``ros2 param get`` shows the
-params file's route, the diagnostics the one flown (``route_source``, ``route_poses``).
+rules of ``guidance.waypoints`` and ``vertical.depths``); a good one is flown from the
+node's next step (mpc_node: between two control steps, the controller kept, nothing built;
+observer_node: at the next odometry) and stays in force across later parameter changes; a bad
+one is refused with the reason (log, diagnostics) and the route in force is kept.
+``guidance.waypoints`` stays read-only: ``ros2 param get`` shows the params file's route, the
+diagnostics the one flown (``route_source``, ``route_poses``).
 """
 
 from __future__ import annotations
