@@ -36,6 +36,11 @@ def test_bench_quick_json_has_the_fields():
         assert set(problem['solvers']['auv_domp_rti']) == {'median_ms', 'p90_ms', 'p99_ms',
                                                            'max_ms'}
         assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=1e-3)  # 1e-4 measured
+    # The 3-D step beside the 2-D one: the vertical solves of a horizontal period added (a
+    # figure, not a target: x15 to x50 measured, the vertical SQP not in the native step).
+    assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
+    for step in result['three_d']:
+        assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0
 
 
 def test_ros_latency_pairs_each_control_odometry_with_its_torque():
