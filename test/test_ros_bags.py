@@ -254,7 +254,8 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
 # in a vertical current, with a pitch moment; the horizontal plane is the paper's, unchanged.
 # The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments).
 VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
-            'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin']
+            'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin',
+            'ros.command_wait=100']
 
 
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
@@ -275,7 +276,9 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     assert analyzed['vertical'] == printed['vertical']
     # The vertical plane through the nodes is the pure simulation's (measured: equal to
     # 1e-13 m; a plant that stepped before the stern_angle answering its odometry had come
-    # was off by 1.3e-3 m in e_z_ss and 1.2e-3 rad in pitch).
+    # was off by 1.3e-3 m in e_z_ss and 1.2e-3 rad in pitch; under the full suite's load a
+    # step slower than the plant's 4 ticks of wait moved max |stern| by 1.4e-4 rad, hence the
+    # longer ros.command_wait of VERTICAL).
     sim = json.loads(subprocess.run([exe, 'simulate', '--duration', '40', '--json',
                                      *overrides], capture_output=True, text=True,
                                     timeout=300).stdout)['vertical']
@@ -326,6 +329,10 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     pose = poses[(arrow.header.stamp.sec, arrow.header.stamp.nanosec)]
     assert (arrow.pose.position.x, arrow.pose.position.y) == (pose.position.x, pose.position.y)
     # In 3-D: the vehicle at its height and pitch, the route at its depth (10 m).
-    assert arrow.pose.position.z == pose.position.z and arrow.pose.orientation == pose.orientation
+    # (The arrow's quaternion is rebuilt from pitch and yaw: equal to the odometry's to rounding,
+    # 4e-19 measured.)
+    assert arrow.pose.position.z == pose.position.z
+    np.testing.assert_allclose([getattr(arrow.pose.orientation, k) for k in 'xyzw'],
+                               [getattr(pose.orientation, k) for k in 'xyzw'], atol=1e-12)
     assert [(p.x, p.y, p.z) for p in view[0].points] == [(0.0, 0.0, -10.0), (1000.0, 0.0, -10.0)]
     assert analyzed['message_counts'] == counts
