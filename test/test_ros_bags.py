@@ -294,6 +294,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                            '/diagnostics', '/stern_angle', '/mpc/vertical'}
     with AnyReader([bag], default_typestore=STORE) as reader:
         decoded, poses, views, moments, sterns = {}, {}, [], {}, {}
+        estimates, truths, planned = {}, {}, []
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec) if hasattr(
@@ -308,6 +309,15 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
             elif connection.topic == '/stern_angle':
                 assert (list(msg.name), msg.header.frame_id) == (['stern_plane'], 'base_link')
                 sterns.setdefault(stamp, msg.position[0])
+            elif connection.topic == '/mpc/vertical':
+                planned.append(np.array(msg.data[8:12]))
+            elif connection.topic.endswith(('disturbance/current', 'disturbance/wrench')):
+                table = truths if connection.topic.startswith('/truth') else estimates
+                w = table.setdefault(stamp, np.zeros(4))
+                if connection.topic.endswith('current'):
+                    w[:2] = msg.twist.linear.z, msg.twist.angular.y
+                else:
+                    w[2:] = msg.wrench.force.z, msg.wrench.torque.y
     assert decoded == counts
     # Depth as z up (REP-103), and the stern-plane angle of each stamp's moment (torque.y):
     # M = k_s u^2 delta at 2.5 m/s, with the rudder's stamps.
@@ -336,3 +346,17 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                                [getattr(pose.orientation, k) for k in 'xyzw'], atol=1e-12)
     assert [(p.x, p.y, p.z) for p in view[0].points] == [(0.0, 0.0, -10.0), (1000.0, 0.0, -10.0)]
     assert analyzed['message_counts'] == counts
+    # The vertical estimate on the estimate topics (observer_node): the truth at the end
+    # (measured: 8e-7 m/s, 1.1e-4 N, 7e-5 N m off), and at each vertical step the estimate
+    # mpc_node's own estimator used (mpc/vertical), to the bit: the same code on the same
+    # odometry and moments.
+    last = estimates[max(estimates)]
+    np.testing.assert_allclose(last, truths[max(truths)], atol=1e-3)
+    assert truths[max(truths)][0] == 0.1 and truths[max(truths)][3] == 1.5
+    assert abs(last[0] - 0.1) < 1e-5
+    vertical = Config().vertical
+    scale = np.array([1.0, 1.0, vertical.heave_mass, vertical.pitch_inertia])
+    published = np.array(list(estimates.values()))
+    assert len(planned) > 100
+    for w in planned:
+        assert np.min(np.max(np.abs(published - w * scale), axis=1)) < 1e-12

@@ -715,7 +715,7 @@ SPECS: dict[str, ParamSpec] = {spec.name: spec for spec in parameter_specs()}
 NODE_GROUPS: dict[str, tuple[str, ...]] = {
     'plant_node': ('vehicle', 'observer', 'line', 'guidance', 'plant', 'plant_vehicle', 'ros',
                    'vertical', 'plant_vertical'),
-    'observer_node': ('vehicle', 'observer', 'line', 'guidance', 'ros', 'safety'),
+    'observer_node': ('vehicle', 'observer', 'line', 'guidance', 'ros', 'safety', 'vertical'),
     'mpc_node': ('vehicle', 'observer', 'mpc', 'line', 'guidance', 'ilos', 'excitation', 'ros',
                  'safety', 'vertical'),
 }

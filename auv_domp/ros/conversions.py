@@ -13,7 +13,11 @@
 - Disturbance: ``TwistStamped`` in the path frame with ``linear.y = w1`` (m/s) and
   ``angular.z = w2`` (rad/s); on a route the path frame of leg ``k`` is ``<path_frame>_<k>``
   (:func:`leg_frame`), so a consumer knows which leg ``w1`` is across; ``WrenchStamped`` in
-  the body frame with ``force.y = m22 w3`` (N) and ``torque.z = m33 w4`` (N m).
+  the body frame with ``force.y = m22 w3`` (N) and ``torque.z = m33 w4`` (N m). With the
+  vertical plane also its estimate (:mod:`auv_domp.estimation.vertical_estimator`): the
+  current normal to the leg in its vertical plane ``linear.z = w1`` (m/s, up; on a level leg
+  the vertical current) and ``angular.y = w2`` (rad/s), the heave force ``force.z = m_w w3``
+  (N, body z up) and the pitch moment ``torque.y = m_q w4`` (N m, positive nose down).
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from auv_domp.geometry import (Line, pitch_from_quaternion, quaternion_from_pitch_yaw,
                                quaternion_from_yaw, yaw_from_quaternion)
-from auv_domp.config import VehicleParams
+from auv_domp.config import VehicleParams, VerticalParams
 from auv_domp.view.scene import Scene
 from auv_domp.estimation.gate import (fin_position, GateLimits, OdometryGate, OdometryLimits,
                                       RUDDER_JOINT, STERN_JOINT)
@@ -188,8 +192,11 @@ def fin_angle(msg: JointState) -> float | None:
 
 
 def disturbance_messages(w: npt.ArrayLike, vehicle: VehicleParams, seconds: float,
-                         path_frame: str, body_frame: str) -> tuple[TwistStamped, WrenchStamped]:
-    """The lumped disturbance ``w = [w1, w2, w3, w4]`` as (current, wrench) messages."""
+                         path_frame: str, body_frame: str,
+                         vertical: tuple[npt.ArrayLike, VerticalParams] | None = None
+                         ) -> tuple[TwistStamped, WrenchStamped]:
+    """The lumped disturbance ``w = [w1, w2, w3, w4]`` as (current, wrench) messages; with
+    ``vertical = (w_v, params)`` also the vertical plane's (module docstring)."""
     w1, w2, w3, w4 = (float(a) for a in w)
     current = TwistStamped()
     current.header.stamp = to_stamp(seconds)
@@ -200,7 +207,21 @@ def disturbance_messages(w: npt.ArrayLike, vehicle: VehicleParams, seconds: floa
     wrench.header.frame_id = body_frame
     wrench.wrench.force.y = vehicle.m22 * w3
     wrench.wrench.torque.z = vehicle.m33 * w4
+    if vertical is not None:
+        (v1, v2, v3, v4), params = (float(a) for a in vertical[0]), vertical[1]
+        current.twist.linear.z, current.twist.angular.y = v1, v2
+        wrench.wrench.force.z = params.heave_mass * v3
+        wrench.wrench.torque.y = params.pitch_inertia * v4
     return current, wrench
+
+
+def vertical_disturbance(current: TwistStamped, wrench: WrenchStamped,
+                         params: VerticalParams) -> Array:
+    """The vertical plane's lumped disturbance ``[w1, w2, w3, w4]`` from (current, wrench)
+    messages (the inverse of :func:`disturbance_messages`)."""
+    return np.array([current.twist.linear.z, current.twist.angular.y,
+                     wrench.wrench.force.z / params.heave_mass,
+                     wrench.wrench.torque.y / params.pitch_inertia])
 
 
 def disturbance(current: TwistStamped, wrench: WrenchStamped, vehicle: VehicleParams) -> Array:

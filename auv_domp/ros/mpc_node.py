@@ -481,14 +481,16 @@ class MpcNode(Managed, LifecycleNode):
                                    f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
         if not self.active:
             return  # inactive: the inputs are taken, nothing is commanded
-        if self.vertical is not None:
-            self._vertical_sample(msg, seconds, X, Y)
         if self._pending is not None:
-            # The estimate for the pending instant never came: act on what there is.
+            # The estimate for the pending instant never came: act on what there is (before
+            # the vertical plane takes this sample, so that the late command carries the
+            # stern-plane moment of its own instant).
             self.late_estimates += 1
             self.log.warn('no disturbance estimate for the control instant; using the latest '
                           'one', 5.0)
             self._step(self._pending)
+        if self.vertical is not None:
+            self._vertical_sample(msg, seconds, X, Y)
         if self._next_time is None:
             self._next_time = seconds
         if seconds + STAMP_TOLERANCE >= self._next_time:

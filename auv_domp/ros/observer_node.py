@@ -10,6 +10,14 @@ Topics (relative names):
   ``angular.z = w2`` (rad/s); and ``disturbance/wrench``
   (geometry_msgs/WrenchStamped, ``ros.body_frame``): ``force.y = m22 w3`` (N),
   ``torque.z = m33 w4`` (N m). Both carry the stamp of the odometry they are for.
+- with ``vertical.enabled`` (docs/vertical.md): the odometry's ``position.z``, pitch,
+  ``linear.z`` and ``angular.y`` and the stern-plane moment ``torque.y`` of
+  ``rudder_torque`` drive the vertical plane's observer, whose estimate goes out in the same
+  messages: ``linear.z = w1`` (m/s, up, normal to the leg in its vertical plane),
+  ``angular.y = w2`` (rad/s), ``force.z = m_w w3`` (N), ``torque.y = m_q w4`` (N m, positive
+  nose down). mpc_node runs the same estimator itself (the same code, odometry and moments)
+  and does not wait for these; with ``observer.input: feedback`` the vertical plane books
+  the commanded moment (stern-plane feedback is not read yet).
 - in ``route`` (nav_msgs/Path): a route sent at run time, checked and taken as mpc_node takes
   it (auv_domp/ros/route_input.py), at the next odometry: the estimate moves to the new
   route's first leg as at a leg switch.
@@ -43,6 +51,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from sensor_msgs.msg import JointState
 
 from auv_domp.estimation.observer import DisturbanceObserver
+from auv_domp.estimation.vertical_estimator import VerticalEstimator
 from auv_domp import topics
 from auv_domp.config import Config
 from auv_domp.route import CurrentMemory, LegTracker, Route
@@ -85,6 +94,10 @@ class ObserverNode(Managed, LifecycleNode):
         self.gate = conversions.odometry_gate(self.config)
         self._build(self.config)
         self.N = 0.0
+        self.M = 0.0  # the last stern-plane moment, N m (vertical plane)
+        self._moments: dict[int, float] = {}  # recent stern-plane moments by stamp, ns
+        self._vertical_raw: dict[int, tuple] = {}  # (leg, X, Y, [Z, theta, w, q]) by stamp
+        self._vertical_x = None  # vertical path state of the last accepted sample
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
@@ -168,6 +181,11 @@ class ObserverNode(Managed, LifecycleNode):
         else:
             self.memory = CurrentMemory()
         self.observer = DisturbanceObserver(config.observer, config.vehicle)
+        vertical = getattr(self, 'vertical', None)
+        self.vertical = (VerticalEstimator(config, self.route) if config.vertical.enabled
+                         else None)
+        if self.vertical is not None and vertical is not None:
+            self.vertical.continue_from(vertical)  # a rebuild keeps the vertical estimate
         self._reported_resets = 0  # a new observer counts its resets from zero
         if getattr(self, 'gate', None) is None:
             self.gate = conversions.odometry_gate(config)
@@ -196,9 +214,14 @@ class ObserverNode(Managed, LifecycleNode):
                           key='command rejected')
             return
         self.N = msg.wrench.torque.z
-        self._torques[_ns(conversions.to_seconds(msg.header.stamp))] = self.N
+        stamp = _ns(conversions.to_seconds(msg.header.stamp))
+        self._torques[stamp] = self.N
         while len(self._torques) > TORQUE_HISTORY:
             self._torques.pop(next(iter(self._torques)))
+        if self.vertical is not None and math.isfinite(msg.wrench.torque.y):
+            self.M = self._moments[stamp] = msg.wrench.torque.y
+            while len(self._moments) > TORQUE_HISTORY:
+                self._moments.pop(next(iter(self._moments)))
         if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
             self._complete(*self._deferred)
         else:
@@ -254,8 +277,10 @@ class ObserverNode(Managed, LifecycleNode):
             return
         t_prev, x_prev = self._previous
         t_next = t_prev + self.observer.period
-        self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy()))
+        self._ahead = (t_next, (self.observer.x_hat.copy(), self.observer.w_hat.copy(),
+                                self._vertical_snapshot()))
         self.observer.update(x_prev, N, u=self._u_prev)
+        self._observe_vertical(None)
         self.predictions += 1
         self._publish(t_next)
 
@@ -278,6 +303,10 @@ class ObserverNode(Managed, LifecycleNode):
             self._previous, self._deferred, self._ahead = None, None, None
             self._torques.clear()
             self._fins.clear()
+            self._moments.clear()
+            if self.vertical is not None:
+                self.vertical.restart()
+                self._vertical_x = None
         previous = None if self._previous is None else self._previous[0]
         self._arrival = time.monotonic()
         self.speed.update(msg.twist.twist.linear.x,
@@ -288,6 +317,8 @@ class ObserverNode(Managed, LifecycleNode):
         old_leg = self.tracker.leg
         switched = self.tracker.update(X, Y)
         x = conversions.path_state(msg, self.tracker.leg)
+        if switched or self._rebuild is not None:
+            self._book_vertical(seconds)
         if switched:
             # The estimate moves to the new leg's frame (docs/routes.md): the state from this
             # measurement, the current across the new leg from the memory of earlier legs.
@@ -308,6 +339,11 @@ class ObserverNode(Managed, LifecycleNode):
                 x = conversions.path_state(msg, self.tracker.leg)
                 self._previous, switched = None, True
             self.observer.reset(x, w_hat)
+        if self.vertical is not None:
+            # Its path state is taken when the sample is accepted, after the interval
+            # before it is booked (a new segment restarts the estimate from it).
+            self._vertical_raw[_ns(seconds)] = (self.tracker.index, X, Y,
+                                                conversions.vertical_state(msg))
         if self._previous is None:
             self._ahead = None
             if not switched:
@@ -346,12 +382,18 @@ class ObserverNode(Managed, LifecycleNode):
                           key='feedback fallback')
         self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
                              u=self._u_prev)
+        self._observe_vertical(seconds - t_prev)
         self._guard(x)
         self._accept(seconds, x, publish=True)
 
     def _accept(self, seconds: float, x, publish: bool) -> None:
         self._previous = (seconds, x)
         self._u_prev = self.speed.value
+        if self.vertical is not None:
+            raw = self._vertical_raw.pop(_ns(seconds), None)
+            self._vertical_raw.clear()  # older samples were never accepted
+            if raw is not None:
+                self._vertical_x = self.vertical.path_state(*raw)
         if publish:
             self._publish(seconds)
         self._predict()
@@ -370,21 +412,58 @@ class ObserverNode(Managed, LifecycleNode):
         observer goes back to the state before it."""
         if self._ahead is None:
             return False
-        stamp, (x_hat, w_hat) = self._ahead
+        stamp, (x_hat, w_hat, vertical) = self._ahead
         self._ahead = None
         if abs(stamp - seconds) <= STAMP_TOLERANCE:
             return True
         self.observer.x_hat, self.observer.w_hat = x_hat, w_hat
+        if vertical is not None:
+            estimator = self.vertical
+            estimator.observer.x_hat, estimator.observer.w_hat, estimator.w_hat = vertical
         return False
+
+    def _vertical_snapshot(self) -> tuple | None:
+        """The vertical estimate as it is (to go back to when a prediction is replaced)."""
+        if self.vertical is None:
+            return None
+        return (self.vertical.observer.x_hat.copy(), self.vertical.observer.w_hat.copy(),
+                self.vertical.w_hat.copy())
+
+    def _book_vertical(self, seconds: float) -> None:
+        """Book the vertical interval ending at ``seconds`` where the horizontal estimate
+        restarts without booking its own (a leg switch, a rebuild): the vertical plane
+        changes segment by its own rule, so its estimate goes on."""
+        if self.vertical is None or self._previous is None or seconds <= self._previous[0]:
+            return
+        if self._ahead is not None:
+            stamp, (_, _, before) = self._ahead
+            if abs(stamp - seconds) <= STAMP_TOLERANCE:
+                return  # booked by the prediction for this stamp
+            if before is not None:
+                estimator = self.vertical
+                estimator.observer.x_hat, estimator.observer.w_hat, estimator.w_hat = before
+        self._observe_vertical(seconds - self._previous[0])
+
+    def _observe_vertical(self, dt: float | None) -> None:
+        """Book the interval after the last accepted sample (``dt`` s, None: one observer
+        period) in the vertical estimate, with the stern-plane moment stamped with that
+        sample (the newest when it has not come)."""
+        if self.vertical is None or self._vertical_x is None or self._previous is None:
+            return
+        M = self._moments.get(_ns(self._previous[0]), self.M)
+        u = self.config.vehicle.u if self._u_prev is None else self._u_prev
+        self.vertical.observe(self._vertical_x, M, u, dt)
 
     def _publish(self, seconds: float) -> None:
         if not self.active:
             return  # inactive: estimating, not publishing
         frame = conversions.leg_frame(self.config.ros.path_frame, self.tracker.index,
                                       self.route.is_single_line)
+        vertical = (None if self.vertical is None
+                    else (self.vertical.w_hat, self.config.vertical))
         current, wrench = conversions.disturbance_messages(
             self.observer.w_hat, self.config.vehicle, seconds, frame,
-            self.config.ros.body_frame)
+            self.config.ros.body_frame, vertical)
         self.current_pub.publish(current)
         self.wrench_pub.publish(wrench)
 
@@ -425,6 +504,9 @@ class ObserverNode(Managed, LifecycleNode):
                   'source_restarts': self.gate.restarts,
                   'predictions': self.predictions, **self.routes.values(self.config),
                   **{f'w{k + 1}': float(v) for k, v in enumerate(self.observer.w_hat)}}
+        if self.vertical is not None:
+            values.update({f'vertical_w{k + 1}': float(v)
+                           for k, v in enumerate(self.vertical.w_hat)})
         self.diag_pub.publish(conversions.diagnostics(status, values,
                                                       self.get_clock().now().to_msg()))
 

@@ -6,7 +6,8 @@ Topics (names relative, so namespaces and remapping work):
   ``plant.surge_steps``), ``linear.y = v`` (m/s), ``angular.z = r``.
 - out ``truth/disturbance/current`` (geometry_msgs/TwistStamped) and
   ``truth/disturbance/wrench`` (geometry_msgs/WrenchStamped): the true lumped disturbance
-  for the reference line, in the layout of the observer's estimate.
+  for the reference line, in the layout of the observer's estimate (with the vertical plane
+  also its truth on a level leg: the vertical current, the heave force, the pitch moment).
 - out ``joint_states`` (sensor_msgs/JointState): joint ``rudder`` with the fin angle applied
   over the period ending at the stamp (``position``, rad, its mean) and the torque it gave
   (``effort``, N m), stamped like the odometry: the actuator feedback a vehicle reports
@@ -215,9 +216,12 @@ class PlantNode(Node):
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
         truth[0] = self.line.normal_current(tuple(self.plant.current))
+        vertical = None if self.vertical is None else (
+            self.vertical.lumped_disturbance(self.config.vertical.current),
+            self.config.simulated_vertical)
         for pub, msg in zip(self.truth_pubs, conversions.disturbance_messages(
                 truth, self.config.simulated_vehicle, seconds, ros.path_frame,
-                ros.body_frame)):
+                ros.body_frame, vertical)):
             pub.publish(msg)
 
 
