@@ -294,7 +294,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                            '/diagnostics', '/stern_angle', '/mpc/vertical'}
     with AnyReader([bag], default_typestore=STORE) as reader:
         decoded, poses, views, moments, sterns = {}, {}, [], {}, {}
-        estimates, truths, planned = {}, {}, []
+        estimates, truths, planned, heights = {}, {}, [], []
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec) if hasattr(
@@ -309,6 +309,8 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
             elif connection.topic == '/stern_angle':
                 assert (list(msg.name), msg.header.frame_id) == (['stern_plane'], 'base_link')
                 sterns.setdefault(stamp, msg.position[0])
+            elif connection.topic == '/mpc/predicted_path':
+                heights.append((stamp, [p.pose.position.z for p in msg.poses]))
             elif connection.topic == '/mpc/vertical':
                 planned.append(np.array(msg.data[8:12]))
             elif connection.topic.endswith(('disturbance/current', 'disturbance/wrench')):
@@ -346,6 +348,13 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                                [getattr(pose.orientation, k) for k in 'xyzw'], atol=1e-12)
     assert [(p.x, p.y, p.z) for p in view[0].points] == [(0.0, 0.0, -10.0), (1000.0, 0.0, -10.0)]
     assert analyzed['message_counts'] == counts
+    # The prediction in 3-D: from the vehicle's height (its odometry at the step) down towards
+    # the leg's 10 m in the first seconds, on it at the end (measured: -8.0 to -8.56 m at the
+    # start; within 0.003 m of -10 at the end).
+    for stamp, z in heights:
+        assert z[0] == pytest.approx(poses[stamp].position.z, abs=1e-9)
+    assert heights[0][0][0] < 3 and heights[0][1][-1] < heights[0][1][0] - 0.3
+    np.testing.assert_allclose(heights[-1][1], -10.0, atol=0.01)
     # The vertical estimate on the estimate topics (observer_node): the truth at the end
     # (measured: 8e-7 m/s, 1.1e-4 N, 7e-5 N m off), and at each vertical step the estimate
     # mpc_node's own estimator used (mpc/vertical), to the bit: the same code on the same

@@ -36,6 +36,8 @@ class VerticalCommand:
     success : the solver converged (always True for the PID).
     solve_time : wall time, s; iterations : solver iterations (0 for the PID).
     M_max : the moment limit, N m.
+    e_z_pred : (Np + 1,) planned vertical cross-track errors at ``vertical.Ts``, m (the
+        DO-MPC's; None for the PID and the zig-zag).
     """
 
     M: float
@@ -44,6 +46,7 @@ class VerticalCommand:
     solve_time: float
     iterations: int
     M_max: float
+    e_z_pred: Array | None = None
 
 
 class VerticalGuidance(VerticalEstimator):
@@ -121,4 +124,19 @@ class VerticalGuidance(VerticalEstimator):
         e_z_range = self.profile.error_range(leg, X, Y, vertical.min_depth, vertical.max_depth)
         step = self.controller.step(x, self.w_hat, u, self.pitch, e_z_range)
         return VerticalCommand(step.M, vertical.fin_angle(step.M, u), step.success,
-                               step.solve_time, step.iterations, step.M_max)
+                               step.solve_time, step.iterations, step.M_max,
+                               step.x_pred[:, 0].copy())
+
+    def planned_height(self, leg: int, t: float, along: float) -> float:
+        """Height (m, up, odom) the last plan expects at ``t`` s after its step and ``along``
+        m along leg ``leg``: the profile's depth there and the planned ``e_z`` at ``t`` (held
+        past the vertical horizon; the last measured one without a plan), for drawing the
+        horizontal prediction in 3-D. ``e_z`` is taken as a height: on a leg of pitch
+        ``theta_p`` it is ``cos theta_p`` of it (1.5 % at 10 deg)."""
+        progress = float(self.profile.starts[leg]) + along
+        plan = None if self.command is None else self.command.e_z_pred
+        if plan is not None:
+            e_z = float(np.interp(t, self.params.Ts * np.arange(len(plan)), plan))
+        else:
+            e_z = 0.0 if self._last is None else float(self._last[0][0])
+        return -self.profile.reference_depth(progress) + e_z

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Callable
 
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -231,12 +232,14 @@ def disturbance(current: TwistStamped, wrench: WrenchStamped, vehicle: VehiclePa
 
 
 def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts: float,
-                   seconds: float, world_frame: str) -> Path:
+                   seconds: float, world_frame: str,
+                   height: Callable[[float, float], float] | None = None) -> Path:
     """The MPC prediction as a world-frame path.
 
     ``x_pred`` (Np + 1, 4) holds [e, psi, v, r]; the along-track position starts at
     ``along`` (m) and advances with the path-frame speed ``u cos psi - v sin psi``, the current
-    along the line being unknown to the controller.
+    along the line being unknown to the controller. ``height(t, s)``: the pose's ``z`` (m,
+    up) at ``t`` s into the prediction and ``s`` m along the line (the vertical plan), else 0.
     """
     msg = Path()
     msg.header.stamp = to_stamp(seconds)
@@ -248,6 +251,8 @@ def predicted_path(x_pred: npt.ArrayLike, line: Line, along: float, u: float, Ts
         pose.header.frame_id = world_frame
         X, Y, yaw = line.pose_from_path(s, e, psi)
         pose.pose.position.x, pose.pose.position.y = X, Y
+        if height is not None:
+            pose.pose.position.z = float(height(i * Ts, s))
         q = pose.pose.orientation
         q.x, q.y, q.z, q.w = quaternion_from_yaw(yaw)
         msg.poses.append(pose)

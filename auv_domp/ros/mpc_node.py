@@ -27,7 +27,8 @@ Topics (relative names, except ``/diagnostics``):
 - out ``fin_commands`` (std_msgs/Float64MultiArray, with ``ros.fin_command_joints``): the same
   fin angle for each joint of a ros2_control forward command controller, in its order
   (remap to the controller's ``~/commands``).
-- out ``mpc/predicted_path`` (nav_msgs/Path, world frame), ``mpc/markers``
+- out ``mpc/predicted_path`` (nav_msgs/Path, world frame; with the vertical plane the poses
+  at the heights of its plan), ``mpc/markers``
   (visualization_msgs/MarkerArray, world frame: the vehicle arrow every control step; route,
   waypoints, active leg and acceptance circle at a leg change and every second),
   ``mpc/tracking`` (std_msgs/Float64MultiArray, every control step: ``[e, psi, v, r, N,
@@ -591,10 +592,12 @@ class MpcNode(Managed, LifecycleNode):
             self.guidance.mpc.applied(command.N, decision.u)
         self._report_feasibility(decision.feasibility)
         if self.guidance.mpc is not None:
-            leg = self.guidance.leg
+            leg, index = self.guidance.leg, self.guidance.tracker.index
+            height = None if self.vertical is None else (
+                lambda t, along: self.vertical.planned_height(index, t, along))
             self.path_pub.publish(conversions.predicted_path(
                 step.x_pred, leg, leg.along_track(pose[0], pose[1]), decision.u,
-                self.config.mpc.Ts, seconds, ros.world_frame))
+                self.config.mpc.Ts, seconds, ros.world_frame, height))
         self._publish_markers(pose, seconds)
         self.tracking_pub.publish(conversions.tracking(decision.x, command.N, command.N_max))
         self._last_step, self._step_stamp = step, seconds
