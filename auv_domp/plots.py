@@ -213,6 +213,35 @@ def plot_worst_cases(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt
     return _save(fig, path, title)
 
 
+def plot_vertical_identification(windows: Sequence[dict], path: str | Path,
+                                 title: str = '') -> Path:
+    """Measured against predicted on held-out data, the vertical plane: each window of
+    :func:`auv_domp.vertical_identification.identify_vertical` (``t`` s, ``meas`` and
+    ``pred`` (n, 2) [depth m, pitch rad]) as depth and pitch over time, and the depth error
+    over the horizon."""
+    fig, (depth, pitch, error) = plt.subplots(3, 1, figsize=(9, 10))
+    for k, window in enumerate(windows):
+        meas, pred, t = np.asarray(window['meas']), np.asarray(window['pred']), window['t']
+        label = (('measured', 'predicted (open loop)') if k == 0 else (None, None))
+        for ax, column in ((depth, 0), (pitch, 1)):
+            ax.plot(t, meas[:, column], color='k', linewidth=1.0, label=label[0])
+            ax.plot(t, pred[:, column], color='C1', linestyle='--', linewidth=1.0,
+                    label=label[1])
+        error.plot(t - t[0], np.abs(pred[:, 0] - meas[:, 0]), color='C0', linewidth=0.8,
+                   alpha=0.6)
+    depth.set_ylabel('depth [m] (down)')
+    depth.invert_yaxis()
+    pitch.set_ylabel('pitch [rad] (+ nose down)')
+    error.set_xlabel('time into the prediction [s]')
+    error.set_ylabel('depth error [m]')
+    for ax in (depth, pitch):
+        ax.set_xlabel('time [s]')
+    for ax in (depth, pitch, error):
+        ax.grid(True, alpha=0.3)
+    depth.legend(loc='best')
+    return _save(fig, path, title)
+
+
 def plot_identification(windows: Sequence[dict], path: str | Path, title: str = '') -> Path:
     """Measured against predicted on held-out data: each validation window of
     :func:`auv_domp.identification.held_out_errors` (``t`` s, ``meas`` and ``pred`` (n, 3) world

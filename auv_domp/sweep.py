@@ -10,7 +10,10 @@ base params file (its line, vehicle and controller settings):
 - external sway force U(-30, 30) N and yaw moment U(-3, 3) N m;
 - model mismatch: the plant's m, Y_vdot, Y_v and N_r each scaled by U(0.8, 1.2) (the
   controllers keep the nominal model);
-- odometry noise: U(0, 1) times [0.2 m, 0.2 m, 0.5 deg, 0.01 m/s, 0.2 deg/s].
+- odometry noise: U(0, 1) times [0.2 m, 0.2 m, 0.5 deg, 0.01 m/s, 0.2 deg/s];
+- with the vertical plane on in the base file (``vertical.enabled``, docs/vertical.md): a
+  vertical current U(-0.15, 0.15) m/s, an external pitch moment U(-3, 3) N m and heave force
+  U(-10, 10) N (drawn after the rest, so the horizontal scenarios are those of a 2-D sweep).
 
 Each scenario runs with each controller of :data:`CONTROLLERS`. A run *holds the line* when
 the RMS cross-track error over the final 20 % of the run is below :data:`HOLD_RMS`; a run
@@ -51,6 +54,10 @@ CONTROLLERS: dict[str, dict[str, Any]] = {
 
 HOLD_RMS = 1.0
 """RMS cross-track error over the final 20 % below which a run holds the line, m."""
+
+HOLD_DEPTH_RMS = 0.2
+"""RMS vertical cross-track error over the final 20 % below which a run holds the depth
+profile, m (with the vertical plane)."""
 
 FINAL_FRACTION = 0.2
 """Final fraction of a run judged for holding the line."""
@@ -95,6 +102,10 @@ def scenario(base: Config, seed: int, index: int) -> dict[str, Any]:
         'plant.seed': int(index),
     }
     mismatch = {name: float(rng.uniform(0.8, 1.2)) for name in MISMATCHED}
+    if base.vertical.enabled:
+        overrides.update({'vertical.current': float(rng.uniform(-0.15, 0.15)),
+                          'vertical.pitch_moment': float(rng.uniform(-3.0, 3.0)),
+                          'vertical.heave_force': float(rng.uniform(-10.0, 10.0))})
     return {'index': index, 'overrides': overrides, 'mismatch': mismatch}
 
 
@@ -157,7 +168,7 @@ def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
     truth = dataclasses.replace(config, vehicle=vehicle)
     verdict = feasibility(lumped_disturbance(truth, result.route.legs[0]), vehicle)
     held = bool(np.isfinite(rms_final) and rms_final < HOLD_RMS)
-    return {
+    row = {
         'scenario': case['index'], 'controller': controller, 'held': held,
         'reason': failure_reason(held, metrics['max_abs_e'], rms_final,
                                  float(np.mean(e[final])), verdict.N_ss, verdict.N_max),
@@ -170,6 +181,25 @@ def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
         'current_speed': float(np.hypot(*case['overrides']['plant.current'])),
         'sway_force': case['overrides']['plant.sway_force'],
     }
+    if result.vertical is not None:
+        row.update(_vertical_row(result, final, case['overrides']))
+    return row
+
+
+def _vertical_row(result, final: np.ndarray, overrides: dict[str, Any]) -> dict[str, Any]:
+    """The vertical plane's figures of a run: whether it held the depth profile (RMS ``e_z``
+    over the final part below :data:`HOLD_DEPTH_RMS`), its steady error and extremes, and the
+    drawn vertical disturbances."""
+    vertical = result.metrics()['vertical']
+    e_z = result.vertical.x[:, 0]  # at the samples of result.t
+    rms_z = float(np.sqrt(np.mean(e_z[final] ** 2)))
+    return {'held_depth': bool(np.isfinite(rms_z) and rms_z < HOLD_DEPTH_RMS),
+            'rms_final_z': rms_z, 'e_z_ss': vertical['e_z_ss'],
+            'max_abs_e_z': vertical['max_abs_e_z'], 'max_abs_pitch': vertical['max_abs_pitch'],
+            'max_abs_stern': vertical['max_abs_stern'],
+            'vertical_current': overrides['vertical.current'],
+            'pitch_moment': overrides['vertical.pitch_moment'],
+            'heave_force': overrides['vertical.heave_force']}
 
 
 def tasks(base: Config, n: int, seed: int, duration: float,
@@ -226,6 +256,11 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             'settling_time': _spread(settled), 'settled': len(settled),
             'failures': reasons,
         })
+        if 'held_depth' in mine[0]:
+            summary[-1].update({
+                'depth_success_rate': sum(row['held_depth'] for row in mine) / len(mine),
+                'abs_e_z_ss': _spread([abs(row['e_z_ss']) for row in mine]),
+                'max_abs_pitch': _spread([row['max_abs_pitch'] for row in mine])})
     return summary
 
 
@@ -242,18 +277,26 @@ def markdown_table(summary: list[dict[str, Any]]) -> str:
     def f(value: float | None, digits: int) -> str:
         return 'n/a' if value is None else f'{value:.{digits}f}'
 
+    vertical = bool(summary) and 'depth_success_rate' in summary[0]
     lines = ['| controller | runs | held the line | \\|e_ss\\| median / p90 [m] | '
-             'IAE median / p90 [m s] | settling median / p90 [s] (settled) | failures |',
-             '|---|---|---|---|---|---|---|']
+             'IAE median / p90 [m s] | settling median / p90 [s] (settled) | failures |'
+             + (' held the depth | \\|e_z_ss\\| median / p90 [m] | max \\|pitch\\| p90 '
+                '[rad] |' if vertical else ''),
+             '|---|---|---|---|---|---|---|' + ('---|---|---|' if vertical else '')]
     for s in summary:
         failures = ', '.join(f'{reason} {count}' for reason, count in sorted(
             s['failures'].items(), key=lambda item: -item[1])) or 'none'
-        lines.append(
+        line = (
             f'| {s["controller"]} | {s["runs"]} | {100 * s["success_rate"]:.1f} % | '
             f'{f(s["abs_e_ss"]["median"], 3)} / {f(s["abs_e_ss"]["p90"], 3)} | '
             f'{f(s["iae"]["median"], 0)} / {f(s["iae"]["p90"], 0)} | '
             f'{f(s["settling_time"]["median"], 0)} / {f(s["settling_time"]["p90"], 0)} '
             f'({s["settled"]}) | {failures} |')
+        if vertical:
+            line += (f' {100 * s["depth_success_rate"]:.1f} % | '
+                     f'{f(s["abs_e_z_ss"]["median"], 3)} / {f(s["abs_e_z_ss"]["p90"], 3)} | '
+                     f'{f(s["max_abs_pitch"]["p90"], 3)} |')
+        lines.append(line)
     return '\n'.join(lines)
 
 

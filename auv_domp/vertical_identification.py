@@ -91,6 +91,8 @@ class VerticalIdentification:
     config : the prior with ``vertical`` replaced, ready to write.
     warnings : what the user should know.
     reasons : why each setting was chosen (``vertical.R``).
+    windows : the held-out windows for figures: ``t`` (s), ``meas`` and ``pred`` (n, 2)
+        [depth m, pitch rad] (:func:`auv_domp.plots.plot_vertical_identification`).
     """
 
     vertical: VerticalParams
@@ -102,6 +104,7 @@ class VerticalIdentification:
     config: Config
     warnings: list[str] = field(default_factory=list)
     reasons: list[str] = field(default_factory=list)
+    windows: list[dict[str, Any]] = field(default_factory=list)
 
     def refusal(self) -> str | None:
         """Why the identified model must not be written without ``--force``, or None."""
@@ -297,7 +300,7 @@ def identify_vertical(recording: VerticalRecording, prior: Config) -> VerticalId
                      'w3': float(b[4 + k] - pv.net_buoyancy / m_w), 'w4': float(a[5 + k])}
                     for k, p in enumerate(parts)]
     horizon = pv.Np * pv.Ts
-    validation = _held_out(parts, vertical, disturbances, kind, horizon)
+    validation, windows = _held_out(parts, vertical, disturbances, kind, horizon)
     config = prior.replace(**{f'vertical__{name}': getattr(vertical, name)
                               for name in (*coefficients, 'stern_time_constant')},
                            **no_excitation(prior))
@@ -307,7 +310,7 @@ def identify_vertical(recording: VerticalRecording, prior: Config) -> VerticalId
            'pitch_condition': cond_q, 'heave_condition': cond_w,
            'quadratic_pitch_damping': quad_q, 'quadratic_heave_damping': quad_w}
     return VerticalIdentification(config.vertical, coefficients, tau, disturbances, fit,
-                                  validation, config, warnings, [reason])
+                                  validation, config, warnings, [reason], windows)
 
 
 WEIGHT_FACTORS = 0.5 ** np.arange(7)
@@ -394,11 +397,14 @@ def _recovery_iae(A: Array, B: Array, vertical: VerticalParams, R: float) -> flo
 
 
 def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[dict],
-              kind: str, horizon: float, stride: float = 1.0) -> dict[str, Any]:
+              kind: str, horizon: float, stride: float = 1.0
+              ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Open-loop depth (m) and pitch (rad) errors of ``vertical`` at the end of ``horizon``
-    seconds from a start every ``stride`` seconds of each segment's held-out end."""
+    seconds from a start every ``stride`` seconds of each segment's held-out end, and the
+    windows (``t``, ``meas``, ``pred`` as [depth, pitch]) of up to :data:`PLOTTED_WINDOWS`
+    evenly spaced starts for the figure."""
     free = dataclasses.replace(vertical, stern_max=math.pi / 2)  # the commands were within
-    depth, pitch = [], []
+    depth, pitch, windows = [], [], []
     for part, d in zip(parts, disturbances):
         dt = part.dt
         steps = max(1, int(round(horizon / dt)))
@@ -411,8 +417,15 @@ def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[d
         for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
             fin0 = lagged(angles[:k0 + 1], dt, vertical.stern_time_constant)[-1]
             s = np.array([part.Z[k0], part.theta[k0], part.w[k0], part.q[k0], fin0])
+            path = [s[:2]]
             for k in range(k0, k0 + steps):
                 s = step(s, angles[k], w, part.u[k]).full().ravel()
+                path.append(s[:2])
+            window = slice(k0, k0 + steps + 1)
+            windows.append({'t': part.t[window],
+                            'meas': np.column_stack((-part.Z[window], part.theta[window])),
+                            'pred': np.column_stack((-np.array(path)[:, 0],
+                                                     np.array(path)[:, 1]))})
             depth.append(abs(s[0] - part.Z[k0 + steps]))
             pitch.append(abs(s[1] - part.theta[k0 + steps]))
     if not depth:
@@ -424,8 +437,13 @@ def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[d
         return {'median': float(np.median(values)), 'p95': float(np.percentile(values, 95)),
                 'max': float(np.max(values))}
 
-    return {'horizon_s': horizon, 'windows': len(depth), 'depth_m': stats(depth),
-            'pitch_rad': stats(pitch)}
+    shown = np.unique(np.linspace(0, len(windows) - 1, PLOTTED_WINDOWS).round().astype(int))
+    return ({'horizon_s': horizon, 'windows': len(depth), 'depth_m': stats(depth),
+             'pitch_rad': stats(pitch)}, [windows[k] for k in shown])
+
+
+PLOTTED_WINDOWS = 12
+"""Held-out windows drawn by ``identify --plane vertical --plot`` (evenly spaced)."""
 
 
 def write_vertical_params(result: VerticalIdentification, path, source: str):

@@ -137,7 +137,9 @@ def test_the_vertical_plane_is_identified_and_holds_the_depth_better(identified,
     # --plane vertical -> hold 10 m from 2 m above in the vertical current, against the
     # defaults on the same vehicle (pure simulation; the nodes equal it, test_ros_bags).
     bag, out = identified[0], tmp_path / 'vertical.yaml'
-    proc = auv_domp('identify', str(bag), '--plane', 'vertical', '--out', str(out), '--json')
+    figure = tmp_path / 'vertical.png'
+    proc = auv_domp('identify', str(bag), '--plane', 'vertical', '--out', str(out), '--plot',
+                    str(figure), '--json')
     assert proc.returncode == 0, proc.stderr[-3000:]
     summary = json.loads(proc.stdout)
     c, true = summary['coefficients'], load_config(out).plant_vertical
@@ -148,6 +150,7 @@ def test_the_vertical_plane_is_identified_and_holds_the_depth_better(identified,
         assert c[name]['value'] / m_q == pytest.approx(
             getattr(true, name) / true.pitch_inertia, rel=0.03), name
     assert summary['validation']['pitch_rad']['median'] < 0.005  # measured 0.0002
+    assert summary['plot'] == str(figure) and figure.stat().st_size > 10_000
     # The prior's weight on the moment, in the identified model's units: the law it gives is
     # slower (measured IAE 74.9 m s against 7.22 for the chosen 0.0375).
     assert summary['R'] < PRIOR.R

@@ -81,3 +81,22 @@ def test_an_unreachable_scheduler_is_a_user_error():
                      '--out', str(Path('/nonexistent')))
     assert result.returncode == 2
     assert 'tcp://127.0.0.1:9' in result.stderr and 'Traceback' not in result.stderr
+
+
+def test_with_the_vertical_plane_the_sweep_draws_and_judges_the_depth():
+    # The vertical disturbances are drawn after the rest: the horizontal scenario is the 2-D
+    # one. Measured (seed 11, scenario 0, 100 s): DO-MPC |e_z_ss| 3e-7 m, RMS 1e-5 m; the MPC
+    # without observer 1.79 m off in the pitch moment of 1.9 N m.
+    from auv_domp.config import flatten
+    base = Config().replace(vertical__enabled=True)
+    case, plain = sweep.scenario(base, 11, 0), sweep.scenario(Config(), 11, 0)
+    drawn = {k: v for k, v in case['overrides'].items() if k.startswith('vertical.')}
+    assert set(drawn) == {'vertical.current', 'vertical.pitch_moment', 'vertical.heave_force'}
+    assert {k: v for k, v in case['overrides'].items() if k not in drawn} == plain['overrides']
+    rows = [sweep.run_case((flatten(base), case, controller, 100.0))
+            for controller in ('DO-MPC', 'MPC without observer')]
+    assert rows[0]['held_depth'] and abs(rows[0]['e_z_ss']) < 1e-4
+    assert not rows[1]['held_depth'] and abs(rows[1]['e_z_ss']) > 1.0
+    summary = sweep.summarise(rows)
+    assert [s['depth_success_rate'] for s in summary] == [1.0, 0.0]
+    assert 'held the depth' in sweep.markdown_table(summary).splitlines()[0]

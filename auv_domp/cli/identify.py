@@ -102,8 +102,11 @@ def _run_vertical(args: argparse.Namespace) -> int:
     if args.out:
         summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))
     if args.plot:
-        print('auv-domp identify: warning: --plot draws the horizontal plane only; no figure '
-              'for --plane vertical yet', file=sys.stderr)
+        from auv_domp.plots import plot_vertical_identification
+
+        summary['plot'] = str(plot_vertical_identification(
+            result.windows, args.plot, f'{args.bag}: identified vertical model against '
+            'held-out data'))
     return options.emit(args, summary, lambda: _show_vertical(args, recording, result, summary))
 
 
@@ -124,8 +127,9 @@ def _show_vertical(args: argparse.Namespace, recording, result, summary: dict) -
           'rad p95')
     for reason in result.reasons:
         print(f'  {reason}')
-    if 'params_file' in summary:
-        print(f'  params file written: {summary["params_file"]}')
+    for key in ('params_file', 'plot'):
+        if key in summary:
+            print(f'  {key.replace("_", " ")} written: {summary[key]}')
 
 
 def _show(args: argparse.Namespace, recording, result, summary: dict) -> None:
