@@ -1,6 +1,8 @@
 """The vertical plane (issue 21): the model, its steady state, the vertical MPC against IPOPT,
 and the 3-D survey in the pure simulation."""
 
+import dataclasses
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -43,9 +45,10 @@ def test_the_model_is_open_loop_unstable_in_pitch_at_speed():
     assert np.max(np.linalg.eigvals(A).real) == pytest.approx(1.558, abs=0.01)
 
 
-def ipopt_plan(x0, w, theta_p, e_z_range, params):
+def ipopt_plan(x0, w, theta_p, e_z_range, params, previous=None):
     """The vertical problem as a multiple-shooting NLP with slack variables for the soft
-    bounds, solved by IPOPT: an independent transcription of VerticalMpc's."""
+    bounds (and the moves within the stern-plane rate limit from ``previous``), solved by
+    IPOPT: an independent transcription of VerticalMpc's."""
     mpc = VerticalMpc(params)
     F = discrete_model(params, params.Ts, params.substeps)
     Np, Nc = params.Np, params.Nc
@@ -68,9 +71,13 @@ def ipopt_plan(x0, w, theta_p, e_z_range, params):
             opti.subject_to(slack[row, i] >= 0)
         cost += params.envelope_weight * ca.sumsqr(slack[:, i])
     opti.subject_to(opti.bounded(-M_max, M, M_max))
+    if params.stern_rate_limit > 0.0:
+        move = params.stern_gain * U ** 2 * params.stern_rate_limit * params.Ts
+        opti.subject_to(opti.bounded(-move, M[1:] - M[:-1], move))
+        opti.subject_to(opti.bounded(-move, M[0] - previous, move))
     opti.minimize(cost)
     opti.solver('ipopt', {'print_time': False}, {'print_level': 0, 'sb': 'yes', 'tol': 1e-12})
-    return opti.solve().value(M), mpc.step(x0, w, U, theta_p, e_z_range)
+    return opti.solve().value(M), mpc.step(x0, w, U, theta_p, e_z_range, previous)
 
 
 @pytest.mark.parametrize('x0, theta_p, e_z_range', [
@@ -83,6 +90,35 @@ def test_the_vertical_mpc_finds_the_plan_ipopt_finds(x0, theta_p, e_z_range):
     reference, step = ipopt_plan(np.array(x0), w, theta_p, e_z_range, VERTICAL)
     assert step.success
     assert np.max(np.abs(step.M_pred[:VERTICAL.Nc] - reference)) < 1e-5 * VERTICAL.n_max_at(U)
+
+
+@pytest.mark.parametrize('x0, previous', [([2.0, 0.0, 0.0, 0.0], 0.0),
+                                          ([-0.5, 0.1, 0.02, -0.05], 1.0)])
+def test_under_the_stern_rate_limit_the_plan_is_ipopts(x0, previous):
+    # vertical.stern_rate_limit 0.05 rad/s: moves of 0.01 rad (0.38 N m at 2.5 m/s) per step.
+    params = dataclasses.replace(VERTICAL, stern_rate_limit=0.05)
+    w = np.array([0.1, 0.0, -3.0 / VERTICAL.heave_mass, 1.5 / VERTICAL.pitch_inertia])
+    reference, step = ipopt_plan(np.array(x0), w, 0.0, (-1e9, 1e9), params, previous)
+    assert step.success
+    assert np.max(np.abs(step.M_pred[:params.Nc] - reference)) < 1e-5 * params.n_max_at(U)
+    moves = np.diff(np.concatenate(([previous], step.M_pred[:params.Nc])))
+    move = params.stern_gain * U ** 2 * 0.05 * params.Ts
+    assert np.max(np.abs(moves)) <= move * (1 + 1e-9)
+    assert np.max(np.abs(moves)) > 0.99 * move  # the limit binds
+
+
+def test_the_stern_rate_limit_holds_in_closed_loop_on_the_survey():
+    # Measured over the survey's first 300 s at 0.05 rad/s: moves of exactly 0.01 rad, IAE of
+    # e_z 32.2 m s against 28.6 without the limit (moves of 0.050 rad), offset-free; the
+    # PID baseline under the same limit lost the pitch (1.77 rad).
+    config = load_config(CONFIG_DIR / 'survey3d.yaml').replace(sim__duration=100.0)
+    free = simulate(config).vertical
+    limited = simulate(config.replace(vertical__stern_rate_limit=0.05))
+    assert np.max(np.abs(np.diff(free.delta))) > 0.04
+    assert np.max(np.abs(np.diff(limited.vertical.delta))) <= 0.01 + 1e-12
+    metrics = limited.metrics()['vertical']
+    assert abs(metrics['final']['e_z']) < 0.05
+    assert metrics['max_abs_pitch'] <= config.vertical.theta_max + 0.01
 
 
 def test_the_profile_descends_at_its_flight_path_angle_and_is_level_beyond_the_route():

@@ -497,6 +497,11 @@ class VerticalParams:
     stern_time_constant: float = _p(0.0, 'first-order lag of the stern plane, s (0: none); the '
                                     'plant simulates it, the prediction model does not',
                                     low=0.0, high=10.0)
+    stern_rate_limit: float = _p(0.0, 'largest stern-plane rate the vertical controller may '
+                                 'command, rad/s (0: no limit): the plan\'s moves, its first '
+                                 'from the last command, and the PID\'s and zig-zag\'s moves '
+                                 'are kept within stern_rate_limit * vertical.Ts', low=0.0,
+                                 high=100.0)
     depth: float = _p(10.0, 'depth of the reference line where vertical.depths is empty, m '
                       '(positive down: z = -depth in odom)', low=0.0, high=11000.0)
     depths: list = _p([], 'depth at each waypoint of guidance.waypoints (or at line.start and '

@@ -114,18 +114,32 @@ class VerticalGuidance(VerticalEstimator):
         """The stern-plane command for the vertical path state ``x`` on leg ``leg`` at
         (X, Y) and surge speed ``u`` (m/s)."""
         vertical = self.params
-        if isinstance(self.controller, VerticalZigzag):
-            M, delta = self.controller.step(x, u)
-            return VerticalCommand(M, delta, True, 0.0, 0, vertical.n_max_at(u))
-        if isinstance(self.controller, DepthPid):
-            M, _ = self.controller.step(x, u, self.pitch)
+        previous = None if self.command is None else self.command.M
+        if isinstance(self.controller, (VerticalZigzag, DepthPid)):
+            if isinstance(self.controller, VerticalZigzag):
+                M, _ = self.controller.step(x, u)
+            else:
+                M, _ = self.controller.step(x, u, self.pitch)
+            M = self._rate_limited(M, u, previous)
             return VerticalCommand(M, vertical.fin_angle(M, u), True, 0.0, 0,
                                    vertical.n_max_at(u))
         e_z_range = self.profile.error_range(leg, X, Y, vertical.min_depth, vertical.max_depth)
-        step = self.controller.step(x, self.w_hat, u, self.pitch, e_z_range)
-        return VerticalCommand(step.M, vertical.fin_angle(step.M, u), step.success,
+        step = self.controller.step(x, self.w_hat, u, self.pitch, e_z_range, previous)
+        M = self._rate_limited(step.M, u, previous)  # a fallback plan is not rate-limited
+        return VerticalCommand(M, vertical.fin_angle(M, u), step.success,
                                step.solve_time, step.iterations, step.M_max,
                                step.x_pred[:, 0].copy())
+
+    def _rate_limited(self, M: float, u: float, previous: float | None) -> float:
+        """``M`` (N m) moved at most ``vertical.stern_rate_limit * Ts`` of stern-plane angle
+        from the last command ``previous`` at surge speed ``u`` (m/s), and within the moment
+        limit at ``u`` (the limit before the rate: a speed that fell lowers it at once)."""
+        vertical = self.params
+        if vertical.stern_rate_limit <= 0.0 or previous is None:
+            return M
+        move = vertical.stern_gain * u ** 2 * vertical.stern_rate_limit * vertical.Ts
+        limit = vertical.n_max_at(u)
+        return min(max(M, previous - move, -limit), previous + move, limit)
 
     def planned_height(self, leg: int, t: float, along: float) -> float:
         """Height (m, up, odom) the last plan expects at ``t`` s after its step and ``along``

@@ -6,7 +6,8 @@ Problem at each step, with the estimate ``what`` held over the horizon (the twin
 
     min  sum_{i=1..Np} |x_i - x_t|_Q^2 + R (M_i - M_t)^2 + rho |x_i - clip(x_i, lo, hi)|^2
     s.t. x_0 = x(k),  x_{i+1} = F(x_i, M_i, what, [u, theta_p]),  |M_i| <= M_max(u),
-         M_i = M_{Nc-1} for i >= Nc
+         M_i = M_{Nc-1} for i >= Nc,
+         |M_{i+1} - M_i| <= k_s u^2 rate Ts, |M_0 - M_prev| <= k_s u^2 rate Ts  (rate > 0)
 
 ``(x_t, M_t)`` is the steady state that holds the leg under ``what``
 (:func:`auv_domp.vertical_model.steady_state`; zero without ``mpc.offset_free``): offset-free
@@ -27,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.config import VerticalParams
-from auv_domp.control.condensed import CondensedSolver
+from auv_domp.control.condensed import CondensedSolver, RateLimit
 from auv_domp.vertical_model import discrete_model, NX, steady_state
 
 Array = npt.NDArray[np.float64]
@@ -93,6 +94,15 @@ class VerticalMpc:
         self._U: Array | None = None
         self._plan: Array | None = None
 
+    def rate_limit(self, u: float, M_max: float, previous: float | None) -> RateLimit | None:
+        """The move limit at surge speed ``u`` (m/s) from the last moment commanded
+        ``previous`` (N m, None: unknown); None without ``vertical.stern_rate_limit``."""
+        prm = self.params
+        if prm.stern_rate_limit <= 0.0:
+            return None
+        start = None if previous is None else min(max(previous, -M_max), M_max)
+        return RateLimit(prm.stern_gain * u ** 2 * prm.stern_rate_limit * prm.Ts, start)
+
     def target(self, w_hat: npt.ArrayLike, u: float, theta_p: float) -> tuple[Array, float]:
         """Tracking target (x_t, M_t) for the estimate at speed ``u`` (m/s) on a leg of pitch
         ``theta_p`` (rad): the steady state, or zero (not offset-free, or no steady state)."""
@@ -111,10 +121,12 @@ class VerticalMpc:
                 np.array([e_z_range[1], limit - theta_p, UNBOUNDED, UNBOUNDED]))
 
     def step(self, x: npt.ArrayLike, w_hat: npt.ArrayLike, u: float, theta_p: float = 0.0,
-             e_z_range: tuple[float, float] = (-UNBOUNDED, UNBOUNDED)) -> VerticalStep:
+             e_z_range: tuple[float, float] = (-UNBOUNDED, UNBOUNDED),
+             previous: float | None = None) -> VerticalStep:
         """Solve for the measured state ``x`` (4,) and estimate ``w_hat`` (4,) at surge speed
         ``u`` (m/s) on a leg of pitch ``theta_p`` (rad), with the envelope as the range of
-        ``e_z`` (m) the plan must stay within."""
+        ``e_z`` (m) the plan must stay within and ``previous`` the moment last commanded
+        (N m; the start of the first move under ``vertical.stern_rate_limit``)."""
         x = np.asarray(x, dtype=float)
         w_hat = np.asarray(w_hat, dtype=float)
         prm = self.params
@@ -124,7 +136,8 @@ class VerticalMpc:
         bounds = self.bounds(theta_p, e_z_range)
         start = time.perf_counter()
         U, X, success, iterations, status = self._solver.solve_from(
-            self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max, bounds=bounds)
+            self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max,
+            rate=self.rate_limit(u, M_max, previous), bounds=bounds)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
         if success:
