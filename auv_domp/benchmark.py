@@ -109,6 +109,21 @@ def closed_loop(config: Config, controller: Controller, steps: int) -> dict[str,
             'iae': iae}
 
 
+QUICK_START_OFFSET = 2.0
+"""Cross-track offset of the quick benchmark's start, m, heading along the line: its 50 steps
+are then off the torque limit, so the agreement with IPOPT compares unconstrained answers
+(from the paper's 10 m at 30 deg every one of them sat at -N_max, and agreed trivially)."""
+
+
+def near_the_line(config: Config) -> Config:
+    """``config`` started :data:`QUICK_START_OFFSET` m off its line, heading along it."""
+    (x0, y0), (x1, y1) = config.line.start, config.line.end
+    heading = float(np.arctan2(y1 - y0, x1 - x0))
+    return config.replace(plant__initial_pose=[
+        x0 - np.sin(heading) * QUICK_START_OFFSET, y0 + np.cos(heading) * QUICK_START_OFFSET,
+        heading], plant__initial_twist=[0.0, 0.0])
+
+
 def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
     """The three solvers on one horizon setting; ratios and agreement as in docs/performance.md."""
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
@@ -134,8 +149,11 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
         peer = solvers[name]
         return None if peer is None else peer['median_ms'] / solvers['auv_domp']['median_ms']
 
+    limit = config.vehicle.N_max * (1.0 - 1e-6)
     return {
         'Np': Np, 'Nc': Nc, 'steps': steps, 'solvers': solvers,
+        # Steps whose IPOPT answer sits at the torque limit: there the agreement is trivial.
+        'saturated_steps': int(np.sum(np.abs(ipopt['N']) >= limit)),
         'ratio_ipopt': ratio('casadi_ipopt'), 'ratio_do_mpc': ratio('do_mpc'),
         'max_dN': float(np.max(np.abs(ours['N'] - ipopt['N']))),
         # IAE of e (m s, per control period) of the RTI loop against the converged loop.
@@ -289,7 +307,7 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
     for Np, Nc in QUICK_HORIZONS if quick else HORIZONS:
         if progress:
             progress(f'Np = {Np}, Nc = {Nc}')
-        problems.append(horizon_problem(base, Np, Nc, steps))
+        problems.append(horizon_problem(near_the_line(base) if quick else base, Np, Nc, steps))
     if progress:
         progress('pure simulation, 500 s')
     result: dict[str, Any] = {'problems': problems,
@@ -326,14 +344,16 @@ def format_table(result: dict[str, Any]) -> str:
 
     lines = [f'{"Np":>4} {"Nc":>4} | {"auv_domp med/p99":>17} | {"IPOPT med/p99":>15} | '
              f'{"do-mpc med/p99":>15} | {"xIPOPT":>6} {"xdo-mpc":>7} | {"max dN":>8} '
-             f'{"max dfinal":>10} | {"RTI med/p99":>13} {"IAE RTI/conv":>12}']
+             f'{"max dfinal":>10} {"at limit":>8} | {"RTI med/p99":>13} '
+             f'{"IAE RTI/conv":>12}']
     for p in result['problems']:
         s = p['solvers']
         cells = [f'{ms(s[n], "median_ms")}/{ms(s[n], "p99_ms")}' for n in SOLVERS]
         ratio_do = 'n/a' if p['ratio_do_mpc'] is None else f'{p["ratio_do_mpc"]:.1f}'
         lines.append(f'{p["Np"]:>4} {p["Nc"]:>4} | {cells[0]:>17} | {cells[1]:>15} | '
                      f'{cells[2]:>15} | {p["ratio_ipopt"]:>6.1f} {ratio_do:>7} | '
-                     f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e} | '
+                     f'{p["max_dN"]:>8.1e} {p["max_dfinal"]:>10.1e} '
+                     f'{p["saturated_steps"]:>3}/{p["steps"]:<4} | '
                      f'{ms(s[RTI], "median_ms")}/{ms(s[RTI], "p99_ms"):<6} '
                      f'{p["rti_iae"] / p["iae"]:>12.4f}')
     lines.append(f'pure simulation: {result["sim_realtime_factor"]:.0f} x real time (500 s '

@@ -21,10 +21,12 @@ def test_bench_quick_json_has_the_fields():
                                 'max_dN', 'max_dfinal'}
         for name in ('auv_domp', 'casadi_ipopt', 'do_mpc'):
             assert set(problem['solvers'][name]) == {'median_ms', 'p90_ms', 'p99_ms', 'max_ms'}
-        # The same problem: the closed loops agree to solver tolerance.
-        # The same problem: the closed loops agree to solver tolerance (2.5e-6 N m and 5.4e-7
-        # measured at 10x10; the 100x100 loop, not in --quick, parts at a second minimum).
+        # The same problem: the closed loops agree to solver tolerance (1.8e-7 and 4.3e-7 N m
+        # measured; the 100x100 loop, not in --quick, parts at a second minimum), on steps
+        # most of which are off the torque limit (12 and 17 of 50 at it, measured), so that
+        # the agreement compares answers the limit does not give away.
         assert problem['max_dN'] < 1e-4 and problem['max_dfinal'] < 1e-4
+        assert problem['saturated_steps'] < problem['steps'] / 2
     assert result['native_step'] is True
     assert all(pool['threads'] == 1 for pool in result['threads'] if pool['api'] == 'blas')
     cold = {c['cached']: c for c in result['cold_process']}
