@@ -117,6 +117,34 @@ def leg_metrics(t: npt.ArrayLike, e: npt.ArrayLike, leg: npt.ArrayLike) -> list[
 
 def format_table(metrics: dict[str, Any], title: str = '') -> str:
     """The metrics as an aligned text table for the terminal."""
+    rows = table_rows(metrics)
+    width = max(len(name) for name, _, _ in rows)
+    lines = [title] if title else []
+    lines += [f'  {name:<{width}}  {value:>22} {unit}' for name, value, unit in rows]
+    return '\n'.join(lines)
+
+
+def compare_table(runs: dict[str, dict[str, Any]]) -> str:
+    """The metrics of several runs (name to metrics) side by side, one row per figure with
+    its unit: the rows of :func:`format_table`, the vertical plane's where every run has it."""
+    tables = [table_rows(metrics) for metrics in runs.values()]
+    names = [name for name, _, _ in tables[0]
+             if all(any(row[0] == name for row in table) for table in tables)]
+    cells = [{name: (value, unit) for name, value, unit in table} for table in tables]
+    width = max(len(name) for name in names)
+    columns = [2 + max([len(run)] + [len(cell[name][0]) for name in names])
+               for run, cell in zip(runs, cells)]
+    lines = [f'  {"":<{width}}' + ''.join(f'{run:>{c}}' for run, c in zip(runs, columns))]
+    for name in names:
+        lines.append(f'  {name:<{width}}' + ''.join(f'{cell[name][0]:>{c}}' for cell, c in
+                                                    zip(cells, columns))
+                     + f' {cells[0][name][1]}')
+    return '\n'.join(lines)
+
+
+def table_rows(metrics: dict[str, Any]) -> list[tuple[str, str, str]]:
+    """The metrics as (name, formatted value, unit) rows: fixed decimals per figure, 'not
+    settled' for a run that never settled."""
     final, solve = metrics['final'], metrics['solve_ms']
     settle = metrics['settling_time']
 
@@ -132,7 +160,8 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
         ('e_ss (last 10 %)', f'{metrics["e_ss"]:.4f}', 'm'),
         ('max |e|', f'{metrics["max_abs_e"]:.3f}', 'm'),
         ('IAE', f'{metrics["iae"]:.1f}', 'm s'),
-        ('settling time (|e| < 0.5 m)', 'never' if settle is None else f'{settle:.1f}', 's'),
+        ('settling time (|e| < 0.5 m)', 'not settled' if settle is None else f'{settle:.1f}',
+         '' if settle is None else 's'),
         ('max |N| / N_max', f'{metrics["max_abs_N"]:.3f} / {metrics["N_max"]:.3f}', 'N m'),
         ('commands non-finite / beyond N_max', f'{metrics.get("non_finite_N", 0)} / '
                                                f'{metrics.get("beyond_limit_N", 0)}', ''),
@@ -158,10 +187,7 @@ def format_table(metrics: dict[str, Any], title: str = '') -> str:
                                              f'{ms(solve_z["max"])}', 'ms'),
             ('vertical: solver failures', str(vertical.get('solver_failures', 0)), ''),
         ]
-    width = max(len(name) for name, _, _ in rows)
-    lines = [title] if title else []
-    lines += [f'  {name:<{width}}  {value:>22} {unit}' for name, value, unit in rows]
-    return '\n'.join(lines)
+    return rows
 
 
 def vertical_metrics(t: npt.ArrayLike, x: npt.ArrayLike, depth: npt.ArrayLike,

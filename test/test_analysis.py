@@ -46,7 +46,13 @@ def test_analyze_cli_and_plots(tmp_path):
     proc = auv_domp('compare', str(SAMPLES / 'paper_A_observer'),
                     str(SAMPLES / 'paper_A_no_observer'), '--plot', str(tmp_path / 'c.png'))
     assert proc.returncode == 0 and (tmp_path / 'c.png').is_file()
-    assert 'e_ss' in proc.stdout
+    # One row per figure with its unit, fixed decimals, 'not settled' (not 'never s').
+    lines = proc.stdout.splitlines()
+    iae = next(line for line in lines if line.strip().startswith('IAE'))
+    assert iae.split()[1:] == ['10798.4', '11669.2', 'm', 's']
+    settle = next(line for line in lines if 'settling time' in line)
+    assert settle.count('not settled') == 2 and not settle.rstrip().endswith('s')
+    assert 'e+' not in proc.stdout
 
 
 def test_bad_input_is_one_line_and_nonzero(tmp_path):

@@ -8,14 +8,13 @@ from pathlib import Path
 
 from auv_domp.cli import options
 
-COLUMNS = ('e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N')
-"""The metrics of the side-by-side table."""
-
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``compare`` subcommand."""
     p = sub.add_parser('compare', help='overlay two recorded runs',
-                       description='Overlay two bags on the paper figure set.')
+                       description='Tabulate the metrics of two bags side by side (with '
+                       'units; the vertical plane where both have it) and, with --plot, '
+                       'overlay them on the paper figure set.')
     p.add_argument('bag_a')
     p.add_argument('bag_b')
     options.add_params(p, 'parameters if the bags have none')
@@ -27,6 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     """Plot both runs and print their metrics."""
     from auv_domp.analysis import analyze, read_run
+    from auv_domp.metrics import compare_table
     from auv_domp.plots import plot_runs
 
     config = options.bag_config(args)
@@ -39,11 +39,10 @@ def run(args: argparse.Namespace) -> int:
     rows = {bag: analyze(bag, config) for bag in bags}
 
     def show_text() -> None:
-        print(f'{"metric":<18}' + ''.join(f'{Path(b).name:>24}' for b in rows))
-        for key in COLUMNS:
-            cells = ''.join(f'{"never" if m[key] is None else f"{m[key]:.4g}":>24}'
-                            for m in rows.values())
-            print(f'{key:<18}{cells}')
+        names = [Path(bag).name for bag in rows]
+        if len(set(names)) < len(names):
+            names = [str(bag) for bag in rows]
+        print(compare_table(dict(zip(names, rows.values()))))
         if args.plot:
             print(f'plot written to {args.plot}')
 
