@@ -28,6 +28,8 @@ of the compiled functions, so a change of speed or of leg needs no rebuild.
 
 from __future__ import annotations
 
+import math
+
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
@@ -136,13 +138,19 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
     ValueError
         when the current normal to the leg is not below the vehicle's speed.
     """
-    w = np.asarray(w, dtype=float)
+    # Plain floats and the math module: NumPy's scalar calls made this 0.34 ms a step, ten
+    # times the vertical solve itself.
+    w = [float(a) for a in np.asarray(w, dtype=float)]
+    u, theta_p = float(u), float(theta_p)
     q = -w[1]
     heave = 0.0
     for _ in range(TARGET_ITERATIONS):
         residual, slope = _heave_balance(heave, w, q, p, u, theta_p)
-        heave -= residual / slope
-    speed = float(np.hypot(u, heave))
+        step = residual / slope
+        heave -= step
+        if abs(step) <= 1e-15 * (1.0 + abs(heave)):
+            break  # converged to rounding
+    speed = math.hypot(u, heave)
     if abs(w[0]) >= speed:
         raise ValueError(f'vertical current across the leg {w[0]:g} m/s is not below the '
                          f'vehicle speed {speed:g} m/s')
@@ -152,13 +160,13 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
 
 
 def _pitch(heave, w1, u):
-    return float(np.arctan2(heave, u) + np.arcsin(np.clip(w1 / np.hypot(u, heave), -1, 1)))
+    return math.atan2(heave, u) + math.asin(min(max(w1 / math.hypot(u, heave), -1.0), 1.0))
 
 
 def _moment(theta, heave, q, w, p: VerticalParams, u, theta_p):
     """Moment that zeroes the pitch equation, N m."""
     return (-p.munk * u * heave + p.pitch_damping * u * q + p.pitch_damping_quadratic * abs(q)
-            * q + p.restoring * np.sin(theta + theta_p) - p.pitch_inertia * w[3])
+            * q + p.restoring * math.sin(theta + theta_p) - p.pitch_inertia * w[3])
 
 
 def _heave_balance(heave, w, q, p: VerticalParams, u, theta_p):

@@ -39,7 +39,7 @@ def test_bench_quick_json_has_the_fields():
                                                            'max_ms'}
         assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=1e-3)  # 1e-4 measured
     # The 3-D step beside the 2-D one: the vertical solves of a horizontal period added (a
-    # figure, not a target: x15 to x50 measured, the vertical SQP not in the native step).
+    # figure, not a target: x3.4 and x8.5 measured, five vertical solves per horizontal one).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0

@@ -218,3 +218,66 @@ def test_a_route_received_moves_the_estimate_to_its_first_leg(node):
     route.header.frame_id = 'map'
     node._on_route(route)
     assert node.routes.rejected == 1 and "frame 'map'" in node.routes.last_rejection
+
+
+VERTICAL = CONFIG.replace(vertical__enabled=True)
+
+
+def vertical_state(k):
+    """Vertical state [Z, theta, w, q] of sample k: 2 m above 10 m, pitching down."""
+    return np.array([-8.0 - 0.01 * k, 0.05 + 0.003 * k, 0.02, 0.01 - 0.0005 * k])
+
+
+def vertical_reference(moments):
+    """The core vertical estimator over samples 0..len(moments) (sample k's interval books
+    moments[k]), as mpc_node's VerticalGuidance books them."""
+    from auv_domp.estimation.vertical_estimator import VerticalEstimator
+    from auv_domp.route import Route
+    estimator = VerticalEstimator(VERTICAL, Route.from_config(VERTICAL))
+    out, x = [], None
+    for k in range(len(moments) + 1):
+        X, Y = state(k)[:2]
+        if x is not None:
+            estimator.observe(x, moments[k - 1], 2.5, PERIOD)
+        x = estimator.path_state(0, X, Y, vertical_state(k))
+        out.append(estimator.w_hat.copy())
+    return out
+
+
+@pytest.mark.parametrize('order', ['ahead', 'deferred', 'mixed'])
+def test_the_vertical_estimate_is_the_core_estimators_in_any_arrival_order(order):
+    # The estimate published beside the horizontal one is the same code fed the same samples
+    # and moments (torque.y), whether a command comes before the next odometry (the estimate
+    # goes out ahead), after it (the sample waits) or either way.
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = ObserverNode(context=context, parameter_overrides=overrides(VERTICAL))
+    published = {}
+    node._publish = lambda seconds: published.__setitem__(round(seconds, 9),
+                                                          node.vertical.w_hat.copy())
+    try:
+        moments = [1.0, 1.0, -2.0, -2.0, 0.5, 3.0, 3.0, -1.0]
+
+        def vertical_odom(k):
+            return conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
+                                        vertical=vertical_state(k))
+
+        node._on_odom(vertical_odom(0))
+        for k, M in enumerate(moments):
+            command = conversions.torque_command(0.5, k * PERIOD, 'base_link', M)
+            # (The first command comes in time: before any is heard a sample does not wait.)
+            late = k > 0 and (order == 'deferred' or (order == 'mixed' and k % 3 == 1))
+            if late:
+                node._on_odom(vertical_odom(k + 1))
+                node._on_torque(command)
+            else:
+                node._on_torque(command)
+                node._on_odom(vertical_odom(k + 1))
+        expected = vertical_reference(moments)
+        for k, w in enumerate(expected):
+            np.testing.assert_allclose(published[round(k * PERIOD, 9)], w, rtol=1e-12,
+                                       atol=1e-15)
+        assert np.any(expected[-1] != 0.0)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -8,10 +8,12 @@ compiled into one shared library, cached by their code (:mod:`auv_domp.control.c
 and called through ctypes with buffers allocated once: one call per
 :meth:`auv_domp.control.mpc.Mpc.step`, no Python per iteration.
 
-The problem is the one of :mod:`auv_domp.control.condensed` (same cost, bounds, held inputs, the
-same Gauss-Newton QP, solved by stages instead of through the condensed Hessian), so the answer is
-the same KKT point; the stopping rule is the KKT residual of the bound-constrained problem
-(the projected gradient, exact since ``J'r`` is the exact gradient) relative to the cost, or
+The problem is the one of :mod:`auv_domp.control.condensed` (same cost, bounds, held inputs, soft
+state bounds, the same Gauss-Newton QP, solved by stages instead of through the condensed
+Hessian), so the answer is the same KKT point; the model's last input may be a vector (the
+vertical plane's ``[u, theta_p]``, :mod:`auv_domp.control.vertical_mpc`); the stopping rule
+is the KKT residual of the bound-constrained problem (the projected gradient, exact since
+``J'r`` is the exact gradient) relative to the cost, or
 the QP step, which is that residual measured in N m (the local model's distance to the KKT
 point).
 """
@@ -56,7 +58,8 @@ class NativeUnavailable(RuntimeError):
 
 def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function]:
     """The stage with its Jacobians ``(x_next, A, B)``, and the stage alone."""
-    x, N, w, u = ca.SX.sym('x', NX), ca.SX.sym('N'), ca.SX.sym('w', NX), ca.SX.sym('u')
+    x, N, w = ca.SX.sym('x', NX), ca.SX.sym('N'), ca.SX.sym('w', NX)
+    u = ca.SX.sym('u', F.size1_in(3))
     x_next = F(x, N, w, u)
     stage = ca.Function('auv_domp_stage', [x, N, w, u],
                         [x_next, ca.densify(ca.jacobian(x_next, x)),
@@ -64,18 +67,26 @@ def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function]:
     return stage, ca.Function('auv_domp_F', [x, N, w, u], [x_next])
 
 
-def _build(F: ca.Function, vehicle) -> Path:
+def no_target(n_par: int) -> ca.Function:
+    """A target function that never has a steady state, for a model whose targets are always
+    given per stage (the vertical plane's)."""
+    w, u = ca.SX.sym('w', NX), ca.SX.sym('u', n_par)
+    return ca.Function('auv_domp_target', [w, u], [ca.DM.zeros(NX), 0.0, 0.0])
+
+
+def _build(F: ca.Function, target: ca.Function) -> Path:
     """The shared library of the step for this model, compiled once and cached."""
     if compiler() is None:
         raise NativeUnavailable('no C compiler')
     if not DRIVER.is_file():
         raise NativeUnavailable(f'{DRIVER} is not installed')
-    (stage, alone), target = _model_functions(F), steady_state_function(vehicle)
+    stage, alone = _model_functions(F)
     functions = (stage, target, alone)
     model = generate(functions, 'auv_domp_model')
     sizes = ''.join(f'#define AUV_DOMP_{name}_WORK {f.sz_w()}\n'
                     f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
                     for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone)))
+    sizes += f'#define AUV_DOMP_NPAR {F.size1_in(3)}\n'
     code = model + '\n' + sizes + DRIVER.read_text()
     # -march=native: a home shared between machines must not hand one machine's library
     # to another, so the host is part of the key.
@@ -91,11 +102,14 @@ class NativeStep:
 
     Parameters
     ----------
-    F : one control period of the prediction model, ``F(x, N, w, u) -> x+``.
-    vehicle : the prediction model's vehicle (for the offset-free target).
+    F : one control period of the prediction model, ``F(x, N, w, u) -> x+`` (``u`` the
+        scheduled inputs: the surge speed, or a vector starting with it).
+    vehicle : the prediction model's vehicle (for the offset-free target); None for a model
+        whose targets are always given (:func:`no_target`).
     Np, Nc, Q, R, P, max_iter, offset_free, time_budget, rti : as in ``MpcParams`` (``P``
         the (4, 4) terminal weight; ``time_budget`` s, 0: none; ``rti``: one Gauss-Newton
         step per warm-started call, used without a convergence test).
+    soft : weight of the soft state bounds given to :meth:`solve` (0: none).
 
     Raises
     ------
@@ -105,9 +119,11 @@ class NativeStep:
 
     def __init__(self, F: ca.Function, vehicle, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
                  P: Array, max_iter: int, offset_free: bool, time_budget: float,
-                 rti: bool = False) -> None:
+                 rti: bool = False, soft: float = 0.0) -> None:
         self.Np, self.Nc = Np, Nc
-        lib = ctypes.CDLL(str(_build(F, vehicle)))
+        n_par = F.size1_in(3)
+        target = no_target(n_par) if vehicle is None else steady_state_function(vehicle)
+        lib = ctypes.CDLL(str(_build(F, target)))
         self._call = lib.auv_domp_call
         self._call.restype = ctypes.c_int
         self._call.argtypes = [ctypes.c_void_p]
@@ -117,10 +133,12 @@ class NativeStep:
         self.cfg = np.concatenate(([Np, Nc, max_iter, R], np.asarray(Q, dtype=float),
                                    np.asarray(P, dtype=float).ravel(order='F'),
                                    [KKT_TOLERANCE, STEP_TOLERANCE, time_budget,
-                                    1.0 if offset_free else 0.0, 1.0 if rti else 0.0]))
-        # io = [x0 (4), w (4), u, N_max, warm, stage targets given]
-        self.io = np.zeros(12)
-        self.x0, self.w = self.io[0:4], self.io[4:8]
+                                    1.0 if offset_free else 0.0, 1.0 if rti else 0.0, soft]))
+        # io = [x0 (4), w (4), N_max, warm, stage targets given, u (n_par), lo (4), hi (4)]
+        self.io = np.zeros(11 + n_par + 8)
+        self.x0, self.w, self.par = self.io[0:4], self.io[4:8], self.io[11:11 + n_par]
+        self.bounds = self.io[11 + n_par:]
+        self.bounds[4:] = 1e300  # none until given
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
@@ -130,24 +148,30 @@ class NativeStep:
         self._table_pointer = ctypes.c_void_p(ctypes.addressof(self._table))
         self.index = np.minimum(np.arange(Np), Nc - 1)
 
-    def solve(self, x0: Array, w: Array, u: float, N_max: float,
-              targets: tuple[Array, Array] | None, warm: bool
+    def solve(self, x0: Array, w: Array, u, N_max: float,
+              targets: tuple[Array, Array] | None, warm: bool,
+              bounds: tuple[Array, Array] | None = None
               ) -> tuple[bool, str, int, Array, Array]:
         """One step from the measured state ``x0`` with the estimate ``w`` at speed ``u``
-        (m/s) within ``|N| <= N_max`` (N m); ``targets`` per stage or None (offset-free
-        target or zero, computed inside); ``warm``: start from the previous solution shifted.
+        (m/s; or the model's vector of scheduled inputs) within ``|N| <= N_max`` (N m);
+        ``targets`` per stage or None (offset-free target or zero, computed inside);
+        ``warm``: start from the previous solution shifted; ``bounds``: the soft state
+        bounds (lower, upper), each (4,).
 
         Returns success, status text, iterations, X (Np + 1, 4), N_pred (Np,).
         """
         io = self.io
         self.x0[:] = x0
         self.w[:] = w
-        io[8], io[9], io[10] = u, N_max, warm
+        self.par[:] = u
+        io[8], io[9] = N_max, warm
+        if bounds is not None:
+            self.bounds[:4], self.bounds[4:] = bounds
         if targets is None:
-            io[11] = 0.0
+            io[10] = 0.0
         else:
             self.x_t[:], self.N_t[:] = targets
-            io[11] = 1.0
+            io[10] = 1.0
         status = self._call(self._table_pointer)
         return (status == 0, STATUS.get(status, f'status {status}'), int(self.out[1]),
                 self.X.copy(), self.U[self.index])

@@ -3,9 +3,13 @@
  *
  * Compiled after the CasADi-generated functions of the vehicle's model, in the same
  * translation unit:
- *   auv_domp_stage(x, N, w, u) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
- *   auv_domp_target(w, u)      -> (x_t (4), N_t, ok)   the offset-free steady state
- *   auv_domp_F(x, N, w, u)     -> x_next                the stage alone (RTI's prediction)
+ *   auv_domp_stage(x, N, w, c) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
+ *   auv_domp_target(w, c)      -> (x_t (4), N_t, ok)   the offset-free steady state
+ *   auv_domp_F(x, N, w, c)     -> x_next                the stage alone (RTI's prediction)
+ * with c the model's AUV_DOMP_NPAR scheduled inputs (the surge speed u; for the vertical
+ * plane also the leg's pitch). Soft state bounds (the vertical plane's pitch limit and depth
+ * envelope) add rho |x_i - clip(x_i, lo, hi)|^2 per stage: their gradient joins the state
+ * cost's, and rho joins Q in the Gauss-Newton Hessian where a state is beyond its bound.
  * Everything else is here: the warm start's shift, the target, the cost and its exact
  * gradient by an adjoint pass (evaluate), the box QP of the torques by projected Newton
  * steps whose Newton directions and Hessian products run by stages (a Riccati recursion,
@@ -22,6 +26,10 @@
 #include <time.h>
 
 #define NX 4
+
+#ifndef AUV_DOMP_NPAR
+#define AUV_DOMP_NPAR 1
+#endif
 
 /* Four doubles in one vector register (GCC and Clang vector extensions; a machine without
  * 256-bit registers gets pairs). Loads and stores through memcpy: the work array is only
@@ -42,17 +50,20 @@ enum { OK = 0, MAX_ITER = 1, QP_FAILED = 2, LINE_SEARCH_FAILED = 3, BUDGET = 4,
 
 /* cfg layout (doubles). */
 enum { C_NP, C_NC, C_MAX_ITER, C_R, C_Q /* 4 */, C_P = C_Q + 4 /* 16 */, C_KKT_TOL = C_P + 16,
-       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_RTI, C_SIZE };
+       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_RTI, C_SOFT, C_SIZE };
 
 typedef struct {
   int Np, Nc, max_iter, rti;
   double R, Q[NX], P[NX * NX], kkt_tol, step_tol;
   double budget, start;
   const double *x0, *w, *x_t, *N_t;
-  double u, N_max;
+  double par[AUV_DOMP_NPAR], N_max;
+  double soft, lo[NX], hi[NX];  /* soft state bounds, weight rho (0: none) */
   /* scratch */
   double *g, *X, *d, *grad, *dir, *trial, *step, *gt, *Xt;
   double *As, *Bs, *DX;  /* per stage: A_i, B_i, x_{i+1} - x_t */
+  double *G, *QX;  /* per stage: the stage cost's gradient at x_{i+1}; per state x_i its
+                    * Gauss-Newton weight (Q, plus rho beyond a soft bound) */
   double M[(NX + 1) * (NX + 1)];  /* the QP's cost-to-go of [dx_Nc; held torque] */
   double *K, *kff, *DXQ;  /* the QP's gains (4 Nc, Nc) and states (4 (Np + 1)) */
   int *free_mask;
@@ -68,16 +79,17 @@ static double now(void) {
 long long auv_domp_work_size(int Np, int Nc) {
   /* g, gt (2), d, grad, dir, trial, step, U guesses (2): 10 Nc; QP gains 5 Nc; free mask
    * Nc (as doubles); Xt, QP states: 8 (Np + 1); stage targets: 5 Np; stage terms A, B, dx:
-   * 24 Np. */
-  return 16LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np + 64;
+   * 24 Np; stage gradients and weights: 4 Np + 4 (Np + 1). */
+  return 16LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np
+         + NX * Np + NX * (Np + 1LL) + 64;
 }
 
-/* The adjoint one stage back, l <- Q dx + A' l: from the gradient of the cost from x_{i+1} on
- * (l) to that from x_i on, dx the deviation of x_i (Q diagonal). */
-static void adjoint_back(const double *A, const double *Q, const double *dx, double *l) {
+/* The adjoint one stage back, l <- gx + A' l: from the gradient of the cost from x_{i+1} on
+ * (l) to that from x_i on, gx the gradient of x_i's own cost (Q dx, and the soft bounds'). */
+static void adjoint_back(const double *A, const double *gx, double *l) {
   double ln[NX];
   for (int c = 0; c < NX; ++c) {
-    double acc = Q[c] * dx[c];
+    double acc = gx[c];
     for (int r = 0; r < NX; ++r) acc += A[r + NX * c] * l[r];
     ln[c] = acc;
   }
@@ -98,16 +110,28 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
   for (int i = 0; i < Np; ++i) {
     const int k = i < Nc ? i : Nc - 1;
     const double N = U[k];
-    const double *arg[4] = {X + NX * i, &N, p->w, &p->u};
+    const double *arg[4] = {X + NX * i, &N, p->w, p->par};
     double *res[3] = {X + NX * (i + 1), As + NX * NX * i, Bs + NX * i};
     long long iw[AUV_DOMP_STAGE_IW + 1];
     double wk[AUV_DOMP_STAGE_WORK + 1];
     if (auv_domp_stage(arg, res, iw, wk, 0)) return NOT_FINITE;
     const double *xt = p->x_t + NX * i, *xn = X + NX * (i + 1);
-    double *dx = DX + NX * i;
+    double *dx = DX + NX * i, *gx = p->G + NX * i, *qx = p->QX + NX * (i + 1);
     for (int r = 0; r < NX; ++r) {
       dx[r] = xn[r] - xt[r];
       total += p->Q[r] * dx[r] * dx[r];
+      gx[r] = p->Q[r] * dx[r];
+      qx[r] = p->Q[r];
+    }
+    if (p->soft > 0.0) {
+      for (int r = 0; r < NX; ++r) {
+        const double excess = xn[r] - fmin(fmax(xn[r], p->lo[r]), p->hi[r]);
+        if (excess != 0.0) {
+          total += p->soft * excess * excess;
+          gx[r] += p->soft * excess;
+          qx[r] += p->soft;
+        }
+      }
     }
     const double du = N - p->N_t[i];
     total += p->R * du * du;
@@ -120,7 +144,7 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     double acc = 0.0;
     for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * dxN[c];
     total += dxN[r] * acc;
-    l[r] = acc + p->Q[r] * dxN[r];
+    l[r] = acc + p->G[NX * (Np - 1) + r];
   }
   /* Backward: at stage i, l belongs to x_{i+1}. */
   for (int i = Np - 1; i >= 0; --i) {
@@ -129,7 +153,7 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     for (int r = 0; r < NX; ++r) gb += B[r] * l[r];
     g[i < Nc ? i : Nc - 1] += gb;
     if (i == 0) break;
-    adjoint_back(A, p->Q, DX + NX * (i - 1), l);
+    adjoint_back(A, p->G + NX * (i - 1), l);
   }
   *cost = 0.5 * total;
   if (!isfinite(*cost)) return NOT_FINITE;
@@ -189,11 +213,12 @@ static void riccati_tail(Problem *p) {
   double *M = p->M;
   memset(M, 0, sizeof(p->M));
   for (int r = 0; r < NX; ++r)
-    for (int c = 0; c < NX; ++c) M[r + NZ * c] = p->P[r + NX * c] + (r == c ? p->Q[r] : 0.0);
+    for (int c = 0; c < NX; ++c)
+      M[r + NZ * c] = p->P[r + NX * c] + (r == c ? p->QX[NX * p->Np + r] : 0.0);
   for (int i = p->Np - 1; i >= p->Nc; --i) {
     double xx[NX * NX], xu[NX];
     const double uu = stage_back(M, NZ, M + NZ * NX, M[NX + NZ * NX], p->As + NX * NX * i,
-                                 p->Bs + NX * i, p->Q, xx, xu);
+                                 p->Bs + NX * i, p->QX + NX * i, xx, xu);
     for (int c = 0; c < NX; ++c) {
       for (int r = 0; r < NX; ++r) M[r + NZ * c] = xx[r + NX * c];
       M[NX + NZ * c] = M[c + NZ * NX] = xu[c];
@@ -217,7 +242,7 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
   for (int i = Nc - 1; i >= 0; --i) {
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
     double xx[NX * NX], b[NX];  /* b: the coupling of this torque with dx_i */
-    const double s = p->R + stage_back(next_P, ld, m, m_uu, A, B, p->Q, xx, b);
+    const double s = p->R + stage_back(next_P, ld, m, m_uu, A, B, p->QX + NX * i, xx, b);
     double c = grad[i], pn[NX];
     for (int r = 0; r < NX; ++r) c += B[r] * pl[r];
     for (int col = 0; col < NX; ++col) {
@@ -264,7 +289,8 @@ static double riccati_quad(Problem *p, const double *v) {
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
     double *xn = dx + NX * (i + 1);
     linear_step(A, B, x, v[k], xn);
-    for (int r = 0; r < NX; ++r) quad += p->Q[r] * xn[r] * xn[r];
+    const double *qx = p->QX + NX * (i + 1);
+    for (int r = 0; r < NX; ++r) quad += qx[r] * xn[r] * xn[r];
     quad += p->R * v[k] * v[k];
   }
   const double *xN = dx + NX * Np;
@@ -280,7 +306,7 @@ static void riccati_product(Problem *p, const double *v, double *Hv) {
   const double *dx = p->DXQ, *xN = dx + NX * Np;
   double l[NX];
   for (int r = 0; r < NX; ++r) {
-    double acc = p->Q[r] * xN[r];
+    double acc = p->QX[NX * Np + r] * xN[r];
     for (int c = 0; c < NX; ++c) acc += p->P[r + NX * c] * xN[c];
     l[r] = acc;
   }
@@ -289,7 +315,10 @@ static void riccati_product(Problem *p, const double *v, double *Hv) {
     const int k = i < Nc ? i : Nc - 1;
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *x = dx + NX * i;
     Hv[k] += p->R * v[k] + B[0] * l[0] + B[1] * l[1] + B[2] * l[2] + B[3] * l[3];
-    adjoint_back(A, p->Q, x, l);
+    double gx[NX];
+    const double *qx = p->QX + NX * i;
+    for (int r = 0; r < NX; ++r) gx[r] = qx[r] * x[r];
+    adjoint_back(A, gx, l);
   }
 }
 
@@ -355,7 +384,7 @@ static int rollout(Problem *p, const double *U, double *X) {
   memcpy(X, p->x0, sizeof(double) * NX);
   for (int i = 0; i < p->Np; ++i) {
     const double N = U[i < p->Nc ? i : p->Nc - 1];
-    const double *arg[4] = {X + NX * i, &N, p->w, &p->u};
+    const double *arg[4] = {X + NX * i, &N, p->w, p->par};
     double *res[1] = {X + NX * (i + 1)};
     long long iw[AUV_DOMP_F_IW + 1];
     double wk[AUV_DOMP_F_WORK + 1];
@@ -424,16 +453,17 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
 }
 
 /* One control step.
- *   cfg: see the enum above; x0 (4), w (4), u (m/s), N_max (N m);
+ *   cfg: see the enum above; x0 (4), w (4), par (AUV_DOMP_NPAR: u in m/s first), N_max
+ *   (N m); bounds: the soft state bounds [lo (4), hi (4)] (used with cfg[C_SOFT] > 0);
  *   targets: per-stage x_t (Np x 4, row per stage) and N_t (Np), or NULL for the
  *     offset-free steady state (cfg[C_OFFSET_FREE]) or zero;
  *   U (Nc): in, the previous solution when warm (shifted here); out, the solution;
  *   X ((Np + 1) x 4): out, predicted states; out: [cost, iterations, kkt, status,
  *   evaluations of the model over the horizon, QP iterations].
  * Returns the status (0: solved). */
-int auv_domp_step(const double *cfg, const double *x0, const double *w, double u,
-                  double N_max, const double *x_t, const double *N_t, double *U, int warm,
-                  double *X, double *out, double *work) {
+int auv_domp_step(const double *cfg, const double *x0, const double *w, const double *par,
+                  double N_max, const double *bounds, const double *x_t, const double *N_t,
+                  double *U, int warm, double *X, double *out, double *work) {
   Problem p;
   p.start = now();
   p.Np = (int) cfg[C_NP];
@@ -446,7 +476,11 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.kkt_tol = cfg[C_KKT_TOL];
   p.step_tol = cfg[C_STEP_TOL];
   p.budget = cfg[C_BUDGET];
-  p.x0 = x0; p.w = w; p.u = u; p.N_max = N_max;
+  p.x0 = x0; p.w = w; p.N_max = N_max;
+  memcpy(p.par, par, sizeof(p.par));
+  p.soft = cfg[C_SOFT];
+  memcpy(p.lo, bounds, sizeof(p.lo));
+  memcpy(p.hi, bounds + NX, sizeof(p.hi));
   p.evaluations = p.qp_iterations = 0;
   const int Np = p.Np, Nc = p.Nc;
   double *cursor = work;
@@ -470,11 +504,14 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
   p.K = cursor; cursor += NX * Nc;
   p.kff = cursor; cursor += Nc;
   p.DXQ = cursor; cursor += NX * (Np + 1);
+  p.G = cursor; cursor += NX * Np;
+  p.QX = cursor; cursor += NX * (Np + 1);
+  for (int r = 0; r < NX; ++r) p.QX[r] = p.Q[r];  /* x_0: fixed, its weight never used */
 
   if (x_t == NULL) {
     double xs[NX] = {0.0, 0.0, 0.0, 0.0}, Ns = 0.0, ok = 0.0;
     if (cfg[C_OFFSET_FREE] != 0.0) {
-      const double *arg[2] = {w, &u};
+      const double *arg[2] = {w, par};
       double *res[3] = {xs, &Ns, &ok};
       long long iw[AUV_DOMP_TARGET_IW + 1];
       double wk[AUV_DOMP_TARGET_WORK + 1];
@@ -532,11 +569,13 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, double u
 
 /* auv_domp_step with its buffers behind one table, for a caller that pays per argument
  * (ctypes: about 0.3 us each):
- *   b[0] cfg; b[1] io = [x0 (4), w (4), u, N_max, warm, stage targets given];
+ *   b[0] cfg; b[1] io = [x0 (4), w (4), N_max, warm, stage targets given,
+ *     par (AUV_DOMP_NPAR), soft bounds lo (4), hi (4)];
  *   b[2] x_t; b[3] N_t; b[4] U; b[5] X; b[6] out; b[7] work. */
 int auv_domp_call(double *const *b) {
   const double *io = b[1];
-  const int targets = io[11] != 0.0;
-  return auv_domp_step(b[0], io, io + 4, io[8], io[9], targets ? b[2] : NULL,
-                       targets ? b[3] : NULL, b[4], (int) io[10], b[5], b[6], b[7]);
+  const int targets = io[10] != 0.0;
+  return auv_domp_step(b[0], io, io + 4, io + 11, io[8], io + 11 + AUV_DOMP_NPAR,
+                       targets ? b[2] : NULL, targets ? b[3] : NULL, b[4], (int) io[9], b[5],
+                       b[6], b[7]);
 }

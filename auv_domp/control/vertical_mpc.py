@@ -14,9 +14,11 @@ Problem at each step, with the estimate ``what`` held over the horizon (the twin
 in depth. The pitch limit ``|theta| <= theta_max`` and the depth envelope are soft (the weight
 ``rho = vertical.envelope_weight``), because a hard state bound can be infeasible after a
 disturbance; ``lo, hi`` bound ``theta_r`` to ``+-theta_max - theta_p`` and ``e_z`` to the
-envelope at the vehicle's position. Solved by the condensed Gauss-Newton SQP of
-:mod:`auv_domp.control.condensed` (the Python-driven path; the single native call of the
-horizontal plane is not built for this model yet).
+envelope at the vehicle's position. Solved by the condensed Gauss-Newton SQP in one native
+call (:mod:`auv_domp.control.native`, the horizontal plane's step with the leg's pitch as a
+second scheduled input and the soft bounds), or by the Python-driven path of
+:mod:`auv_domp.control.condensed` where that cannot be built and under
+``vertical.stern_rate_limit`` (its general QP).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import numpy.typing as npt
 
 from auv_domp.config import VerticalParams
 from auv_domp.control.condensed import CondensedSolver, RateLimit
+from auv_domp.control.native import NativeStep, NativeUnavailable
 from auv_domp.vertical_model import discrete_model, NX, steady_state
 
 Array = npt.NDArray[np.float64]
@@ -82,12 +85,29 @@ class VerticalMpc:
         self.params = vertical
         self.offset_free = offset_free
         self._F = discrete_model(vertical, vertical.Ts, vertical.substeps)
-        self._solver = CondensedSolver(self._F, vertical.Np, vertical.Nc, vertical.Q,
-                                       vertical.R, np.zeros((NX, NX)), max_iter,
-                                       soft=vertical.envelope_weight)
+        no_terminal = np.zeros((NX, NX))
+        self._native: NativeStep | None = None
+        if vertical.stern_rate_limit <= 0.0:
+            try:
+                self._native = NativeStep(self._F, None, vertical.Np, vertical.Nc, vertical.Q,
+                                          vertical.R, no_terminal, max_iter, False, 0.0,
+                                          soft=vertical.envelope_weight)
+            except NativeUnavailable:
+                self._native = None
+        self._solver: CondensedSolver | None = None
+        if self._native is None:
+            self._solver = CondensedSolver(self._F, vertical.Np, vertical.Nc, vertical.Q,
+                                           vertical.R, no_terminal, max_iter,
+                                           soft=vertical.envelope_weight)
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
         self.failures = 0
         self.reset()
+
+    @property
+    def uses_native(self) -> bool:
+        """True when the step runs as one compiled native call; False on the Python-driven
+        solver (no C compiler, or ``vertical.stern_rate_limit``)."""
+        return self._native is not None
 
     def reset(self) -> None:
         """Forget the warm start and the previous plan."""
@@ -135,9 +155,14 @@ class VerticalMpc:
         targets = np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t)
         bounds = self.bounds(theta_p, e_z_range)
         start = time.perf_counter()
-        U, X, success, iterations, status = self._solver.solve_from(
-            self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max,
-            rate=self.rate_limit(u, M_max, previous), bounds=bounds)
+        if self._native is not None:
+            success, status, iterations, X, _ = self._native.solve(
+                x, w_hat, (u, theta_p), M_max, targets, self._U is not None, bounds)
+            U = self._native.U.copy()
+        else:
+            U, X, success, iterations, status = self._solver.solve_from(
+                self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max,
+                rate=self.rate_limit(u, M_max, previous), bounds=bounds)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
         if success:

@@ -139,7 +139,7 @@ class ObserverNode(Managed, LifecycleNode):
         self.wrench_pub = self.create_publisher(WrenchStamped, topics.WRENCH, qos.PUBLISHER)
         subscriptions = [
             self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
-                                     qos.COMMAND),
+                                     qos.COMMAND_OBSERVER),
             self.create_subscription(Odometry, topics.ODOM, self._on_odom,
                                      qos.ODOMETRY_OBSERVER),
             self.create_subscription(Path, topics.ROUTE, self._on_route, qos.ROUTE)]

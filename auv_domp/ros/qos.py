@@ -16,6 +16,10 @@ Subscribers choose how much they keep:
   gate throws the junk away, and the node keeps up with the genuine rate, so nothing old
   piles up. A reliable publisher serves it.
 - ``COMMAND``: reliable, keep last 1. The rudder torque must arrive, and only the newest counts.
+- ``COMMAND_OBSERVER``: reliable, keep last 50. The observer books each interval with the
+  command stamped with its start, so it keeps them all: with keep-last 1 a command that came
+  while the node was busy was replaced by the next one before it was taken, and the interval
+  was booked with the newer command (the vertical estimate 8.6e-4 off mpc_node's own).
 - ``ESTIMATE``: reliable, keep last 5. The controller pairs an estimate with the odometry of
   the same stamp, so a few stay queued.
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
@@ -40,6 +44,7 @@ PUBLISHER = _keep_last(1000)
 ODOMETRY_OBSERVER = _keep_last(100)
 ODOMETRY_CONTROL = _keep_last(50, ReliabilityPolicy.BEST_EFFORT)
 COMMAND = _keep_last(1)
+COMMAND_OBSERVER = _keep_last(50)
 ESTIMATE = _keep_last(5)
 CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 DIAGNOSTICS = _keep_last(10)
