@@ -54,6 +54,31 @@ def test_invalid_runtime_change_is_refused_and_old_value_kept(graph):
     assert not result.successful and 'read-only' in result.reason.lower()
 
 
+def test_both_horizons_change_at_once_in_one_atomic_request(graph):
+    # Np = Nc = 10 to 20 each: Nc alone first is refused (Nc > Np, with how to do it), both
+    # in one request (what ros2 param load sends) are checked together and taken.
+    from rcl_interfaces.srv import SetParametersAtomically
+    node, client, executor = graph
+    refused = set_remote(client, executor, 'mpc.Nc', 20)
+    assert not refused.successful and 'set_parameters_atomically' in refused.reason
+    service = client.create_client(SetParametersAtomically,
+                                   '/mpc_node/set_parameters_atomically')
+    for _ in range(200):
+        if service.service_is_ready():
+            break
+        executor.spin_once(timeout_sec=0.05)
+    future = service.call_async(SetParametersAtomically.Request(parameters=[
+        Parameter('mpc.Nc', value=20).to_parameter_msg(),
+        Parameter('mpc.Np', value=20).to_parameter_msg()]))
+    for _ in range(200):
+        if future.done():
+            break
+        executor.spin_once(timeout_sec=0.05)
+    result = future.result().result
+    assert result.successful, result.reason
+    assert (node.get_parameter('mpc.Np').value, node.get_parameter('mpc.Nc').value) == (20, 20)
+
+
 def test_valid_runtime_change_rebuilds_the_solver_between_steps(graph):
     node, client, executor = graph
     result = set_remote(client, executor, 'mpc.Np', 20)

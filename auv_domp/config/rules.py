@@ -26,7 +26,9 @@ def check_rules(config: Config) -> None:
     mpc, obs = config.mpc, config.observer
     if mpc.Nc > mpc.Np:
         raise ConfigError(f'mpc.Nc = {mpc.Nc} must be <= mpc.Np = {mpc.Np} '
-                          '(control horizon within the prediction horizon)')
+                          '(control horizon within the prediction horizon; to change both, '
+                          'set them in one request: ros2 param load, or '
+                          'set_parameters_atomically; or shorten mpc.Nc first)')
     steps = config.mpc.Ts * obs.rate
     if abs(steps - round(steps)) > 1e-6 or round(steps) < 1:
         raise ConfigError(f'observer.rate = {obs.rate:g} Hz must be a whole multiple of the '
@@ -82,7 +84,9 @@ def _check_surge_steps(values: list) -> None:
 def _check_vertical(config: Config) -> None:
     vertical = config.vertical
     if vertical.Nc > vertical.Np:
-        raise ConfigError(f'vertical.Nc = {vertical.Nc} must be <= vertical.Np = {vertical.Np}')
+        raise ConfigError(f'vertical.Nc = {vertical.Nc} must be <= vertical.Np = {vertical.Np} '
+                          '(to change both, set them in one request, or shorten '
+                          'vertical.Nc first)')
     steps = vertical.Ts * config.observer.rate
     if vertical.enabled and (abs(steps - round(steps)) > 1e-6 or round(steps) < 1):
         raise ConfigError(f'vertical.Ts = {vertical.Ts:g} s must be a whole number of observer '
