@@ -38,8 +38,9 @@ reproduce: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/auv-domp bench
 
+# Two workers (test/conftest.py: the ROS tests on one, the core's files on the other).
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
 clean:
 	rm -rf $(VENV) build install log out .pytest_cache

@@ -61,6 +61,7 @@ setup(
         'test': [
             'threadpoolctl>=3.1,<4',
             'pytest>=8,<10',
+            'pytest-xdist>=3.5,<4',
             'flake8>=7,<8',
             'hypothesis>=6.100,<7',
             'rosbags>=0.10,<1',
