@@ -11,7 +11,7 @@ BIN := $(VENV)/bin
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test reproduce bags bench clean
+.PHONY: setup run test test-core reproduce bags bench clean
 
 setup: $(STAMP)
 
@@ -38,9 +38,37 @@ reproduce: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/auv-domp bench
 
-# Two workers (test/conftest.py: the ROS tests on one, the core's files on the other).
+# Two workers (test/conftest.py: the ROS tests on one, the core's files on the other), then
+# the core on Python 3.12.
 test: $(STAMP)
 	$(BIN)/python -m pytest -n 2 --dist loadgroup
+	@$(MAKE) --no-print-directory test-core
+
+# The core without ROS on Jazzy's own Python (Ubuntu 24.04 ships 3.12; the ROS wheels here are
+# cp311-only): its own environment with the core's dependencies, and the tests of the model,
+# observer, MPC (the native step compiled under it), parameters and routes. Skipped, saying
+# so, where no 3.12 runs (pyenv's shim answers to python3.12 without one).
+PYTHON_CORE ?= $(firstword $(wildcard $(HOME)/.pyenv/versions/3.12*/bin/python3.12) python3.12)
+CORE_VENV := .venv-py312
+CORE_STAMP := $(CORE_VENV)/.installed
+CORE_TESTS := test/test_core_imports.py test/test_model.py test/test_observer.py \
+	test/test_mpc.py test/test_native.py test/test_params.py test/test_geometry.py \
+	test/test_route.py test/test_gate.py test/test_metrics.py test/test_command.py \
+	test/test_currents.py test/test_speed.py
+
+test-core:
+	@if $(PYTHON_CORE) -c 'import sys; sys.exit(sys.version_info[:2] != (3, 12))' 2>/dev/null; \
+	then $(MAKE) --no-print-directory $(CORE_STAMP) && \
+		$(CORE_VENV)/bin/python -m pytest -q -p no:cacheprovider $(CORE_TESTS); \
+	else echo "test-core: skipped: no Python 3.12 runs here (PYTHON_CORE=$(PYTHON_CORE));" \
+		"the core's claim to run on 3.12 is not tested"; fi
+
+$(CORE_STAMP): setup.py setup.cfg package.xml
+	$(PYTHON_CORE) -m venv $(CORE_VENV)
+	$(CORE_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(CORE_VENV)/bin/python -m pip install --quiet -e . 'pytest>=8,<10' 'pytest-xdist>=3.5,<4' \
+		'hypothesis>=6.100,<7'
+	touch $(CORE_STAMP)
 
 clean:
-	rm -rf $(VENV) build install log out .pytest_cache
+	rm -rf $(VENV) $(CORE_VENV) build install log out .pytest_cache

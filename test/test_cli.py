@@ -62,7 +62,7 @@ def test_bad_parameter_is_one_line_and_exit_2(tmp_path):
 
 def test_help_on_every_command():
     commands = ('simulate', 'reproduce', 'run', 'analyze', 'compare', 'recover', 'replay',
-                'bench')
+                'bench', 'layout', 'foxglove', 'identify', 'sweep', 'params')
     for args in (['--help'], *([command, '--help'] for command in commands)):
         proc = auv_domp(*args)
         assert proc.returncode == 0 and 'usage: auv-domp' in proc.stdout

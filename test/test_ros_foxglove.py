@@ -32,10 +32,11 @@ SUBPROTOCOLS = ['foxglove.sdk.v1', 'foxglove.websocket.v1']
 MESSAGE_DATA = 0x01
 
 
-def start_bridge(env) -> tuple[subprocess.Popen, int]:
+def start_bridge(env, *options: str) -> tuple[subprocess.Popen, int]:
     exe = Path(sys.executable).with_name('auv-domp')
-    proc = subprocess.Popen([str(exe), 'foxglove', '--port', '0'], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env)
+    proc = subprocess.Popen([str(exe), 'foxglove', '--port', '0', *options],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)
     deadline = time.monotonic() + 60
     lines = []
     for line in proc.stdout:
@@ -108,6 +109,36 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
+
+
+def test_a_namespace_serves_the_loop_of_that_namespace(dds_env, tmp_path):
+    # --namespace /auv1: the loop's topics under it, /diagnostics global; auv-domp layout
+    # writes the layout and RViz config naming exactly those channels.
+    proc, port = start_bridge(dds_env, '--namespace', '/auv1')
+    try:
+        with connect(f'ws://127.0.0.1:{port}', subprotocols=SUBPROTOCOLS,
+                     open_timeout=10) as ws:
+            channels = set()
+            while '/auv1/odom' not in channels:
+                message = json.loads(ws.recv(timeout=10))
+                if message['op'] == 'advertise':
+                    channels |= {c['topic'] for c in message['channels']}
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 0, out
+    assert '/diagnostics' in channels and '/odom' not in channels
+    assert {c for c in channels if c != '/diagnostics'} == {
+        c for c in channels if c.startswith('/auv1/')}
+    exe = Path(sys.executable).with_name('auv-domp')
+    written = subprocess.run([str(exe), 'layout', '--namespace', '/auv1', '--out',
+                              str(tmp_path), '--json'], capture_output=True, text=True)
+    assert written.returncode == 0, written.stderr
+    text = (tmp_path / 'foxglove_layout.json').read_text()
+    named = set(re.findall(r'"(/[a-z0-9_/]+?)(?:\.|\[|")', text))
+    assert named and named <= channels, named - channels
+    rviz = (tmp_path / 'auv_domp.rviz').read_text()
+    assert set(re.findall(r'Value: (/\S+)', rviz)) <= channels
 
 
 def test_run_serves_the_loop_live_in_the_domain_it_is_given(dds_env):

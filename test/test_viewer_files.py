@@ -44,3 +44,22 @@ def test_the_rviz_config_shows_loop_topics_in_odom():
     assert manager['Global Options']['Fixed Frame'] == 'odom'
     topics = {d['Topic']['Value'] for d in manager['Displays'] if 'Topic' in d}
     assert topics == {'/mpc/markers', '/mpc/predicted_path', '/odom'} and topics <= TOPICS
+
+
+def test_the_committed_rviz_config_is_the_generated_one_and_a_namespace_moves_its_topics():
+    from auv_domp.view.rviz_config import rviz_config
+    assert (CONFIG / 'auv_domp.rviz').read_text() == rviz_config()
+    config = yaml.safe_load(rviz_config('/auv1'))
+    topics = {d['Topic']['Value'] for d in config['Visualization Manager']['Displays']
+              if 'Topic' in d}
+    assert topics == {'/auv1/mpc/markers', '/auv1/mpc/predicted_path', '/auv1/odom'}
+
+
+def test_a_namespaced_layout_names_its_topics_under_the_namespace():
+    text = layout_json('/fleet/auv1')
+    paths = set(re.findall(r'"(/[a-z0-9_/]+?)(?:\.|\[|")', text))
+    assert '/diagnostics' in paths
+    assert {p for p in paths if p != '/diagnostics'} == {
+        '/fleet/auv1/' + name.lstrip('/') for name in
+        ('mpc/markers', 'mpc/predicted_path', 'mpc/tracking', 'disturbance/current',
+         'disturbance/wrench', 'truth/disturbance/current', 'truth/disturbance/wrench')}

@@ -11,14 +11,14 @@ import argparse
 import sys
 from typing import Sequence
 
-from auv_domp.cli import (analyze, bench, compare, foxglove, identify, options, params,
-                          recover, replay, reproduce, run, simulate, sweep)
+from auv_domp.cli import (analyze, bench, compare, foxglove, identify, layout, options,
+                          params, recover, replay, reproduce, run, simulate, sweep)
 from auv_domp.config import ConfigError
 from auv_domp.recording.writer import BagError
 from auv_domp.runtime.blas import single_threaded_blas
 
-SUBCOMMANDS = (simulate, reproduce, run, foxglove, analyze, compare, identify, recover,
-               replay, sweep, bench, params)
+SUBCOMMANDS = (simulate, reproduce, run, foxglove, layout, analyze, compare, identify,
+               recover, replay, sweep, bench, params)
 """The subcommand modules, in the order ``--help`` lists them; each has ``add_parser`` and
 ``run``."""
 

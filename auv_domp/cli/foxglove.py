@@ -19,6 +19,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     options.add_domain_id(p, 'ROS_DOMAIN_ID of the loop (default: $ROS_DOMAIN_ID, else 0; '
                           'auv-domp run prints its own)')
     add_foxglove_arguments(p)
+    options.add_namespace(p, 'namespace of the loop (for example /auv1): its relative topics '
+                          'are served under it, /diagnostics as it is (default: the root; '
+                          'auv-domp layout writes the matching layout)')
     p.set_defaults(func=run)
 
 
@@ -31,6 +34,7 @@ def run(args: argparse.Namespace) -> int:
     os.environ.update(isolated_dds_environment(os.environ, domain))
     from auv_domp.ros.foxglove_node import serve
 
-    print(f'auv-domp foxglove: ROS domain {domain}, ws://{args.host}:{args.port}',
-          file=sys.stderr)
-    return serve(args, ['auv-domp'])
+    print(f'auv-domp foxglove: ROS domain {domain}, namespace {args.namespace or "/"}, '
+          f'ws://{args.host}:{args.port}', file=sys.stderr)
+    ros_args = ['--ros-args', '-r', f'__ns:={args.namespace}'] if args.namespace else []
+    return serve(args, ['auv-domp', *ros_args])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from typing import Any, Callable
 
 from auv_domp.config import Config, ConfigError, load_config
@@ -44,6 +45,24 @@ def add_json(parser: argparse.ArgumentParser) -> None:
 def add_domain_id(parser: argparse.ArgumentParser, help: str) -> None:
     """``--domain-id ID``, a whole number within DOMAIN_IDS."""
     parser.add_argument('--domain-id', type=domain_id, metavar='ID', help=help)
+
+
+NAMESPACE = re.compile(r'(/[A-Za-z_][A-Za-z0-9_]*)*/?')
+"""A ROS namespace: ``/auv1``, ``/fleet/auv1``; ``''`` or ``/``: the root."""
+
+
+def add_namespace(parser: argparse.ArgumentParser, help: str) -> None:
+    """``--namespace NS``, a ROS namespace."""
+    parser.add_argument('--namespace', type=namespace, default='', metavar='NS', help=help)
+
+
+def namespace(text: str) -> str:
+    """``--namespace``: an absolute ROS namespace (``/auv1``), without its trailing slash."""
+    if not NAMESPACE.fullmatch(text):
+        raise argparse.ArgumentTypeError(
+            f'{text!r} is not an absolute ROS namespace (for example /auv1: "/" then letters, '
+            'digits and underscores, not starting with a digit)')
+    return text.rstrip('/')
 
 
 def domain_id(text: str) -> int:
