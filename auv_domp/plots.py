@@ -47,20 +47,44 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
     title : figure title.
     N_max : torque limit drawn as dashed lines on the N panel, N m.
     """
-    fig, axes = plt.subplots(len(PANELS), 1, figsize=(9, 11), sharex=True)
-    for label, t, x, N in runs:
+    fig, grid = plt.subplots(len(PANELS) + 1, 1, figsize=(9, 12.5))
+    # The steady state, which the e axis of the whole run hides (0-80 m against centimetres):
+    # the last FINAL_FRACTION of the time, zoomed in a panel of its own below e.
+    zoom, axes = grid[1], [grid[0], *grid[2:]]
+    for ax in axes[1:]:
+        ax.sharex(axes[0])
+    for k_run, (label, t, x, N) in enumerate(runs):
+        t = np.asarray(t)
         columns = np.column_stack((np.asarray(x), np.asarray(N)))
+        # A line style per run, so that a run under another (identical for the first minutes
+        # with and without observer) still shows.
+        style = RUN_STYLES[k_run % len(RUN_STYLES)]
         for k, ax in enumerate(axes):
-            ax.plot(t, columns[:, k], label=label, linewidth=1.2)
+            ax.plot(t, columns[:, k], label=label, linewidth=1.2, linestyle=style)
+        final = t >= t[-1] - FINAL_FRACTION * (t[-1] - t[0]) if t.size else t
+        zoom.plot(t[final], columns[final, 0], linewidth=1.2, linestyle=style)
+    zoom.set_ylabel(f'e, last {FINAL_FRACTION:.0%} [m]')
+    zoom.grid(True, alpha=0.3)
     for ax, (_, name) in zip(axes, PANELS):
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
     if N_max is not None:
-        for bound in (-N_max, N_max):
-            axes[-1].axhline(bound, color='k', linestyle='--', linewidth=0.8)
+        for bound, label in ((N_max, '+-N_max'), (-N_max, None)):
+            axes[-1].axhline(bound, color='k', linestyle='--', linewidth=0.8, label=label)
+        axes[-1].legend(loc='upper right', fontsize=8)
     axes[0].legend(loc='upper right')
+    for ax in axes[:-1]:
+        ax.tick_params(labelbottom=False)
+    zoom.set_xlabel('time [s]', fontsize=8)
     axes[-1].set_xlabel('time [s]')
     return _save(fig, path, title)
+
+
+RUN_STYLES = ('-', '--', '-.', ':')
+"""Line styles of overlaid runs, in order."""
+
+FINAL_FRACTION = 0.2
+"""Part of a run, at its end, zoomed in the inset of e, as a fraction of its duration."""
 
 
 def plot_estimates(t_hat: npt.ArrayLike, w_hat: npt.ArrayLike, t_true: npt.ArrayLike,
