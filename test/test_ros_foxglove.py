@@ -74,7 +74,7 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
                 message = json.loads(ws.recv(timeout=10))
                 if message['op'] == 'advertise':
                     channels.update({c['topic']: c for c in message['channels']})
-            assert {'/rudder_torque', '/mpc/markers', '/diagnostics'} <= set(channels)
+            assert {'/rudder_torque', '/mpc/markers', '/diagnostics', '/clock'} <= set(channels)
             odom = channels['/odom']
             assert (odom['encoding'], odom['schemaEncoding'], odom['schemaName']) == (
                 'cdr', 'ros2msg', 'nav_msgs/msg/Odometry')
@@ -83,7 +83,7 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
             decode = DecoderFactory().decoder_for('cdr', Schema(
                 id=1, name=odom['schemaName'], encoding='ros2msg',
                 data=odom['schema'].encode()))
-            received, k = [], 0
+            received, log_times, k = [], [], 0
             deadline = time.monotonic() + 30
             while len(received) < 3:
                 assert time.monotonic() < deadline, 'no odometry reached the client'
@@ -95,13 +95,16 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
                 except TimeoutError:
                     continue
                 if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
-                    subscription, _ = struct.unpack_from('<IQ', frame, 1)
+                    subscription, log_time = struct.unpack_from('<IQ', frame, 1)
                     assert subscription == 7
                     received.append(decode(frame[13:]))
-        # Decoded from the advertised schema alone: the bytes are the published message.
-        for msg in received:
+                    log_times.append(log_time)
+        # Decoded from the advertised schema alone: the bytes are the published message,
+        # logged at its stamp (k s here, as a sim-time loop stamps), not at its arrival.
+        for msg, log_time in zip(received, log_times):
             assert msg.header.frame_id == 'odom'
             assert msg.pose.pose.position.x == pytest.approx(2.5 * msg.header.stamp.sec)
+            assert log_time == msg.header.stamp.sec * 1_000_000_000
     finally:
         executor.shutdown()
         node.destroy_node()
@@ -112,7 +115,7 @@ def test_a_foxglove_client_receives_advertisements_and_decodes_odometry(dds_env)
 
 
 def test_a_namespace_serves_the_loop_of_that_namespace(dds_env, tmp_path):
-    # --namespace /auv1: the loop's topics under it, /diagnostics global; auv-domp layout
+    # --namespace /auv1: the loop's topics under it, /diagnostics and /clock global; layout
     # writes the layout and RViz config naming exactly those channels.
     proc, port = start_bridge(dds_env, '--namespace', '/auv1')
     try:
@@ -127,9 +130,9 @@ def test_a_namespace_serves_the_loop_of_that_namespace(dds_env, tmp_path):
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 0, out
-    assert '/diagnostics' in channels and '/odom' not in channels
-    assert {c for c in channels if c != '/diagnostics'} == {
-        c for c in channels if c.startswith('/auv1/')}
+    glob = {'/diagnostics', '/clock'}  # absolute names: global in any namespace
+    assert glob <= channels and '/odom' not in channels
+    assert channels - glob == {c for c in channels if c.startswith('/auv1/')}
     exe = Path(sys.executable).with_name('auv-domp')
     written = subprocess.run([str(exe), 'layout', '--namespace', '/auv1', '--out',
                               str(tmp_path), '--json'], capture_output=True, text=True)

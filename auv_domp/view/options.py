@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import argparse
 
-from auv_domp.topics import LOOP_TOPICS
+from auv_domp.topics import CLOCK, LOOP_TOPICS
 
 DEFAULT_PORT = 8765
 """Foxglove's usual WebSocket port."""
+
+CLOCK_SPEC = f'{CLOCK}:rosgraph_msgs/msg/Clock'
+"""The simulation clock, served beside the loop topics (a sim-time run publishes it)."""
 
 
 def add_foxglove_arguments(parser: argparse.ArgumentParser) -> None:
@@ -17,5 +20,10 @@ def add_foxglove_arguments(parser: argparse.ArgumentParser) -> None:
                         help='address to bind (default 127.0.0.1: this machine only)')
     parser.add_argument('--port', type=int, default=DEFAULT_PORT,
                         help=f'WebSocket port (default {DEFAULT_PORT}; 0: any free port)')
-    parser.add_argument('--topics', nargs='+', default=list(LOOP_TOPICS),
-                        metavar='NAME[:TYPE]', help='topics (default: the loop topics)')
+    parser.add_argument('--topics', nargs='+', default=[*LOOP_TOPICS, CLOCK_SPEC],
+                        metavar='NAME[:TYPE]', help='topics (default: the loop topics and '
+                        '/clock)')
+    parser.add_argument('--log-time', choices=('stamp', 'arrival'), default='stamp',
+                        help='log time of each message: its header stamp (without one, the '
+                        'newest stamp seen), so a sim-time run shows the times of its bag; or '
+                        'the wall clock at arrival (default: stamp)')
