@@ -210,11 +210,13 @@ def plot_sweep(rows: Sequence[dict], path: str | Path, title: str = '') -> Path:
     for ax, (name, value, log) in zip(axes, panels):
         data = [[value(r) for r in rows if r['controller'] == c and value(r) is not None]
                 for c in controllers]
-        ax.boxplot([d if d else [np.nan] for d in data], tick_labels=controllers)
+        # Two-line labels, so that 'MPC without observer' does not run into its neighbours.
+        ax.boxplot([d if d else [np.nan] for d in data],
+                   tick_labels=[c.replace(' without ', '\nwithout ') for c in controllers])
         ax.set_ylabel(name)
         if log:
             ax.set_yscale('log')
-        ax.tick_params(axis='x', labelrotation=20)
+        ax.tick_params(axis='x', labelsize=9)
         ax.grid(True, alpha=0.3)
     return _save(fig, path, title)
 

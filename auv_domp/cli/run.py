@@ -88,8 +88,9 @@ def run(args: argparse.Namespace) -> int:
     # --speed asks).
     metrics['realtime_factor'] = duration / wall if wall > 0 else None
     if args.plot:
+        source = Path(args.params).name if args.params else 'embedded paper defaults'
         plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
-                  f'ROS closed loop x{args.speed:g}', N_max=trace.N_max)
+                  f'ROS closed loop x{args.speed:g} ({source})', N_max=trace.N_max)
     if args.bag:
         # The figures printed now, kept with the bag so that `analyze` can be checked later.
         metrics['bag'] = str(args.bag)

@@ -4,6 +4,7 @@ figure."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 
 from auv_domp.cli import options
@@ -40,14 +41,15 @@ def run(args: argparse.Namespace) -> int:
         result = simulate(config, progress=lambda f: bar.update(round(100 * f) - bar.n))
     metrics = result.metrics()
     label = controller_label(config)
+    source = Path(args.params).name if args.params else 'embedded paper defaults'
     if args.plot:
         if result.route.is_single_line:
-            plot_runs([(label, result.t, result.x, result.N)], args.plot, label,
-                      N_max=result.N_max)
+            plot_runs([(label, result.t, result.x, result.N)], args.plot,
+                      f'{label} ({source})', N_max=result.N_max)
         else:
             waypoints = np.array(config.guidance.waypoints).reshape(-1, 2)
             plot_route([(label, result.t, result.pose, result.x[:, 0], result.N)], waypoints,
-                       args.plot, f'{label} on a {len(waypoints) - 1}-leg route',
+                       args.plot, f'{label} on a {len(waypoints) - 1}-leg route ({source})',
                        current=(result.t, result.current))
         metrics['plot'] = str(args.plot)
         if result.vertical is not None:
@@ -74,8 +76,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _vertical_figure(plot: str, result, config, label: str):
     """The depth and pitch figure beside the plan view: ``FILE_vertical.png``."""
-    from pathlib import Path
-
     from auv_domp.plots import plot_vertical
 
     path = Path(plot)
