@@ -30,6 +30,7 @@ does the same for the world-frame simulator.
 
 from __future__ import annotations
 
+import functools
 from typing import Callable
 
 import casadi as ca
@@ -210,10 +211,13 @@ def steady_state_function(p: VehicleParams) -> ca.Function:
                        ['w', 'u'], ['x_t', 'N_t', 'ok'])
 
 
+@functools.lru_cache(maxsize=16)
 def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonlinear'
                    ) -> ca.Function:
     """One control period of the prediction model as a CasADi Function
-    ``F(x, N, w, u) -> x+`` with the surge speed ``u`` (m/s) an input.
+    ``F(x, N, w, u) -> x+`` with the surge speed ``u`` (m/s) an input. Built once per
+    vehicle, period and discretisation in a process (a Function is immutable): a parameter
+    change that keeps the model (a weight, a horizon) builds its controller without it.
 
     ``kind='nonlinear'``: RK4 with ``substeps`` steps on :func:`dynamics` (zero-order hold on N
     and w). ``kind='linear'``: forward Euler on the linearisation, composed over the same

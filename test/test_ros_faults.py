@@ -461,3 +461,68 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         assert any('route refused' in message for _, message, _ in harness.statuses)
     finally:
         stop(proc)
+
+
+STORM = 5.0
+"""Seconds of the parameter storm in the suite (benchmarks/parameter_storm.py runs 30)."""
+
+
+def resident_mb(pid):
+    """Resident memory of process ``pid``, MB."""
+    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
+        if line.startswith('VmRSS:'):
+            return int(line.split()[1]) / 1024
+    raise AssertionError(f'no VmRSS for {pid}')
+
+
+def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env):
+    # SetParameters at 100 Hz (mpc.R alternating: each change builds a controller beside the
+    # running one) while 20 Hz odometry drives the node: a command for every sample with no
+    # gap near the stale timeout, all within the limit, the last value in force, and the
+    # node's memory bounded (issue 24's untried probe).
+    from rcl_interfaces.srv import SetParameters
+    from rclpy.parameter import Parameter
+    proc = start_mpc(dds_env)
+    try:
+        harness.spin_until(lambda: harness.matched >= 1, 120, 'mpc_node to subscribe')
+        harness.publish([odometry(k) for k in range(1, 21)])
+        client = harness.node.create_client(SetParameters, '/mpc_node/set_parameters')
+        harness.spin_until(client.service_is_ready, 10, 'the parameter service')
+        before, first = resident_mb(proc.pid), len(harness.torque_arrivals)
+        values, futures, k = (0.0015, 0.0025), [], 21
+        start = time.monotonic()
+        next_set = next_odom = start
+        while time.monotonic() - start < STORM:
+            now = time.monotonic()
+            # Every 10 ms, while fewer than 10 requests wait (the service's queue).
+            if now >= next_set and sum(not f.done() for f in futures[-20:]) < 10:
+                futures.append(client.call_async(SetParameters.Request(parameters=[
+                    Parameter('mpc.R', value=values[len(futures) % 2]).to_parameter_msg()])))
+                next_set = max(next_set + 0.01, now - 0.01)
+            if now >= next_odom:
+                harness.odom.publish(odometry(k))
+                k += 1
+                next_odom += 0.05
+            harness.executor.spin_once(timeout_sec=0.001)
+        harness.spin_until(lambda: all(f.done() for f in futures), 30, 'the answers')
+        harness.publish([odometry(j) for j in range(k, k + 40)])
+        after = resident_mb(proc.pid)
+        gaps = np.diff(harness.torque_arrivals[first:])
+        answered = [n for n, f in enumerate(futures) if f.done()]
+        print(f'storm: {len(futures)} changes ({len(answered)} answered), max gap '
+              f'{gaps.max():.3f} s, resident {before:.0f} -> {after:.0f} MB')
+        assert all(futures[n].result().results[0].successful for n in answered)
+        assert len(answered) == len(futures) > 0.8 * STORM * 100
+        assert gaps.max() < 0.3, gaps.max()
+        assert_bounded(harness.torques)
+        from rcl_interfaces.srv import GetParameters
+        getter = harness.node.create_client(GetParameters, '/mpc_node/get_parameters')
+        harness.spin_until(getter.service_is_ready, 10, 'the parameter service')
+        answer = getter.call_async(GetParameters.Request(names=['mpc.R']))
+        harness.spin_until(answer.done, 10, 'the value')
+        assert answer.result().values[0].double_value == values[answered[-1] % 2]
+        harness.spin_until(lambda: harness.statuses and int(
+            harness.statuses[-1][2]['rebuilds']) >= 1, 10, 'a new controller in charge')
+        assert after - before < 30
+    finally:
+        stop(proc)

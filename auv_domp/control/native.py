@@ -28,7 +28,8 @@ import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.control.codegen import build_library, BuildFailed, compiler, generate
+from auv_domp.control.codegen import (build_library, BuildFailed, cache_dir, compiler,
+                                      generate)
 from auv_domp.model import NX, steady_state_function
 
 Array = npt.NDArray[np.float64]
@@ -72,6 +73,23 @@ def no_target(n_par: int) -> ca.Function:
     given per stage (the vertical plane's)."""
     w, u = ca.SX.sym('w', NX), ca.SX.sym('u', n_par)
     return ca.Function('auv_domp_target', [w, u], [ca.DM.zeros(NX), 0.0, 0.0])
+
+
+_LIBRARIES: dict[tuple, Path] = {}
+"""The library of each (model, vehicle) built in this process: a rebuild for a new weight or
+horizon (the same model) skips the code generation (20 ms) as the disk cache skips gcc."""
+
+
+def _library(F: ca.Function, vehicle) -> Path:
+    """The step's library for the model ``F`` (and the offset-free target of ``vehicle``;
+    None: targets always given)."""
+    if compiler() is None:  # (asked at every build: AUV_DOMP_NO_CODEGEN may be set since)
+        raise NativeUnavailable('no C compiler')
+    key = (F, vehicle, cache_dir())
+    if key not in _LIBRARIES or not _LIBRARIES[key].is_file():
+        target = no_target(F.size1_in(3)) if vehicle is None else steady_state_function(vehicle)
+        _LIBRARIES[key] = _build(F, target)
+    return _LIBRARIES[key]
 
 
 def _build(F: ca.Function, target: ca.Function) -> Path:
@@ -122,8 +140,7 @@ class NativeStep:
                  rti: bool = False, soft: float = 0.0) -> None:
         self.Np, self.Nc = Np, Nc
         n_par = F.size1_in(3)
-        target = no_target(n_par) if vehicle is None else steady_state_function(vehicle)
-        lib = ctypes.CDLL(str(_build(F, target)))
+        lib = ctypes.CDLL(str(_library(F, vehicle)))
         self._call = lib.auv_domp_call
         self._call.restype = ctypes.c_int
         self._call.argtypes = [ctypes.c_void_p]
