@@ -67,6 +67,21 @@ def test_unstable_observer_is_refused_with_the_fix():
         config_from_flat(values)
 
 
+def test_an_unstable_vertical_observer_is_refused_naming_its_own_gains():
+    # The vertical observer runs at the observer's rate and method with vertical.a1/a2/eps:
+    # the same discrete check, in the vertical group's names; off, its gains are not used.
+    values = flatten(Config())
+    values.update({'observer.method': 'euler', 'observer.substeps': 1,
+                   'vertical.eps': [0.01, 0.5, 0.5, 0.5], 'vertical.enabled': True})
+    with pytest.raises(ConfigError, match=r'^vertical\.eps\[0\] = 0\.01 s \(e_z channel.* '
+                       r'observer\.substeps >= 8, raise vertical\.eps'):
+        config_from_flat(values)
+    values['observer.substeps'] = 8
+    config_from_flat(values)
+    values.update({'observer.substeps': 1, 'vertical.enabled': False})
+    config_from_flat(values)
+
+
 def test_file_errors_name_the_file(tmp_path):
     with pytest.raises(ConfigError, match='missing.yaml: parameter file not found'):
         load_config(tmp_path / 'missing.yaml')

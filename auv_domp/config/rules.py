@@ -5,6 +5,7 @@ rate. Each field's own range is checked by its spec (:mod:`auv_domp.config.schem
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 from typing import TYPE_CHECKING
 
 from auv_domp.config.errors import ConfigError
@@ -81,8 +82,20 @@ def _check_surge_steps(values: list) -> None:
         raise ConfigError(f'plant.surge_steps speeds {speeds} must be > 0 and <= 10, m/s')
 
 
+VERTICAL_CHANNELS = ('e_z', 'theta', 'w', 'q')
+"""The vertical observer's channels, in the order of its per-channel gains."""
+
+
 def _check_vertical(config: Config) -> None:
     vertical = config.vertical
+    if vertical.enabled:
+        # The vertical observer: its own gains at the observer's rate and method.
+        obs = config.observer
+        gains = SimpleNamespace(a1=vertical.a1, a2=vertical.a2, eps=vertical.eps,
+                                rate=obs.rate, method=obs.method, substeps=obs.substeps)
+        problem = discrete_stability_problem(gains, 'vertical', VERTICAL_CHANNELS)
+        if problem:
+            raise ConfigError(problem)
     if vertical.Nc > vertical.Np:
         raise ConfigError(f'vertical.Nc = {vertical.Nc} must be <= vertical.Np = {vertical.Np} '
                           '(to change both, set them in one request, or shorten '

@@ -52,19 +52,22 @@ def spectral_radius(params: Any) -> Array:
     return radius
 
 
-def discrete_stability_problem(params: Any) -> str | None:
+def discrete_stability_problem(params: Any, group: str = 'observer',
+                               channels: tuple[str, ...] = CHANNELS) -> str | None:
     """Why these observer settings are not asymptotically stable at their rate, or None.
 
-    The text names the channel, its gains, the spectral radius and the fix.
+    The text names the channel, its gains, the spectral radius and the fix; ``group`` is the
+    parameter group of the gains (``vertical`` for the vertical plane's, whose channels are
+    ``channels``), the rate and the method are always the observer's.
     """
     radius = spectral_radius(params)
     for i in np.flatnonzero(radius >= 1.0 - 1e-9):
         needed = _euler_substeps_needed(params, i)
-        return (f'observer.eps[{i}] = {params.eps[i]:g} s ({CHANNELS[i]} channel, a1 = '
+        return (f'{group}.eps[{i}] = {params.eps[i]:g} s ({channels[i]} channel, a1 = '
                 f'{params.a1[i]:g}, a2 = {params.a2[i]:g}) is unstable at observer.rate = '
                 f'{params.rate:g} Hz with method {params.method} and {params.substeps} '
                 f'sub-steps (spectral radius {radius[i]:.3g} >= 1); set observer.substeps >= '
-                f'{needed}, raise eps, or use observer.method: exact')
+                f'{needed}, raise {group}.eps, or use observer.method: exact')
     return None
 
 
