@@ -23,7 +23,7 @@ from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
 from auv_domp.trace import build_trace, final_diagnostics, trace_metrics, vertical_trace_metrics
-from auv_domp.estimation.gate import fin_position, STERN_JOINT
+from auv_domp.estimation.gate import fin_position, RUDDER_JOINT, STERN_JOINT
 
 if TYPE_CHECKING:
     from auv_domp.identification import Recording
@@ -225,36 +225,14 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     """
     from auv_domp.identification import Recording
 
-    bag = Path(bag)
-    reader = BagReader(bag)
-    odometry, commands = [], {'fin': [], 'torque': []}
-    for message in reader.messages():
-        if message.topic not in (ODOM, TORQUE, FIN):
-            continue
-        msg = reader.decode(message)
-        if message.topic == ODOM:
-            p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-            odometry.append((_stamp(msg), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
-                             tw.linear.x, tw.linear.y, tw.angular.z))
-        elif message.topic == TORQUE:
-            commands['torque'].append((_stamp(msg), msg.wrench.torque.z))
-        else:
-            delta = fin_position(msg.name, msg.position)
-            if delta is not None:
-                commands['fin'].append((_stamp(msg), delta))
-    custom = custom_data(bag, reader)
-    stored = 'auv_domp.params' in custom
-    config, _ = _config(bag, custom, config)
-    if kind == 'auto':
-        kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
-    topic = FIN if kind == 'fin' else TORQUE
-    if not odometry or not commands[kind]:
-        missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
-                            if not have)
-        raise BagError(f'{bag}: no messages on {missing}; identification needs odometry and '
-                       f'the {kind} commands')
-    odom = np.array(odometry)
-    command = np.array(commands[kind])
+    def pose(msg):
+        p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        return (p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), tw.linear.x, tw.linear.y,
+                tw.angular.z)
+
+    odom, command, kind, config = _samples(
+        bag, config, kind, pose, lambda msg: msg.wrench.torque.z, FIN, RUDDER_JOINT,
+        'identification needs odometry and the {kind} commands', TORQUE)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind), config
 
@@ -275,21 +253,45 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
     """
     from auv_domp.vertical_identification import VerticalRecording
 
+    def state(msg):
+        p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
+        return (p.z, pitch_from_quaternion(q.x, q.y, q.z, q.w), tw.linear.z, tw.angular.y,
+                tw.linear.x)
+
+    odom, command, kind, config = _samples(
+        bag, config, kind, state, lambda msg: msg.wrench.torque.y, STERN, STERN_JOINT,
+        'vertical identification needs odometry and the stern-plane commands (a run with '
+        'vertical.enabled)', f'{TORQUE} (torque.y)')
+    return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
+                             command_t=command[:, 0], command=command[:, 1], kind=kind), config
+
+
+def _samples(bag: str | Path, config: Config | None, kind: str, odometry_row, torque_of,
+             fin_topic: str, fin_joint: str, need: str, torque_topic: str):
+    """The odometry rows (stamp, then ``odometry_row(msg)``) and the chosen commands (stamp,
+    value: ``torque_of`` of ``rudder_torque``, or ``fin_joint``'s position on ``fin_topic``)
+    of a bag, the command kind chosen (``auto``: what the plant took, ``plant.input``, when
+    the bag stores parameters, else the fin angle when it has one) and the run's parameters.
+
+    Raises
+    ------
+    BagError
+        for a bag without odometry or the chosen command (``need`` says why both are needed;
+        ``{kind}`` in it is filled in).
+    """
     bag = Path(bag)
     reader = BagReader(bag)
     odometry, commands = [], {'fin': [], 'torque': []}
     for message in reader.messages():
-        if message.topic not in (ODOM, TORQUE, STERN):
+        if message.topic not in (ODOM, TORQUE, fin_topic):
             continue
         msg = reader.decode(message)
         if message.topic == ODOM:
-            p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-            odometry.append((_stamp(msg), p.z, pitch_from_quaternion(q.x, q.y, q.z, q.w),
-                             tw.linear.z, tw.angular.y, tw.linear.x))
+            odometry.append((_stamp(msg), *odometry_row(msg)))
         elif message.topic == TORQUE:
-            commands['torque'].append((_stamp(msg), msg.wrench.torque.y))
+            commands['torque'].append((_stamp(msg), torque_of(msg)))
         else:
-            delta = fin_position(msg.name, msg.position, STERN_JOINT)
+            delta = fin_position(msg.name, msg.position, fin_joint)
             if delta is not None:
                 commands['fin'].append((_stamp(msg), delta))
     custom = custom_data(bag, reader)
@@ -297,15 +299,12 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
     config, _ = _config(bag, custom, config)
     if kind == 'auto':
         kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
-    topic = STERN if kind == 'fin' else f'{TORQUE} (torque.y)'
+    topic = fin_topic if kind == 'fin' else torque_topic
     if not odometry or not commands[kind]:
         missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
                             if not have)
-        raise BagError(f'{bag}: no messages on {missing}; vertical identification needs '
-                       'odometry and the stern-plane commands (a run with vertical.enabled)')
-    odom, command = np.array(odometry), np.array(commands[kind])
-    return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
-                             command_t=command[:, 0], command=command[:, 1], kind=kind), config
+        raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
+    return np.array(odometry), np.array(commands[kind]), kind, config
 
 
 def read_run_config(bag: str | Path, config: Config | None = None) -> Config:

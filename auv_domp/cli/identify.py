@@ -49,20 +49,12 @@ def run(args: argparse.Namespace) -> int:
     if _plane(args) == 'vertical':
         return _run_vertical(args)
     from auv_domp.analysis import read_recording
-    from auv_domp.identification import identify, IdentificationError, write_params
+    from auv_domp.identification import identify, write_params
     from auv_domp.plots import plot_identification
 
     recording, prior = read_recording(args.bag, options.bag_config(args), args.input)
-    try:
-        result = identify(recording, prior, args.allow_limit_increase)
-    except IdentificationError as err:
-        raise ConfigError(f'{args.bag}: {err}') from None
-    summary = result.summary()
-    for warning in result.warnings:
-        print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
-    refusal = result.refusal()
-    if args.out and refusal and not args.force:
-        raise ConfigError(f'{args.bag}: {refusal}')
+    result, summary = _fitted(args, lambda: identify(recording, prior,
+                                                     args.allow_limit_increase))
     if args.out:
         summary['params_file'] = str(write_params(result, args.out, args.bag))
     if args.plot:
@@ -70,6 +62,24 @@ def run(args: argparse.Namespace) -> int:
             result.traces['windows'], args.plot, f'{args.bag}: identified model against '
             'held-out data'))
     return options.emit(args, summary, lambda: _show(args, recording, result, summary))
+
+
+def _fitted(args: argparse.Namespace, fit):
+    """The result of ``fit()`` and its JSON summary: a fit that fails is one line (exit 2),
+    its warnings go to stderr, and a result its own checks refuse is not written without
+    ``--force``."""
+    from auv_domp.identification import IdentificationError
+
+    try:
+        result = fit()
+    except IdentificationError as err:
+        raise ConfigError(f'{args.bag}: {err}') from None
+    for warning in result.warnings:
+        print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
+    refusal = result.refusal()
+    if args.out and refusal and not args.force:
+        raise ConfigError(f'{args.bag}: {refusal}')
+    return result, result.summary()
 
 
 def _plane(args: argparse.Namespace) -> str:
@@ -85,20 +95,10 @@ def _plane(args: argparse.Namespace) -> str:
 
 def _run_vertical(args: argparse.Namespace) -> int:
     from auv_domp.analysis import read_vertical_recording
-    from auv_domp.identification import IdentificationError
     from auv_domp.vertical_identification import identify_vertical, write_vertical_params
 
     recording, prior = read_vertical_recording(args.bag, options.bag_config(args), args.input)
-    try:
-        result = identify_vertical(recording, prior)
-    except IdentificationError as err:
-        raise ConfigError(f'{args.bag}: {err}') from None
-    summary = result.summary()
-    for warning in result.warnings:
-        print(f'auv-domp identify: warning: {warning}', file=sys.stderr)
-    refusal = result.refusal()
-    if args.out and refusal and not args.force:
-        raise ConfigError(f'{args.bag}: {refusal}')
+    result, summary = _fitted(args, lambda: identify_vertical(recording, prior))
     if args.out:
         summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))
     if args.plot:

@@ -6,16 +6,14 @@ route markers, the vehicle arrow, the predicted path. Right, plots of ``mpc/trac
 psi, N within +-N_max), the estimates against the simulator's truth, and the diagnostics of
 both nodes. It serves a recorded bag and a live session (``auv-domp foxglove``) alike.
 
-Regenerate with ``python -m auv_domp.view.foxglove_layout config/foxglove_layout.json``;
-``auv-domp layout --namespace /auv1 --out DIR`` writes it for a loop in a namespace (every
+Regenerate both committed viewer files with ``auv-domp layout --out config``;
+``auv-domp layout --namespace /auv1 --out DIR`` writes them for a loop in a namespace (every
 topic but ``/diagnostics``, which is global, under it).
 """
 
 from __future__ import annotations
 
 import json
-from pathlib import Path
-import sys
 
 TRACKING = '/mpc/tracking.data'
 """Plot path of ``mpc/tracking``: [e, psi, v, r, N, N_max] (in the root namespace)."""
@@ -56,18 +54,3 @@ def layout_json(namespace: str = '') -> str:
     layout = fl.Layout(content=fl.SplitContainer(direction='row', items=[
         fl.SplitItem(proportion=3, content=three_d), fl.SplitItem(proportion=2, content=plots)]))
     return json.dumps(json.loads(layout.to_json()), indent=2) + '\n'
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Write the layout to the path given (default: stdout)."""
-    argv = sys.argv[1:] if argv is None else argv
-    text = layout_json()
-    if argv:
-        Path(argv[0]).write_text(text)
-    else:
-        sys.stdout.write(text)
-    return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())

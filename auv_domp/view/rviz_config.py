@@ -2,14 +2,12 @@
 ``odom`` (the fixed frame; no TF is published), the route and vehicle markers, the predicted
 path and the odometry, for the loop in a namespace (``''``: the root, as committed).
 
-Regenerate with ``python -m auv_domp.view.rviz_config config/auv_domp.rviz``;
-``auv-domp layout --namespace /auv1 --out DIR`` writes it for a namespace.
+Regenerate both committed viewer files with ``auv-domp layout --out config``;
+``auv-domp layout --namespace /auv1 --out DIR`` writes them for a namespace.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-import sys
 
 TEMPLATE = """\
 # RViz2 view of the loop (docs/ros.md 'On a vehicle stack'): everything is drawn in odom, the
@@ -90,18 +88,3 @@ def rviz_config(namespace: str = '') -> str:
     """The RViz2 configuration showing the topics of the loop in ``namespace`` (``/auv1``;
     ``''``: the root)."""
     return TEMPLATE.replace('{ns}', namespace.rstrip('/'))
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Write the configuration to the path given (default: stdout)."""
-    argv = sys.argv[1:] if argv is None else argv
-    text = rviz_config()
-    if argv:
-        Path(argv[0]).write_text(text)
-    else:
-        sys.stdout.write(text)
-    return 0
-
-
-if __name__ == '__main__':
-    sys.exit(main())
