@@ -37,7 +37,9 @@ def _save(fig, path: str | Path, title: str) -> Path:
 
 
 def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
-              path: str | Path, title: str = '', N_max: float | None = None) -> Path:
+              path: str | Path, title: str = '', N_max: float | None = None,
+              fins: Sequence[npt.ArrayLike] | None = None,
+              delta_max: float | None = None) -> Path:
     """Overlay runs on the five panels of the paper's figures and write a PNG.
 
     Parameters
@@ -46,11 +48,16 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
     path : output file.
     title : figure title.
     N_max : torque limit drawn as dashed lines on the N panel, N m.
+    fins : the fin angle each run sent, (n,) rad (a run commanding the fin, not the torque):
+        a panel of its own, within +-``delta_max`` (rad) when given.
     """
-    fig, grid = plt.subplots(len(PANELS) + 1, 1, figsize=(9, 12.5))
+    extra = 2 if fins is not None else 1
+    fig, grid = plt.subplots(len(PANELS) + extra, 1,
+                             figsize=(9, 12.5 if fins is None else 14.5))
     # The steady state, which the e axis of the whole run hides (0-80 m against centimetres):
     # the last FINAL_FRACTION of the time, zoomed in a panel of its own below e.
-    zoom, axes = grid[1], [grid[0], *grid[2:]]
+    zoom, axes = grid[1], [grid[0], *grid[2:2 + len(PANELS) - 1]]
+    fin_axis = grid[-1] if fins is not None else None
     for ax in axes[1:]:
         ax.sharex(axes[0])
     for k_run, (label, t, x, N) in enumerate(runs):
@@ -63,6 +70,8 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
             ax.plot(t, columns[:, k], label=label, linewidth=1.2, linestyle=style)
         final = t >= t[-1] - FINAL_FRACTION * (t[-1] - t[0]) if t.size else t
         zoom.plot(t[final], columns[final, 0], linewidth=1.2, linestyle=style)
+        if fin_axis is not None:
+            fin_axis.plot(t, np.asarray(fins[k_run]), linewidth=1.2, linestyle=style)
     zoom.set_ylabel(f'e, last {FINAL_FRACTION:.0%} [m]')
     zoom.grid(True, alpha=0.3)
     for ax, (_, name) in zip(axes, PANELS):
@@ -73,6 +82,15 @@ def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayL
             axes[-1].axhline(bound, color='k', linestyle='--', linewidth=0.8, label=label)
         axes[-1].legend(loc='upper right', fontsize=8)
     axes[0].legend(loc='upper right')
+    if fin_axis is not None:
+        fin_axis.sharex(axes[0])
+        fin_axis.set_ylabel('fin angle sent [rad]')
+        fin_axis.grid(True, alpha=0.3)
+        if delta_max is not None:
+            for bound, label in ((delta_max, '+-delta_max'), (-delta_max, None)):
+                fin_axis.axhline(bound, color='k', linestyle='--', linewidth=0.8, label=label)
+            fin_axis.legend(loc='upper right', fontsize=8)
+        axes = [*axes, fin_axis]
     for ax in axes[:-1]:
         ax.tick_params(labelbottom=False)
     zoom.set_xlabel('time [s]', fontsize=8)

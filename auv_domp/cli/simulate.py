@@ -43,9 +43,13 @@ def run(args: argparse.Namespace) -> int:
     label = controller_label(config)
     source = Path(args.params).name if args.params else 'embedded paper defaults'
     if args.plot:
+        # A run that commands the fin (plant.input: fin, the excitations) shows the angle it
+        # sent beside the torque.
+        fin = (config.plant.input == 'fin' or config.guidance.controller in ('zigzag', 'prbs'))
         if result.route.is_single_line:
             plot_runs([(label, result.t, result.x, result.N)], args.plot,
-                      f'{label} ({source})', N_max=result.N_max)
+                      f'{label} ({source})', N_max=result.N_max,
+                      fins=[result.delta] if fin else None, delta_max=config.vehicle.delta_max)
         else:
             waypoints = np.array(config.guidance.waypoints).reshape(-1, 2)
             plot_route([(label, result.t, result.pose, result.x[:, 0], result.N)], waypoints,
