@@ -103,6 +103,12 @@ class Harness:
             while time.monotonic() < end:
                 self.executor.spin_once(timeout_sec=0.005)
 
+    def service(self, kind, name):
+        """A client of mpc_node's service ``name`` of type ``kind``, once it is ready."""
+        client = self.node.create_client(kind, f'/mpc_node/{name}')
+        self.spin_until(client.service_is_ready, 10, f'the {name} service')
+        return client
+
     def close(self):
         self.executor.shutdown()
         self.node.destroy_node()
@@ -250,8 +256,7 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
         harness.publish([odometry(k) for k in range(1, 21)])
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
-        client = harness.node.create_client(SetParameters, '/mpc_node/set_parameters')
-        harness.spin_until(client.service_is_ready, 10, 'the parameter service')
+        client = harness.service(SetParameters, 'set_parameters')
         future = client.call_async(SetParameters.Request(
             parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]))
         harness.spin_until(future.done, 10, 'the parameter change')
@@ -486,8 +491,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
     try:
         harness.spin_until(lambda: harness.matched >= 1, 120, 'mpc_node to subscribe')
         harness.publish([odometry(k) for k in range(1, 21)])
-        client = harness.node.create_client(SetParameters, '/mpc_node/set_parameters')
-        harness.spin_until(client.service_is_ready, 10, 'the parameter service')
+        client = harness.service(SetParameters, 'set_parameters')
         before, first = resident_mb(proc.pid), len(harness.torque_arrivals)
         values, futures, k = (0.0015, 0.0025), [], 21
         start = time.monotonic()
@@ -516,9 +520,8 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         assert gaps.max() < 0.3, gaps.max()
         assert_bounded(harness.torques)
         from rcl_interfaces.srv import GetParameters
-        getter = harness.node.create_client(GetParameters, '/mpc_node/get_parameters')
-        harness.spin_until(getter.service_is_ready, 10, 'the parameter service')
-        answer = getter.call_async(GetParameters.Request(names=['mpc.R']))
+        answer = harness.service(GetParameters, 'get_parameters').call_async(
+            GetParameters.Request(names=['mpc.R']))
         harness.spin_until(answer.done, 10, 'the value')
         assert answer.result().values[0].double_value == values[answered[-1] % 2]
         harness.spin_until(lambda: harness.statuses and int(

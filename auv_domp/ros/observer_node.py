@@ -71,6 +71,13 @@ TORQUE_HISTORY = 50
 """Commands kept by stamp, to find the one applied over an interval."""
 
 
+def _remember(table: dict[int, float], stamp: int, value: float) -> None:
+    """Keep ``value`` under ``stamp`` (ns), the newest :data:`TORQUE_HISTORY` stamps only."""
+    table[stamp] = value
+    while len(table) > TORQUE_HISTORY:
+        table.pop(next(iter(table)))
+
+
 def _ns(seconds: float) -> int:
     """A stamp in seconds as integer nanoseconds (a dictionary key)."""
     return round(seconds * 1e9)
@@ -215,13 +222,10 @@ class ObserverNode(Managed, LifecycleNode):
             return
         self.N = msg.wrench.torque.z
         stamp = _ns(conversions.to_seconds(msg.header.stamp))
-        self._torques[stamp] = self.N
-        while len(self._torques) > TORQUE_HISTORY:
-            self._torques.pop(next(iter(self._torques)))
+        _remember(self._torques, stamp, self.N)
         if self.vertical is not None and math.isfinite(msg.wrench.torque.y):
-            self.M = self._moments[stamp] = msg.wrench.torque.y
-            while len(self._moments) > TORQUE_HISTORY:
-                self._moments.pop(next(iter(self._moments)))
+            self.M = msg.wrench.torque.y
+            _remember(self._moments, stamp, self.M)
         if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
             self._complete(*self._deferred)
         else:
@@ -231,9 +235,7 @@ class ObserverNode(Managed, LifecycleNode):
         delta = conversions.fin_angle(msg)
         if delta is None:
             return
-        self._fins[_ns(conversions.to_seconds(msg.header.stamp))] = delta
-        while len(self._fins) > TORQUE_HISTORY:
-            self._fins.pop(next(iter(self._fins)))
+        _remember(self._fins, _ns(conversions.to_seconds(msg.header.stamp)), delta)
         if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
             self._complete(*self._deferred)
 
