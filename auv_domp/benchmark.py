@@ -164,6 +164,38 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
     }
 
 
+RATE_LIMIT = 0.01
+"""Fin rate limit of the rate-limited horizontal step, rad/s (0.384 N m of rudder torque per
+1 s period of the paper's MPC at 2.5 m/s: what 0.05 rad/s allows per 0.2 s period)."""
+
+STERN_RATE_LIMIT = 0.05
+"""Stern-plane rate limit of the rate-limited vertical solves, rad/s (0.01 rad per 0.2 s
+vertical period, as in docs/vertical.md)."""
+
+
+def rate_limited_step(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
+    """The step under ``mpc.fin_rate_limit`` (:data:`RATE_LIMIT`) against the step without,
+    each on its own closed loop from the same start (ms, median and p99), with the largest
+    move either loop commanded and the move the limit allows (N m)."""
+    config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
+    line = Line(tuple(config.line.start), tuple(config.line.end))
+    w = lumped_disturbance(config, line)
+    runs = {}
+    for rate in (0.0, RATE_LIMIT):
+        limited = config.replace(mpc__fin_rate_limit=rate)
+        runs[rate] = closed_loop(limited, _mpc_controller(limited, w), steps)
+    free, limited = (percentiles_ms(runs[rate]['times']) for rate in (0.0, RATE_LIMIT))
+    vehicle = config.vehicle
+    return {'Np': Np, 'Nc': Nc, 'rate_limit': RATE_LIMIT,
+            'native': Mpc(config.replace(mpc__fin_rate_limit=RATE_LIMIT).mpc,
+                          vehicle).uses_native,
+            'free_ms': free, 'limited_ms': limited,
+            'ratio_median': limited['median'] / free['median'],
+            'max_move': {'free': float(np.max(np.abs(np.diff(runs[0.0]['N'])))),
+                         'limited': float(np.max(np.abs(np.diff(runs[RATE_LIMIT]['N']))))},
+            'move_limit': vehicle.rudder_gain * vehicle.u ** 2 * RATE_LIMIT * config.mpc.Ts}
+
+
 THREE_D_DURATION = 60.0
 """Simulated seconds of each run of :func:`three_d_step`."""
 
@@ -179,18 +211,26 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
 
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
     flat = simulate(config)
-    spatial = simulate(config.replace(vertical__enabled=True, vertical__current=0.1,
-                                      vertical__pitch_moment=1.5,
-                                      vertical__initial_state=[8.0, 0.0, 0.0, 0.0]))
+    spatial_config = config.replace(vertical__enabled=True, vertical__current=0.1,
+                                    vertical__pitch_moment=1.5,
+                                    vertical__initial_state=[8.0, 0.0, 0.0, 0.0])
+    spatial = simulate(spatial_config)
     per_period = round(config.mpc.Ts / config.vertical.Ts)
     vertical = spatial.vertical.solve_times
     usable = len(vertical) // per_period * per_period
     steps = min(len(spatial.solve_times), usable // per_period)
     three = spatial.solve_times[:steps] + vertical[:usable].reshape(-1, per_period)[:steps].sum(1)
     two, three_ms = percentiles_ms(flat.solve_times), percentiles_ms(three)
+    limited = simulate(spatial_config.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT)
+                       ).vertical
+    free_ms, limited_ms = percentiles_ms(vertical), percentiles_ms(limited.solve_times)
     return {'Np': Np, 'Nc': Nc, 'vertical_Np': config.vertical.Np,
             'vertical_Nc': config.vertical.Nc, 'step_2d_ms': two, 'step_3d_ms': three_ms,
-            'ratio_median': three_ms['median'] / two['median']}
+            'ratio_median': three_ms['median'] / two['median'],
+            # The vertical solve alone, without and under vertical.stern_rate_limit.
+            'vertical_ms': free_ms, 'vertical_rate_limited_ms': limited_ms,
+            'vertical_rate_ratio': limited_ms['median'] / free_ms['median'],
+            'vertical_max_move': float(np.max(np.abs(np.diff(limited.delta))))}
 
 
 def realtime_factor(config: Config) -> float:
@@ -316,6 +356,12 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
                               'native_step': Mpc(base.mpc, base.vehicle).uses_native}
     for Np, Nc in QUICK_HORIZONS:
         if progress:
+            progress(f'fin rate limit, Np = {Np}, Nc = {Nc}')
+        # From the paper's start over 250 steps (also with --quick): the first 50 sit at
+        # -N_max, the limit binds in the turn onto the line.
+        result.setdefault('rate_limited', []).append(rate_limited_step(base, Np, Nc, 250))
+    for Np, Nc in QUICK_HORIZONS:
+        if progress:
             progress(f'3-D step, Np = {Np}, Nc = {Nc}')
         result.setdefault('three_d', []).append(three_d_step(base, Np, Nc))
     if progress:
@@ -360,13 +406,24 @@ def format_table(result: dict[str, Any]) -> str:
                  'paper scenario)')
     pools = ', '.join(f'{t["library"]} ({t["api"]}) {t["threads"]}' for t in result['threads'])
     lines.append(f'native step: {result["native_step"]}; threads: {pools or "none reported"}')
+    for step in result.get('rate_limited', []):
+        lines.append(f'fin rate limit {step["rate_limit"]} rad/s at Np = {step["Np"]}, Nc = '
+                     f'{step["Nc"]} ({"native" if step["native"] else "Python"} step): median '
+                     f'{step["limited_ms"]["median"]:.3f} ms against '
+                     f'{step["free_ms"]["median"]:.3f} ms without (x{step["ratio_median"]:.2f}), '
+                     f'p99 {step["limited_ms"]["p99"]:.3f} against {step["free_ms"]["p99"]:.3f}'
+                     f' ms; largest move {step["max_move"]["limited"]:.3f} N m (limit '
+                     f'{step["move_limit"]:.3f}, {step["max_move"]["free"]:.3f} without)')
     for step in result.get('three_d', []):
         lines.append(f'3-D step at Np = {step["Np"]}, Nc = {step["Nc"]} (vertical Np = '
                      f'{step["vertical_Np"]}, Nc = {step["vertical_Nc"]}): median '
                      f'{step["step_3d_ms"]["median"]:.3f} ms against '
                      f'{step["step_2d_ms"]["median"]:.3f} ms in 2-D '
                      f'(x{step["ratio_median"]:.2f}), p99 {step["step_3d_ms"]["p99"]:.3f} '
-                     f'against {step["step_2d_ms"]["p99"]:.3f} ms')
+                     f'against {step["step_2d_ms"]["p99"]:.3f} ms; the vertical solve under '
+                     f'the stern rate limit {step["vertical_rate_limited_ms"]["median"]:.3f} ms '
+                     f'against {step["vertical_ms"]["median"]:.3f} '
+                     f'(x{step["vertical_rate_ratio"]:.2f})')
     for cold in result.get('cold_process', []):
         if 'error' in cold:
             lines.append(f'cold process: {cold["error"]}')

@@ -38,11 +38,20 @@ def test_bench_quick_json_has_the_fields():
         assert set(problem['solvers']['auv_domp_rti']) == {'median_ms', 'p90_ms', 'p99_ms',
                                                            'max_ms'}
         assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=1e-3)  # 1e-4 measured
+    # The step under the fin rate limit, native, beside the step without, from the paper's
+    # start, where the limit binds (a figure, not a target: x1.2-1.6 measured).
+    assert [(s['Np'], s['Nc']) for s in result['rate_limited']] == [(10, 10), (50, 50)]
+    for step in result['rate_limited']:
+        assert step['native'] and step['limited_ms']['median'] > 0.0
+        assert step['max_move']['limited'] <= step['move_limit'] * (1 + 1e-9)
+    assert any(s['max_move']['free'] > s['move_limit'] for s in result['rate_limited'])
     # The 3-D step beside the 2-D one: the vertical solves of a horizontal period added (a
     # figure, not a target: x3.4 and x8.5 measured, five vertical solves per horizontal one).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0
+        assert step['vertical_rate_limited_ms']['median'] > 0.0
+        assert step['vertical_max_move'] <= 0.05 * 0.2 * (1 + 1e-9)  # rad per vertical period
 
 
 def test_ros_latency_pairs_each_control_odometry_with_its_torque():

@@ -92,28 +92,31 @@ def test_the_vertical_mpc_finds_the_plan_ipopt_finds(x0, theta_p, e_z_range):
     assert np.max(np.abs(step.M_pred[:VERTICAL.Nc] - reference)) < 1e-5 * VERTICAL.n_max_at(U)
 
 
-def test_the_native_vertical_step_is_the_python_solvers(monkeypatch):
-    # One native call (the horizontal plane's step with [u, theta_p] and the soft bounds)
-    # against the Python-driven condensed solver: the same plans (measured 6e-14 N m).
+@pytest.mark.parametrize('rate', [0.0, 0.05])
+def test_the_native_vertical_step_is_the_python_solvers(monkeypatch, rate):
+    # One native call (the horizontal plane's step with [u, theta_p] and the soft bounds; under
+    # the stern rate limit the moves as its QP's variables) against the Python-driven condensed
+    # solver: the same plans (measured 6e-14 N m; 5e-10 N m under the rate limit).
     from auv_domp.control.codegen import compiler
-    native = VerticalMpc(VERTICAL)
+    params = dataclasses.replace(VERTICAL, stern_rate_limit=rate)
+    native = VerticalMpc(params)
     if compiler() is None:
         pytest.skip('no C compiler: the Python path only')
     monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
-    python = VerticalMpc(VERTICAL)
+    python = VerticalMpc(params)
     assert native.uses_native and not python.uses_native
     w = np.array([0.1, 0.0, -3.0 / VERTICAL.heave_mass, 1.5 / VERTICAL.pitch_inertia])
     cases = (([2.0, 0.0, 0.0, 0.0], 0.0, (-1e9, 1e9)),
              ([-0.5, 0.1, 0.02, -0.05], 0.17, (-1e9, 1e9)),
              ([3.0, 0.0, 0.0, 0.0], 0.0, (-1e9, 2.0)))
     for x0, theta_p, e_z_range in cases:
-        x = np.array(x0)
+        x, previous = np.array(x0), 0.0
         for _ in range(5):  # the first step cold, then warm along the plan
-            a = native.step(x, w, U, theta_p, e_z_range)
-            b = python.step(x, w, U, theta_p, e_z_range)
+            a = native.step(x, w, U, theta_p, e_z_range, previous)
+            b = python.step(x, w, U, theta_p, e_z_range, previous)
             assert a.success and b.success
             np.testing.assert_allclose(a.M_pred, b.M_pred, atol=1e-9 * VERTICAL.n_max_at(U))
-            x = a.x_pred[1]
+            x, previous = a.x_pred[1], a.M
 
 
 @pytest.mark.parametrize('x0, previous', [([2.0, 0.0, 0.0, 0.0], 0.0),

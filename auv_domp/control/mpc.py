@@ -93,14 +93,14 @@ class Mpc:
         self._native: NativeStep | None = None
         if params.solver == 'condensed':
             # The whole step in one native call (auv_domp/control/native.py); the Python-driven
-            # solver where that cannot be built, and for the rate limit's general QP.
+            # solver where that cannot be built.
             try:
                 self._native = NativeStep(self._F, vehicle, params.Np, params.Nc, params.Q,
                                           params.R, self._terminal_weight(), params.max_iter,
                                           params.offset_free, params.time_budget, params.rti)
             except NativeUnavailable:
                 self._native = None
-            if self._native is None or params.fin_rate_limit > 0.0:
+            if self._native is None:
                 self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q,
                                                   params.R, self._terminal_weight(),
                                                   params.max_iter)
@@ -178,12 +178,12 @@ class Mpc:
         u = self.vehicle.u if u is None else float(u)
         N_max = self.vehicle.n_max_at(u)
         rate = self.rate_limit(u, N_max)
-        if self._native is not None and rate is None:
+        if self._native is not None:
             # One native call: the target (offset-free or the given stage targets), the warm
             # start, every SQP iteration.
             start = time.perf_counter()
             success, status, iterations, x_pred, N_pred = self._native.solve(
-                x, w_hat, u, N_max, targets, self._warm)
+                x, w_hat, u, N_max, targets, self._warm, rate=rate)
             solve_time = time.perf_counter() - start
             self._warm = success
         else:

@@ -9,11 +9,12 @@ and called through ctypes with buffers allocated once: one call per
 :meth:`auv_domp.control.mpc.Mpc.step`, no Python per iteration.
 
 The problem is the one of :mod:`auv_domp.control.condensed` (same cost, bounds, held inputs, soft
-state bounds, the same Gauss-Newton QP, solved by stages instead of through the condensed
-Hessian), so the answer is the same KKT point; the model's last input may be a vector (the
-vertical plane's ``[u, theta_p]``, :mod:`auv_domp.control.vertical_mpc`); the stopping rule
-is the KKT residual of the bound-constrained problem (the projected gradient, exact since
-``J'r`` is the exact gradient) relative to the cost, or
+state bounds, the rate limit, the same Gauss-Newton QP, solved by stages instead of through
+the condensed Hessian), so the answer is the same KKT point; the model's last input may be a
+vector (the vertical plane's ``[u, theta_p]``, :mod:`auv_domp.control.vertical_mpc`); the
+stopping rule is the KKT residual of the bound-constrained problem (the projected gradient,
+exact since ``J'r`` is the exact gradient) relative to the cost (under the rate limit the QP
+step alone), or
 the QP step, which is that residual measured in N m (the local model's distance to the KKT
 point).
 """
@@ -30,6 +31,7 @@ import numpy.typing as npt
 
 from auv_domp.control.codegen import (build_library, BuildFailed, cache_dir, compiler,
                                       generate)
+from auv_domp.control.condensed import RateLimit
 from auv_domp.model import NX, steady_state_function
 
 Array = npt.NDArray[np.float64]
@@ -151,11 +153,13 @@ class NativeStep:
                                    np.asarray(P, dtype=float).ravel(order='F'),
                                    [KKT_TOLERANCE, STEP_TOLERANCE, time_budget,
                                     1.0 if offset_free else 0.0, 1.0 if rti else 0.0, soft]))
-        # io = [x0 (4), w (4), N_max, warm, stage targets given, u (n_par), lo (4), hi (4)]
-        self.io = np.zeros(11 + n_par + 8)
+        # io = [x0 (4), w (4), N_max, warm, stage targets given, u (n_par), lo (4), hi (4),
+        #       largest move (0: no rate limit), last command (nan: unknown)]
+        self.io = np.zeros(11 + n_par + 10)
         self.x0, self.w, self.par = self.io[0:4], self.io[4:8], self.io[11:11 + n_par]
-        self.bounds = self.io[11 + n_par:]
+        self.bounds = self.io[11 + n_par:19 + n_par]
         self.bounds[4:] = 1e300  # none until given
+        self.rate = self.io[19 + n_par:]
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
@@ -167,13 +171,14 @@ class NativeStep:
 
     def solve(self, x0: Array, w: Array, u, N_max: float,
               targets: tuple[Array, Array] | None, warm: bool,
-              bounds: tuple[Array, Array] | None = None
+              bounds: tuple[Array, Array] | None = None, rate: RateLimit | None = None
               ) -> tuple[bool, str, int, Array, Array]:
         """One step from the measured state ``x0`` with the estimate ``w`` at speed ``u``
         (m/s; or the model's vector of scheduled inputs) within ``|N| <= N_max`` (N m);
         ``targets`` per stage or None (offset-free target or zero, computed inside);
         ``warm``: start from the previous solution shifted; ``bounds``: the soft state
-        bounds (lower, upper), each (4,).
+        bounds (lower, upper), each (4,); ``rate``: the move limit (N m per period) and the
+        last command it starts from (None: no rate limit).
 
         Returns success, status text, iterations, X (Np + 1, 4), N_pred (Np,).
         """
@@ -182,6 +187,10 @@ class NativeStep:
         self.w[:] = w
         self.par[:] = u
         io[8], io[9] = N_max, warm
+        if rate is None:
+            self.rate[:] = 0.0, np.nan
+        else:
+            self.rate[:] = rate.step, np.nan if rate.previous is None else rate.previous
         if bounds is not None:
             self.bounds[:4], self.bounds[4:] = bounds
         if targets is None:

@@ -15,8 +15,11 @@
  * steps whose Newton directions and Hessian products run by stages (a Riccati recursion,
  * O(Np) per iteration, as HPIPM does; the held tail torque a fifth state), the Armijo line
  * search, a KKT-based convergence test, the time budget, and the cold start from three
- * guesses. No allocation: the caller hands over one work array of auv_domp_work_size(Np, Nc)
- * doubles.
+ * guesses. With a rate limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are
+ * the moves, a box again, and the torque bound becomes the general constraint: move_qp
+ * keeps it by an augmented Lagrangian whose inner problems run the same projected Newton
+ * steps, their directions by a Riccati recursion with the previous torque as a fifth state.
+ * No allocation: the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
  *
  * Matrices are column-major, as CasADi writes them.
  */
@@ -59,6 +62,8 @@ typedef struct {
   const double *x0, *w, *x_t, *N_t;
   double par[AUV_DOMP_NPAR], N_max;
   double soft, lo[NX], hi[NX];  /* soft state bounds, weight rho (0: none) */
+  double move, prev;  /* rate limit: largest move per period, N m (0: none); the last
+                       * command, N m (NAN: unknown, the first move free) */
   /* scratch */
   double *g, *X, *d, *grad, *dir, *trial, *step, *gt, *Xt;
   double *As, *Bs, *DX;  /* per stage: A_i, B_i, x_{i+1} - x_t */
@@ -67,6 +72,8 @@ typedef struct {
   double M[(NX + 1) * (NX + 1)];  /* the QP's cost-to-go of [dx_Nc; held torque] */
   double *K, *kff, *DXQ;  /* the QP's gains (4 Nc, Nc) and states (4 (Np + 1)) */
   int *free_mask;
+  double *mv, *mt, *lam_hi, *lam_lo, *wt, *dd, *hd, *K5, *rho_weight;  /* move_qp: moves, trial moves,
+                     * the bound's multipliers, penalty weights, deviations, H d + g, gains */
   long evaluations, qp_iterations;  /* work counters, reported in out[4], out[5] */
 } Problem;
 
@@ -80,7 +87,9 @@ long long auv_domp_work_size(int Np, int Nc) {
   /* g, gt (2), d, grad, dir, trial, step, U guesses (2): 10 Nc; QP gains 5 Nc; free mask
    * Nc (as doubles); Xt, QP states: 8 (Np + 1); stage targets: 5 Np; stage terms A, B, dx:
    * 24 Np; stage gradients and weights: 4 Np + 4 (Np + 1). */
-  return 16LL * Nc + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np
+  /* move_qp: moves, trial, two multipliers, weights, deviations, H d (7 Nc), gains 5 Nc,
+   * its penalty's weight. */
+  return 28LL * Nc + 1 + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np
          + NX * Np + NX * (Np + 1LL) + 64;
 }
 
@@ -299,10 +308,10 @@ static double riccati_quad(Problem *p, const double *v) {
   return quad;
 }
 
-/* Hv: riccati_quad's states forward, the adjoint back. */
-static void riccati_product(Problem *p, const double *v, double *Hv) {
+/* Hv: riccati_quad's states forward, the adjoint back; returns v'Hv. */
+static double riccati_product(Problem *p, const double *v, double *Hv) {
   const int Np = p->Np, Nc = p->Nc;
-  riccati_quad(p, v);
+  const double quad = riccati_quad(p, v);
   const double *dx = p->DXQ, *xN = dx + NX * Np;
   double l[NX];
   for (int r = 0; r < NX; ++r) {
@@ -320,6 +329,7 @@ static void riccati_product(Problem *p, const double *v, double *Hv) {
     for (int r = 0; r < NX; ++r) gx[r] = qx[r] * x[r];
     adjoint_back(A, gx, l);
   }
+  return quad;
 }
 
 static int binding(double d, double lo, double hi, double gr) {
@@ -371,6 +381,247 @@ static int box_qp(Problem *p, const double *g, const double *lo,
   return 0;
 }
 
+/* -- The rate limit: the moves as the variables -------------------------------------------
+ * The torque deviations d = L m (d_k = m_0 + ... + m_k) of the moves m; the rate limit bounds
+ * each move (a box), the torque bound |U + d| <= N_max is the general constraint. */
+
+/* The moves' gradient of a gradient over the torques: gm_j = g_j + ... + g_{Nc-1}. */
+static void suffix_sums(const double *g, double *gm, int n) {
+  double acc = 0.0;
+  for (int j = n - 1; j >= 0; --j) gm[j] = acc += g[j];
+}
+
+static void prefix_sums(const double *m, double *d, int n) {
+  double acc = 0.0;
+  for (int k = 0; k < n; ++k) d[k] = acc += m[k];
+}
+
+/* The Newton direction over the free moves (free_mask; the others stay) of
+ * 0.5 d'(H + diag(wt)) d + grad'd with d = L m: a Riccati recursion on z_i = [dx_i; d_{i-1}]
+ * (the previous torque deviation a fifth state, zero at i = 0 since the last command is
+ * given), z_{i+1} = Phi (z_i + e_5 m_i) with Phi = [A B; 0 1]: the move adds to the torque
+ * before the stage. The stage's torque d_i is z_{i+1}'s fifth entry, so its weight R + wt_i
+ * and gradient join the cost-to-go [S s; s' s_nn], [sl; sl_n] of z_{i+1}; at Nc that is
+ * riccati_tail's M. Through Phi it is stage_back's [xx xu; xu' uu]; a free move minimises
+ * over the fifth entry, which leaves xx - xu xu'/uu and no dependence on the previous
+ * torque. 0 if not positive. */
+static int move_newton(Problem *p, const double *grad, const double *wt, double *dir) {
+  enum { NZ = NX + 1 };
+  double S[NZ * NZ], sl[NZ] = {0.0, 0.0, 0.0, 0.0, 0.0};
+  memcpy(S, p->M, sizeof(S));
+  for (int i = p->Nc - 1; i >= 0; --i) {
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
+    S[NX + NZ * NX] += p->R + wt[i];
+    sl[NX] += grad[i];
+    double xx[NX * NX], xu[NX], lx[NX];
+    const double uu = stage_back(S, NZ, S + NZ * NX, S[NX + NZ * NX], A, B, p->QX + NX * i,
+                                 xx, xu);
+    /* The linear term through Phi: [A' sl_x; B' sl_x + sl_n]. */
+    double ln = sl[NX];
+    for (int c = 0; c < NX; ++c) {
+      double acc = 0.0;
+      for (int k = 0; k < NX; ++k) acc += A[k + NX * c] * sl[k];
+      lx[c] = acc;
+      ln += B[c] * sl[c];
+    }
+    double *K = p->K5 + NZ * i;
+    if (p->free_mask[i]) {
+      if (!(uu > 0.0)) return 0;
+      const double kff = -ln / uu;
+      p->kff[i] = kff;
+      for (int r = 0; r < NX; ++r) {
+        K[r] = -xu[r] / uu;
+        lx[r] += xu[r] * kff;
+        for (int c = 0; c < NX; ++c) xx[r + NX * c] -= xu[r] * xu[c] / uu;
+      }
+      K[NX] = -1.0;
+      for (int c = 0; c < NX; ++c) {
+        for (int r = 0; r < NX; ++r) S[r + NZ * c] = xx[r + NX * c];
+        S[NX + NZ * c] = S[c + NZ * NX] = 0.0;
+      }
+      S[NX + NZ * NX] = 0.0;
+      memcpy(sl, lx, sizeof(lx));
+      sl[NX] = 0.0;
+    } else {
+      p->kff[i] = 0.0;
+      memset(K, 0, sizeof(double) * NZ);
+      for (int c = 0; c < NX; ++c) {
+        for (int r = 0; r < NX; ++r) S[r + NZ * c] = xx[r + NX * c];
+        S[NX + NZ * c] = S[c + NZ * NX] = xu[c];
+      }
+      S[NX + NZ * NX] = uu;
+      memcpy(sl, lx, sizeof(lx));
+      sl[NX] = ln;
+    }
+  }
+  double z[NZ] = {0.0, 0.0, 0.0, 0.0, 0.0};
+  for (int i = 0; i < p->Nc; ++i) {
+    const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i, *K = p->K5 + NZ * i;
+    double m = p->kff[i];
+    for (int r = 0; r < NZ; ++r) m += K[r] * z[r];
+    dir[i] = m;
+    const double torque = z[NX] + m;
+    linear_step(A, B, z, torque, z);
+    z[NX] = torque;
+  }
+  return 1;
+}
+
+/* The augmented Lagrangian term of |U_k + d_k| <= N_max (multipliers lam_hi, lam_lo >= 0,
+ * weight rho) at the deviation d_k; with slope non-NULL also its derivative and curvature. */
+static double bound_term(const Problem *p, int k, double U, double d, double rho,
+                         double *slope, double *curvature) {
+  const double above = U + d - p->N_max + p->lam_hi[k] / rho;
+  const double below = -p->N_max - U - d + p->lam_lo[k] / rho;
+  double value = 0.0, s = 0.0, c = 0.0;
+  if (above > 0.0) { value += 0.5 * rho * above * above; s += rho * above; c += rho; }
+  if (below > 0.0) { value += 0.5 * rho * below * below; s -= rho * below; c += rho; }
+  if (slope) *slope = s, *curvature = c;
+  return value;
+}
+
+/* min 0.5 d'Hd + g'd over d = L m, the moves within [lo, hi] (lo <= 0 <= hi) and |U + d| <=
+ * N_max: the bound by an augmented Lagrangian (Hestenes-Powell; the multipliers updated until
+ * it holds to 1e-9 (1 + N_max)), each inner problem, piecewise quadratic in the moves within a
+ * box, by projected (semismooth) Newton steps as box_qp's. d out. 1 when solved. */
+static int move_qp(Problem *p, const double *g, const double *U, const double *lo,
+                   const double *hi, double *d) {
+  const int n = p->Nc;
+  double *m = p->mv, *G = p->grad, *gm = p->step, *mt = p->mt, *dt = p->trial, *Hd = p->hd;
+  /* rho: a multiple (weight, kept in the work array from step to step) of the larger
+   * curvature of the first torque and of the held last one (the largest stage effects).
+   * Larger needs fewer multiplier updates but more Newton steps across the penalty's kinks;
+   * so the multiple grows tenfold when the bound's violation falls slowly, and shrinks
+   * tenfold when the Newton steps stall. */
+  memset(dt, 0, sizeof(double) * n);
+  dt[0] = 1.0;
+  double curvature = riccati_quad(p, dt);
+  dt[0] = 0.0, dt[n - 1] = 1.0;
+  curvature = fmax(curvature, riccati_quad(p, dt));
+  if (!(curvature > 0.0)) curvature = 1.0;
+  double *weight = p->rho_weight, last_violation = INFINITY;
+  if (!(*weight >= 1.0 && *weight <= 1e6)) *weight = 1e3;
+  double rho = *weight * curvature;
+  double gmax = 0.0;
+  for (int k = 0; k < n; ++k) gmax = fmax(gmax, fabs(g[k]));
+  const double eps = 1e-9 * p->move;
+  memset(m, 0, sizeof(double) * n);
+  for (int outer = 0; outer < 50; ++outer) {
+    int solved = 0;
+    for (int it = 0; it < 100; ++it) {
+      p->qp_iterations++;
+      prefix_sums(m, d, n);
+      if (it > 0 || outer > 0) riccati_product(p, d, Hd);
+      else memset(Hd, 0, sizeof(double) * n);  /* m = 0 */
+      for (int k = 0; k < n; ++k) {
+        double slope, curvature;
+        Hd[k] += g[k];  /* now the quadratic part's gradient */
+        bound_term(p, k, U[k], d[k], rho, &slope, &curvature);
+        G[k] = Hd[k] + slope;
+        p->wt[k] = curvature;
+      }
+      suffix_sums(G, gm, n);
+      double pg = 0.0, scale = 0.0;
+      for (int j = 0; j < n; ++j) {
+        scale = fmax(scale, fabs(gm[j]));
+        /* Within eps of a bound is at it (an epsilon-active set, as Bertsekas's): a move
+         * that ends a rounding error short of its bound would be free, and its Newton
+         * step, clipped at once, would leave no descent along the projection. */
+        p->free_mask[j] = !binding(m[j], lo[j] + eps, hi[j] - eps, gm[j]);
+        if (p->free_mask[j]) pg = fmax(pg, fabs(gm[j]));
+      }
+      const double tolerance = 1e-10 * (1.0 + gmax + scale);
+      if (pg <= tolerance) { solved = 1; break; }
+      if (!move_newton(p, G, p->wt, p->dir)) return 0;
+      /* Along the projection, the change of the Lagrangian summed from its parts (the
+       * values themselves are too large to compare at the last digits); the quadratic part
+       * from the direction's own where no move is clipped, without a pass over the stages. */
+      prefix_sums(p->dir, dt, n);
+      const double direction_quad = riccati_quad(p, dt);
+      double alpha = 1.0;
+      for (;;) {
+        double lin = 0.0;
+        int clipped = 0;
+        for (int j = 0; j < n; ++j) {
+          const double t = m[j] + alpha * p->dir[j];
+          mt[j] = t < lo[j] ? lo[j] : (t > hi[j] ? hi[j] : t);
+          clipped |= mt[j] != t;
+          dt[j] = mt[j] - m[j];
+          lin += gm[j] * dt[j];
+        }
+        prefix_sums(dt, p->dd, n);
+        double change = 0.5 * (clipped ? riccati_quad(p, p->dd)
+                                       : alpha * alpha * direction_quad);
+        for (int k = 0; k < n; ++k)
+          change += Hd[k] * p->dd[k]
+                    + bound_term(p, k, U[k], d[k] + p->dd[k], rho, NULL, NULL)
+                    - bound_term(p, k, U[k], d[k], rho, NULL, NULL);
+        if (change <= 1e-4 * lin) break;
+        alpha *= 0.5;
+        if (alpha < 1e-12) break;
+      }
+      /* No decrease left above rounding: solved if near enough (the Lagrangian's
+       * curvature, up to rho, limits the digits of its gradient). */
+      if (alpha < 1e-12) { solved = pg <= 1e3 * tolerance; break; }
+      memcpy(m, mt, sizeof(double) * n);
+    }
+    if (!solved) {
+      if (*weight <= 1.0) return 0;
+      *weight *= 0.1, rho *= 0.1;
+      continue;
+    }
+    prefix_sums(m, d, n);
+    double violation = 0.0;
+    for (int k = 0; k < n; ++k) {
+      violation = fmax(violation, fabs(U[k] + d[k]) - p->N_max);
+      p->lam_hi[k] = fmax(0.0, p->lam_hi[k] + rho * (U[k] + d[k] - p->N_max));
+      p->lam_lo[k] = fmax(0.0, p->lam_lo[k] + rho * (-p->N_max - U[k] - d[k]));
+    }
+    if (violation <= 1e-9 * (1.0 + p->N_max)) return 1;
+    /* A slow decrease: the weight is small against some torque's curvature. */
+    if (violation > 0.25 * last_violation && *weight < 1e6) *weight *= 10.0, rho *= 10.0;
+    last_violation = violation;
+  }
+  return 0;
+}
+
+/* The bounds of the move deviations at U (rate limit), and U made feasible first: each torque
+ * clamped into the move from its predecessor (the last command for the first) and the torque
+ * bound, which keeps both (the two intervals overlap). */
+static void move_bounds(const Problem *p, double *U, double *lo, double *hi) {
+  const int known = !isnan(p->prev);
+  double before = p->prev;
+  for (int k = 0; k < p->Nc; ++k) {
+    double u = U[k];
+    if (k > 0 || known) u = fmin(fmax(u, before - p->move), before + p->move);
+    U[k] = u = fmin(fmax(u, -p->N_max), p->N_max);
+    if (k == 0 && !known) {
+      lo[k] = -1e300, hi[k] = 1e300;
+    } else {
+      /* A move at its limit to rounding is at it: a bound 1e-16 away from the start would
+       * leave the move free, its Newton step clipped at once, and the projected step no
+       * descent direction. */
+      const double slack = 1e-9 * p->move;
+      lo[k] = -p->move - (u - before);
+      hi[k] = p->move - (u - before);
+      lo[k] = lo[k] > -slack ? 0.0 : lo[k];
+      hi[k] = hi[k] < slack ? 0.0 : hi[k];
+    }
+    before = u;
+  }
+}
+
+/* The QP step at U: the box QP, or under the rate limit the moves' (U made feasible). */
+static int qp_step(Problem *p, double *U, double *lo, double *hi) {
+  const int Nc = p->Nc;
+  if (p->move > 0.0) {
+    move_bounds(p, U, lo, hi);
+    return move_qp(p, p->g, U, lo, hi, p->d);
+  }
+  for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
+  return box_qp(p, p->g, lo, hi, p->d);
+}
+
 /* Projected-gradient residual of the bound-constrained problem at U: the KKT residual. */
 static double kkt_residual(const Problem *p, const double *U, const double *g) {
   double res = 0.0;
@@ -402,12 +653,12 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
   double lo[Nc], hi[Nc];
   *iterations = 1;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
+  if (p->move > 0.0) move_bounds(p, U, lo, hi);
   int status = evaluate(p, U, cost, p->g, p->X);
   if (status) return status;
   *kkt = kkt_residual(p, U, p->g);
   riccati_tail(p);
-  for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
-  if (!box_qp(p, p->g, lo, hi, p->d)) return QP_FAILED;
+  if (!qp_step(p, U, lo, hi)) return QP_FAILED;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i] + p->d[i], -p->N_max), p->N_max);
   return rollout(p, U, p->X);
 }
@@ -416,21 +667,24 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
 static int solve(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
   const int Nc = p->Nc;
   double lo[Nc], hi[Nc];
+  const int rated = p->move > 0.0;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i], -p->N_max), p->N_max);
+  if (rated) move_bounds(p, U, lo, hi);
   int status = evaluate(p, U, cost, p->g, p->X);
   if (status) { *iterations = 0; return status; }
   for (int it = 1; it <= p->max_iter; ++it) {
     *iterations = it;
-    *kkt = kkt_residual(p, U, p->g);
     /* Converged: stationary within the bounds (the KKT conditions of the NLP: J'r is its
-     * exact gradient) to a tolerance relative to the cost. */
+     * exact gradient) to a tolerance relative to the cost. Under the rate limit the QP step
+     * below measures that (the moves' multipliers are the QP's). */
+    *kkt = rated ? INFINITY : kkt_residual(p, U, p->g);
     if (*kkt <= p->kkt_tol * (1.0 + *cost)) return OK;
     if (p->budget > 0.0 && now() - p->start > p->budget) return BUDGET;
     riccati_tail(p);  /* at U: the last point evaluated is the accepted one */
-    for (int i = 0; i < Nc; ++i) { lo[i] = -p->N_max - U[i]; hi[i] = p->N_max - U[i]; }
-    if (!box_qp(p, p->g, lo, hi, p->d)) return QP_FAILED;
+    if (!qp_step(p, U, lo, hi)) return QP_FAILED;
     double slope = 0.0, dmax = 0.0;
     for (int i = 0; i < Nc; ++i) { slope += p->g[i] * p->d[i]; dmax = fmax(dmax, fabs(p->d[i])); }
+    if (rated) *kkt = dmax;
     /* No step left, or none that could lower the cost above rounding: stationary too. */
     if (dmax < p->step_tol || -slope < 1e-13 * (1.0 + *cost)) return OK;
     double alpha = 1.0, trial_cost = 0.0;
@@ -440,7 +694,9 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
         Ut[i] = fmin(fmax(U[i] + alpha * p->d[i], -p->N_max), p->N_max);
       status = evaluate(p, Ut, &trial_cost, p->gt, p->Xt);
       if (status == OK && trial_cost <= *cost + 1e-4 * alpha * slope) break;
-      if (alpha < 1e-6) return LINE_SEARCH_FAILED;
+      /* The rate-limited QP is solved to its augmented Lagrangian's tolerance: a step of a
+       * few micro-N m that no longer lowers the cost is that tolerance, not a failure. */
+      if (alpha < 1e-6) return rated && dmax < 10.0 * p->step_tol ? OK : LINE_SEARCH_FAILED;
       alpha *= 0.5;
     }
     memcpy(U, Ut, sizeof(double) * Nc);
@@ -448,6 +704,7 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     memcpy(p->g, p->gt, sizeof(double) * Nc);
     memcpy(p->X, p->Xt, sizeof(double) * NX * (p->Np + 1));
   }
+  if (rated) return MAX_ITER;
   *kkt = kkt_residual(p, U, p->g);
   return *kkt <= p->kkt_tol * (1.0 + *cost) ? OK : MAX_ITER;
 }
@@ -455,6 +712,8 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
 /* One control step.
  *   cfg: see the enum above; x0 (4), w (4), par (AUV_DOMP_NPAR: u in m/s first), N_max
  *   (N m); bounds: the soft state bounds [lo (4), hi (4)] (used with cfg[C_SOFT] > 0);
+ *   rate: [largest move per period (N m, 0: no rate limit), the last command (N m, NAN:
+ *     unknown)];
  *   targets: per-stage x_t (Np x 4, row per stage) and N_t (Np), or NULL for the
  *     offset-free steady state (cfg[C_OFFSET_FREE]) or zero;
  *   U (Nc): in, the previous solution when warm (shifted here); out, the solution;
@@ -462,8 +721,9 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
  *   evaluations of the model over the horizon, QP iterations].
  * Returns the status (0: solved). */
 int auv_domp_step(const double *cfg, const double *x0, const double *w, const double *par,
-                  double N_max, const double *bounds, const double *x_t, const double *N_t,
-                  double *U, int warm, double *X, double *out, double *work) {
+                  double N_max, const double *bounds, const double *rate,
+                  const double *x_t, const double *N_t, double *U, int warm, double *X,
+                  double *out, double *work) {
   Problem p;
   p.start = now();
   p.Np = (int) cfg[C_NP];
@@ -481,6 +741,8 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
   p.soft = cfg[C_SOFT];
   memcpy(p.lo, bounds, sizeof(p.lo));
   memcpy(p.hi, bounds + NX, sizeof(p.hi));
+  p.move = rate[0] > 0.0 ? rate[0] : 0.0;
+  p.prev = rate[1];
   p.evaluations = p.qp_iterations = 0;
   const int Np = p.Np, Nc = p.Nc;
   double *cursor = work;
@@ -506,6 +768,15 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
   p.DXQ = cursor; cursor += NX * (Np + 1);
   p.G = cursor; cursor += NX * Np;
   p.QX = cursor; cursor += NX * (Np + 1);
+  p.mv = cursor; cursor += Nc;
+  p.mt = cursor; cursor += Nc;
+  p.lam_hi = cursor; cursor += Nc;
+  p.lam_lo = cursor; cursor += Nc;
+  p.wt = cursor; cursor += Nc;
+  p.dd = cursor; cursor += Nc;
+  p.hd = cursor; cursor += Nc;
+  p.K5 = cursor; cursor += (NX + 1) * Nc;
+  p.rho_weight = cursor; cursor += 1;
   for (int r = 0; r < NX; ++r) p.QX[r] = p.Q[r];  /* x_0: fixed, its weight never used */
 
   if (x_t == NULL) {
@@ -532,6 +803,10 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
   if (warm) {
     /* The previous inputs shifted by one period, the last one held. */
     memmove(U, U + 1, sizeof(double) * (Nc - 1));
+    /* move_qp's multipliers of the torque bound, kept in the work array since the last
+     * step, shifted the same way (the active bounds change little from step to step). */
+    memmove(p.lam_hi, p.lam_hi + 1, sizeof(double) * (Nc - 1));
+    memmove(p.lam_lo, p.lam_lo + 1, sizeof(double) * (Nc - 1));
     status = p.rti ? rti_step(&p, U, &cost, &iterations, &kkt)
                    : solve(&p, U, &cost, &iterations, &kkt);
     total = iterations;
@@ -544,6 +819,8 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
     double best_X[NX * (Np + 1)];
     for (int s = 0; s < 3; ++s) {
       for (int i = 0; i < Nc; ++i) guess[i] = starts[s];
+      memset(p.lam_hi, 0, sizeof(double) * Nc);
+      memset(p.lam_lo, 0, sizeof(double) * Nc);
       status = solve(&p, guess, &cost, &iterations, &kkt);
       total += iterations;
       const int better = best_status < 0 || (status == OK && best_status != OK) ||
@@ -570,12 +847,12 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
 /* auv_domp_step with its buffers behind one table, for a caller that pays per argument
  * (ctypes: about 0.3 us each):
  *   b[0] cfg; b[1] io = [x0 (4), w (4), N_max, warm, stage targets given,
- *     par (AUV_DOMP_NPAR), soft bounds lo (4), hi (4)];
+ *     par (AUV_DOMP_NPAR), soft bounds lo (4), hi (4), move, last command];
  *   b[2] x_t; b[3] N_t; b[4] U; b[5] X; b[6] out; b[7] work. */
 int auv_domp_call(double *const *b) {
   const double *io = b[1];
   const int targets = io[10] != 0.0;
   return auv_domp_step(b[0], io, io + 4, io + 11, io[8], io + 11 + AUV_DOMP_NPAR,
-                       targets ? b[2] : NULL, targets ? b[3] : NULL, b[4], (int) io[9], b[5],
+                       io + 19 + AUV_DOMP_NPAR, targets ? b[2] : NULL, targets ? b[3] : NULL, b[4], (int) io[9], b[5],
                        b[6], b[7]);
 }

@@ -16,9 +16,9 @@ in depth. The pitch limit ``|theta| <= theta_max`` and the depth envelope are so
 disturbance; ``lo, hi`` bound ``theta_r`` to ``+-theta_max - theta_p`` and ``e_z`` to the
 envelope at the vehicle's position. Solved by the condensed Gauss-Newton SQP in one native
 call (:mod:`auv_domp.control.native`, the horizontal plane's step with the leg's pitch as a
-second scheduled input and the soft bounds), or by the Python-driven path of
-:mod:`auv_domp.control.condensed` where that cannot be built and under
-``vertical.stern_rate_limit`` (its general QP).
+second scheduled input, the soft bounds and, under ``vertical.stern_rate_limit``, the moves
+as its QP's variables), or by the Python-driven path of :mod:`auv_domp.control.condensed`
+where that cannot be built.
 """
 
 from __future__ import annotations
@@ -87,13 +87,12 @@ class VerticalMpc:
         self._F = discrete_model(vertical, vertical.Ts, vertical.substeps)
         no_terminal = np.zeros((NX, NX))
         self._native: NativeStep | None = None
-        if vertical.stern_rate_limit <= 0.0:
-            try:
-                self._native = NativeStep(self._F, None, vertical.Np, vertical.Nc, vertical.Q,
-                                          vertical.R, no_terminal, max_iter, False, 0.0,
-                                          soft=vertical.envelope_weight)
-            except NativeUnavailable:
-                self._native = None
+        try:
+            self._native = NativeStep(self._F, None, vertical.Np, vertical.Nc, vertical.Q,
+                                      vertical.R, no_terminal, max_iter, False, 0.0,
+                                      soft=vertical.envelope_weight)
+        except NativeUnavailable:
+            self._native = None
         self._solver: CondensedSolver | None = None
         if self._native is None:
             self._solver = CondensedSolver(self._F, vertical.Np, vertical.Nc, vertical.Q,
@@ -106,7 +105,7 @@ class VerticalMpc:
     @property
     def uses_native(self) -> bool:
         """True when the step runs as one compiled native call; False on the Python-driven
-        solver (no C compiler, or ``vertical.stern_rate_limit``)."""
+        solver (no C compiler)."""
         return self._native is not None
 
     def reset(self) -> None:
@@ -155,14 +154,15 @@ class VerticalMpc:
         targets = np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t)
         bounds = self.bounds(theta_p, e_z_range)
         start = time.perf_counter()
+        rate = self.rate_limit(u, M_max, previous)
         if self._native is not None:
             success, status, iterations, X, _ = self._native.solve(
-                x, w_hat, (u, theta_p), M_max, targets, self._U is not None, bounds)
+                x, w_hat, (u, theta_p), M_max, targets, self._U is not None, bounds, rate)
             U = self._native.U.copy()
         else:
             U, X, success, iterations, status = self._solver.solve_from(
-                self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max,
-                rate=self.rate_limit(u, M_max, previous), bounds=bounds)
+                self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max, rate=rate,
+                bounds=bounds)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
         if success:
