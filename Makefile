@@ -11,7 +11,7 @@ BIN := $(VENV)/bin
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test test-core reproduce bags bench clean
+.PHONY: setup run test test-core reproduce bags bench docs clean
 
 setup: $(STAMP)
 
@@ -37,6 +37,11 @@ reproduce: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/auv-domp bench
+
+# The figures the README and docs/ quote, from the runs that print them (test_docs_figures.py
+# checks them): the paper table, the 3-D survey, the suite's size.
+docs: $(STAMP)
+	$(BIN)/python -m auv_domp.docs_figures
 
 # Two workers (test/conftest.py: the ROS tests on one, the core's files on the other), then
 # the core on Python 3.12.

@@ -115,6 +115,28 @@ def leg_metrics(t: npt.ArrayLike, e: npt.ArrayLike, leg: npt.ArrayLike) -> list[
     return rows
 
 
+def line_end_samples(route, leg: npt.ArrayLike, pose: npt.ArrayLike, horizon: float
+                     ) -> list[int]:
+    """Indices of the samples where each survey line of a route (the even legs; the odd ones
+    join them) ends: where the next leg enters the MPC's horizon, ``horizon`` m before the
+    line's end waypoint (past it the MPC starts the turn on purpose). ``leg`` (n,) is the
+    active leg per sample, ``pose`` (n, >= 2) the world position, m. Lines the run did not
+    reach the end of are left out."""
+    leg, pose = np.asarray(leg), np.asarray(pose, dtype=float)
+    ends = []
+    for index in range(0, len(route.legs), 2):
+        line = route.legs[index]
+        samples = np.flatnonzero(leg == index)
+        if samples.size == 0:
+            break
+        along = np.array([line.along_track(*pose[k, :2]) for k in samples])
+        end = route.leg_length(index) - horizon
+        if along.max() < end:  # the run ended before the line's end
+            break
+        ends.append(int(samples[np.argmin(np.abs(along - end))]))
+    return ends
+
+
 def format_table(metrics: dict[str, Any], title: str = '') -> str:
     """The metrics as an aligned text table for the terminal."""
     rows = table_rows(metrics)

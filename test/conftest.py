@@ -27,7 +27,10 @@ def dds_env() -> dict:
 
 
 def pytest_collection_modifyitems(config, items):
-    """The xdist group of each test: ``ros`` for the ROS tests, else its file."""
+    """The xdist group of each test: one it names itself (tests that share a computation
+    across files), ``ros`` for the ROS tests, else its file."""
     for item in items:
+        if item.get_closest_marker('xdist_group'):
+            continue
         group = 'ros' if item.get_closest_marker('ros') else item.path.name
         item.add_marker(pytest.mark.xdist_group(group))

@@ -9,6 +9,8 @@ import pytest
 
 from auv_domp.config import Config, ConfigError, load_config
 from auv_domp.control.vertical_mpc import PITCH_MARGIN, VerticalMpc
+from auv_domp.docs_figures import survey3d_runs
+from auv_domp.metrics import line_end_samples
 from auv_domp.simulator import simulate
 from auv_domp.vertical_model import discrete_model, dynamics, steady_state
 from auv_domp.vertical_route import DepthProfile
@@ -166,28 +168,20 @@ def test_depths_are_checked_against_the_route_and_the_envelope():
 
 
 def line_ends(result, horizon):
-    """Indices of the samples where each survey line ends: where the next leg enters the
-    MPC's horizon (``horizon`` m before the line's end waypoint)."""
-    ends = []
-    for leg in range(0, len(result.route.legs), 2):
-        line = result.route.legs[leg]
-        samples = np.flatnonzero(result.leg == leg)
-        along = np.array([line.along_track(*result.pose[k, :2]) for k in samples])
-        end = result.route.leg_length(leg) - horizon
-        if samples.size == 0 or along.max() < end:  # the run ended before the line's end
-            break
-        ends.append(samples[np.argmin(np.abs(along - end))])
-    return ends
+    """Indices of the samples where each survey line ends (auv_domp.metrics)."""
+    return line_end_samples(result.route, result.leg, result.pose, horizon)
 
 
 @pytest.fixture(scope='module')
 def survey3d():
-    config = load_config(CONFIG_DIR / 'survey3d.yaml')
-    return config, simulate(config)
+    # The runs docs/vertical.md's table is generated from (test_docs_figures.py shares them:
+    # both files in one xdist group).
+    config, (do_mpc, _, pid) = survey3d_runs()
+    return config, do_mpc, pid
 
 
 def test_the_do_mpc_holds_both_planes_offset_free_on_the_3d_survey(survey3d):
-    config, result = survey3d
+    config, result, _ = survey3d
     vertical, metrics = config.vertical, result.metrics()['vertical']
     horizon = config.mpc.Np * config.mpc.Ts * config.vehicle.u
     for k in line_ends(result, horizon):
@@ -206,12 +200,11 @@ def test_the_do_mpc_holds_both_planes_offset_free_on_the_3d_survey(survey3d):
 
 
 def test_the_pid_baseline_holds_depth_worse_than_the_do_mpc(survey3d):
-    config, result = survey3d
-    pid = simulate(config.replace(vertical__controller='pid', sim__duration=500.0))
+    config, result, pid = survey3d
     horizon = config.mpc.Np * config.mpc.Ts * config.vehicle.u
     ends = line_ends(pid, horizon)
     errors = [abs(pid.vertical.x[k, 0]) for k in ends]
-    assert max(errors) > 0.01  # measured 0.0034 and 0.046 m at the first two lines' ends
+    assert max(errors) > 0.01  # measured 0.0034, 0.046 and 0.050 m at the lines' ends
     assert max(errors) > 10 * max(abs(result.vertical.x[k, 0]) for k in ends)
 
 

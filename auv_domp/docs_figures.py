@@ -1,0 +1,163 @@
+"""The figures the README and docs/ quote, recomputed by the commands that print them
+(``make docs``, ``python -m auv_domp.docs_figures [--check]``).
+
+Each generated block sits in its page between ``<!-- make docs: NAME -->`` and
+``<!-- end: NAME -->`` (on one line for a figure inside a sentence). :func:`render` computes
+every block from the runs the pages describe: the paper table of ``auv-domp reproduce``, the
+3-D survey of ``auv-domp simulate --params config/survey3d.yaml`` with its two baselines, and
+the suite's size. :func:`update` writes them in place; ``--check`` writes nothing and exits 1
+naming each block that differs (the suite runs it, so a figure that drifts from what its
+command prints fails a test). Only deterministic figures are generated: solve times and
+real-time factors depend on the machine and are quoted from ``auv-domp bench`` with the
+machine said.
+"""
+
+from __future__ import annotations
+
+import argparse
+from functools import lru_cache
+from pathlib import Path
+import re
+import subprocess
+import sys
+from typing import Callable
+
+from auv_domp.config import Config, load_config
+from auv_domp.metrics import compute_metrics, line_end_samples
+from auv_domp.reproduce import experiments, steady_state_table
+from auv_domp.simulator import SimResult, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The checkout whose pages are generated."""
+
+SURVEY3D_RUNS = (('DO-MPC', {}), ('MPC, no observer', {'observer__enabled': False}),
+                 ('PID depth autopilot', {'vertical__controller': 'pid'}))
+"""The 3-D survey's rows: the vertical controller and the overrides of config/survey3d.yaml
+(``--no-observer``, ``--set vertical.controller=pid``)."""
+
+
+def paper_table() -> str:
+    """The table ``auv-domp reproduce --params config/paper.yaml`` prints."""
+    config = load_config(ROOT / 'config' / 'paper.yaml')
+    summary: dict = {}
+    for experiment, label, cfg in experiments(config):
+        result = simulate(cfg)
+        summary.setdefault(experiment, {})[label] = compute_metrics(
+            result.t, result.x, result.N, result.N_max, result.solve_times,
+            int(result.fallbacks.sum()))
+    return steady_state_table(summary).rstrip('\n')
+
+
+@lru_cache(maxsize=1)
+def survey3d_runs() -> tuple[Config, tuple[SimResult, ...]]:
+    """config/survey3d.yaml and its runs, one per row of :data:`SURVEY3D_RUNS` (computed
+    once per process: the suite's 3-D survey tests take the same runs)."""
+    config = load_config(ROOT / 'config' / 'survey3d.yaml')
+    return config, tuple(simulate(config.replace(**changes)) for _, changes in SURVEY3D_RUNS)
+
+
+def _line_end_errors(config: Config, result: SimResult) -> tuple[float, float]:
+    """The largest |e_z| and |e| (m) at the survey lines' ends (where the next leg enters
+    the horizontal MPC's horizon)."""
+    horizon = config.mpc.Np * config.mpc.Ts * config.vehicle.u
+    ends = line_end_samples(result.route, result.leg, result.pose, horizon)
+    return (max(abs(result.vertical.x[k, 0]) for k in ends),
+            max(abs(result.x[k, 0]) for k in ends))
+
+
+def survey3d_table() -> str:
+    """docs/vertical.md's table of the 3-D survey (880 s of ``auv-domp simulate``)."""
+    config, results = survey3d_runs()
+    lines = ['| vertical controller | max \\|e_z\\| at line ends, m | max \\|e\\| at line ends, '
+             'm | max \\|pitch\\|, rad | max \\|stern\\|, rad | depth, m | IAE of e_z, m s |',
+             '|---|---|---|---|---|---|---|']
+    for (label, _), result in zip(SURVEY3D_RUNS, results):
+        m = result.metrics()['vertical']
+        e_z, e = _line_end_errors(config, result)
+        lines.append(f'| {label} | {e_z:.3f} | {e:.3f} | {m["max_abs_pitch"]:.3f} | '
+                     f'{m["max_abs_stern"]:.3f} | {m["depth"]["min"]:.2f} - '
+                     f'{m["depth"]["max"]:.2f} | {m["iae_z"]:.1f} |')
+    return '\n'.join(lines)
+
+
+def survey3d_summary() -> str:
+    """The README's sentence on the 3-D survey's line ends."""
+    config, results = survey3d_runs()
+    (mpc_z, mpc_e), (open_z, open_e), (pid_z, _) = (_line_end_errors(config, r)
+                                                    for r in results)
+    return (f'both planes end every line within {max(mpc_z, mpc_e):.0e} m (depth and '
+            f'cross-track), against {open_z:.2f} m and {open_e:.1f} m without the observer and '
+            f'{pid_z:.2f} m in depth for a PID depth autopilot')
+
+
+def test_count() -> str:
+    """The number of tests ``make test`` runs (pytest's collection), as "N tests"."""
+    proc = subprocess.run([sys.executable, '-m', 'pytest', '--collect-only', '-q',
+                           '-p', 'no:cacheprovider'], cwd=ROOT, capture_output=True,
+                          text=True, timeout=300)
+    found = re.search(r'(\d+) tests? collected', proc.stdout)
+    if found is None:
+        raise RuntimeError(f'pytest collected nothing: {proc.stdout[-500:]}{proc.stderr[-500:]}')
+    return f'{found.group(1)} tests'
+
+
+BLOCKS: dict[str, tuple[str, Callable[[], str]]] = {
+    'paper-table': ('README.md', paper_table),
+    'survey3d-summary': ('README.md', survey3d_summary),
+    'test-count': ('README.md', test_count),
+    'survey3d-table': ('docs/vertical.md', survey3d_table),
+}
+"""Each block's name: its page (relative to the checkout) and what computes it."""
+
+
+def _pattern(name: str) -> re.Pattern:
+    return re.compile(rf'(<!-- make docs: {re.escape(name)} -->)(.*?)(<!-- end: '
+                      rf'{re.escape(name)} -->)', re.DOTALL)
+
+
+def render(names: list[str] | None = None) -> dict[str, str]:
+    """Every block's text (or those named), computed now."""
+    return {name: BLOCKS[name][1]() for name in names or BLOCKS}
+
+
+def update(blocks: dict[str, str], write: bool) -> list[str]:
+    """Put ``blocks`` into their pages (``write``) or only compare; returns the names of
+    the blocks whose text in the page differs (or whose markers are missing)."""
+    differ = []
+    for name, text in blocks.items():
+        page = ROOT / BLOCKS[name][0]
+        content = page.read_text()
+        found = _pattern(name).search(content)
+        if found is None:
+            differ.append(f'{name} (no markers in {BLOCKS[name][0]})')
+            continue
+        multiline = '\n' in found.group(2)
+        body = f'\n{text}\n' if multiline else text
+        if found.group(2) != body:
+            differ.append(name)
+            content = content[:found.start(2)] + body + content[found.end(2):]
+            if write:
+                page.write_text(content)
+    return differ
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m auv_domp.docs_figures``: regenerate the pages' figures, or check them."""
+    parser = argparse.ArgumentParser(prog='python -m auv_domp.docs_figures',
+                                     description=__doc__.split('\n\n')[0])
+    parser.add_argument('--check', action='store_true',
+                        help='write nothing; exit 1 naming every block that differs')
+    parser.add_argument('blocks', nargs='*', metavar='BLOCK',
+                        help=f'only these ({", ".join(BLOCKS)}); default all')
+    args = parser.parse_args(argv)
+    unknown = [name for name in args.blocks if name not in BLOCKS]
+    if unknown:
+        parser.error(f'no block {", ".join(unknown)}: the blocks are {", ".join(BLOCKS)}')
+    differ = update(render(args.blocks), write=not args.check)
+    for name in differ:
+        print(f'{"differs" if args.check else "updated"}: {name}')
+    return 1 if args.check and differ else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
