@@ -83,15 +83,52 @@ def test_a_sample_waits_for_the_command_over_its_interval(node):
     np.testing.assert_allclose(published[-1][1], reference([5.0, -4.0])[-1], rtol=1e-12)
 
 
-def test_a_command_that_never_comes_is_replaced_by_the_newest_at_the_next_sample(node):
+def test_a_command_that_never_comes_is_replaced_by_the_newest_after_the_backlog(node):
+    from auv_domp.ros.observer_node import BACKLOG
     node, published = node
     node._on_odom(odom(0))
     node._on_torque(torque(0, 2.0))
     node._on_odom(odom(1))
-    node._on_odom(odom(2))                 # no answer to sample 1 ...
-    node._on_odom(odom(3))                 # ... sample 2 goes on with the newest command
+    node._on_odom(odom(2))                 # no answer to sample 1: sample 2 waits ...
+    for k in range(BACKLOG):               # ... with the samples behind it queued ...
+        node._on_odom(odom(3 + k))
+        assert [t for t, _ in published][-1] == round(PERIOD, 9)
+    node._on_odom(odom(3 + BACKLOG))       # ... until one more came: the newest command
     assert [t for t, _ in published][:3] == [0.0, round(PERIOD, 9), round(2 * PERIOD, 9)]
     np.testing.assert_allclose(published[2][1], reference([2.0, 2.0])[-1], rtol=1e-12)
+
+
+def test_a_command_overtaken_by_the_next_samples_is_booked_when_it_comes(node):
+    # Under load the plant's next samples can arrive before the command answering the last
+    # one (its writer preempted between its readers): they wait in order, and each interval
+    # is booked with its own command, as if nothing had overtaken it.
+    node, published = node
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 1.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # before the answer to sample 1 ...
+    node._on_odom(odom(3))
+    node._on_torque(torque(1, 2.0))        # ... which comes now, then the next
+    node._on_torque(torque(2, 3.0))
+    node._on_torque(torque(3, 4.0))
+    node._on_odom(odom(4))
+    stamps = sorted({t for t, _ in published})
+    assert stamps[:5] == [round(k * PERIOD, 9) for k in range(5)]
+    np.testing.assert_allclose(published[-1][1], reference([1.0, 2.0, 3.0, 4.0])[-1],
+                               rtol=1e-12)
+
+
+def test_a_later_command_ends_the_wait_at_once(node):
+    node, published = node
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 2.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # waits for the answer to sample 1 ...
+    node._on_torque(torque(2, 3.0))        # ... which was never sent: the newest, now
+    booked = dict(published)
+    assert round(2 * PERIOD, 9) in booked  # (and the next one published ahead)
+    np.testing.assert_allclose(booked[round(2 * PERIOD, 9)], reference([2.0, 3.0])[-1],
+                               rtol=1e-12)
 
 
 def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node):

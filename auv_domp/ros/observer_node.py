@@ -25,7 +25,8 @@ Topics (relative names):
 On each odometry message the estimate is propagated over the interval since the previous one
 from the previous measurement and the torque the plant applied over that interval (the
 command stamped with the previous sample; a sample whose command has not come yet waits for
-it, until the next sample at most), then published. As soon as that command arrives, the
+it, with up to ``BACKLOG`` later samples queued behind it, or until a later command shows that
+it was never sent), then published. As soon as that command arrives, the
 estimate for the next sample (one nominal period on) is computed and published ahead, so the
 MPC does not wait for this node at its control instants; the next sample confirms it or
 replaces it. With ``observer.input: feedback`` the torque over an interval is the fin angle
@@ -65,6 +66,13 @@ from auv_domp.estimation.speed_filter import SurgeSpeed
 
 
 STAMP_TOLERANCE = 1e-6
+
+BACKLOG = 4
+"""Odometry samples kept in order behind a sample whose command has not come yet, before
+that sample is booked with the newest command instead: under load the plant's next samples
+can overtake the command (mpc_node's writer preempted between its readers), and booking the
+newest then put the previous moment into the vertical estimate (0.06 N m off mpc_node's own).
+A later-stamped command ends the wait at once (that one was never sent)."""
 """Stamps closer than this are the same instant, s."""
 
 TORQUE_HISTORY = 50
@@ -115,6 +123,8 @@ class ObserverNode(Managed, LifecycleNode):
         # The estimate already published for the next stamp: (stamp, state before it).
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
+        self._backlog: list[tuple[Odometry, bool]] = []  # accepted samples behind it
+        self._deferred_since = 0.0  # when it began to wait, steady clock, s
         self.predictions = 0
         self._reported_rejections = 0
         self._reported_resets = 0
@@ -142,6 +152,7 @@ class ObserverNode(Managed, LifecycleNode):
             return TransitionCallbackReturn.ERROR
         self.last_error = ''
         self._previous = self._ahead = self._deferred = None
+        self._backlog = []
         self.current_pub = self.create_publisher(TwistStamped, topics.CURRENT, qos.PUBLISHER)
         self.wrench_pub = self.create_publisher(WrenchStamped, topics.WRENCH, qos.PUBLISHER)
         subscriptions = [
@@ -226,8 +237,10 @@ class ObserverNode(Managed, LifecycleNode):
         if self.vertical is not None and math.isfinite(msg.wrench.torque.y):
             self.M = msg.wrench.torque.y
             _remember(self._moments, stamp, self.M)
-        if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
+        if self._deferred is not None and (self._interval_torque(self._deferred[0]) is not None
+                                           or self._skipped(self._torques)):
             self._complete(*self._deferred)
+            self._drain()
         else:
             self._predict()
 
@@ -236,8 +249,21 @@ class ObserverNode(Managed, LifecycleNode):
         if delta is None:
             return
         _remember(self._fins, _ns(conversions.to_seconds(msg.header.stamp)), delta)
-        if self._deferred is not None and self._interval_torque(self._deferred[0]) is not None:
+        if self._deferred is not None and (self._interval_torque(self._deferred[0]) is not None
+                                           or self._skipped(self._fins)):
             self._complete(*self._deferred)
+            self._drain()
+
+    def _skipped(self, heard: dict[int, float]) -> bool:
+        """Whether what the deferred sample waits for will not come: something stamped after
+        it (the command after the interval's start, or the fin feedback after its end)
+        arrived first, and one topic's samples arrive in order."""
+        if self._deferred is None or self._previous is None or not heard:
+            return False
+        after = self._deferred[0] if self.feedback else self._previous[0]
+        tolerance = (_ns(self.config.observer.feedback_tolerance / self.config.observer.rate)
+                     if self.feedback else 0)
+        return max(heard) > _ns(after) + tolerance
 
     def _interval_torque(self, end: float | None = None) -> float | None:
         """The torque the plant applies after the last accepted sample, None until it is
@@ -287,19 +313,43 @@ class ObserverNode(Managed, LifecycleNode):
         self._publish(t_next)
 
     def _on_odom(self, msg: Odometry) -> None:
-        seconds = conversions.to_seconds(msg.header.stamp)
+        """Gate the sample as it arrives, then take it in order (:meth:`_drain`)."""
         # After a silence longer than the odometry timeout the source may have restarted with
         # its clock: then a stamp before the last one starts a new estimate instead of being
         # refused.
+        now = time.monotonic()
         silent = (self._arrival is not None
-                  and time.monotonic() - self._arrival > self.config.safety.odom_timeout)
+                  and now - self._arrival > self.config.safety.odom_timeout)
         # The same gate as the MPC's (docs/faults.md): a restarted source is followed once
         # confirmed, a sample ahead of the clock or off the track never.
         reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
         if reason is not None:
             self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
-        if silent or restarted:
+        self._arrival = now
+        self._backlog.append((msg, silent or restarted))
+        self._drain()
+
+    def _drain(self) -> None:
+        """Take the accepted odometry samples in order while none waits for its command; a
+        sample that waited while :data:`BACKLOG` others came, or for the odometry timeout, is
+        booked with the newest command; a new start (after a silence, a restarted source)
+        drops it with the old clock."""
+        while self._backlog:
+            _, fresh = self._backlog[0]
+            if self._deferred is not None and not fresh:
+                waited = time.monotonic() - self._deferred_since
+                if (len(self._backlog) <= BACKLOG
+                        and waited <= self.config.safety.odom_timeout):
+                    return
+                self._complete(*self._deferred)  # its command never came: the newest
+            self._take(*self._backlog.pop(0))
+
+    def _take(self, msg: Odometry, fresh: bool) -> None:
+        """Book the interval before an accepted sample and publish its estimate (``fresh``:
+        the first after a silence or a restarted source)."""
+        seconds = conversions.to_seconds(msg.header.stamp)
+        if fresh:
             # Everything tied to the old clock goes: the last sample, a sample waiting for its
             # command, an estimate published ahead, and the commands by stamp.
             self._previous, self._deferred, self._ahead = None, None, None
@@ -310,11 +360,8 @@ class ObserverNode(Managed, LifecycleNode):
                 self.vertical.restart()
                 self._vertical_x = None
         previous = None if self._previous is None else self._previous[0]
-        self._arrival = time.monotonic()
         self.speed.update(msg.twist.twist.linear.x,
                           0.0 if previous is None else seconds - previous)
-        if self._deferred is not None:   # its command never came: go on with the newest
-            self._complete(*self._deferred)
         X, Y, _, _, _ = conversions.pose_twist(msg)
         old_leg = self.tracker.leg
         switched = self.tracker.update(X, Y)
@@ -365,10 +412,11 @@ class ObserverNode(Managed, LifecycleNode):
         heard = self._fins if self.feedback else self._torques
         if self._interval_torque(seconds) is None and heard:
             # The command over the interval has not come yet (it answers the previous
-            # sample), or the feedback at its end: finish this sample when it does, or at
-            # the next sample at the latest.
-            self._deferred = (seconds, x)
-            return
+            # sample), or the feedback at its end: finish this sample when it does, with the
+            # later samples queued behind it (_drain), unless one stamped after it came.
+            self._deferred, self._deferred_since = (seconds, x), time.monotonic()
+            if not self._skipped(heard):
+                return
         self._complete(seconds, x)
 
     def _complete(self, seconds: float, x) -> None:
