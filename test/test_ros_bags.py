@@ -255,7 +255,7 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
 # The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments).
 VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
             'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin',
-            'ros.command_wait=100']
+            'ros.command_wait=1000']
 
 
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):

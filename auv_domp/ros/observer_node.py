@@ -66,14 +66,16 @@ from auv_domp.estimation.speed_filter import SurgeSpeed
 
 
 STAMP_TOLERANCE = 1e-6
-
-BACKLOG = 4
-"""Odometry samples kept in order behind a sample whose command has not come yet, before
-that sample is booked with the newest command instead: under load the plant's next samples
-can overtake the command (mpc_node's writer preempted between its readers), and booking the
-newest then put the previous moment into the vertical estimate (0.06 N m off mpc_node's own).
-A later-stamped command ends the wait at once (that one was never sent)."""
 """Stamps closer than this are the same instant, s."""
+
+BACKLOG = 20
+"""Odometry samples kept in order behind a sample whose command has not come yet, before that
+sample is booked with the newest command instead (one second at 20 Hz: a dead controller).
+Under load the plant's next samples can reach this node before the command that answered the
+last one (the plant had it: its joint_states report the new stern-plane angle over the
+interval), and booking the newest then put the previous moment into the vertical estimate,
+0.06 N m off mpc_node's own. A later-stamped command ends the wait at once (the one awaited
+was never sent), and so does a new start after a silence."""
 
 TORQUE_HISTORY = 50
 """Commands kept by stamp, to find the one applied over an interval."""
@@ -124,7 +126,6 @@ class ObserverNode(Managed, LifecycleNode):
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
         self._backlog: list[tuple[Odometry, bool]] = []  # accepted samples behind it
-        self._deferred_since = 0.0  # when it began to wait, steady clock, s
         self.predictions = 0
         self._reported_rejections = 0
         self._reported_resets = 0
@@ -332,15 +333,13 @@ class ObserverNode(Managed, LifecycleNode):
 
     def _drain(self) -> None:
         """Take the accepted odometry samples in order while none waits for its command; a
-        sample that waited while :data:`BACKLOG` others came, or for the odometry timeout, is
-        booked with the newest command; a new start (after a silence, a restarted source)
-        drops it with the old clock."""
+        sample that waited while :data:`BACKLOG` others came is booked with the newest
+        command; a new start (after a silence, a restarted source) drops it with the old
+        clock."""
         while self._backlog:
             _, fresh = self._backlog[0]
             if self._deferred is not None and not fresh:
-                waited = time.monotonic() - self._deferred_since
-                if (len(self._backlog) <= BACKLOG
-                        and waited <= self.config.safety.odom_timeout):
+                if len(self._backlog) <= BACKLOG:
                     return
                 self._complete(*self._deferred)  # its command never came: the newest
             self._take(*self._backlog.pop(0))
@@ -414,7 +413,7 @@ class ObserverNode(Managed, LifecycleNode):
             # The command over the interval has not come yet (it answers the previous
             # sample), or the feedback at its end: finish this sample when it does, with the
             # later samples queued behind it (_drain), unless one stamped after it came.
-            self._deferred, self._deferred_since = (seconds, x), time.monotonic()
+            self._deferred = (seconds, x)
             if not self._skipped(heard):
                 return
         self._complete(seconds, x)
