@@ -8,9 +8,10 @@ bag's ``custom_data`` (``auv_domp.params``), written by ``auv-domp run --bag``.
 
 from __future__ import annotations
 
+from array import array
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, TYPE_CHECKING
+from typing import Any, Callable, Sequence, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -19,10 +20,12 @@ import yaml
 from auv_domp import safe_yaml
 from auv_domp.geometry import pitch_from_quaternion, yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
+from auv_domp.recording import cdr
 from auv_domp.recording.reader import BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
-from auv_domp.trace import build_trace, final_diagnostics, trace_metrics, vertical_trace_metrics
+from auv_domp.trace import (build_trace, final_diagnostics, held_values, trace_metrics,
+                            unique_samples, vertical_trace_metrics)
 from auv_domp.estimation.gate import fin_position, RUDDER_JOINT, STERN_JOINT
 
 if TYPE_CHECKING:
@@ -35,6 +38,16 @@ ODOM, TORQUE, DIAGNOSTICS = '/odom', '/rudder_torque', '/diagnostics'
 FIN, STERN = '/rudder_angle', '/stern_angle'
 ESTIMATE = ('/disturbance/current', '/disturbance/wrench')
 TRUTH = ('/truth/disturbance/current', '/truth/disturbance/wrench')
+READ_TYPES = {ODOM: 'nav_msgs/msg/Odometry', TORQUE: 'geometry_msgs/msg/WrenchStamped',
+              DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
+              FIN: 'sensor_msgs/msg/JointState', STERN: 'sensor_msgs/msg/JointState',
+              ESTIMATE[0]: 'geometry_msgs/msg/TwistStamped',
+              ESTIMATE[1]: 'geometry_msgs/msg/WrenchStamped',
+              TRUTH[0]: 'geometry_msgs/msg/TwistStamped',
+              TRUTH[1]: 'geometry_msgs/msg/WrenchStamped'}
+"""The topics the analysis reads (their fields straight from the CDR bytes) and their types."""
+RUN_TOPICS = (ODOM, TORQUE, FIN, DIAGNOSTICS, *ESTIMATE, *TRUTH)
+"""What :func:`read_run` reads."""
 
 
 @dataclass
@@ -53,6 +66,8 @@ class BagRun:
     counts : messages per topic.
     vertical : the vertical plane's metrics (a run with ``vertical.enabled``,
         :func:`auv_domp.trace.vertical_trace_metrics`), else None.
+    fin : (n,) the rudder angle sent on ``rudder_angle`` held at each stamp of ``t``, rad
+        (None: a torque-commanded run, no fin angle in the bag).
     """
 
     t: Array
@@ -66,10 +81,48 @@ class BagRun:
     counts: dict[str, int]
     params_source: str = 'bag'
     vertical: dict[str, Any] | None = None
+    fin: Array | None = None
 
 
-def _stamp(msg: Any) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+class _Rows:
+    """Rows of floats gathered one at a time into a flat ``array('d')`` (8 bytes a value, not a
+    Python float object each), as an (n, width) array at the end."""
+
+    def __init__(self, width: int) -> None:
+        self.width = width
+        self.values = array('d')
+
+    def append(self, row: Sequence[float]) -> None:
+        self.values.extend(row)
+
+    def __len__(self) -> int:
+        return len(self.values) // self.width
+
+    def array(self) -> Array:
+        return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
+
+
+def _check_type(reader: BagReader, topic: str, expected: str) -> None:
+    """Refuse a loop topic of another type than the loop publishes (its fields are read
+    straight from the CDR bytes)."""
+    found = reader.types.get(topic)
+    if found and found != expected:
+        raise BagError(f'{reader.path}: {topic} holds {found}, not {expected}; the analysis '
+                       'reads the topics of the auv_domp loop')
+
+
+def _odometry_row(data: bytes) -> tuple[float, ...]:
+    """(stamp, X, Y, Z, yaw, pitch, u, v, w, q, r) of an Odometry payload (s, m, rad, m/s,
+    rad/s; REP-103 world and body axes)."""
+    t, px, py, pz, qx, qy, qz, qw, vx, vy, vz, wx, wy, wz = cdr.odometry(data)
+    return (t, px, py, pz, yaw_from_quaternion(qx, qy, qz, qw),
+            pitch_from_quaternion(qx, qy, qz, qw), vx, vy, vz, wy, wz)
+
+
+# Columns of _odometry_row for the horizontal trace (build_trace) and the vertical one
+# (vertical_trace_metrics).
+HORIZONTAL_COLUMNS = [0, 1, 2, 4, 7, 10]
+VERTICAL_COLUMNS = [0, 1, 2, 3, 5, 8, 9, 6]
 
 
 def _mapping(text: str, source: Path) -> dict[str, Any]:
@@ -112,51 +165,63 @@ def _config(bag: Path, custom: dict[str, str], fallback: Config | None
     return config_from_text(text, f'{bag} (custom_data auv_domp.params)'), 'bag'
 
 
-def _disturbances(pairs: dict[float, dict[str, Any]], config: Config) -> tuple[Array, Array]:
+def _disturbances(current: _Rows, wrench: _Rows, config: Config) -> tuple[Array, Array]:
+    """(stamps, w (m, 4)) at the stamps that have both a current (stamp, linear.y,
+    angular.z) and a wrench (stamp, force.y, torque.z) sample, the last of each per stamp."""
     v = config.vehicle
-    stamps = sorted(t for t, p in pairs.items() if len(p) == 2)
-    w = [[pairs[t]['current'].twist.linear.y, pairs[t]['current'].twist.angular.z,
-          pairs[t]['wrench'].wrench.force.y / v.m22, pairs[t]['wrench'].wrench.torque.z / v.m33]
-         for t in stamps]
-    return np.array(stamps), np.array(w).reshape(-1, 4)
+    current_rows, wrench_rows = (unique_samples(rows.array(), 3) for rows in (current, wrench))
+    stamps, i, j = np.intersect1d(current_rows[:, 0], wrench_rows[:, 0], return_indices=True)
+    w = np.column_stack([current_rows[i, 1], current_rows[i, 2],
+                         wrench_rows[j, 1] / v.m22, wrench_rows[j, 2] / v.m33])
+    return stamps, w.reshape(-1, 4)
 
 
-def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
-    """Decode the loop's topics of a bag into a :class:`BagRun`.
+def read_run(bag: str | Path, config: Config | None = None,
+             progress: Callable[[int, int], None] | None = None) -> BagRun:
+    """Decode the loop's topics of a bag into a :class:`BagRun`, reporting ``progress(bytes
+    read, file size)``.
+
+    Memory grows by about 150 bytes per odometry sample with its command and estimates (the
+    numbers only, in flat arrays); the messages themselves are not kept.
 
     Raises
     ------
     BagError
-        for a missing or non-MCAP path, or a bag without odometry and torque.
+        for a missing or non-MCAP path, a loop topic of another type, or a bag without
+        odometry and torque.
     """
     bag = Path(bag)
     reader = BagReader(bag)
-    odometry, torques, statuses, vertical, moments = [], [], [], [], []
-    estimates: dict[float, dict[str, Any]] = {}
-    truths: dict[float, dict[str, Any]] = {}
+    odometry, torques, fins = _Rows(11), _Rows(3), _Rows(2)  # (stamp, N, M), (stamp, delta)
+    estimate = {topic: _Rows(3) for topic in (*ESTIMATE, *TRUTH)}
+    statuses: list[dict[str, str]] = []
     counts: dict[str, int] = {}
-    for message in reader.messages():
+    checked: set[str] = set()
+    for message in reader.messages(progress=progress):
         counts[message.topic] = counts.get(message.topic, 0) + 1
-        if message.topic not in (ODOM, TORQUE, DIAGNOSTICS, *ESTIMATE, *TRUTH):
+        if message.topic not in RUN_TOPICS:
             continue
-        msg = reader.decode(message)
+        if message.topic not in checked:
+            _check_type(reader, message.topic, READ_TYPES[message.topic])
+            checked.add(message.topic)
+        data = message.data
         if message.topic == ODOM:
-            p, q = msg.pose.pose.position, msg.pose.pose.orientation
-            odometry.append((_stamp(msg), p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w),
-                             msg.twist.twist.linear.y, msg.twist.twist.angular.z))
-            vertical.append((odometry[-1][0], p.x, p.y, p.z,
-                             pitch_from_quaternion(q.x, q.y, q.z, q.w), msg.twist.twist.linear.z,
-                             msg.twist.twist.angular.y, msg.twist.twist.linear.x))
+            odometry.append(_odometry_row(data))
         elif message.topic == TORQUE:
-            torques.append((_stamp(msg), msg.wrench.torque.z))
-            moments.append((torques[-1][0], msg.wrench.torque.y))
+            t, _, _, _, _, M, N = cdr.vector_pair_stamped(data)
+            torques.append((t, N, M))
+        elif message.topic == FIN:
+            t, names, positions = cdr.joint_state(data)
+            delta = fin_position(names, positions, RUDDER_JOINT)
+            if delta is not None:
+                fins.append((t, delta))
         elif message.topic == DIAGNOSTICS:
-            statuses.extend({kv.key: kv.value for kv in status.values} for status in msg.status
+            statuses.extend({kv.key: kv.value for kv in status.values}
+                            for status in reader.decode(message).status
                             if status.name.startswith('mpc_node'))
-        else:
-            table = estimates if message.topic in ESTIMATE else truths
-            part = 'current' if message.topic.endswith('current') else 'wrench'
-            table.setdefault(_stamp(msg), {})[part] = msg
+        else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
+            t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
+            estimate[message.topic].append((t, y, z))
     missing = [topic for topic in (ODOM, TORQUE) if not counts.get(topic)]
     if missing:
         raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
@@ -166,13 +231,17 @@ def read_run(bag: str | Path, config: Config | None = None) -> BagRun:
     route = Route.from_config(config)
     # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
     end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
-    t, x, N = build_trace(odometry, torques, route, end=end)
+    rows, commands = odometry.array(), torques.array()
+    t, x, N = build_trace(rows[:, HORIZONTAL_COLUMNS], commands[:, :2], route, end=end)
     diagnostics = final_diagnostics(statuses, t[-1], config.mpc.Ts)
-    return BagRun(t=t, x=x, N=N, w_hat=_disturbances(estimates, config),
-                  w_true=_disturbances(truths, config), diagnostics=diagnostics, config=config,
+    return BagRun(t=t, x=x, N=N, w_hat=_disturbances(*(estimate[k] for k in ESTIMATE), config),
+                  w_true=_disturbances(*(estimate[k] for k in TRUTH), config),
+                  diagnostics=diagnostics, config=config,
                   truncated=reader.truncated, counts=counts, params_source=source,
-                  vertical=vertical_trace_metrics(vertical, moments, config, diagnostics, end)
-                  if config.vertical.enabled else None)
+                  vertical=vertical_trace_metrics(rows[:, VERTICAL_COLUMNS], commands[:, [0, 2]],
+                                                  config, diagnostics, end)
+                  if config.vertical.enabled else None,
+                  fin=held_values(t, fins.array()) if len(fins) else None)
 
 
 def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
@@ -194,11 +263,16 @@ def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
 
 
 def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
-    """The metrics of ``auv-domp simulate`` for a bag, with estimate errors and timing.
+    """The metrics of ``auv-domp simulate`` for a bag, with estimate errors and timing
+    (:func:`run_metrics` of :func:`read_run`)."""
+    return run_metrics(read_run(bag, config))
+
+
+def run_metrics(run: BagRun) -> dict[str, Any]:
+    """The metrics of ``auv-domp simulate`` for a decoded bag, with estimate errors and timing.
 
     Solver figures come from the MPC's last diagnostics, as in ``auv-domp run``.
     """
-    run = read_run(bag, config)
     metrics = trace_metrics(run.t, run.x, run.N, run.config.vehicle.N_max, run.diagnostics)
     if run.vertical is not None:
         metrics['vertical'] = run.vertical
@@ -209,7 +283,8 @@ def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:
     return metrics
 
 
-def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'auto'
+def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'auto',
+                   progress: Callable[[int, int], None] | None = None
                    ) -> tuple[Recording, Config]:
     """Odometry and commands of a bag for :func:`auv_domp.identification.identify`, and the
     run's parameters (``config``, else the bag's stored ones, else the defaults).
@@ -225,20 +300,16 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     """
     from auv_domp.identification import Recording
 
-    def pose(msg):
-        p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-        return (p.x, p.y, yaw_from_quaternion(q.x, q.y, q.z, q.w), tw.linear.x, tw.linear.y,
-                tw.angular.z)
-
     odom, command, kind, config = _samples(
-        bag, config, kind, pose, lambda msg: msg.wrench.torque.z, FIN, RUDDER_JOINT,
-        'identification needs odometry and the {kind} commands', TORQUE)
+        bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
+        'identification needs odometry and the {kind} commands', TORQUE, progress)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind), config
 
 
 def read_vertical_recording(bag: str | Path, config: Config | None = None,
-                            kind: str = 'auto'):
+                            kind: str = 'auto',
+                            progress: Callable[[int, int], None] | None = None):
     """The vertical odometry and stern-plane commands of a bag for
     :func:`auv_domp.vertical_identification.identify_vertical`, and the run's parameters.
 
@@ -253,25 +324,23 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
     """
     from auv_domp.vertical_identification import VerticalRecording
 
-    def state(msg):
-        p, q, tw = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist
-        return (p.z, pitch_from_quaternion(q.x, q.y, q.z, q.w), tw.linear.z, tw.angular.y,
-                tw.linear.x)
-
     odom, command, kind, config = _samples(
-        bag, config, kind, state, lambda msg: msg.wrench.torque.y, STERN, STERN_JOINT,
+        bag, config, kind, [3, 5, 8, 9, 6], 5, STERN, STERN_JOINT,
         'vertical identification needs odometry and the stern-plane commands (a run with '
-        'vertical.enabled)', f'{TORQUE} (torque.y)')
+        'vertical.enabled)', f'{TORQUE} (torque.y)', progress)
     return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
                              command_t=command[:, 0], command=command[:, 1], kind=kind), config
 
 
-def _samples(bag: str | Path, config: Config | None, kind: str, odometry_row, torque_of,
-             fin_topic: str, fin_joint: str, need: str, torque_topic: str):
-    """The odometry rows (stamp, then ``odometry_row(msg)``) and the chosen commands (stamp,
-    value: ``torque_of`` of ``rudder_torque``, or ``fin_joint``'s position on ``fin_topic``)
-    of a bag, the command kind chosen (``auto``: what the plant took, ``plant.input``, when
-    the bag stores parameters, else the fin angle when it has one) and the run's parameters.
+def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns: list[int],
+             torque_field: int, fin_topic: str, fin_joint: str, need: str, torque_topic: str,
+             progress: Callable[[int, int], None] | None = None):
+    """The odometry rows (stamp, then the ``odometry_columns`` of :func:`_odometry_row`) and
+    the chosen commands (stamp, value: field ``torque_field`` of
+    :func:`auv_domp.recording.cdr.vector_pair_stamped` of ``rudder_torque``, or
+    ``fin_joint``'s position on ``fin_topic``) of a bag, the command kind chosen (``auto``:
+    what the plant took, ``plant.input``, when the bag stores parameters, else the fin angle
+    when it has one) and the run's parameters.
 
     Raises
     ------
@@ -281,33 +350,43 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_row, to
     """
     bag = Path(bag)
     reader = BagReader(bag)
-    odometry, commands = [], {'fin': [], 'torque': []}
-    for message in reader.messages():
-        if message.topic not in (ODOM, TORQUE, fin_topic):
-            continue
-        msg = reader.decode(message)
+    odometry, commands = _Rows(11), {'fin': _Rows(2), 'torque': _Rows(2)}
+    topics, checked = (ODOM, TORQUE, fin_topic), set()
+    for message in reader.messages(set(topics), progress=progress):
+        if message.topic not in checked:
+            _check_type(reader, message.topic, READ_TYPES[message.topic])
+            checked.add(message.topic)
         if message.topic == ODOM:
-            odometry.append((_stamp(msg), *odometry_row(msg)))
+            odometry.append(_odometry_row(message.data))
         elif message.topic == TORQUE:
-            commands['torque'].append((_stamp(msg), torque_of(msg)))
+            fields = cdr.vector_pair_stamped(message.data)
+            commands['torque'].append((fields[0], fields[torque_field]))
         else:
-            delta = fin_position(msg.name, msg.position, fin_joint)
+            t, names, positions = cdr.joint_state(message.data)
+            delta = fin_position(names, positions, fin_joint)
             if delta is not None:
-                commands['fin'].append((_stamp(msg), delta))
+                commands['fin'].append((t, delta))
     custom = custom_data(bag, reader)
     stored = 'auv_domp.params' in custom
     config, _ = _config(bag, custom, config)
     if kind == 'auto':
         kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
     topic = fin_topic if kind == 'fin' else torque_topic
-    if not odometry or not commands[kind]:
+    if not len(odometry) or not len(commands[kind]):
         missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
                             if not have)
         raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
-    return np.array(odometry), np.array(commands[kind]), kind, config
+    rows = odometry.array()
+    return (np.column_stack([rows[:, 0], rows[:, odometry_columns]]), commands[kind].array(),
+            kind, config)
 
 
 def read_run_config(bag: str | Path, config: Config | None = None) -> Config:
-    """The run's parameters: ``config``, else the bag's stored ones, else the defaults."""
+    """The run's parameters: ``config``, else the bag's stored ones, else the defaults (the
+    bag's metadata read without its messages)."""
     bag = Path(bag)
-    return _config(bag, custom_data(bag, BagReader(bag)), config)[0]
+    if config is not None:
+        return config
+    reader = BagReader(bag)
+    reader.read_metadata()
+    return _config(bag, custom_data(bag, reader), None)[0]

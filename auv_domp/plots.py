@@ -36,6 +36,12 @@ def _save(fig, path: str | Path, title: str) -> Path:
     return path
 
 
+def commands_the_fin(config) -> bool:
+    """Whether a run under ``config`` (a Config) steers by the fin angle (``plant.input:
+    fin``, the excitations), so that its figure shows the angle it sent beside the torque."""
+    return config.plant.input == 'fin' or config.guidance.controller in ('zigzag', 'prbs')
+
+
 def plot_runs(runs: Sequence[tuple[str, npt.ArrayLike, npt.ArrayLike, npt.ArrayLike]],
               path: str | Path, title: str = '', N_max: float | None = None,
               fins: Sequence[npt.ArrayLike] | None = None,

@@ -8,7 +8,6 @@ before it (zero-order hold; zero before the first command; of one stamp, the fir
 
 from __future__ import annotations
 
-import bisect
 from typing import Any, Sequence
 
 import numpy as np
@@ -24,48 +23,49 @@ STAMP_TOLERANCE = 1e-9
 """Stamps closer than this are one instant, s."""
 
 
-def held_values(stamps: Sequence[float], samples: Sequence[tuple[float, float]]) -> Array:
-    """The value of a zero-order-held signal given as (stamp, value), in arrival order, at each
-    of ``stamps``. Of several samples with one stamp the first counts: the command answering
-    that odometry; the later ones repeat it, except the stale-odometry command of an MPC whose
-    sim clock stopped with a paused plant, which came after the run had ended."""
-    first: dict[float, float] = {}
-    for stamp, value in samples:
-        first.setdefault(stamp, value)
-    ordered = sorted(first.items())
-    times = [t for t, _ in ordered]
-    out = np.zeros(len(stamps))
-    for k, t in enumerate(stamps):
-        i = bisect.bisect_right(times, t + STAMP_TOLERANCE) - 1
-        if i >= 0:
-            out[k] = ordered[i][1]
-    return out
+def held_values(stamps: npt.ArrayLike, samples: npt.ArrayLike) -> Array:
+    """The value of a zero-order-held signal given as (stamp, value) rows, in arrival order, at
+    each of ``stamps``. Of several samples with one stamp the first counts: the command
+    answering that odometry; the later ones repeat it, except the stale-odometry command of an
+    MPC whose sim clock stopped with a paused plant, which came after the run had ended."""
+    samples = np.asarray(samples, dtype=float).reshape(-1, 2)
+    times, first = np.unique(samples[:, 0], return_index=True)
+    values = samples[first, 1]
+    index = np.searchsorted(times, np.asarray(stamps, dtype=float) + STAMP_TOLERANCE,
+                            side='right') - 1
+    return np.where(index >= 0, values[np.maximum(index, 0)] if values.size else 0.0, 0.0)
 
 
-def build_trace(odometry: Sequence[tuple[float, float, float, float, float, float]],
-                torques: Sequence[tuple[float, float]], route: Route,
+def unique_samples(samples: npt.ArrayLike, width: int, end: float | None = None) -> Array:
+    """Rows (stamp, ...) of ``width`` values up to ``end`` s, sorted by stamp, one per stamp
+    (of several, the last: a paused plant repeats its state)."""
+    rows = np.asarray(samples, dtype=float).reshape(-1, width)
+    if end is not None and rows.size and rows[:, 0].max() > end + STAMP_TOLERANCE:
+        rows = rows[rows[:, 0] <= end + STAMP_TOLERANCE]
+    if np.all(rows[1:, 0] > rows[:-1, 0]):
+        return rows  # already one per stamp in order (a long recording: no copy)
+    _, last = np.unique(rows[::-1, 0], return_index=True)
+    return rows[::-1][last]
+
+
+def build_trace(odometry: npt.ArrayLike, torques: npt.ArrayLike, route: Route,
                 end: float | None = None) -> tuple[Array, Array, Array]:
-    """(t (n,), x (n, 4) path-frame states, N (n,) held torque) up to ``end`` seconds.
+    """(t (n,), x (n, 4) path-frame states, N (n,) held torque) up to ``end`` seconds, from
+    odometry rows (stamp, X, Y, yaw, v, r) and torque rows (stamp, N).
 
     The states are taken against the active leg of ``route``, switched by its rule along the
     samples as the nodes switch it."""
-    unique = {}
-    for sample in odometry:
-        if end is None or sample[0] <= end + STAMP_TOLERANCE:
-            unique[sample[0]] = sample
-    samples = [unique[t] for t in sorted(unique)]
-    t = np.array([s[0] for s in samples])
+    samples = unique_samples(odometry, 6, end)
     tracker = LegTracker(route)
-    states = []
-    for sample in samples:
+    x = np.empty((len(samples), 4))
+    for k, sample in enumerate(samples.tolist()):
         tracker.update(sample[1], sample[2])
-        states.append(tracker.leg.path_state(*sample[1:]))
-    x = np.array(states).reshape(-1, 4)
+        x[k] = tracker.leg.path_state(*sample[1:])
+    t = samples[:, 0].copy()
     return t, x, held_values(t, torques)
 
 
-def vertical_trace_metrics(odometry: Sequence[tuple[float, ...]],
-                           moments: Sequence[tuple[float, float]], config: Any,
+def vertical_trace_metrics(odometry: npt.ArrayLike, moments: npt.ArrayLike, config: Any,
                            diagnostics: dict[str, str], end: float | None = None
                            ) -> dict[str, Any]:
     """:func:`auv_domp.metrics.vertical_metrics` of a run with the vertical plane, from
@@ -74,11 +74,7 @@ def vertical_trace_metrics(odometry: Sequence[tuple[float, ...]],
     profile of ``config``'s route (the legs switched by the route's rule along the samples),
     the stern-plane angle of the moment held at each sample at its measured speed. The solver
     figures (``solve_ms``, ``solver_failures``) come from the MPC's diagnostics status."""
-    unique = {}
-    for sample in odometry:
-        if end is None or sample[0] <= end + STAMP_TOLERANCE:
-            unique[sample[0]] = sample
-    samples = np.array([unique[t] for t in sorted(unique)], dtype=float).reshape(-1, 8)
+    samples = unique_samples(odometry, 8, end)
     route = Route.from_config(config)
     profile = DepthProfile.from_config(config, route.legs)
     tracker = LegTracker(route)

@@ -6,6 +6,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from auv_domp.analysis import analyze
@@ -98,9 +99,20 @@ def torque(i: int, value: float) -> bytes:
     return bytes(STORE.serialize_cdr(msg, 'geometry_msgs/msg/WrenchStamped'))
 
 
-def loop_bag(path, torques, custom_data=None, **writer_options):
+def fin(i: int, value: float) -> bytes:
+    from test_recording import STORE
+    T = STORE.types
+    header = T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=i // 10, nanosec=(i % 10) * 100_000_000), frame_id='base_link')
+    msg = T['sensor_msgs/msg/JointState'](header=header, name=['rudder'],
+                                          position=np.array([value]), velocity=np.zeros(0),
+                                          effort=np.zeros(0))
+    return bytes(STORE.serialize_cdr(msg, 'sensor_msgs/msg/JointState'))
+
+
+def loop_bag(path, torques, custom_data=None, fins=None, **writer_options):
     """A bag of odometry at 10 Hz with the torque command ``torques[i]`` (N m) after each
-    sample, and ``custom_data`` stored."""
+    sample (and the fin angle ``fins[i]``, rad, when given), and ``custom_data`` stored."""
     from test_recording import odometry
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter
@@ -108,10 +120,14 @@ def loop_bag(path, torques, custom_data=None, **writer_options):
         writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
         writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
                          [qos_profile(depth=0)])
+        writer.add_topic('/rudder_angle', 'sensor_msgs/msg/JointState', [qos_profile(depth=0)])
         for i, value in enumerate(torques):
             writer.write('/odom', odometry(i), i * 100_000_000, i * 100_000_000)
             writer.write('/rudder_torque', torque(i, value), i * 100_000_000 + 1,
                          i * 100_000_000 + 1)
+            if fins is not None:
+                writer.write('/rudder_angle', fin(i, fins[i]), i * 100_000_000 + 2,
+                             i * 100_000_000 + 2)
     return path
 
 
@@ -151,7 +167,7 @@ def test_a_bag_whose_stored_parameters_are_an_alias_bomb_is_refused(tmp_path):
 def test_a_recording_cut_short_keeps_its_parameters(tmp_path):
     # The rosbag2 record with custom_data is written at close: a killed recorder's file has
     # only the copy written at its start, which analyze and recover must find.
-    from auv_domp.analysis import read_run
+    from auv_domp.analysis import read_run, read_run_config
     from auv_domp.config import Config, dump_config
     from auv_domp.recording.recover import recover
 
@@ -165,9 +181,64 @@ def test_a_recording_cut_short_keeps_its_parameters(tmp_path):
     metrics = analyze(cut)
     assert metrics['truncated'] and metrics['params_source'] == 'bag'
     assert read_run(cut).config == config
+    assert read_run_config(cut) == config  # identify's choice of the plane reads it too
     recover(cut)
     proc = auv_domp('analyze', str(cut), '--json')
     assert proc.returncode == 0, proc.stderr
     again = json.loads(proc.stdout)
     assert not again['truncated'] and again['params_source'] == 'bag'
     assert read_run(cut).config == config
+
+
+def test_a_fin_commanded_bag_plots_the_angle_it_sent(tmp_path, monkeypatch):
+    from auv_domp import plots
+    from auv_domp.cli.app import main
+    from auv_domp.config import Config, dump_config
+
+    figures = []
+    monkeypatch.setattr(plots, '_save', lambda fig, path, title: figures.append(fig) or path)
+    angles = [0.1 * (-1) ** (i // 10) for i in range(40)]
+    stored = dump_config(Config().replace(plant__input='fin'), tmp_path / 'p.yaml').read_text()
+    loop_bag(tmp_path / 'fin', [1.0] * 40, {'auv_domp.params': stored}, fins=angles)
+    assert main(['analyze', str(tmp_path / 'fin'), '--plot', str(tmp_path / 'f.png')]) == 0
+    fin_axis = figures[0].axes[-1]
+    assert fin_axis.get_ylabel() == 'fin angle sent [rad]'
+    assert fin_axis.get_lines()[0].get_ydata().tolist() == angles
+    # A torque-commanded run (the paper's) keeps the torque panels only.
+    figures.clear()
+    loop_bag(tmp_path / 'torque', [1.0] * 40, fins=angles)
+    assert main(['analyze', str(tmp_path / 'torque'), '--plot', str(tmp_path / 't.png')]) == 0
+    assert 'fin angle sent [rad]' not in [ax.get_ylabel() for ax in figures[0].axes]
+
+
+def test_reading_a_bag_keeps_numbers_not_messages():
+    # A recording of hours must fit: the reading keeps about 150 bytes per odometry sample
+    # (measured 670 per sample on this 250 s bag with the chunk buffers, 4530 when every
+    # decoded estimate message was kept), and reports its progress through the file.
+    import tracemalloc
+    from auv_domp.analysis import read_run
+
+    bag = SAMPLES / 'paper_A_observer'
+    reports = []
+    tracemalloc.start()
+    try:
+        run = read_run(bag, progress=lambda done, total: reports.append((done, total)))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak / run.t.size < 1000
+    size = next(bag.glob('*.mcap')).stat().st_size
+    assert reports[-1] == (size, size) and len(reports) >= 2
+    assert [done for done, _ in reports] == sorted(done for done, _ in reports)
+
+
+def test_a_loop_topic_of_another_type_is_refused(tmp_path):
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.writer import BagWriter
+
+    with BagWriter(tmp_path / 'wrong', custom_data={}) as writer:
+        writer.add_topic('/odom', 'geometry_msgs/msg/WrenchStamped', [qos_profile(depth=0)])
+        writer.write('/odom', torque(1, 1.0), 1, 1)
+    proc = auv_domp('analyze', str(tmp_path / 'wrong'))
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1
+    assert '/odom holds geometry_msgs/msg/WrenchStamped, not nav_msgs/msg/Odometry' in proc.stderr

@@ -52,12 +52,27 @@ def identified(tmp_path_factory):
     # not what the plant applied; the identified pitch damping came out 11 % low once.
     proc = auv_domp('run', '--params', str(CONFIG_DIR / 'identification.yaml'), '--duration',
                     '200', '--speed', '20', '--bag', str(bag), '--json', *both,
-                    '--set', 'ros.command_wait=100')
+                    '--set', 'ros.command_wait=100', '--plot', str(folder / 'run.png'))
     assert proc.returncode == 0, proc.stderr[-3000:]
     proc = auv_domp('identify', str(bag), '--out', str(params), '--plot',
                     str(folder / 'fit.png'), '--json')
     assert proc.returncode == 0, proc.stderr[-3000:]
     return bag, params, json.loads(proc.stdout)
+
+
+def test_the_fin_angle_sent_is_in_the_trace_and_the_figures(identified):
+    # A PRBS run steers by the fin angle: the live trace and the bag's both carry it, and
+    # run's figure gets the panel (14.5 in tall at 110 dpi, 12.5 without it).
+    import matplotlib.image
+    from auv_domp.analysis import read_run
+
+    bag = identified[0]
+    run = read_run(bag)
+    assert run.fin is not None and run.fin.shape == run.t.shape
+    assert np.max(np.abs(run.fin)) == pytest.approx(0.25, abs=1e-9)  # the PRBS amplitude
+    assert np.count_nonzero(np.diff(np.sign(run.fin[run.t > 1.0]))) > 10
+    height = matplotlib.image.imread(bag.parent / 'run.png').shape[0]
+    assert height == round(14.5 * 110)
 
 
 def test_identify_recovers_the_vehicle_from_the_recorded_bag(identified):

@@ -24,15 +24,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Analyse, optionally plot, and print."""
-    from auv_domp.analysis import analyze, read_run
-    from auv_domp.plots import plot_estimates, plot_runs
+    from auv_domp.analysis import read_run, run_metrics
+    from auv_domp.plots import commands_the_fin, plot_estimates, plot_runs
 
-    config = options.bag_config(args)
-    metrics = analyze(args.bag, config)
+    with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
+        run = read_run(args.bag, options.bag_config(args), progress)
+    metrics = run_metrics(run)
     if args.plot:
-        run = read_run(args.bag, config)
+        fin = run.fin is not None and commands_the_fin(run.config)
         plot_runs([(Path(args.bag).name, run.t, run.x, run.N)], args.plot, f'{args.bag}',
-                  N_max=run.config.vehicle.N_max)
+                  N_max=run.config.vehicle.N_max, fins=[run.fin] if fin else None,
+                  delta_max=run.config.vehicle.delta_max)
         estimates = Path(args.plot).with_name(Path(args.plot).stem + '_estimates.png')
         plot_estimates(*run.w_hat, *run.w_true, estimates, f'{args.bag}: estimate and truth')
         metrics['plots'] = [str(args.plot), str(estimates)]

@@ -25,18 +25,27 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Plot both runs and print their metrics."""
-    from auv_domp.analysis import analyze, read_run
+    import numpy as np
+
+    from auv_domp.analysis import read_run, run_metrics
     from auv_domp.metrics import compare_table
-    from auv_domp.plots import plot_runs
+    from auv_domp.plots import commands_the_fin, plot_runs
 
     config = options.bag_config(args)
     bags = (args.bag_a, args.bag_b)
+    runs = []
+    for bag in bags:
+        with options.bag_progress(args, f'reading {Path(bag).name}') as progress:
+            runs.append(read_run(bag, config, progress))
     if args.plot:
-        runs = [read_run(bag, config) for bag in bags]
+        # Beside the torque, the fin angle of a run that steered by it (NaN for the other).
+        fin = [r.fin is not None and commands_the_fin(r.config) for r in runs]
+        fins = [r.fin if f else np.full(r.t.shape, np.nan) for r, f in zip(runs, fin)]
         plot_runs([(Path(bag).name, r.t, r.x, r.N) for bag, r in zip(bags, runs)],
                   args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
-                  N_max=runs[0].config.vehicle.N_max)
-    rows = {bag: analyze(bag, config) for bag in bags}
+                  N_max=runs[0].config.vehicle.N_max, fins=fins if any(fin) else None,
+                  delta_max=runs[0].config.vehicle.delta_max)
+    rows = {bag: run_metrics(run) for bag, run in zip(bags, runs)}
 
     def show_text() -> None:
         names = [Path(bag).name for bag in rows]

@@ -4,6 +4,7 @@ held-out data, and written as the vehicle's params file."""
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 
 from auv_domp.cli import options
@@ -52,7 +53,9 @@ def run(args: argparse.Namespace) -> int:
     from auv_domp.identification import identify, write_params
     from auv_domp.plots import plot_identification
 
-    recording, prior = read_recording(args.bag, options.bag_config(args), args.input)
+    with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
+        recording, prior = read_recording(args.bag, options.bag_config(args), args.input,
+                                          progress)
     result, summary = _fitted(args, lambda: identify(recording, prior,
                                                      args.allow_limit_increase))
     if args.out:
@@ -97,7 +100,9 @@ def _run_vertical(args: argparse.Namespace) -> int:
     from auv_domp.analysis import read_vertical_recording
     from auv_domp.vertical_identification import identify_vertical, write_vertical_params
 
-    recording, prior = read_vertical_recording(args.bag, options.bag_config(args), args.input)
+    with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
+        recording, prior = read_vertical_recording(args.bag, options.bag_config(args),
+                                                   args.input, progress)
     result, summary = _fitted(args, lambda: identify_vertical(recording, prior))
     if args.out:
         summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))

@@ -4,9 +4,11 @@ ending of every subcommand that reports figures."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
-from typing import Any, Callable
+import sys
+from typing import Any, Callable, Iterator
 
 from auv_domp.config import Config, ConfigError, load_config
 
@@ -100,6 +102,21 @@ def config_from_args(args: argparse.Namespace, node_name: str | None = None) -> 
 def bag_config(args: argparse.Namespace) -> Config | None:
     """The Config of ``--params`` for a bag command, or None (the bag's stored one)."""
     return load_config(args.params) if getattr(args, 'params', None) else None
+
+
+@contextlib.contextmanager
+def bag_progress(args: argparse.Namespace, desc: str) -> Iterator[Callable[[int, int], None]]:
+    """A ``progress(bytes read, file size)`` callback for reading a bag, drawn as a bar on
+    stderr (not with ``--json`` or when stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    with tqdm(total=0, desc=desc, unit='B', unit_scale=True, unit_divisor=1024, leave=False,
+              disable=getattr(args, 'json', False) or None, file=sys.stderr) as bar:
+        def progress(done: int, total: int) -> None:
+            bar.total = total
+            bar.update(done - bar.n)
+
+        yield progress
 
 
 def emit(args: argparse.Namespace, result: Any, show_text: Callable[[], None]) -> int:

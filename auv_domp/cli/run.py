@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from auv_domp.metrics import format_table
-    from auv_domp.plots import plot_runs
+    from auv_domp.plots import commands_the_fin, plot_runs
     from auv_domp.runtime.dds import isolated_dds_environment
 
     config = options.config_from_args(args)
@@ -89,8 +89,11 @@ def run(args: argparse.Namespace) -> int:
     metrics['realtime_factor'] = duration / wall if wall > 0 else None
     if args.plot:
         source = Path(args.params).name if args.params else 'embedded paper defaults'
+        fin = trace.fin is not None and commands_the_fin(config)
         plot_runs([('ROS loop', trace.t, trace.x, trace.N)], args.plot,
-                  f'ROS closed loop x{args.speed:g} ({source})', N_max=trace.N_max)
+                  f'ROS closed loop x{args.speed:g} ({source})', N_max=trace.N_max,
+                  fins=[trace.fin] if fin else None,
+                  delta_max=config.vehicle.delta_max)
     if args.bag:
         # The figures printed now, kept with the bag so that `analyze` can be checked later.
         metrics['bag'] = str(args.bag)

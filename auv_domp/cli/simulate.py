@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     from auv_domp.control.guidance import controller_label
     from auv_domp.metrics import format_table
-    from auv_domp.plots import plot_route, plot_runs
+    from auv_domp.plots import commands_the_fin, plot_route, plot_runs
     from auv_domp.simulator import simulate
 
     config = options.config_from_args(args)
@@ -43,9 +43,7 @@ def run(args: argparse.Namespace) -> int:
     label = controller_label(config)
     source = Path(args.params).name if args.params else 'embedded paper defaults'
     if args.plot:
-        # A run that commands the fin (plant.input: fin, the excitations) shows the angle it
-        # sent beside the torque.
-        fin = (config.plant.input == 'fin' or config.guidance.controller in ('zigzag', 'prbs'))
+        fin = commands_the_fin(config)
         if result.route.is_single_line:
             plot_runs([(label, result.t, result.x, result.N)], args.plot,
                       f'{label} ({source})', N_max=result.N_max,

@@ -8,11 +8,13 @@ its last complete chunk (``truncated`` is then True), and decodes CDR payloads w
 from __future__ import annotations
 
 from dataclasses import dataclass
+import os
 from pathlib import Path
 import struct
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator
 
 from mcap.exceptions import McapError
+from mcap.reader import SeekingReader
 from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap_ros2.decoder import DecoderFactory
@@ -22,6 +24,8 @@ from auv_domp import safe_yaml
 from auv_domp.recording.writer import BagError
 
 MAGIC = b'\x89MCAP0\r\n'
+PROGRESS_STEP = 1 << 20
+"""Bytes read between two progress reports."""
 
 
 @dataclass(frozen=True)
@@ -88,13 +92,23 @@ class BagReader:
         self._decoders: dict[int, Any] = {}
         self._factory = DecoderFactory()
 
-    def messages(self, topics: set[str] | None = None) -> Iterator[BagMessage]:
-        """Yield the messages in file order (log-time order for an auv_domp recording)."""
+    def messages(self, topics: set[str] | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> Iterator[BagMessage]:
+        """Yield the messages in file order (log-time order for an auv_domp recording).
+
+        ``progress(done, total)`` is called with the bytes read of the file's size, at most
+        once per ``PROGRESS_STEP`` bytes and once at the end.
+        """
         by_id: dict[int, Channel] = {}
         self.truncated = True
+        total = os.path.getsize(self.path)
+        reported = 0
         with open(self.path, 'rb') as stream:
             try:
                 for record in StreamReader(stream, skip_magic=False).records:
+                    if progress is not None and stream.tell() - reported >= PROGRESS_STEP:
+                        reported = stream.tell()
+                        progress(reported, total)
                     if isinstance(record, Schema):
                         self.schemas[record.id] = record
                     elif isinstance(record, Channel):
@@ -115,6 +129,27 @@ class BagReader:
                 # A cut file ends inside a record: what came before it is complete.
                 self.truncated = True
                 self.error = str(err)
+        if progress is not None:
+            progress(total, total)
+
+    def read_metadata(self) -> dict[str, dict[str, str]]:
+        """The MCAP metadata records by name without reading the messages: through the
+        summary's index of a complete file, else (a file cut short) by streaming its records
+        up to where it ends. Also sets :attr:`metadata`."""
+        with open(self.path, 'rb') as stream:
+            try:
+                records = list(SeekingReader(stream).iter_metadata())
+            except (McapError, EOFError, ValueError, KeyError, struct.error, StopIteration):
+                stream.seek(0)
+                records = []
+                try:
+                    for record in StreamReader(stream, skip_magic=False).records:
+                        if isinstance(record, Metadata):
+                            records.append(record)
+                except (McapError, EOFError, ValueError, KeyError, struct.error):
+                    pass  # the cut: the records before it are kept
+        self.metadata.update({r.name: dict(r.metadata) for r in records})
+        return self.metadata
 
     def decode(self, message: BagMessage) -> Any:
         """Decode a message's CDR payload with its embedded schema (a SimpleNamespace)."""

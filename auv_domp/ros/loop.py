@@ -28,6 +28,7 @@ from typing import Any, Callable
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
 import numpy as np
 import rclpy
 from rclpy.node import Node
@@ -39,8 +40,9 @@ from auv_domp import topics
 from auv_domp.config import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
-from auv_domp.trace import (build_trace, covers_end, final_diagnostics, trace_metrics,
-                            vertical_trace_metrics)
+from auv_domp.estimation.gate import fin_position
+from auv_domp.trace import (build_trace, covers_end, final_diagnostics, held_values,
+                            trace_metrics, vertical_trace_metrics)
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
@@ -130,6 +132,8 @@ class LoopTrace:
         the end); the trace and metrics cover the run up to there.
     vertical : the vertical plane's metrics (``vertical.enabled``,
         :func:`auv_domp.trace.vertical_trace_metrics`), else None.
+    fin : (n,) the rudder angle sent on ``rudder_angle`` held at each stamp, rad (None: a
+        torque-commanded run, no fin angle sent).
     """
 
     t: np.ndarray
@@ -141,6 +145,7 @@ class LoopTrace:
     failed_logs: dict[str, str] = field(default_factory=dict)
     interrupted_at: float | None = None
     vertical: dict[str, Any] | None = None
+    fin: np.ndarray | None = None
 
     def metrics(self) -> dict[str, Any]:
         """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics
@@ -230,6 +235,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     torques: list[tuple[float, float]] = []
     vertical: list[tuple[float, ...]] = []  # (stamp, X, Y, Z, pitch, w, q, u)
     moments: list[tuple[float, float]] = []
+    fins: list[tuple[float, float]] = []  # (stamp, rudder angle)
     statuses: list[dict[str, str]] = []
 
     def on_odom(msg: Odometry) -> None:
@@ -242,6 +248,11 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     def on_torque(msg: WrenchStamped) -> None:
         torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
         moments.append((torques[-1][0], msg.wrench.torque.y))
+
+    def on_fin(msg: JointState) -> None:
+        delta = fin_position(msg.name, msg.position)
+        if delta is not None:
+            fins.append((conversions.to_seconds(msg.header.stamp), delta))
 
     def diagnostics_arrived(msg: DiagnosticArray) -> None:
         for status in msg.status:
@@ -261,6 +272,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     try:
         node.create_subscription(Odometry, topics.ODOM, on_odom, every)
         node.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, on_torque, every)
+        node.create_subscription(JointState, topics.RUDDER_ANGLE, on_fin, every)
         node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, diagnostics_arrived,
                                  every)
         start = node.create_client(Trigger, 'plant_node/start')
@@ -270,8 +282,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         # The recorder and the viewer subscribe to every loop topic: counted, or either could
         # stand in for a node's subscription.
         listeners = recorder + (1 if VIEWER in procs else 0)
-        wanted = topics.expected_subscribers(config, own=(topics.ODOM, topics.RUDDER_TORQUE),
-                                             listeners=listeners)
+        own = (topics.ODOM, topics.RUDDER_TORQUE, topics.RUDDER_ANGLE)
+        wanted = topics.expected_subscribers(config, own=own, listeners=listeners)
 
         def ready() -> bool:
             return (all(node.count_subscribers(name) >= count for name, count in wanted.items())
@@ -336,7 +348,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max, diagnostics=diagnostics,
                      interrupted_at=interrupted_at,
                      vertical=vertical_trace_metrics(vertical, moments, config, diagnostics,
-                                                     end=duration) if vertical else None)
+                                                     end=duration) if vertical else None,
+                     fin=held_values(t, fins) if fins else None)
 
 
 def call_until_success(node: Node, executor, service: str,
