@@ -350,14 +350,16 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     """
     bag = Path(bag)
     reader = BagReader(bag)
-    odometry, commands = _Rows(11), {'fin': _Rows(2), 'torque': _Rows(2)}
+    columns = [0, *odometry_columns]
+    odometry, commands = _Rows(len(columns)), {'fin': _Rows(2), 'torque': _Rows(2)}
     topics, checked = (ODOM, TORQUE, fin_topic), set()
     for message in reader.messages(set(topics), progress=progress):
         if message.topic not in checked:
             _check_type(reader, message.topic, READ_TYPES[message.topic])
             checked.add(message.topic)
         if message.topic == ODOM:
-            odometry.append(_odometry_row(message.data))
+            row = _odometry_row(message.data)
+            odometry.append([row[k] for k in columns])
         elif message.topic == TORQUE:
             fields = cdr.vector_pair_stamped(message.data)
             commands['torque'].append((fields[0], fields[torque_field]))
@@ -376,9 +378,7 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
         missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
                             if not have)
         raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
-    rows = odometry.array()
-    return (np.column_stack([rows[:, 0], rows[:, odometry_columns]]), commands[kind].array(),
-            kind, config)
+    return odometry.array(), commands[kind].array(), kind, config
 
 
 def read_run_config(bag: str | Path, config: Config | None = None) -> Config:

@@ -4,7 +4,8 @@
 Each generated block sits in its page between ``<!-- make docs: NAME -->`` and
 ``<!-- end: NAME -->`` (on one line for a figure inside a sentence). :func:`render` computes
 every block from the runs the pages describe: the paper table of ``auv-domp reproduce``, the
-3-D survey of ``auv-domp simulate --params config/survey3d.yaml`` with its two baselines, and
+3-D survey of ``auv-domp simulate --params config/survey3d.yaml`` with its two baselines, the
+identification protocol of docs/vehicle.md (in the pure simulation) with its closed loops, and
 the suite's size. :func:`update` writes them in place; ``--check`` writes nothing and exits 1
 naming each block that differs (the suite runs it, so a figure that drifts from what its
 command prints fails a test). Only deterministic figures are generated: solve times and
@@ -90,6 +91,94 @@ def survey3d_summary() -> str:
             f'{pid_z:.2f} m in depth for a PID depth autopilot')
 
 
+@lru_cache(maxsize=1)
+def identification_runs():
+    """docs/vehicle.md's protocol in the pure simulation: the 300 s PRBS recording of
+    config/identification.yaml, what ``identify`` makes of it, and the closed loops on the
+    true vehicle (0.5 m/s across, from 10 m off at 30 deg, 300 s) with the identified file and
+    with config/paper.yaml (its controller, the recording's plant). Returns (config,
+    identification, {row: SimResult})."""
+    import numpy as np
+
+    from auv_domp.config import config_from_flat, flatten
+    from auv_domp.identification import identify, Recording
+
+    config = load_config(ROOT / 'config' / 'identification.yaml').replace(sim__duration=300.0)
+    run = simulate(config)
+    recording = Recording(t=run.t, pose=run.pose,
+                          twist=np.column_stack((run.u, run.x[:, 2], run.x[:, 3])),
+                          command_t=run.t, command=run.delta, kind='fin')
+    result = identify(recording, config)
+    scenario = {'plant.current': [0.0, 0.5], 'plant.initial_pose': [0.0, 10.0, 0.5236],
+                'sim.duration': 300.0}
+    paper = flatten(load_config(ROOT / 'config' / 'paper.yaml'))
+    paper.update({name: value for name, value in flatten(config).items()
+                  if name.startswith(('plant.', 'plant_vehicle.'))})
+    paper.update({**scenario, 'vehicle.u': config.plant_vehicle.u})
+    ours = flatten(result.config)
+    ours.update(scenario)
+    return config, result, {'identified': simulate(config_from_flat(ours)),
+                            '`config/paper.yaml` (its time constants, Ts = 1 s)':
+                            simulate(config_from_flat(paper))}
+
+
+def identification_table() -> str:
+    """docs/vehicle.md's coefficients: true (scaled to the prior's masses where only ratios
+    are identifiable) against identified with 95 % intervals, the held-out prediction and the
+    settings chosen, as ``auv-domp identify`` prints them."""
+    config, result, _ = identification_runs()
+    true, c = config.plant_vehicle, result.coefficients
+    m22, m33 = c['m22'].value, c['m33'].value
+
+    def ratio(name: str, over: float, digits: int) -> str:
+        return f'{c[name].value / over:.{digits}f} +- {c[name].ci / over:.{digits}f}'
+
+    current = result.disturbances[0]['current']
+    lines = ['| coefficient | true | identified (95 % interval) |', '|---|---|---|',
+             f'| `k/m33` (1/(m^2 rad)) | {true.rudder_gain / true.m33:.4f} | '
+             f'{ratio("k/m33", 1.0, 5)} |',
+             f'| `d33/m33` (1/s) | {true.d33 / true.m33:.3f} | {ratio("d33", m33, 3)} |',
+             f'| `d33q/m33` (1/rad) | {true.yaw_damping_quadratic / true.m33:.2f} | '
+             f'{ratio("d33q", m33, 2)} |',
+             f'| `c_v/m33` (Munk, 1/m) | {true.c_v / true.m33:.3g} | {ratio("c_v", m33, 3)} |',
+             f'| `d22/m22` (1/s) | {true.d22 / true.m22:.4f} | {ratio("d22", m22, 4)} |',
+             f'| `c_r/m22` (coupling) | {true.c_r / true.m22:.4f} | {ratio("c_r", m22, 5)} |',
+             f'| fin time constant (s) | {true.fin_time_constant:.3f} | '
+             f'{result.fin_time_constant:.3f} |',
+             f'| current `[c_x, c_y]` (m/s) | [{config.plant.current[0]:g}, '
+             f'{config.plant.current[1]:g}] | [{round(current[0], 3) + 0.0:.3f}, '
+             f'{round(current[1], 3) + 0.0:.3f}] |']  # + 0.0: no '-0.000'
+    val, mpc, fit = result.validation, result.config.mpc, result.fit
+    v = result.config.vehicle
+    effective = v.m33 / (v.d33 + v.yaw_damping_quadratic * fit['turn_rate_rms'])
+    lines += ['', f'Held-out prediction over the {val["horizon_s"]:g} s horizon: position '
+              f'{val["position_m"]["median"]:.3f} m median, {val["position_m"]["p95"]:.3f} m '
+              f'p95; heading {val["heading_rad"]["median"]:.4f} rad median, '
+              f'{val["heading_rad"]["p95"]:.4f} rad p95. The settings it chose, each with its '
+              f'reason in the file\'s header: `mpc.Ts = {mpc.Ts:g} s` (at most a quarter of the '
+              f'effective yaw time constant, {effective:.2f} s at the recorded turn rate of '
+              f'{fit["turn_rate_rms"]:.3f} rad/s; m33/d33 alone {v.m33 / v.d33:.2f} s), '
+              f'`Np = {mpc.Np}`, `Nc = {mpc.Nc}` (a {mpc.Np * mpc.Ts:g} s horizon), '
+              f'{mpc.substeps} RK4 sub-step{"s" if mpc.substeps > 1 else ""} (the '
+              f'{v.m22 / v.d22:.2f} s sway mode), `mpc.R = 25 / N_max^2`, the observer at the '
+              'odometry rate with the default gains.']
+    return '\n'.join(lines)
+
+
+def vehicle_closed_loop_table() -> str:
+    """docs/vehicle.md's closed loops on the true vehicle with the identified file and with
+    the paper's."""
+    _, _, runs = identification_runs()
+    lines = ['| params file | e_ss [m] | settling (abs e < 0.5 m) [s] | IAE 0-300 s [m s] |',
+             '|---|---|---|---|']
+    for label, run in runs.items():
+        m = run.metrics()
+        settling = ('not settled' if m['settling_time'] is None
+                    else f'{m["settling_time"]:.1f}')
+        lines.append(f'| {label} | {m["e_ss"]:.4f} | {settling} | {m["iae"]:.1f} |')
+    return '\n'.join(lines)
+
+
 def test_count() -> str:
     """The number of tests ``make test`` runs (pytest's collection), as "N tests"."""
     proc = subprocess.run([sys.executable, '-m', 'pytest', '--collect-only', '-q',
@@ -106,6 +195,8 @@ BLOCKS: dict[str, tuple[str, Callable[[], str]]] = {
     'survey3d-summary': ('README.md', survey3d_summary),
     'test-count': ('README.md', test_count),
     'survey3d-table': ('docs/vertical.md', survey3d_table),
+    'identification-table': ('docs/vehicle.md', identification_table),
+    'vehicle-closed-loop': ('docs/vehicle.md', vehicle_closed_loop_table),
 }
 """Each block's name: its page (relative to the checkout) and what computes it."""
 

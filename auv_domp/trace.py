@@ -21,6 +21,8 @@ Array = npt.NDArray[np.float64]
 
 STAMP_TOLERANCE = 1e-9
 """Stamps closer than this are one instant, s."""
+BLOCK = 4096
+"""Samples converted to Python floats at a time when walking a trace."""
 
 
 def held_values(stamps: npt.ArrayLike, samples: npt.ArrayLike) -> Array:
@@ -58,9 +60,12 @@ def build_trace(odometry: npt.ArrayLike, torques: npt.ArrayLike, route: Route,
     samples = unique_samples(odometry, 6, end)
     tracker = LegTracker(route)
     x = np.empty((len(samples), 4))
-    for k, sample in enumerate(samples.tolist()):
-        tracker.update(sample[1], sample[2])
-        x[k] = tracker.leg.path_state(*sample[1:])
+    for start in range(0, len(samples), BLOCK):
+        # Python floats, a block at a time (the whole list of a long recording is 250 B a
+        # sample).
+        for k, sample in enumerate(samples[start:start + BLOCK].tolist(), start):
+            tracker.update(sample[1], sample[2])
+            x[k] = tracker.leg.path_state(*sample[1:])
     t = samples[:, 0].copy()
     return t, x, held_values(t, torques)
 

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from auv_domp import docs_figures
 from auv_domp.identification import (choose_settings, identify, IdentificationError,
                                      lagged, Recording)
 from auv_domp.config import Config, load_config
@@ -30,9 +31,15 @@ def record(config: Config, noise=None, seed: int = 5) -> Recording:
                      kind=kind)
 
 
+# The PRBS recording is docs/vehicle.md's (make docs), computed once per process and shared
+# with test_docs_figures.py (one xdist group).
+pytestmark = pytest.mark.xdist_group('test_vertical.py')
+
+
 @pytest.fixture(scope='module')
 def prbs():
-    return identify(record(RECORDING.replace(sim__duration=250.0)), RECORDING)
+    """The identification of 300 s of config/identification.yaml's PRBS."""
+    return docs_figures.identification_runs()[1]
 
 
 def test_prbs_recording_recovers_the_true_ratios(prbs):
