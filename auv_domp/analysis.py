@@ -21,7 +21,7 @@ from auv_domp import safe_yaml
 from auv_domp.geometry import pitch_from_quaternion, yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
 from auv_domp.recording import cdr
-from auv_domp.recording.reader import BagReader
+from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
 from auv_domp.trace import (build_trace, final_diagnostics, held_values, trace_metrics,
@@ -102,13 +102,13 @@ class _Rows:
         return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
 
 
-def _check_type(reader: BagReader, topic: str, expected: str) -> None:
+def _check_type(reader: BagReader, message: BagMessage) -> None:
     """Refuse a loop topic of another type than the loop publishes (its fields are read
     straight from the CDR bytes)."""
-    found = reader.types.get(topic)
-    if found and found != expected:
-        raise BagError(f'{reader.path}: {topic} holds {found}, not {expected}; the analysis '
-                       'reads the topics of the auv_domp loop')
+    expected = READ_TYPES[message.topic]
+    if message.type != expected:
+        raise BagError(f'{reader.path}: {message.topic} holds {message.type}, not {expected}; '
+                       'the analysis reads the topics of the auv_domp loop')
 
 
 def _odometry_row(data: bytes) -> tuple[float, ...]:
@@ -196,14 +196,11 @@ def read_run(bag: str | Path, config: Config | None = None,
     estimate = {topic: _Rows(3) for topic in (*ESTIMATE, *TRUTH)}
     statuses: list[dict[str, str]] = []
     counts: dict[str, int] = {}
-    checked: set[str] = set()
     for message in reader.messages(progress=progress):
         counts[message.topic] = counts.get(message.topic, 0) + 1
         if message.topic not in RUN_TOPICS:
             continue
-        if message.topic not in checked:
-            _check_type(reader, message.topic, READ_TYPES[message.topic])
-            checked.add(message.topic)
+        _check_type(reader, message)
         data = message.data
         if message.topic == ODOM:
             odometry.append(_odometry_row(data))
@@ -352,11 +349,8 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry, commands = _Rows(len(columns)), {'fin': _Rows(2), 'torque': _Rows(2)}
-    topics, checked = (ODOM, TORQUE, fin_topic), set()
-    for message in reader.messages(set(topics), progress=progress):
-        if message.topic not in checked:
-            _check_type(reader, message.topic, READ_TYPES[message.topic])
-            checked.add(message.topic)
+    for message in reader.messages({ODOM, TORQUE, fin_topic}, progress=progress):
+        _check_type(reader, message)
         if message.topic == ODOM:
             row = _odometry_row(message.data)
             odometry.append([row[k] for k in columns])
