@@ -11,7 +11,7 @@ from __future__ import annotations
 from array import array
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Sequence, TYPE_CHECKING
+from typing import Any, Callable, Iterator, Sequence, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -102,13 +102,28 @@ class _Rows:
         return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
 
 
-def _check_type(reader: BagReader, message: BagMessage) -> None:
-    """Refuse a loop topic of another type than the loop publishes (its fields are read
-    straight from the CDR bytes)."""
-    expected = READ_TYPES[message.topic]
-    if message.type != expected:
-        raise BagError(f'{reader.path}: {message.topic} holds {message.type}, not {expected}; '
-                       'the analysis reads the topics of the auv_domp loop')
+def _loop_messages(reader: BagReader, topics: set[str] | None,
+                   progress: Callable[[int, int], None] | None) -> Iterator[BagMessage]:
+    """The bag's messages (of ``topics``, default all), each of a loop topic checked to be of
+    the type the loop publishes (its fields are read straight from the CDR bytes).
+
+    Raises
+    ------
+    BagError
+        for a loop topic of another type.
+    """
+    for message in reader.messages(topics, progress=progress):
+        expected = READ_TYPES.get(message.topic, message.type)
+        if message.type != expected:
+            raise BagError(f'{reader.path}: {message.topic} holds {message.type}, not '
+                           f'{expected}; the analysis reads the topics of the auv_domp loop')
+        yield message
+
+
+def _damaged(reader: BagReader, message: BagMessage, err: cdr.CdrError) -> BagError:
+    """The one-line error for a payload too short for its type."""
+    return BagError(f'{reader.path}: the {message.topic} message logged at '
+                    f'{message.log_time * 1e-9:.9f} s is damaged ({err})')
 
 
 def _odometry_row(data: bytes) -> tuple[float, ...]:
@@ -181,14 +196,15 @@ def read_run(bag: str | Path, config: Config | None = None,
     """Decode the loop's topics of a bag into a :class:`BagRun`, reporting ``progress(bytes
     read, file size)``.
 
-    Memory grows by about 150 bytes per odometry sample with its command and estimates (the
-    numbers only, in flat arrays); the messages themselves are not kept.
+    Only the numbers are kept, in flat arrays, not the messages: at the peak, with the trace
+    built, about 430 bytes per odometry sample with its command and estimates (measured on
+    24 h with benchmarks/large_bag.py).
 
     Raises
     ------
     BagError
-        for a missing or non-MCAP path, a loop topic of another type, or a bag without
-        odometry and torque.
+        for a missing or non-MCAP path, a loop topic of another type or a message cut
+        short, or a bag without odometry and torque.
     """
     bag = Path(bag)
     reader = BagReader(bag)
@@ -196,29 +212,31 @@ def read_run(bag: str | Path, config: Config | None = None,
     estimate = {topic: _Rows(3) for topic in (*ESTIMATE, *TRUTH)}
     statuses: list[dict[str, str]] = []
     counts: dict[str, int] = {}
-    for message in reader.messages(progress=progress):
-        counts[message.topic] = counts.get(message.topic, 0) + 1
-        if message.topic not in RUN_TOPICS:
-            continue
-        _check_type(reader, message)
-        data = message.data
-        if message.topic == ODOM:
-            odometry.append(_odometry_row(data))
-        elif message.topic == TORQUE:
-            t, _, _, _, _, M, N = cdr.vector_pair_stamped(data)
-            torques.append((t, N, M))
-        elif message.topic == FIN:
-            t, names, positions = cdr.joint_state(data)
-            delta = fin_position(names, positions, RUDDER_JOINT)
-            if delta is not None:
-                fins.append((t, delta))
-        elif message.topic == DIAGNOSTICS:
-            statuses.extend({kv.key: kv.value for kv in status.values}
-                            for status in reader.decode(message).status
-                            if status.name.startswith('mpc_node'))
-        else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
-            t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
-            estimate[message.topic].append((t, y, z))
+    try:
+        for message in _loop_messages(reader, None, progress):
+            counts[message.topic] = counts.get(message.topic, 0) + 1
+            if message.topic not in RUN_TOPICS:
+                continue
+            data = message.data
+            if message.topic == ODOM:
+                odometry.append(_odometry_row(data))
+            elif message.topic == TORQUE:
+                t, _, _, _, _, M, N = cdr.vector_pair_stamped(data)
+                torques.append((t, N, M))
+            elif message.topic == FIN:
+                t, names, positions = cdr.joint_state(data)
+                delta = fin_position(names, positions, RUDDER_JOINT)
+                if delta is not None:
+                    fins.append((t, delta))
+            elif message.topic == DIAGNOSTICS:
+                statuses.extend({kv.key: kv.value for kv in status.values}
+                                for status in reader.decode(message).status
+                                if status.name.startswith('mpc_node'))
+            else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
+                t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
+                estimate[message.topic].append((t, y, z))
+    except cdr.CdrError as err:
+        raise _damaged(reader, message, err) from None
     missing = [topic for topic in (ODOM, TORQUE) if not counts.get(topic)]
     if missing:
         raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
@@ -349,19 +367,21 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry, commands = _Rows(len(columns)), {'fin': _Rows(2), 'torque': _Rows(2)}
-    for message in reader.messages({ODOM, TORQUE, fin_topic}, progress=progress):
-        _check_type(reader, message)
-        if message.topic == ODOM:
-            row = _odometry_row(message.data)
-            odometry.append([row[k] for k in columns])
-        elif message.topic == TORQUE:
-            fields = cdr.vector_pair_stamped(message.data)
-            commands['torque'].append((fields[0], fields[torque_field]))
-        else:
-            t, names, positions = cdr.joint_state(message.data)
-            delta = fin_position(names, positions, fin_joint)
-            if delta is not None:
-                commands['fin'].append((t, delta))
+    try:
+        for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
+            if message.topic == ODOM:
+                row = _odometry_row(message.data)
+                odometry.append([row[k] for k in columns])
+            elif message.topic == TORQUE:
+                fields = cdr.vector_pair_stamped(message.data)
+                commands['torque'].append((fields[0], fields[torque_field]))
+            else:
+                t, names, positions = cdr.joint_state(message.data)
+                delta = fin_position(names, positions, fin_joint)
+                if delta is not None:
+                    commands['fin'].append((t, delta))
+    except cdr.CdrError as err:
+        raise _damaged(reader, message, err) from None
     custom = custom_data(bag, reader)
     stored = 'auv_domp.params' in custom
     config, _ = _config(bag, custom, config)

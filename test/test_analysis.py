@@ -212,9 +212,10 @@ def test_a_fin_commanded_bag_plots_the_angle_it_sent(tmp_path, monkeypatch):
 
 
 def test_reading_a_bag_keeps_numbers_not_messages():
-    # A recording of hours must fit: the reading keeps about 150 bytes per odometry sample
-    # (measured 670 per sample on this 250 s bag with the chunk buffers, 4530 when every
-    # decoded estimate message was kept), and reports its progress through the file.
+    # A recording of hours must fit: the reading keeps numbers, not messages (measured 670
+    # bytes per odometry sample on this 250 s bag with the chunk buffers, 428 on 24 h with
+    # benchmarks/large_bag.py, 4530 when every decoded estimate message was kept), and
+    # reports its progress through the file.
     import tracemalloc
     from auv_domp.analysis import read_run
 
@@ -242,3 +243,21 @@ def test_a_loop_topic_of_another_type_is_refused(tmp_path):
     proc = auv_domp('analyze', str(tmp_path / 'wrong'))
     assert proc.returncode == 2 and proc.stderr.count('\n') == 1
     assert '/odom holds geometry_msgs/msg/WrenchStamped, not nav_msgs/msg/Odometry' in proc.stderr
+
+
+def test_a_message_cut_short_is_named_in_one_line(tmp_path):
+    # A payload shorter than its type (a damaged disk; the CDR readers raise CdrError).
+    from test_recording import odometry
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.writer import BagWriter
+
+    with BagWriter(tmp_path / 'damaged', custom_data={}) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        writer.write('/odom', odometry(1)[:40], 1_500_000_000, 1_500_000_000)
+        writer.write('/rudder_torque', torque(1, 1.0), 1_500_000_001, 1_500_000_001)
+    for command in ('analyze', 'identify'):
+        proc = auv_domp(command, str(tmp_path / 'damaged'))
+        assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
+        assert 'the /odom message logged at 1.500000000 s is damaged' in proc.stderr
