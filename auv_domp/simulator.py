@@ -240,6 +240,9 @@ class _VerticalRun:
         self.horizontal = guidance
         self.period = period
         self.fin_input = config.plant.input == 'fin'
+        # observer.input: feedback books the stern-plane angle the plant reports for a period
+        # (its mean), as the nodes do; the horizontal plane books the command here.
+        self.feedback = config.observer.input == 'feedback'
         self.M, self.delta, self.M_max = 0.0, 0.0, 0.0
         self.x, self.depth, self.reference, self.pitch = (np.empty((n, 4)), np.empty(n),
                                                           np.empty(n), np.empty(n))
@@ -253,7 +256,8 @@ class _VerticalRun:
         and the one the controller sees (m/s)."""
         leg = self.horizontal.tracker.index
         x, command = self.guidance.sample(i * self.period, leg, s[0], s[1], self.plant.s,
-                                          u_measured)
+                                          u_measured,
+                                          self.plant.fin_mean if self.feedback else None)
         if command is not None:
             self.M, self.delta, self.M_max = command.M, command.delta, command.M_max
             self.solve_times.append(command.solve_time)

@@ -34,6 +34,8 @@ class VerticalPlant:
     Attributes
     ----------
     s : (4,) the state; fin : stern-plane angle acting now, rad.
+    fin_mean : mean stern-plane angle over the last period, rad (what an actuator's feedback
+        at the period's end reports as applied over it; the command itself without a lag).
     """
 
     def __init__(self, config: Config, period: float) -> None:
@@ -45,7 +47,8 @@ class VerticalPlant:
                             vertical.pitch_moment / vehicle.pitch_inertia])
         depth, pitch, heave, q = vertical.initial_state
         self.s = np.array([-depth, pitch, heave, q], dtype=float)
-        self.fin = 0.0
+        self.fin = self.fin_mean = 0.0
+        self.period = period
 
     @property
     def depth(self) -> float:
@@ -61,7 +64,14 @@ class VerticalPlant:
         delta = min(max(float(delta), -limit), limit)
         state = self._step(np.append(self.s, self.fin), delta, self._d, u).full().ravel()
         self.s = state[:4]
-        self.fin = float(state[4]) if self.vehicle.stern_time_constant > 0.0 else delta
+        tau = self.vehicle.stern_time_constant
+        if tau > 0.0:
+            # The mean of the first-order response to the held command, exact for it.
+            self.fin_mean = delta + (self.fin - delta) * tau / self.period * (
+                1.0 - math.exp(-self.period / tau))
+            self.fin = float(state[4])
+        else:
+            self.fin = self.fin_mean = delta
         return self.s
 
     def lumped_disturbance(self, normal_current: float) -> Array:

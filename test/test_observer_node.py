@@ -318,3 +318,81 @@ def test_the_vertical_estimate_is_the_core_estimators_in_any_arrival_order(order
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def joint_states(k, rudder, stern):
+    """The vehicle's report at the end of interval k: both fins (a plant_node message)."""
+    msg = conversions.fin_command(rudder, (k + 1) * PERIOD, 'base_link')
+    msg.name.append('stern_plane')
+    msg.position.append(stern)
+    return msg
+
+
+@pytest.mark.parametrize('late', [False, True])
+def test_stern_feedback_books_the_reported_angle_not_the_command(late):
+    # observer.input: feedback with the vertical plane: each interval books the moment of the
+    # stern-plane angle reported at its end (k_s u^2 delta), never the commanded 2.0 N m,
+    # whether the report comes before the next odometry or after it (the sample waits).
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    config = VERTICAL.replace(observer__input='feedback')
+    node = ObserverNode(context=context, parameter_overrides=overrides(config))
+    published = {}
+    node._publish = lambda seconds: published.__setitem__(round(seconds, 9),
+                                                          node.vertical.w_hat.copy())
+    try:
+        sterns = [0.02, 0.02, -0.05, -0.05, 0.01, 0.04]
+
+        def vertical_odom(k):
+            return conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
+                                        vertical=vertical_state(k))
+
+        node._on_fin(joint_states(-1, 0.0, 0.0))  # the report at the start
+        node._on_odom(vertical_odom(0))
+        for k, stern in enumerate(sterns):
+            node._on_torque(conversions.torque_command(0.5, k * PERIOD, 'base_link', 2.0))
+            if late:
+                node._on_odom(vertical_odom(k + 1))
+                assert node._deferred is not None  # waits for the stern plane's report
+                node._on_fin(joint_states(k, 0.01, stern))
+            else:
+                node._on_fin(joint_states(k, 0.01, stern))
+                node._on_odom(vertical_odom(k + 1))
+        assert node.stern_fallbacks == 0 and node.feedback_fallbacks == 0
+        expected = vertical_reference([VERTICAL.vertical.stern_moment(d, 2.5) for d in sterns])
+        for k, w in enumerate(expected):
+            np.testing.assert_allclose(published[round(k * PERIOD, 9)], w, rtol=1e-12,
+                                       atol=1e-15)
+        assert np.any(expected[-1] != vertical_reference([2.0] * len(sterns))[-1])
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_a_missing_stern_report_books_the_command_and_counts_it():
+    # The rudder is reported for the interval, the stern plane only for the next one: the
+    # sample waits until that later report shows its own will not come, then books the
+    # commanded moment, counted apart from the rudder's fallbacks.
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    config = VERTICAL.replace(observer__input='feedback', observer__feedback_tolerance=0.0)
+    node = ObserverNode(context=context, parameter_overrides=overrides(config))
+    try:
+        def vertical_odom(k):
+            return conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
+                                        vertical=vertical_state(k))
+
+        node._on_fin(joint_states(-1, 0.0, 0.0))
+        node._on_odom(vertical_odom(0))
+        node._on_torque(conversions.torque_command(0.5, 0.0, 'base_link', 2.0))
+        node._on_fin(conversions.fin_command(0.01, PERIOD, 'base_link'))  # rudder only
+        node._on_odom(vertical_odom(1))
+        assert node._deferred is not None and node.stern_fallbacks == 0
+        node._on_fin(joint_states(1, 0.01, 0.03))  # stamped after the awaited one
+        assert node._deferred is None
+        assert node.stern_fallbacks == 1 and node.feedback_fallbacks == 0
+        np.testing.assert_allclose(node.vertical.w_hat, vertical_reference([2.0])[-1],
+                                   rtol=1e-12, atol=1e-15)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -252,10 +252,13 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
 
 # The paper's run with the vertical plane on (issue 21): it starts 2 m above its 10 m depth
 # in a vertical current, with a pitch moment; the horizontal plane is the paper's, unchanged.
-# The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments).
+# The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments),
+# its stern plane lags them by 0.2 s, and both observers book the angles it reports on
+# joint_states (observer.input: feedback; the pure simulation books the same means).
 VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
             'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin',
-            'ros.command_wait=1000']
+            'ros.command_wait=1000', 'observer.input=feedback',
+            'vertical.stern_time_constant=0.2']
 
 
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
@@ -294,7 +297,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                            '/diagnostics', '/stern_angle', '/mpc/vertical'}
     with AnyReader([bag], default_typestore=STORE) as reader:
         decoded, poses, views, moments, sterns = {}, {}, [], {}, {}
-        estimates, truths, planned, heights = {}, {}, [], []
+        estimates, truths, planned, heights, fallbacks = {}, {}, [], [], {}
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec) if hasattr(
@@ -313,6 +316,11 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                 heights.append((stamp, [p.pose.position.z for p in msg.poses]))
             elif connection.topic == '/mpc/vertical':
                 planned.append(np.array(msg.data[8:12]))
+            elif connection.topic == '/diagnostics':
+                for status in msg.status:
+                    values = {v.key: v.value for v in status.values}
+                    if 'stern_fallbacks' in values:
+                        fallbacks[status.name.split(':')[0]] = int(values['stern_fallbacks'])
             elif connection.topic.endswith(('disturbance/current', 'disturbance/wrench')):
                 table = truths if connection.topic.startswith('/truth') else estimates
                 w = table.setdefault(stamp, np.zeros(4))
@@ -321,6 +329,8 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                 else:
                     w[2:] = msg.wrench.force.z, msg.wrench.torque.y
     assert decoded == counts
+    # Every interval booked the stern plane's report, in both observers.
+    assert fallbacks == {'mpc_node': 0, 'observer_node': 0}
     # Depth as z up (REP-103), and the stern-plane angle of each stamp's moment (torque.y):
     # M = k_s u^2 delta at 2.5 m/s, with the rudder's stamps.
     assert max(p.position.z for p in poses.values()) == pytest.approx(-8.0, abs=0.1)
@@ -356,7 +366,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     assert heights[0][0][0] < 3 and heights[0][1][-1] < heights[0][1][0] - 0.3
     np.testing.assert_allclose(heights[-1][1], -10.0, atol=0.01)
     # The vertical estimate on the estimate topics (observer_node): the truth at the end
-    # (measured: 8e-7 m/s, 1.1e-4 N, 7e-5 N m off), and at each vertical step the estimate
+    # (measured: 4e-7 m/s, 5.6e-5 N, 3.6e-5 N m off), and at each vertical step the estimate
     # mpc_node's own estimator used (mpc/vertical), to the bit: the same code on the same
     # odometry and moments.
     last = estimates[max(estimates)]

@@ -150,6 +150,40 @@ def test_the_stern_rate_limit_holds_in_closed_loop_on_the_survey():
     assert metrics['max_abs_pitch'] <= config.vertical.theta_max + 0.01
 
 
+def test_the_reported_stern_angle_is_the_mean_of_the_lagged_plane_over_the_period():
+    # The mean over a 0.05 s period of a plane lagging its command by 0.2 s, against 50 steps
+    # of 1 ms of the same plane (independent integration), after and during a reversal.
+    from auv_domp.vertical_plant import VerticalPlant
+    config = Config().replace(vertical__enabled=True, vertical__stern_time_constant=0.2,
+                              plant__dt=0.001)
+    coarse, fine = VerticalPlant(config, 0.05), VerticalPlant(config, 0.001)
+    for command in (0.2, 0.2, -0.1):
+        coarse.advance(command, U)
+        angles = []
+        for _ in range(50):
+            fine.advance(command, U)
+            angles.append(fine.fin_mean)
+        assert coarse.fin_mean == pytest.approx(np.mean(angles), abs=1e-9)
+        assert coarse.fin_mean != pytest.approx(command, abs=0.01)  # it lags
+
+
+def test_stern_feedback_keeps_the_stern_lag_out_of_the_pitch_estimate():
+    # A stern plane lagging by 0.5 s, which the prediction model does not know, on the 3-D
+    # survey's first minute: booking the command takes the lag for a pitch moment (measured:
+    # w4 error RMS 0.089 rad/s^2 over the second half), booking the reported angle does not
+    # (0.0016).
+    config = load_config(CONFIG_DIR / 'survey3d.yaml').replace(
+        sim__duration=60.0, vertical__stern_time_constant=0.5)
+    vertical = config.vertical
+    truth = vertical.pitch_moment / vertical.pitch_inertia
+    late = {}
+    for source in ('command', 'feedback'):
+        w4 = simulate(config.replace(observer__input=source)).vertical.w_hat[:, 3]
+        late[source] = np.sqrt(np.mean((w4[len(w4) // 2:] - truth) ** 2))
+    assert late['command'] > 0.05
+    assert late['feedback'] < 0.005
+
+
 def test_the_profile_descends_at_its_flight_path_angle_and_is_level_beyond_the_route():
     config = load_config(CONFIG_DIR / 'survey3d.yaml')
     profile = DepthProfile.from_config(config, Route.from_config(config).legs)

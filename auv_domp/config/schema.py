@@ -273,7 +273,8 @@ class ObserverParams:
     input: str = _p('command', 'the torque the observer books over an interval: command (the '
                     'rudder_torque stamped with its first sample) or feedback (the fin angle '
                     'the vehicle reports on joint_states as applied over it, stamped with its '
-                    'end, N = k u^2 delta: '
+                    'end, N = k u^2 delta, and with the vertical plane the stern plane\'s, '
+                    'M = k_s u^2 delta_s: '
                     'saturation and late application are seen; no estimate is published '
                     'ahead)', choices=('command', 'feedback'), read_only=True)
     feedback_tolerance: float = _p(0.25, 'input feedback: a joint_states sample stamped within '
@@ -568,6 +569,11 @@ class VerticalParams:
         """Stern-plane angle that produces the pitch moment ``M`` (N m) at speed ``u`` (m/s),
         saturated at ``stern_max``, rad."""
         return _fin_angle(M, self.stern_gain, u, self.stern_max)
+
+    def stern_moment(self, delta: float, u: float) -> float:
+        """Pitch moment of the stern planes at angle ``delta`` (rad) and speed ``u`` (m/s):
+        ``k_s u^2 delta``, N m."""
+        return float(self.stern_gain * u ** 2 * delta)
 
 
 @dataclass(frozen=True)

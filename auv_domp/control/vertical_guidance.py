@@ -87,18 +87,23 @@ class VerticalGuidance(VerticalEstimator):
         super().restart()
         self._last, self._next_time = None, None
 
-    def sample(self, t: float, leg: int, X: float, Y: float, s_vertical: Array, u: float
-               ) -> tuple[Array, VerticalCommand | None]:
+    def sample(self, t: float, leg: int, X: float, Y: float, s_vertical: Array, u: float,
+               applied: float | None = None) -> tuple[Array, VerticalCommand | None]:
         """One measurement at time ``t`` (s) on leg ``leg`` at (X, Y) with vertical state
         ``s_vertical = [Z, theta, w, q]`` and surge speed ``u`` (m/s): the period since the
-        last one is booked in the observer with the moment held over it, then at a control
+        last one is booked in the observer with the moment held over it (or, ``applied``,
+        the moment of the stern-plane angle the vehicle reports as applied over it, rad, at
+        the speed of the period's start: ``observer.input: feedback``), then at a control
         instant the controller steps. Returns the path state and the new command (None
         between control instants)."""
         if self._last is not None and t <= self._last_time + 1e-6:
             return self._last[0], None  # a repeated stamp (a paused source): nothing new
         if self._last is not None:
             # Over the time since the last sample (a sample the node missed is not a period).
-            self.observe(*self._last, t - self._last_time)
+            x, M, u_last = self._last
+            if applied is not None:
+                M = self.params.stern_moment(applied, u_last)
+            self.observe(x, M, u_last, t - self._last_time)
         x = self.path_state(leg, X, Y, s_vertical)
         command = None
         if self._next_time is None or t + 1e-6 >= self._next_time:
@@ -109,6 +114,11 @@ class VerticalGuidance(VerticalEstimator):
                 self._next_time = t + self.params.Ts
         self._last, self._last_time = (x, self.command.M, u), t
         return x, command
+
+    def books_period(self, t: float) -> bool:
+        """Whether a sample at ``t`` (s) books a period in the observer (one came before it,
+        and ``t`` is not its stamp repeated): only then is a feedback for it awaited."""
+        return self._last is not None and t > self._last_time + 1e-6
 
     def step(self, leg: int, X: float, Y: float, x: Array, u: float) -> VerticalCommand:
         """The stern-plane command for the vertical path state ``x`` on leg ``leg`` at

@@ -23,7 +23,11 @@ Topics (relative names, except ``/diagnostics``):
   the rudder's stamps and hold (held moments limited again at the speed of the moment), and
   ``mpc/vertical`` (std_msgs/Float64MultiArray, every vertical step: ``[e_z, theta_r, w, q,
   M, M_max, depth, depth_reference, w1, w2, w3, w4]`` in m, rad, m/s, rad/s, N m, N m, m, m,
-  and the vertical estimate in the model's units).
+  and the vertical estimate in the model's units). With ``observer.input: feedback`` also in
+  ``joint_states`` (sensor_msgs/JointState, joint ``stern_plane``, rad, stamped with the end
+  of the interval it was applied over): the vertical observer books its moment instead of
+  the command, and a sample waits for it (up to the next odometry, or a later report) once
+  one has come; an interval without it books the command, counted (``stern_fallbacks``).
 - out ``fin_commands`` (std_msgs/Float64MultiArray, with ``ros.fin_command_joints``): the same
   fin angle for each joint of a ros2_control forward command controller, in its order
   (remap to the controller's ``~/commands``).
@@ -90,6 +94,7 @@ from auv_domp.ros.route_input import RouteInput
 from auv_domp.runtime.scheduling import normal_scheduling
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.view.scene import scene
+from auv_domp.estimation.feedback import ReportedAngles
 from auv_domp.estimation.speed_filter import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
@@ -134,6 +139,10 @@ class MpcNode(Managed, LifecycleNode):
         self._vertical_times: deque[float] = deque(maxlen=SOLVE_TIME_WINDOW)
         self.vertical_steps = 0
         self.vertical_failures = 0
+        self._sterns: ReportedAngles | None = None  # stern-plane feedback (observer.input)
+        self._parked: tuple[Odometry, float, float, float] | None = None  # waits for it
+        self.stern_fallbacks = 0
+        self._reported_stern_fallbacks = 0
         self._init_managed()  # commands go out only in the active state
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
@@ -198,7 +207,11 @@ class MpcNode(Managed, LifecycleNode):
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
         self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
-        self._next_time, self._pending = None, None
+        self._next_time, self._pending, self._parked = None, None, None
+        self._sterns = None
+        if self.vertical is not None and self.config.observer.input == 'feedback':
+            observer = self.config.observer
+            self._sterns = ReportedAngles(observer.feedback_tolerance / observer.rate)
         self.torque_pub = self.create_publisher(WrenchStamped, topics.RUDDER_TORQUE, qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, topics.RUDDER_ANGLE, qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_PATH, qos.PUBLISHER)
@@ -220,7 +233,12 @@ class MpcNode(Managed, LifecycleNode):
             self.forward_pub = self.create_publisher(Float64MultiArray, topics.FIN_COMMANDS,
                                                      qos.PUBLISHER)
             publishers.append(self.forward_pub)
-        subscriptions = [
+        # The feedback first: in one pass of the executor it is taken before an estimate
+        # that came after it (the estimate waited for the same joint_states).
+        subscriptions = [] if self._sterns is None else [
+            self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
+                                     qos.ESTIMATE)]
+        subscriptions += [
             self.create_subscription(TwistStamped, topics.CURRENT,
                                      lambda m: self._on_estimate_part('current', m),
                                      qos.ESTIMATE),
@@ -249,7 +267,7 @@ class MpcNode(Managed, LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Command from the next control instant on."""
-        self._next_time, self._pending = None, None
+        self._next_time, self._pending, self._parked = None, None, None
         if self.vertical is not None:
             self.vertical.restart()  # no moment was applied while inactive
         self.active = True
@@ -322,6 +340,8 @@ class MpcNode(Managed, LifecycleNode):
         limiter = CommandLimiter(config.vehicle, config.mpc.fin_rate_limit)
         limiter.continue_from(self.limiter)
         self.config, self.guidance, self.speed, self.limiter = config, guidance, speed, limiter
+        if self._sterns is not None:
+            self._sterns.tolerance = config.observer.feedback_tolerance / config.observer.rate
         self.rebuilds += 1
         self.get_logger().info(f'new controller in charge (built in {seconds:.2f} s while the '
                                'previous one kept commanding)')
@@ -464,11 +484,13 @@ class MpcNode(Managed, LifecycleNode):
             self.get_logger().warn(
                 f'odometry source restarted or relocalised (stamp {seconds:.3f} s, '
                 f'{self.gate.restarts} so far): following the new track')
-            self._next_time, self._pending = None, None
+            self._next_time, self._pending, self._parked = None, None, None
             if self.guidance.mpc is not None:
                 self.guidance.mpc.reset()
             if self.vertical is not None:
                 self.vertical.restart()
+            if self._sterns is not None:
+                self._sterns.clear()
         if self.odom_stale:
             self.get_logger().info('odometry is back; control resumes')
             self.odom_stale = False
@@ -482,6 +504,7 @@ class MpcNode(Managed, LifecycleNode):
                                    f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
         if not self.active:
             return  # inactive: the inputs are taken, nothing is commanded
+        self._release_parked()  # its stern-plane feedback did not come before this sample
         if self._pending is not None:
             # The estimate for the pending instant never came: act on what there is (before
             # the vertical plane takes this sample, so that the late command carries the
@@ -491,7 +514,16 @@ class MpcNode(Managed, LifecycleNode):
                           'one', 5.0)
             self._step(self._pending)
         if self.vertical is not None:
+            if self._awaits_stern(seconds):
+                # The vertical step and the command answering this sample wait for it.
+                self._parked = (msg, seconds, X, Y)
+                return
             self._vertical_sample(msg, seconds, X, Y)
+        self._control(msg, seconds)
+
+    def _control(self, msg: Odometry, seconds: float) -> None:
+        """The control step at a control instant (once its estimate is there), else the
+        held command repeated."""
         if self._next_time is None:
             self._next_time = seconds
         if seconds + STAMP_TOLERANCE >= self._next_time:
@@ -502,12 +534,49 @@ class MpcNode(Managed, LifecycleNode):
             # a consumer that joined late or dropped one still gets the current command.
             self._publish_command(self.limiter.last.N, seconds, self.speed.value)
 
+    def _on_joint_states(self, msg: JointState) -> None:
+        """Stern-plane feedback (``observer.input: feedback``): a sample waiting for the
+        angle over the interval it ends goes on when it comes, or when a later one does."""
+        stern = conversions.stern_angle(msg)
+        if stern is None or self._sterns is None:
+            return
+        self._sterns.add(conversions.to_seconds(msg.header.stamp), stern)
+        if self._parked is not None:
+            seconds = self._parked[1]
+            if self._sterns.at(seconds) is not None or self._sterns.passed(seconds):
+                self._release_parked()
+
+    def _awaits_stern(self, seconds: float) -> bool:
+        """Whether the sample at ``seconds`` waits for the stern-plane angle reported over
+        the interval it ends: with feedback, once one has been reported (a vehicle that
+        never reports it is not waited for)."""
+        return (bool(self._sterns) and self.vertical.books_period(seconds)
+                and self._sterns.at(seconds) is None)
+
+    def _release_parked(self) -> None:
+        """Go on with the sample that waited for its stern-plane feedback."""
+        if self._parked is None:
+            return
+        (msg, seconds, X, Y), self._parked = self._parked, None
+        if self.vertical is not None:
+            self._vertical_sample(msg, seconds, X, Y)
+        self._control(msg, seconds)
+
     def _vertical_sample(self, msg: Odometry, seconds: float, X: float, Y: float) -> None:
         """The vertical plane's observer and, at its control instants, its controller, on
-        this odometry (its command goes out with the rudder's)."""
+        this odometry (its command goes out with the rudder's); with feedback the interval
+        before it books the stern-plane angle reported for it."""
         state = conversions.vertical_state(msg)
+        applied = None
+        if self._sterns is not None and self.vertical.books_period(seconds):
+            applied = self._sterns.at(seconds)
+            if applied is None:
+                self.stern_fallbacks += 1
+                self.log.warn('no stern-plane angle on joint_states for the interval ending '
+                              f'at {seconds:.3f} s: booking the commanded moment instead', 5.0,
+                              key='stern feedback fallback')
         x, command = self.vertical.sample(seconds, self.guidance.tracker.index, X, Y, state,
-                                          self.speed.value)
+                                          self.speed.value, applied)
         self._vertical_x, self._vertical_state = x, state
         if command is None:
             return
@@ -722,17 +791,24 @@ class MpcNode(Managed, LifecycleNode):
             'stern_saturated': None if M is None else abs(M) >= 0.999 * step.M_max,
             'vertical_steps': self.vertical_steps,
             'vertical_failures': self.vertical_failures,
+            'stern_fallbacks': self.stern_fallbacks,
             **{f'vertical_solve_ms_{k}': v
                for k, v in percentiles_ms(self._vertical_times).items()},
             **{f'vertical_w{k + 1}': float(v) for k, v in enumerate(self.vertical.w_hat)},
         }
 
     def _vertical_warning(self) -> str:
-        """Why the vertical plane needs attention ('' when it does not): a failed step, a
-        pitch beyond ``vertical.theta_max``, a depth outside the envelope."""
+        """Why the vertical plane needs attention ('' when it does not): a failed step, an
+        interval booked without its stern-plane feedback since the last report, a pitch
+        beyond ``vertical.theta_max``, a depth outside the envelope."""
         vertical, state, step = self.config.vertical, self._vertical_state, self._vertical_step
+        fallbacks, self._reported_stern_fallbacks = (
+            self.stern_fallbacks - self._reported_stern_fallbacks, self.stern_fallbacks)
         if step is not None and not step.success:
             return 'vertical: the stern-plane solver did not converge (previous plan used)'
+        if fallbacks:
+            return (f'vertical: no stern-plane feedback for {fallbacks} interval(s): the '
+                    'command was booked')
         if state is None:
             return ''
         if abs(state[1]) > vertical.theta_max + 1e-3:

@@ -16,8 +16,9 @@ Topics (relative names):
   messages: ``linear.z = w1`` (m/s, up, normal to the leg in its vertical plane),
   ``angular.y = w2`` (rad/s), ``force.z = m_w w3`` (N), ``torque.y = m_q w4`` (N m, positive
   nose down). mpc_node runs the same estimator itself (the same code, odometry and moments)
-  and does not wait for these; with ``observer.input: feedback`` the vertical plane books
-  the commanded moment (stern-plane feedback is not read yet).
+  and does not wait for these; with ``observer.input: feedback`` both take the moment of the
+  stern-plane angle that ``joint_states`` reports (joint ``stern_plane``), as for the
+  rudder.
 - in ``route`` (nav_msgs/Path): a route sent at run time, checked and taken as mpc_node takes
   it (auv_domp/ros/route_input.py), at the next odometry: the estimate moves to the new
   route's first leg as at a leg switch.
@@ -33,7 +34,9 @@ replaces it. With ``observer.input: feedback`` the torque over an interval is th
 the vehicle reports as applied over it (stamped with its end, ``N = k u^2 delta``) instead
 of the command, so a fin
 that saturates below the controller's limit or moves late is not booked as a disturbance;
-the estimate then waits for the feedback at the interval's end (none is published ahead). On
+the estimate then waits for the feedback at the interval's end (none is published ahead),
+with the vertical plane for the stern plane's too once one has been reported (an interval
+without it books the command and counts it in ``stern_fallbacks``). On
 a route the node follows the same legs as the MPC (same rule, same odometry) and moves its
 estimate to the new leg at a switch. Parameters: docs/parameters.md.
 """
@@ -51,6 +54,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 
+from auv_domp.estimation.feedback import ReportedAngles
 from auv_domp.estimation.observer import DisturbanceObserver
 from auv_domp.estimation.vertical_estimator import VerticalEstimator
 from auv_domp import topics
@@ -118,10 +122,13 @@ class ObserverNode(Managed, LifecycleNode):
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
+        self.stern_fallbacks = 0  # the same for the stern plane (vertical plane)
         self._reported_fallbacks = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
-        self._fins: dict[int, float] = {}  # reported fin angles by stamp, ns (feedback)
         self.feedback = self.config.observer.input == 'feedback'
+        tolerance = self.config.observer.feedback_tolerance / self.config.observer.rate
+        self._fins = ReportedAngles(tolerance)  # reported rudder angles (feedback)
+        self._sterns = ReportedAngles(tolerance)  # reported stern-plane angles (feedback)
         # The estimate already published for the next stamp: (stamp, state before it).
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
@@ -210,6 +217,9 @@ class ObserverNode(Managed, LifecycleNode):
             self.gate = conversions.odometry_gate(config)
         self.speed = SurgeSpeed(config)
         self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
+        if hasattr(self, '_fins'):  # a parameter change may move the tolerance
+            self._fins.tolerance = self._sterns.tolerance = (
+                config.observer.feedback_tolerance / config.observer.rate)
 
     def _on_config(self, config: Config) -> None:
         config, dropped = self.routes.apply(config)
@@ -238,33 +248,50 @@ class ObserverNode(Managed, LifecycleNode):
         if self.vertical is not None and math.isfinite(msg.wrench.torque.y):
             self.M = msg.wrench.torque.y
             _remember(self._moments, stamp, self.M)
-        if self._deferred is not None and (self._interval_torque(self._deferred[0]) is not None
-                                           or self._skipped(self._torques)):
+        if self._deferred is not None and (self._interval_known(self._deferred[0])
+                                           or self._skipped()):
             self._complete(*self._deferred)
             self._drain()
         else:
             self._predict()
 
     def _on_fin(self, msg: JointState) -> None:
-        delta = conversions.fin_angle(msg)
-        if delta is None:
+        seconds = conversions.to_seconds(msg.header.stamp)
+        delta, stern = conversions.fin_angle(msg), conversions.stern_angle(msg)
+        if delta is not None:
+            self._fins.add(seconds, delta)
+        if stern is not None and self.vertical is not None:
+            self._sterns.add(seconds, stern)
+        if delta is None and (stern is None or self.vertical is None):
             return
-        _remember(self._fins, _ns(conversions.to_seconds(msg.header.stamp)), delta)
-        if self._deferred is not None and (self._interval_torque(self._deferred[0]) is not None
-                                           or self._skipped(self._fins)):
+        if self._deferred is not None and (self._interval_known(self._deferred[0])
+                                           or self._skipped()):
             self._complete(*self._deferred)
             self._drain()
 
-    def _skipped(self, heard: dict[int, float]) -> bool:
+    def _skipped(self) -> bool:
         """Whether what the deferred sample waits for will not come: something stamped after
         it (the command after the interval's start, or the fin feedback after its end)
         arrived first, and one topic's samples arrive in order."""
-        if self._deferred is None or self._previous is None or not heard:
+        if self._deferred is None or self._previous is None:
             return False
-        after = self._deferred[0] if self.feedback else self._previous[0]
-        tolerance = (_ns(self.config.observer.feedback_tolerance / self.config.observer.rate)
-                     if self.feedback else 0)
-        return max(heard) > _ns(after) + tolerance
+        if self.feedback:
+            end = self._deferred[0]
+            return (self._fins.passed(end)
+                    or (self._awaits_stern() and self._sterns.passed(end)))
+        return bool(self._torques) and max(self._torques) > _ns(self._previous[0])
+
+    def _awaits_stern(self) -> bool:
+        """Whether a sample waits for the stern plane's feedback as well: with the vertical
+        plane, once one has been reported (a vehicle that never reports it is not waited
+        for; each interval books the command and counts it)."""
+        return self.feedback and self.vertical is not None and bool(self._sterns)
+
+    def _interval_known(self, end: float) -> bool:
+        """Whether what the interval ending at ``end`` (s) books is known: its torque, and
+        with stern feedback awaited the stern plane's angle at its end."""
+        return (self._interval_torque(end) is not None
+                and (not self._awaits_stern() or self._sterns.at(end) is not None))
 
     def _interval_torque(self, end: float | None = None) -> float | None:
         """The torque the plant applies after the last accepted sample, None until it is
@@ -275,24 +302,13 @@ class ObserverNode(Managed, LifecycleNode):
             return None
         if not self.feedback:
             return self._torques.get(_ns(self._previous[0]))
-        delta = None if end is None else self._fin_at(end)
+        # Reported within observer.feedback_tolerance of an odometry period of the end (a
+        # driver stamps its joint_states with its own clock): the nearest.
+        delta = None if end is None else self._fins.at(end)
         if delta is None:
             return None
         u = self.config.vehicle.u if self._u_prev is None else self._u_prev
         return self.config.vehicle.fin_torque(delta, u)
-
-    def _fin_at(self, end: float) -> float | None:
-        """The fin angle reported for the interval ending at ``end`` (s): stamped within
-        ``observer.feedback_tolerance`` of an odometry period of it (a driver stamps its
-        joint_states with its own clock, not the odometry's), the nearest; None when none is."""
-        tolerance = _ns(self.config.observer.feedback_tolerance / self.config.observer.rate)
-        target = _ns(end)
-        delta = self._fins.get(target)
-        if delta is not None or tolerance <= 0:
-            return delta
-        near = [(abs(stamp - target), stamp) for stamp in self._fins
-                if abs(stamp - target) <= tolerance]
-        return self._fins[min(near)[1]] if near else None
 
     def _predict(self) -> None:
         """Publish the estimate for the next odometry stamp as soon as the torque over the
@@ -354,6 +370,7 @@ class ObserverNode(Managed, LifecycleNode):
             self._previous, self._deferred, self._ahead = None, None, None
             self._torques.clear()
             self._fins.clear()
+            self._sterns.clear()
             self._moments.clear()
             if self.vertical is not None:
                 self.vertical.restart()
@@ -409,12 +426,12 @@ class ObserverNode(Managed, LifecycleNode):
             self._accept(seconds, x, publish=self._guard(x))
             return
         heard = self._fins if self.feedback else self._torques
-        if self._interval_torque(seconds) is None and heard:
+        if not self._interval_known(seconds) and heard:
             # The command over the interval has not come yet (it answers the previous
             # sample), or the feedback at its end: finish this sample when it does, with the
             # later samples queued behind it (_drain), unless one stamped after it came.
             self._deferred = (seconds, x)
-            if not self._skipped(heard):
+            if not self._skipped():
                 return
         self._complete(seconds, x)
 
@@ -431,7 +448,7 @@ class ObserverNode(Managed, LifecycleNode):
                           key='feedback fallback')
         self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
                              u=self._u_prev)
-        self._observe_vertical(seconds - t_prev)
+        self._observe_vertical(seconds - t_prev, seconds)
         self._guard(x)
         self._accept(seconds, x, publish=True)
 
@@ -491,16 +508,27 @@ class ObserverNode(Managed, LifecycleNode):
             if before is not None:
                 estimator = self.vertical
                 estimator.observer.x_hat, estimator.observer.w_hat, estimator.w_hat = before
-        self._observe_vertical(seconds - self._previous[0])
+        self._observe_vertical(seconds - self._previous[0], seconds)
 
-    def _observe_vertical(self, dt: float | None) -> None:
+    def _observe_vertical(self, dt: float | None, end: float | None = None) -> None:
         """Book the interval after the last accepted sample (``dt`` s, None: one observer
         period) in the vertical estimate, with the stern-plane moment stamped with that
-        sample (the newest when it has not come)."""
+        sample (the newest when it has not come), or with feedback the moment of the
+        stern-plane angle reported at the interval's ``end`` (s) as mpc_node's estimator
+        books it (:meth:`auv_domp.control.vertical_guidance.VerticalGuidance.sample`)."""
         if self.vertical is None or self._vertical_x is None or self._previous is None:
             return
         M = self._moments.get(_ns(self._previous[0]), self.M)
         u = self.config.vehicle.u if self._u_prev is None else self._u_prev
+        if self.feedback and end is not None:
+            stern = self._sterns.at(end)
+            if stern is None:
+                self.stern_fallbacks += 1
+                self.log.warn('no stern-plane angle on joint_states for the interval ending '
+                              f'at {end:.3f} s: booking the commanded moment instead', 5.0,
+                              key='stern feedback fallback')
+            else:
+                M = self.config.vertical.stern_moment(stern, u)
         self.vertical.observe(self._vertical_x, M, u, dt)
 
     def _publish(self, seconds: float) -> None:
@@ -534,13 +562,13 @@ class ObserverNode(Managed, LifecycleNode):
             status.message = f'odometry rejected: {self.gate.last_rejection}'
         elif self.rejected_commands > self._reported_commands:
             status.level, status.message = DiagnosticStatus.WARN, 'non-finite command rejected'
-        elif self.feedback_fallbacks > self._reported_fallbacks:
+        elif self.feedback_fallbacks + self.stern_fallbacks > self._reported_fallbacks:
             status.level = DiagnosticStatus.WARN
             status.message = 'no fin feedback for an interval: the command was booked'
         refused = self.routes.refused_since_report()
         if refused and status.level == DiagnosticStatus.OK:
             status.level, status.message = DiagnosticStatus.WARN, f'route refused: {refused}'
-        self._reported_fallbacks = self.feedback_fallbacks
+        self._reported_fallbacks = self.feedback_fallbacks + self.stern_fallbacks
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
         self._reported_commands = self.rejected_commands
@@ -548,6 +576,7 @@ class ObserverNode(Managed, LifecycleNode):
                   'rejected_commands': self.rejected_commands,
                   'lifecycle_state': self.lifecycle_state, 'last_error': self.last_error,
                   'feedback_fallbacks': self.feedback_fallbacks,
+                  'stern_fallbacks': self.stern_fallbacks,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,
                   'source_restarts': self.gate.restarts,

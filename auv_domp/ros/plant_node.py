@@ -12,7 +12,7 @@ Topics (names relative, so namespaces and remapping work):
   over the period ending at the stamp (``position``, rad, its mean) and the torque it gave
   (``effort``, N m), stamped like the odometry: the actuator feedback a vehicle reports
   (``observer.input: feedback``); with the vertical plane also joint ``stern_plane`` (the
-  stern-plane angle acting at the stamp, rad, and its pitch moment, N m).
+  stern-plane angle over the same period, rad, its mean, and its pitch moment, N m).
 - With ``vertical.enabled`` the vertical plane is simulated beside the horizontal one
   (:class:`~auv_domp.vertical_plant.VerticalPlant`: the ``vertical`` group's coefficients, or
   ``plant_vertical``'s with ``plant.own_vertical``, and the ``vertical`` group's
@@ -208,10 +208,10 @@ class PlantNode(Node):
         fin = conversions.fin_command(self.plant.fin_mean, seconds, ros.body_frame)
         fin.effort = [self.plant.vehicle.fin_torque(self.plant.fin_mean, self.plant.u)]
         if self.vertical is not None:
-            stern = self.vertical.fin
+            stern = self.vertical.fin_mean
             fin.name.append(conversions.STERN_JOINT)
             fin.position.append(stern)
-            fin.effort.append(self.vertical.vehicle.stern_gain * self.plant.u ** 2 * stern)
+            fin.effort.append(self.vertical.vehicle.stern_moment(stern, self.plant.u))
         self.fin_pub.publish(fin)
         # Truth across the first leg (the line), with the current of the present period.
         truth = lumped_disturbance(self.config, self.line)
