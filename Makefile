@@ -11,7 +11,7 @@ BIN := $(VENV)/bin
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 export FASTDDS_BUILTIN_TRANSPORTS := SHM
 
-.PHONY: setup run test test-core reproduce bags bench docs clean
+.PHONY: setup run test test-core reproduce bags bench docs sweep-docs clean
 
 setup: $(STAMP)
 
@@ -41,6 +41,18 @@ bench: $(STAMP)
 # The figures the README and docs/ quote, from the runs that print them (test_docs_figures.py
 # checks them): the paper table, the 3-D survey, the suite's size.
 docs: $(STAMP)
+	$(BIN)/python -m auv_domp.docs_figures
+
+# The robustness sweep of docs/routes.md run again (800 runs of 500 s: about 6.5 minutes on 2
+# cores): its rows, figures and summary into docs/, then the pages' figures from them.
+sweep-docs: $(STAMP)
+	rm -rf out/sweep200
+	$(BIN)/auv-domp sweep --params config/paper.yaml --n 200 --seed 0 --jobs 2 --out out/sweep200
+	mkdir -p docs/data
+	cp out/sweep200/results.csv docs/data/sweep200.csv
+	cp out/sweep200/summary.json docs/data/sweep200.json
+	cp out/sweep200/boxplots.png docs/sweep_boxplots.png
+	cp out/sweep200/worst_cases.png docs/sweep_worst_cases.png
 	$(BIN)/python -m auv_domp.docs_figures
 
 # Two workers (test/conftest.py: the ROS tests on one, the core's files on the other), then

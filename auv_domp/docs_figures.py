@@ -5,12 +5,13 @@ Each generated block sits in its page between ``<!-- make docs: NAME -->`` and
 ``<!-- end: NAME -->`` (on one line for a figure inside a sentence). :func:`render` computes
 every block from the runs the pages describe: the paper table of ``auv-domp reproduce``, the
 3-D survey of ``auv-domp simulate --params config/survey3d.yaml`` with its two baselines, the
-identification protocol of docs/vehicle.md (in the pure simulation) with its closed loops, and
-the suite's size. :func:`update` writes them in place; ``--check`` writes nothing and exits 1
-naming each block that differs (the suite runs it, so a figure that drifts from what its
-command prints fails a test). Only deterministic figures are generated: solve times and
-real-time factors depend on the machine and are quoted from ``auv-domp bench`` with the
-machine said.
+identification protocol of docs/vehicle.md (in the pure simulation) with its closed loops,
+the robustness sweep's tables and findings (from its stored rows, docs/data/sweep200.csv:
+``make sweep-docs`` runs the sweep again) and the suite's size. :func:`update` writes them
+in place; ``--check`` writes nothing and exits 1 naming each block that differs (the suite
+runs it, so a figure that drifts from what its command prints fails a test). Only
+deterministic figures are generated: solve times and real-time factors depend on the machine
+and are quoted from ``auv-domp bench`` with the machine said.
 """
 
 from __future__ import annotations
@@ -190,6 +191,35 @@ def test_count() -> str:
     return f'{found.group(1)} tests'
 
 
+SWEEP_ROWS = ROOT / 'docs' / 'data' / 'sweep200.csv'
+"""The rows of docs/routes.md's sweep (``make sweep-docs`` writes them: 200 scenarios of
+config/paper.yaml, seed 0, 500 s; 800 runs take minutes, so ``make docs`` reads them)."""
+
+
+@lru_cache(maxsize=1)
+def _sweep_rows() -> tuple[dict, ...]:
+    from auv_domp.sweep_report import read_rows
+    return tuple(read_rows(SWEEP_ROWS))
+
+
+def sweep_table() -> str:
+    """The table ``auv-domp sweep`` prints (and writes to table.md) for the stored rows."""
+    from auv_domp.sweep import markdown_table, summarise
+    return markdown_table(summarise(list(_sweep_rows())))
+
+
+def sweep_feasible() -> str:
+    """The sweep's scenarios by authority and the controllers where the line can be held."""
+    from auv_domp.sweep_report import feasible_section
+    return feasible_section(list(_sweep_rows()))
+
+
+def sweep_findings() -> str:
+    """Where DO-MPC wins in the sweep and where it does not, with its counts."""
+    from auv_domp.sweep_report import findings
+    return findings(list(_sweep_rows()))
+
+
 BLOCKS: dict[str, tuple[str, Callable[[], str]]] = {
     'paper-table': ('README.md', paper_table),
     'survey3d-summary': ('README.md', survey3d_summary),
@@ -197,6 +227,9 @@ BLOCKS: dict[str, tuple[str, Callable[[], str]]] = {
     'survey3d-table': ('docs/vertical.md', survey3d_table),
     'identification-table': ('docs/vehicle.md', identification_table),
     'vehicle-closed-loop': ('docs/vehicle.md', vehicle_closed_loop_table),
+    'sweep-table': ('docs/routes.md', sweep_table),
+    'sweep-feasible': ('docs/routes.md', sweep_feasible),
+    'sweep-findings': ('docs/routes.md', sweep_findings),
 }
 """Each block's name: its page (relative to the checkout) and what computes it."""
 

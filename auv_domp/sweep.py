@@ -123,6 +123,15 @@ def scenario_config(base: Config, case: dict[str, Any], controller: str,
     return config, vehicle
 
 
+def authority(N_ss: float, N_max: float) -> str:
+    """What a scenario leaves the rudder: 'infeasible' (holding the line needs more than
+    ``N_max``, N m, or no heading holds it: ``N_ss`` nan), 'marginal' (less than
+    :data:`MARGIN` left over the steady need ``N_ss``) or 'enough'."""
+    if not math.isfinite(N_ss) or abs(N_ss) > N_max:
+        return 'infeasible'
+    return 'marginal' if N_max - abs(N_ss) < MARGIN else 'enough'
+
+
 def failure_reason(held: bool, max_abs_e: float, rms_final: float, e_final_mean: float,
                    N_ss: float, N_max: float) -> str:
     """Why a run did not hold the line ('' when it did). ``N_ss`` is the torque that holds the
@@ -130,12 +139,13 @@ def failure_reason(held: bool, max_abs_e: float, rms_final: float, e_final_mean:
     the first ':' is the category the table counts."""
     if held:
         return ''
-    if not math.isfinite(N_ss):
+    kind = authority(N_ss, N_max)
+    if kind == 'infeasible' and not math.isfinite(N_ss):
         return 'infeasible: the current across the line is faster than the vehicle'
-    if abs(N_ss) > N_max:
+    if kind == 'infeasible':
         return (f'infeasible: holding the line needs {abs(N_ss):.1f} N m, N_max is '
                 f'{N_max:.1f} N m')
-    if N_max - abs(N_ss) < MARGIN:
+    if kind == 'marginal':
         return (f'marginal authority: holding the line needs {abs(N_ss):.1f} of '
                 f'{N_max:.1f} N m, too little is left to turn')
     if not math.isfinite(max_abs_e) or max_abs_e > DIVERGED:
@@ -175,6 +185,7 @@ def run_case(task: tuple[dict, dict, str, float]) -> dict[str, Any]:
         'e_ss': metrics['e_ss'], 'rms_final': rms_final, 'iae': metrics['iae'],
         'max_abs_e': metrics['max_abs_e'], 'settling_time': metrics['settling_time'],
         'max_abs_N': metrics['max_abs_N'], 'N_ss_true': verdict.N_ss,
+        'N_max_true': verdict.N_max,
         'monitor_infeasible_steps': metrics['infeasible_steps'],
         'fallbacks': metrics['solver_failures'],
         'current_model': case['overrides']['plant.current_model'],

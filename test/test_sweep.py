@@ -100,3 +100,25 @@ def test_with_the_vertical_plane_the_sweep_draws_and_judges_the_depth():
     summary = sweep.summarise(rows)
     assert [s['depth_success_rate'] for s in summary] == [1.0, 0.0]
     assert 'held the depth' in sweep.markdown_table(summary).splitlines()[0]
+
+
+def test_the_stored_sweep_is_what_the_sweep_gives_now():
+    # docs/routes.md quotes the rows of docs/data/sweep200.csv (make sweep-docs writes them,
+    # make docs renders the pages from them): two of its scenarios run again give their
+    # rows, so a change that moves the sweep's figures fails here until the sweep is re-run.
+    from auv_domp.config import flatten, load_config
+    from auv_domp.docs_figures import ROOT, SWEEP_ROWS
+    from auv_domp.sweep_report import read_rows
+    meta = json.loads(SWEEP_ROWS.with_suffix('.json').read_text())
+    base = load_config(ROOT / meta['params'])
+    stored = {(row['scenario'], row['controller']): row for row in read_rows(SWEEP_ROWS)}
+    assert len(stored) == meta['n'] * len(sweep.CONTROLLERS)
+    for index, controller in ((0, 'DO-MPC'), (1, 'ILOS')):
+        case = sweep.scenario(base, meta['seed'], index)
+        row = sweep.run_case((flatten(base), case, controller, meta['duration']))
+        for key, value in row.items():
+            old = stored[(index, controller)][key]
+            if isinstance(value, float):
+                assert old == pytest.approx(value, rel=1e-9, abs=1e-12, nan_ok=True), key
+            else:
+                assert old == value, key
