@@ -64,6 +64,7 @@ class Plant:
     fin : fin angle acting now, rad.
     fin_mean : mean fin angle over the last period, rad (what an actuator's feedback at the
         end of the period reports as applied).
+    fin_means : (periods,) the mean fin angle over each period of the last advance, rad.
     u : surge speed of the period being integrated, m/s.
     t : simulated time, s.
     current : (2,) world current of the period being integrated, m/s.
@@ -85,6 +86,7 @@ class Plant:
         self.s = np.array([*plant.initial_pose, *plant.initial_twist], dtype=float)
         self.fin = 0.0
         self.fin_mean = 0.0
+        self.fin_means = np.zeros(0)
         self.t = 0.0
         self.u = surge_speed(config, 0.0)
         self._k = 0
@@ -112,9 +114,11 @@ class Plant:
             delta = self.fin  # no command: the fin stays where it is (never a NaN state)
         delta = min(max(float(delta), -limit), limit)
         if not self.currents.is_constant or self._config.plant.surge_steps:
-            states = np.empty((periods, 5))
+            states, means = np.empty((periods, 5)), np.empty(periods)
             for k in range(periods):
                 states[k] = self._integrate(delta, 1)[-1]
+                means[k] = self.fin_mean
+            self.fin_means = means
             return states
         return self._integrate(delta, periods)
 
@@ -136,15 +140,16 @@ class Plant:
         states = states.full().T
         self.s = states[-1, :5].copy()
         # Without a lag the fin is the command itself (plant_dynamics); with one, its mean
-        # over the last period is exact for the held command.
+        # over each period is exact for the held command.
         tau = self.vehicle.fin_time_constant
         if tau > 0.0:
-            start = float(states[-2, 5]) if periods > 1 else self.fin
-            self.fin = float(states[-1, 5])
-            self.fin_mean = delta + (start - delta) * tau / self.period * (
+            starts = np.concatenate(([self.fin], states[:-1, 5]))
+            self.fin_means = delta + (starts - delta) * tau / self.period * (
                 1.0 - np.exp(-self.period / tau))
+            self.fin = float(states[-1, 5])
         else:
-            self.fin = self.fin_mean = delta
+            self.fin, self.fin_means = delta, np.full(periods, float(delta))
+        self.fin_mean = float(self.fin_means[-1])
         self.t += self.period * periods
         self._k += periods
         return states[:, :5]

@@ -163,6 +163,9 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
     guidance = Guidance(config)
     speed = SurgeSpeed(config)
     fin_input = config.plant.input == 'fin'
+    # observer.input: feedback books over each period the torque of the fin angle the plant
+    # reports for it (its mean, at the controller's rudder gain), as observer_node does.
+    feedback = config.observer.input == 'feedback'
 
     steps = int(np.ceil(config.sim.duration / config.mpc.Ts - 1e-9))
 
@@ -205,7 +208,9 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
             delta_log[i] = delta
             if j:
                 speed.update(plant.reported_surge(u_log[i], states[j, 2]), period)
-            estimate = observer.update(guidance.leg.path_state(*measured[j]), step.N,
+            booked = (config.vehicle.fin_torque(plant.fin_means[j], speed.value) if feedback
+                      else step.N)
+            estimate = observer.update(guidance.leg.path_state(*measured[j]), booked,
                                        u=speed.value)
             if config.observer.enabled:
                 w_hat = estimate
@@ -241,7 +246,7 @@ class _VerticalRun:
         self.period = period
         self.fin_input = config.plant.input == 'fin'
         # observer.input: feedback books the stern-plane angle the plant reports for a period
-        # (its mean), as the nodes do; the horizontal plane books the command here.
+        # (its mean), as the nodes do.
         self.feedback = config.observer.input == 'feedback'
         self.M, self.delta, self.M_max = 0.0, 0.0, 0.0
         self.x, self.depth, self.reference, self.pitch = (np.empty((n, 4)), np.empty(n),

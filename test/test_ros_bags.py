@@ -253,12 +253,14 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
 # The paper's run with the vertical plane on (issue 21): it starts 2 m above its 10 m depth
 # in a vertical current, with a pitch moment; the horizontal plane is the paper's, unchanged.
 # The plant takes the fin angles (rudder_angle, stern_angle; test_ros_route's the moments),
-# its stern plane lags them by 0.2 s, and both observers book the angles it reports on
-# joint_states (observer.input: feedback; the pure simulation books the same means).
+# its rudder stops at 13.4 deg where the controller commands up to 15, its stern plane lags by
+# 0.2 s, and both observers book the angles it reports on joint_states (observer.input:
+# feedback; the pure simulation books the same means).
 VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
             'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin',
             'ros.command_wait=1000', 'observer.input=feedback',
-            'vertical.stern_time_constant=0.2']
+            'vertical.stern_time_constant=0.2', 'plant.own_vehicle=true',
+            'plant_vehicle.delta_max=0.2345']
 
 
 def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path):
@@ -284,9 +286,14 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     # longer ros.command_wait of VERTICAL).
     sim = json.loads(subprocess.run([exe, 'simulate', '--duration', '40', '--json',
                                      *overrides], capture_output=True, text=True,
-                                    timeout=300).stdout)['vertical']
+                                    timeout=300).stdout)
     for key in ('max_abs_e_z', 'e_z_ss', 'max_abs_pitch', 'max_abs_stern'):
-        assert printed['vertical'][key] == pytest.approx(sim[key], abs=1e-4), key
+        assert printed['vertical'][key] == pytest.approx(sim['vertical'][key], abs=1e-4), key
+    for key in ('e_ss', 'iae', 'max_abs_N'):
+        assert printed[key] == pytest.approx(sim[key], rel=1e-6), key
+    # The rudder's saturation is not taken for a yaw moment: booking the command it is,
+    # 0.0154 rad/s^2 RMS of w4 error (test_simulator.py); measured here 0.00033.
+    assert analyzed['estimate_error']['w4']['rms'] < 0.001
     assert printed['vertical']['depth']['min'] == pytest.approx(8.0, abs=0.1)
     assert abs(printed['vertical']['final']['e_z']) < 0.05
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
@@ -298,6 +305,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     with AnyReader([bag], default_typestore=STORE) as reader:
         decoded, poses, views, moments, sterns = {}, {}, [], {}, {}
         estimates, truths, planned, heights, fallbacks = {}, {}, [], [], {}
+        rudder_fallbacks = []
         for connection, _, raw in reader.messages():
             msg = reader.deserialize(raw, connection.msgtype)
             stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec) if hasattr(
@@ -321,6 +329,8 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                     values = {v.key: v.value for v in status.values}
                     if 'stern_fallbacks' in values:
                         fallbacks[status.name.split(':')[0]] = int(values['stern_fallbacks'])
+                    if 'feedback_fallbacks' in values:
+                        rudder_fallbacks[:] = [int(values['feedback_fallbacks'])]
             elif connection.topic.endswith(('disturbance/current', 'disturbance/wrench')):
                 table = truths if connection.topic.startswith('/truth') else estimates
                 w = table.setdefault(stamp, np.zeros(4))
@@ -329,8 +339,9 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
                 else:
                     w[2:] = msg.wrench.force.z, msg.wrench.torque.y
     assert decoded == counts
-    # Every interval booked the stern plane's report, in both observers.
+    # Every interval booked the stern plane's report, in both observers, and the rudder's.
     assert fallbacks == {'mpc_node': 0, 'observer_node': 0}
+    assert rudder_fallbacks == [0]
     # Depth as z up (REP-103), and the stern-plane angle of each stamp's moment (torque.y):
     # M = k_s u^2 delta at 2.5 m/s, with the rudder's stamps.
     assert max(p.position.z for p in poses.values()) == pytest.approx(-8.0, abs=0.1)

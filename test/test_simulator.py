@@ -72,3 +72,21 @@ def test_log_is_sampled_at_the_observer_rate():
     assert result.t.shape == (10 * 20 + 1,)
     np.testing.assert_allclose(np.diff(result.t), 1.0 / 20.0)
     assert result.solve_times.shape == (10,)
+
+
+@pytest.mark.parametrize('plant', [
+    {'plant__own_vehicle': True, 'plant_vehicle__delta_max': 0.2345},
+    {'vehicle__fin_time_constant': 0.3}])
+def test_fin_feedback_keeps_what_the_fin_did_out_of_the_estimate(plant):
+    # A fin that stops at 13.4 deg (9 N m) while the controller commands up to 15 deg
+    # (10.06 N m), or that lags by 0.3 s, over the paper's first 30 s: booking the command
+    # takes the deficit for a yaw moment (measured: w4 error 0.0154 and 0.0050 rad/s^2 RMS),
+    # booking the angle the plant reports for each period does not (0.00038 and 0.00039: the
+    # estimate's own transient). observer_node books the same reports (test_ros_bags.py).
+    config = Config().replace(sim__duration=30.0, **plant)
+    rms = {}
+    for source in ('command', 'feedback'):
+        result = simulate(config.replace(observer__input=source))
+        rms[source] = np.sqrt(np.mean((result.w_hat[:, 3] - result.w_true[3]) ** 2))
+    assert rms['command'] > 0.004
+    assert rms['feedback'] < 0.001
