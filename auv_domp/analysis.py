@@ -24,8 +24,9 @@ from auv_domp.recording import cdr
 from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
-from auv_domp.trace import (build_trace, final_diagnostics, held_values, trace_metrics,
-                            unique_samples, vertical_trace_metrics)
+from auv_domp.trace import (build_trace, covers_end, held_values,
+                            StatusWindow, trace_metrics, unique_samples,
+                            vertical_trace_metrics)
 from auv_domp.estimation.gate import fin_position, RUDDER_JOINT, STERN_JOINT
 
 if TYPE_CHECKING:
@@ -120,6 +121,25 @@ def _loop_messages(reader: BagReader, topics: set[str] | None,
         yield message
 
 
+def _mpc_statuses(reader: BagReader, message: BagMessage) -> Iterator[dict[str, str]]:
+    """The mpc_node statuses of a diagnostics message as dictionaries."""
+    for status in reader.decode(message).status:
+        if status.name.startswith('mpc_node'):
+            yield {kv.key: kv.value for kv in status.values}
+
+
+def final_status(reader: BagReader, end: float, Ts: float) -> dict[str, str]:
+    """:func:`~auv_domp.trace.final_diagnostics` of a bag's MPC statuses for a run ending at
+    ``end`` s with control period ``Ts`` s, read again without keeping them."""
+    last: dict[str, str] = {}
+    for message in _loop_messages(reader, {DIAGNOSTICS}, None):
+        for status in _mpc_statuses(reader, message):
+            if covers_end(status, end, Ts):
+                return status  # the first that covers the end (the rest is not read)
+            last = status
+    return last
+
+
 def _damaged(reader: BagReader, message: BagMessage, err: cdr.CdrError) -> BagError:
     """The one-line error for a payload too short for its type."""
     return BagError(f'{reader.path}: the {message.topic} message logged at '
@@ -196,9 +216,10 @@ def read_run(bag: str | Path, config: Config | None = None,
     """Decode the loop's topics of a bag into a :class:`BagRun`, reporting ``progress(bytes
     read, file size)``.
 
-    Only the numbers are kept, in flat arrays, not the messages: at the peak, with the trace
-    built, about 430 bytes per odometry sample with its command and estimates (measured on
-    24 h with benchmarks/large_bag.py).
+    Only the numbers are kept, in flat arrays, not the messages, and of the MPC's
+    diagnostics the statuses that may describe the end (:class:`~auv_domp.trace.
+    StatusWindow`): at the peak, with the trace built, about 420 bytes per odometry sample
+    with its command and estimates (measured on 24 h with benchmarks/large_bag.py).
 
     Raises
     ------
@@ -210,7 +231,7 @@ def read_run(bag: str | Path, config: Config | None = None,
     reader = BagReader(bag)
     odometry, torques, fins = _Rows(11), _Rows(3), _Rows(2)  # (stamp, N, M), (stamp, delta)
     estimate = {topic: _Rows(3) for topic in (*ESTIMATE, *TRUTH)}
-    statuses: list[dict[str, str]] = []
+    statuses = StatusWindow()  # the MPC's statuses that may describe the end
     counts: dict[str, int] = {}
     try:
         for message in _loop_messages(reader, None, progress):
@@ -229,9 +250,8 @@ def read_run(bag: str | Path, config: Config | None = None,
                 if delta is not None:
                     fins.append((t, delta))
             elif message.topic == DIAGNOSTICS:
-                statuses.extend({kv.key: kv.value for kv in status.values}
-                                for status in reader.decode(message).status
-                                if status.name.startswith('mpc_node'))
+                for status in _mpc_statuses(reader, message):
+                    statuses.add(status)
             else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
                 t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
                 estimate[message.topic].append((t, y, z))
@@ -248,7 +268,9 @@ def read_run(bag: str | Path, config: Config | None = None,
     end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
     rows, commands = odometry.array(), torques.array()
     t, x, N = build_trace(rows[:, HORIZONTAL_COLUMNS], commands[:, :2], route, end=end)
-    diagnostics = final_diagnostics(statuses, t[-1], config.mpc.Ts)
+    diagnostics = statuses.final(t[-1], config.mpc.Ts)
+    if diagnostics is None:  # the run ends before statuses that were dropped: read them again
+        diagnostics = final_status(reader, t[-1], config.mpc.Ts)
     return BagRun(t=t, x=x, N=N, w_hat=_disturbances(*(estimate[k] for k in ESTIMATE), config),
                   w_true=_disturbances(*(estimate[k] for k in TRUTH), config),
                   diagnostics=diagnostics, config=config,

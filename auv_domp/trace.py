@@ -8,6 +8,7 @@ before it (zero-order hold; zero before the first command; of one stamp, the fir
 
 from __future__ import annotations
 
+import math
 from typing import Any, Sequence
 
 import numpy as np
@@ -121,6 +122,58 @@ def final_diagnostics(statuses: Sequence[dict[str, str]], end: float, Ts: float
         if covers_end(status, end, Ts):
             return dict(status)
     return dict(statuses[-1]) if statuses else {}
+
+
+MAX_TS = 10.0
+"""The largest ``mpc.Ts`` the parameters allow, s."""
+
+
+def _status_stamp(status: dict[str, str]) -> float | None:
+    """The stamp :func:`covers_end` judges a status by, s (None: it has none)."""
+    stamp = status.get('step_stamp') or status.get('odom_stamp')
+    return float(stamp) if stamp else None
+
+
+class StatusWindow:
+    """The MPC diagnostics statuses of a recording that may still describe its end
+    (:func:`final_diagnostics`), kept while the recording is read instead of all of them (a
+    day of statuses at 1 Hz is about half a gigabyte of dictionaries).
+
+    A status whose stamp is more than ``margin`` s behind the newest one is dropped, unless it
+    is the last: the end of a recording is not before its newest status, and a status covers
+    an end only within ``Ts <= MAX_TS`` of it. A run cut earlier than its statuses (``end``
+    given) may need a dropped one: :meth:`final` then says so.
+    """
+
+    KEEP = 256
+    """Statuses gathered before the old ones are dropped."""
+
+    def __init__(self, margin: float = MAX_TS + 1.0) -> None:
+        self.margin = margin
+        self.statuses: list[dict[str, str]] = []
+        self.dropped_below = -math.inf  # every dropped status had a stamp under this, s
+        self._newest = -math.inf
+
+    def add(self, status: dict[str, str]) -> None:
+        """Take the next status (in arrival order)."""
+        self.statuses.append(status)
+        stamp = _status_stamp(status)
+        if stamp is not None:
+            self._newest = max(self._newest, stamp)
+        if len(self.statuses) >= self.KEEP:
+            bound = self._newest - self.margin
+            *older, last = self.statuses
+            self.statuses = [s for s in older
+                             if (_status_stamp(s) or -math.inf) >= bound] + [last]
+            self.dropped_below = max(self.dropped_below, bound)
+
+    def final(self, end: float, Ts: float) -> dict[str, str] | None:
+        """:func:`final_diagnostics` of the statuses for a run ending at ``end`` s with
+        control period ``Ts`` s; None when a dropped status might have been the one (read
+        them again)."""
+        if self.dropped_below > end - Ts:
+            return None
+        return final_diagnostics(self.statuses, end, Ts)
 
 
 def trace_metrics(t: Array, x: Array, N: Array, N_max: float,

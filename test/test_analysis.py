@@ -213,7 +213,7 @@ def test_a_fin_commanded_bag_plots_the_angle_it_sent(tmp_path, monkeypatch):
 
 def test_reading_a_bag_keeps_numbers_not_messages():
     # A recording of hours must fit: the reading keeps numbers, not messages (measured 670
-    # bytes per odometry sample on this 250 s bag with the chunk buffers, 428 on 24 h with
+    # bytes per odometry sample on this 250 s bag with the chunk buffers, 417 on 24 h with
     # benchmarks/large_bag.py, 4530 when every decoded estimate message was kept), and
     # reports its progress through the file.
     import tracemalloc
@@ -261,3 +261,63 @@ def test_a_message_cut_short_is_named_in_one_line(tmp_path):
         proc = auv_domp(command, str(tmp_path / 'damaged'))
         assert proc.returncode == 2 and proc.stderr.count('\n') == 1, proc.stderr
         assert 'the /odom message logged at 1.500000000 s is damaged' in proc.stderr
+
+
+@pytest.mark.parametrize('end', [2000.0, 1999.5, 1995.0, 1990.2, 1200.0, 5.0])
+def test_the_status_window_picks_the_status_all_statuses_give(end):
+    # 2000 s of statuses at 1 Hz (the MPC's control steps at Ts = 1 s, some statuses
+    # repeating a step, a few without stamps): the window keeps at most KEEP, and gives the
+    # final status that the whole list gives, or says that a run cut long before its
+    # statuses (1200 s, 5 s) needs them read again.
+    from auv_domp.trace import final_diagnostics, StatusWindow
+    rng = np.random.default_rng(3)
+    statuses = []
+    for k in range(2000):
+        step = k - rng.integers(0, 2)
+        statuses.append({'n': str(k)} if k % 97 == 5 else
+                        {'n': str(k), 'step_stamp': f'{step + 0.25:.3f}'})
+    window = StatusWindow()
+    for status in statuses:
+        window.add(status)
+    assert len(window.statuses) <= StatusWindow.KEEP
+    expected = final_diagnostics(statuses, end, 1.0)
+    picked = window.final(end, 1.0)
+    if end < 1900.0:
+        assert picked is None
+    else:
+        assert picked == expected
+
+
+def test_a_run_ending_before_its_dropped_statuses_reads_them_again(monkeypatch):
+    # A window that keeps only the last status (a margin of -100 s drops every other one)
+    # drops the status that describes the sample run's end: analyze reads the diagnostics
+    # again and gives the figures printed at recording time.
+    from auv_domp import analysis
+    from auv_domp.trace import StatusWindow
+    monkeypatch.setattr(StatusWindow, 'KEEP', 4)
+    windows = []
+
+    def narrow():
+        windows.append(StatusWindow(margin=-100.0))
+        return windows[-1]
+
+    bag = SAMPLES / 'paper_A_observer'
+    whole = analysis.read_run(bag).diagnostics  # 13 statuses: the window drops none
+    monkeypatch.setattr(analysis, 'StatusWindow', narrow)
+    run = analysis.read_run(bag)
+    assert windows[0].final(run.t[-1], 1.0) is None  # it had to read them again
+    assert run.diagnostics == whole
+    printed = json.loads((bag / 'run_metrics.json').read_text())
+    analyzed = analysis.run_metrics(run)
+    for key in RUN_KEYS:
+        assert analyzed[key] == printed[key], key
+
+
+@pytest.mark.parametrize('end', [250.0, 240.0, 100.0, 0.5, 400.0])
+def test_the_statuses_read_again_give_the_final_one_of_all(end):
+    from auv_domp.analysis import _mpc_statuses, final_status
+    from auv_domp.recording.reader import BagReader
+    from auv_domp.trace import final_diagnostics
+    reader = BagReader(SAMPLES / 'paper_A_observer')
+    every = [s for m in reader.messages({'/diagnostics'}) for s in _mpc_statuses(reader, m)]
+    assert final_status(reader, end, 1.0) == final_diagnostics(every, end, 1.0)
