@@ -7,6 +7,7 @@ from pathlib import Path
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -116,11 +117,17 @@ class Harness:
 
 
 def start_mpc(env, *params, config=CONFIG):
+    """mpc_node in a process of its own, its log in a file: a pipe nobody reads until the end
+    blocks the node's next log line once 64 kB are waiting (the storm's first 543 changes,
+    two lines each, stopped it for the rest of a 30 s storm)."""
     extra = [a for p in params for a in ('-p', p)]
-    return subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
+    log = tempfile.TemporaryFile('w+')
+    proc = subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.mpc_node', '--ros-args',
                              '--params-file', str(config), '-p', 'ros.diagnostics_period:=0.2',
                              '-p', 'safety.odom_timeout:=0.5', *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+                            stdout=log, stderr=subprocess.STDOUT, text=True, env=env)
+    proc.log = log
+    return proc
 
 
 @pytest.fixture
@@ -132,7 +139,10 @@ def harness():
 
 def stop(proc):
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=30)
+    proc.wait(timeout=30)
+    proc.log.seek(0)
+    out = proc.log.read()
+    proc.log.close()
     assert proc.returncode == 0, out
     return out
 
@@ -471,7 +481,7 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         stop(proc)
 
 
-STORM = 5.0
+STORM = 30.0
 """Seconds of the parameter storm in the suite (benchmarks/parameter_storm.py runs 30)."""
 
 
@@ -519,8 +529,9 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         print(f'storm: {len(futures)} changes ({len(answered)} answered), max gap '
               f'{gaps.max():.3f} s, resident {before:.0f} -> {after:.0f} MB')
         assert all(futures[n].result().results[0].successful for n in answered)
-        # At most 10 requests wait, so the rate follows the node's answers: 500 sent idle, 333
-        # in CI beside the suite's other worker (each change builds a controller).
+        # At most 10 requests wait, so the rate follows the node's answers: 3000 sent in 30 s
+        # idle (max gap 0.068 s, 112 -> 116 MB); in CI beside the suite's other worker a 5 s
+        # storm sent 333 of 500 (each change builds a controller).
         assert len(answered) == len(futures) > 0.5 * STORM * 100
         assert gaps.max() < 0.3, gaps.max()
         assert_bounded(harness.torques)

@@ -343,8 +343,8 @@ class MpcNode(Managed, LifecycleNode):
         if self._sterns is not None:
             self._sterns.tolerance = config.observer.feedback_tolerance / config.observer.rate
         self.rebuilds += 1
-        self.get_logger().info(f'new controller in charge (built in {seconds:.2f} s while the '
-                               'previous one kept commanding)')
+        self.log.info(f'new controller in charge (built in {seconds:.2f} s while the previous '
+                      f'one kept commanding; {self.rebuilds} so far)', 1.0, key='rebuilt')
 
     def _publish_command(self, N: float, seconds: float, u: float, stern: bool = True
                          ) -> Command:
@@ -395,7 +395,9 @@ class MpcNode(Managed, LifecycleNode):
         if self.guidance is None:  # unconfigured: the next configure builds with it
             self.config = config
             return
-        self.get_logger().info(f'{why}: building the new controller beside the running one')
+        # Throttled: a storm of changes (SetParameters at 100 Hz) must not flood the log.
+        self.log.info(f'{why}: building the new controller beside the running one', 1.0,
+                      key='rebuild requested')
         self._requests.put(config)
 
     def _on_route(self, msg: Path) -> None:

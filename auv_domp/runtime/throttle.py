@@ -14,7 +14,7 @@ import time
 
 
 class ThrottledLogger:
-    """``warn``/``error`` at most once per ``period`` seconds (steady clock) per key.
+    """``info``/``warn``/``error`` at most once per ``period`` seconds (steady clock) per key.
 
     Parameters
     ----------
@@ -24,6 +24,11 @@ class ThrottledLogger:
     def __init__(self, logger) -> None:
         self._logger = logger
         self._last: dict[str, float] = {}
+
+    def info(self, text: str, period: float, key: str | None = None) -> None:
+        """As :meth:`warn`, at info level."""
+        if self._due(text if key is None else key, period):
+            self._logger.info(text)
 
     def warn(self, text: str, period: float, key: str | None = None) -> None:
         """Log ``text`` as a warning unless a line of ``key`` (default: the text) was
