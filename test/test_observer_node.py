@@ -396,3 +396,45 @@ def test_a_missing_stern_report_books_the_command_and_counts_it():
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
+    # mpc_node with stern feedback: a sample whose joint_states has not come is parked (no
+    # command answers it yet); the report releases it, and the vertical estimator books the
+    # reported angle as the core's VerticalGuidance does. Reports that stop for longer than
+    # safety.odom_timeout are no longer waited for: the command then books, counted.
+    from auv_domp.control.vertical_guidance import VerticalGuidance
+    from auv_domp.ros.mpc_node import MpcNode
+    from auv_domp.route import Route
+    config = VERTICAL.replace(observer__input='feedback', observer__enabled=False,
+                              vertical__controller='pid')
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    sent = []
+    node._send = lambda command, seconds, u, M=0.0: sent.append(round(seconds, 9))
+    reference = VerticalGuidance(config, Route.from_config(config))
+    sterns = [0.0, 0.03, -0.02, 0.05, 0.01]
+    try:
+        def vertical_odom(k):
+            return conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
+                                        vertical=vertical_state(k))
+
+        for k, stern in enumerate(sterns):
+            node._on_odom(vertical_odom(k))
+            assert (round(k * PERIOD, 9) in sent) == (k == 0)  # parked from the second on
+            node._on_joint_states(joint_states(k - 1, 0.0, stern))
+            assert round(k * PERIOD, 9) in sent
+            X, Y = state(k)[:2]
+            reference.sample(k * PERIOD, 0, X, Y, vertical_state(k), 2.5,
+                             stern if k else None)
+        assert node.stern_fallbacks == 0
+        np.testing.assert_allclose(node.vertical.observer.w_hat, reference.observer.w_hat,
+                                   rtol=1e-12, atol=1e-15)
+        assert np.any(reference.observer.w_hat != 0.0)
+        k = len(sterns) + round(config.safety.odom_timeout / PERIOD) + 1  # reports stopped
+        node._on_odom(vertical_odom(k))
+        assert round(k * PERIOD, 9) in sent and node.stern_fallbacks == 1
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

@@ -26,8 +26,8 @@ Topics (relative names, except ``/diagnostics``):
   and the vertical estimate in the model's units). With ``observer.input: feedback`` also in
   ``joint_states`` (sensor_msgs/JointState, joint ``stern_plane``, rad, stamped with the end
   of the interval it was applied over): the vertical observer books its moment instead of
-  the command, and a sample waits for it (up to the next odometry, or a later report) once
-  one has come; an interval without it books the command, counted (``stern_fallbacks``).
+  the command, and a sample waits for it (up to the next odometry, or a later report) while
+  reports come; an interval without it books the command, counted (``stern_fallbacks``).
 - out ``fin_commands`` (std_msgs/Float64MultiArray, with ``ros.fin_command_joints``): the same
   fin angle for each joint of a ros2_control forward command controller, in its order
   (remap to the controller's ``~/commands``).
@@ -550,10 +550,13 @@ class MpcNode(Managed, LifecycleNode):
 
     def _awaits_stern(self, seconds: float) -> bool:
         """Whether the sample at ``seconds`` waits for the stern-plane angle reported over
-        the interval it ends: with feedback, once one has been reported (a vehicle that
-        never reports it is not waited for)."""
-        return (bool(self._sterns) and self.vertical.books_period(seconds)
-                and self._sterns.at(seconds) is None)
+        the interval it ends: with feedback, while reports come (a vehicle that never reports
+        it, or whose last report is older than ``safety.odom_timeout``, is not waited for:
+        each sample would be a period late)."""
+        newest = self._sterns.newest() if self._sterns else None
+        return (newest is not None
+                and newest * 1e-9 >= seconds - self.config.safety.odom_timeout
+                and self.vertical.books_period(seconds) and self._sterns.at(seconds) is None)
 
     def _release_parked(self) -> None:
         """Go on with the sample that waited for its stern-plane feedback."""
