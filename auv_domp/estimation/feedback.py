@@ -29,6 +29,7 @@ class ReportedAngles:
 
     def __init__(self, tolerance: float) -> None:
         self.tolerance = tolerance
+        self.missing = 0  # intervals booked without a report (:meth:`applied`)
         self._angles: dict[int, float] = {}
 
     def __bool__(self) -> bool:
@@ -52,6 +53,14 @@ class ReportedAngles:
                 if abs(stamp - target) <= tolerance]
         return self._angles[min(near)[1]] if near else None
 
+    def applied(self, end: float) -> float | None:
+        """As :meth:`at`, for an interval that is booked now: one without a report is counted
+        in :attr:`missing` (the caller books the command and says so: :func:`missing_text`)."""
+        angle = self.at(end)
+        if angle is None:
+            self.missing += 1
+        return angle
+
     def newest(self) -> int | None:
         """Stamp of the newest report, ns (None before one)."""
         return max(self._angles) if self._angles else None
@@ -65,3 +74,10 @@ class ReportedAngles:
     def clear(self) -> None:
         """Forget every report (a source that restarted its clock)."""
         self._angles.clear()
+
+
+def missing_text(joint: str, end: float) -> str:
+    """The warning for an interval ending at ``end`` (s) booked without the report of
+    ``joint``."""
+    return (f'no {joint} angle on joint_states for the interval ending at {end:.3f} s: '
+            'booking the commanded moment instead')

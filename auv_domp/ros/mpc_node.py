@@ -94,7 +94,7 @@ from auv_domp.ros.route_input import RouteInput
 from auv_domp.runtime.scheduling import normal_scheduling
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.view.scene import scene
-from auv_domp.estimation.feedback import ReportedAngles
+from auv_domp.estimation.feedback import missing_text, ReportedAngles
 from auv_domp.estimation.speed_filter import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
@@ -141,7 +141,6 @@ class MpcNode(Managed, LifecycleNode):
         self.vertical_failures = 0
         self._sterns: ReportedAngles | None = None  # stern-plane feedback (observer.input)
         self._parked: tuple[Odometry, float, float, float] | None = None  # waits for it
-        self.stern_fallbacks = 0
         self._reported_stern_fallbacks = 0
         self._init_managed()  # commands go out only in the active state
         # Runtime parameter changes: a new controller is built by a worker thread while the
@@ -208,7 +207,7 @@ class MpcNode(Managed, LifecycleNode):
         self.speed = SurgeSpeed(self.config)
         self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
         self._next_time, self._pending, self._parked = None, None, None
-        self._sterns = None
+        self._sterns, self._reported_stern_fallbacks = None, 0
         if self.vertical is not None and self.config.observer.input == 'feedback':
             observer = self.config.observer
             self._sterns = ReportedAngles(observer.feedback_tolerance / observer.rate)
@@ -548,6 +547,11 @@ class MpcNode(Managed, LifecycleNode):
             if self._sterns.at(seconds) is not None or self._sterns.passed(seconds):
                 self._release_parked()
 
+    @property
+    def stern_fallbacks(self) -> int:
+        """Vertical intervals booked with the command for want of stern-plane feedback."""
+        return 0 if self._sterns is None else self._sterns.missing
+
     def _awaits_stern(self, seconds: float) -> bool:
         """Whether the sample at ``seconds`` waits for the stern-plane angle reported over
         the interval it ends: with feedback, while reports come (a vehicle that never reports
@@ -574,12 +578,9 @@ class MpcNode(Managed, LifecycleNode):
         state = conversions.vertical_state(msg)
         applied = None
         if self._sterns is not None and self.vertical.books_period(seconds):
-            applied = self._sterns.at(seconds)
+            applied = self._sterns.applied(seconds)
             if applied is None:
-                self.stern_fallbacks += 1
-                self.log.warn('no stern-plane angle on joint_states for the interval ending '
-                              f'at {seconds:.3f} s: booking the commanded moment instead', 5.0,
-                              key='stern feedback fallback')
+                self.log.warn(missing_text('stern-plane', seconds), 5.0, key='stern fallback')
         x, command = self.vertical.sample(seconds, self.guidance.tracker.index, X, Y, state,
                                           self.speed.value, applied)
         self._vertical_x, self._vertical_state = x, state

@@ -54,7 +54,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 
-from auv_domp.estimation.feedback import ReportedAngles
+from auv_domp.estimation.feedback import missing_text, ReportedAngles
 from auv_domp.estimation.observer import DisturbanceObserver
 from auv_domp.estimation.vertical_estimator import VerticalEstimator
 from auv_domp import topics
@@ -122,7 +122,6 @@ class ObserverNode(Managed, LifecycleNode):
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
-        self.stern_fallbacks = 0  # the same for the stern plane (vertical plane)
         self._reported_fallbacks = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self.feedback = self.config.observer.input == 'feedback'
@@ -268,6 +267,11 @@ class ObserverNode(Managed, LifecycleNode):
                                            or self._skipped()):
             self._complete(*self._deferred)
             self._drain()
+
+    @property
+    def stern_fallbacks(self) -> int:
+        """Intervals of the vertical plane booked with the command for want of feedback."""
+        return self._sterns.missing
 
     def _skipped(self) -> bool:
         """Whether what the deferred sample waits for will not come: something stamped after
@@ -521,12 +525,9 @@ class ObserverNode(Managed, LifecycleNode):
         M = self._moments.get(_ns(self._previous[0]), self.M)
         u = self.config.vehicle.u if self._u_prev is None else self._u_prev
         if self.feedback and end is not None:
-            stern = self._sterns.at(end)
+            stern = self._sterns.applied(end)
             if stern is None:
-                self.stern_fallbacks += 1
-                self.log.warn('no stern-plane angle on joint_states for the interval ending '
-                              f'at {end:.3f} s: booking the commanded moment instead', 5.0,
-                              key='stern feedback fallback')
+                self.log.warn(missing_text('stern-plane', end), 5.0, key='stern fallback')
             else:
                 M = self.config.vertical.stern_moment(stern, u)
         self.vertical.observe(self._vertical_x, M, u, dt)
