@@ -338,10 +338,12 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     from auv_domp.identification import Recording
 
     odom, command, kind, config = _samples(
-        bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
+        bag, config, kind, [1, 2, 4, 6, 7, 10, 5, 8], 6, FIN, RUDDER_JOINT,
         'identification needs odometry and the {kind} commands', TORQUE, progress)
+    pitch, heave = odom[:, 7], odom[:, 8]  # level odometry: the surge speed itself
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
-                     command_t=command[:, 0], command=command[:, 1], kind=kind), config
+                     command_t=command[:, 0], command=command[:, 1], kind=kind,
+                     horizontal=odom[:, 4] * np.cos(pitch) + heave * np.sin(pitch)), config
 
 
 def read_vertical_recording(bag: str | Path, config: Config | None = None,

@@ -129,6 +129,9 @@ class Recording:
     command_t : (m,) command stamps, s.
     command : (m,) commands: fin angle (rad) or torque (N m).
     kind : ``fin`` or ``torque``.
+    horizontal : (n,) the body velocity's horizontal part along the heading, m/s: ``u
+        cos(pitch) + w sin(pitch)`` of a vehicle that pitches (the position moves at it);
+        None: ``u`` (level).
     """
 
     t: Array
@@ -137,6 +140,12 @@ class Recording:
     command_t: Array
     command: Array
     kind: str
+    horizontal: Array | None = None
+
+    @property
+    def along(self) -> Array:
+        """:attr:`horizontal`, or the surge speed of a level recording, m/s."""
+        return self.twist[:, 0] if self.horizontal is None else self.horizontal
 
 
 @dataclass
@@ -254,27 +263,29 @@ class _Segment:
     v: Array
     r: Array
     command: Array
+    u_h: Array  # the horizontal part of the body velocity along the heading, m/s
 
 
 def finite_part(recording: Recording) -> tuple[Recording, int, int]:
     """``recording`` without its non-finite odometry samples and commands (a NaN from a
     navigation filter, an Inf from a driver), and how many of each were dropped."""
     odom = np.isfinite(recording.t) & np.all(np.isfinite(recording.pose), axis=1) & np.all(
-        np.isfinite(recording.twist), axis=1)
+        np.isfinite(recording.twist), axis=1) & np.isfinite(recording.along)
     commands = np.isfinite(recording.command_t) & np.isfinite(recording.command)
+    horizontal = None if recording.horizontal is None else recording.horizontal[odom]
     kept = dataclasses.replace(recording, t=recording.t[odom], pose=recording.pose[odom],
-                               twist=recording.twist[odom],
+                               twist=recording.twist[odom], horizontal=horizontal,
                                command_t=recording.command_t[commands],
                                command=recording.command[commands])
     return kept, int(np.sum(~odom)), int(np.sum(~commands))
 
 
 def _prepare(recording: Recording) -> list[_Segment]:
-    t, pose, twist = recording.t, recording.pose, recording.twist
+    t, pose, twist, along = recording.t, recording.pose, recording.twist, recording.along
     order = np.argsort(t, kind='stable')
-    t, pose, twist = t[order], pose[order], twist[order]
+    t, pose, twist, along = t[order], pose[order], twist[order], along[order]
     keep = np.concatenate(([True], np.diff(t) > 1e-9))
-    t, pose, twist = t[keep], pose[keep], twist[keep]
+    t, pose, twist, along = t[keep], pose[keep], twist[keep], along[keep]
     command = held_command(t, recording.command_t, recording.command)
     out = []
     for part in segments(t):
@@ -283,7 +294,8 @@ def _prepare(recording: Recording) -> list[_Segment]:
             continue
         out.append(_Segment(dt=float(np.median(np.diff(ts))), t=ts, X=pose[part, 0],
                             Y=pose[part, 1], yaw=np.unwrap(pose[part, 2]), u=twist[part, 0],
-                            v=twist[part, 1], r=twist[part, 2], command=command[part]))
+                            v=twist[part, 1], r=twist[part, 2], command=command[part],
+                            u_h=along[part]))
     return out
 
 
@@ -474,8 +486,8 @@ def _stack_segments(cols: list[Array], rises: list[Array], overlap: int):
 def _current(part: _Segment) -> list[float]:
     """The segment's mean world current [c_x, c_y], m/s: what the position gained beyond the
     vehicle's own velocity through the water, over the segment's duration."""
-    along = part.u * np.cos(part.yaw) - part.v * np.sin(part.yaw)
-    across = part.u * np.sin(part.yaw) + part.v * np.cos(part.yaw)
+    along = part.u_h * np.cos(part.yaw) - part.v * np.sin(part.yaw)
+    across = part.u_h * np.sin(part.yaw) + part.v * np.cos(part.yaw)
     duration = part.t[-1] - part.t[0]
     return [float((part.X[-1] - part.X[0] - np.sum(_trapezoids(along, part.dt))) / duration),
             float((part.Y[-1] - part.Y[0] - np.sum(_trapezoids(across, part.dt))) / duration)]
@@ -780,7 +792,7 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
             pred = [s[:3].copy()]
             for k in range(k0, k0 + steps):
                 delta = _fin(part.command[k], part.u[k], kind, vehicle)
-                s = step(s, delta, d, part.u[k]).full().ravel()
+                s = step(s, delta, d, part.u[k], part.u_h[k]).full().ravel()
                 pred.append(s[:3].copy())
             pred = np.array(pred)
             end = k0 + steps

@@ -81,7 +81,7 @@ def dynamics(x, N, w, p: VehicleParams, u=None):
     ], symbolic)
 
 
-def plant_dynamics(s, delta, d, p: VehicleParams, u=None):
+def plant_dynamics(s, delta, d, p: VehicleParams, u=None, u_h=None):
     """World-frame vehicle for simulation: the same model with the line along the world x axis,
     driven by the fin through a first-order lag.
 
@@ -93,12 +93,17 @@ def plant_dynamics(s, delta, d, p: VehicleParams, u=None):
     d : (5,) environment [c_x, c_y, w2, w3, w4]: world current (m/s), heading-rate
         disturbance (rad/s), sway force / m22 (m/s^2), yaw moment / m33 (rad/s^2).
     u : surge speed through the water, m/s; default ``p.u``.
+    u_h : the body velocity's horizontal component along the heading, m/s: ``u cos(theta) +
+        w sin(theta)`` of a vehicle pitched by ``theta`` (nose down) with heave velocity ``w``
+        (up); default ``u`` (level). It moves the position; the sway and yaw dynamics take
+        ``u``.
 
     Returns
     -------
     (6,) time derivative. ``Y, yaw, v, r`` follow :func:`dynamics` with ``e = Y``,
-    ``w1 = c_y`` and the torque ``N = k u^2 delta_f`` (capped at ``torque_limit``); ``X``
-    adds the along-line kinematics ``u cos(yaw) - v sin(yaw) + c_x``; ``delta_f`` follows
+    ``w1 = c_y``, ``u_h`` for ``u`` in the rate of ``Y`` and the torque ``N = k u^2 delta_f``
+    (capped at ``torque_limit``); ``X`` adds the along-line kinematics ``u_h cos(yaw) -
+    v sin(yaw) + c_x``; ``delta_f`` follows
     ``(delta - delta_f) / fin_time_constant``, or is the command itself without a lag (its
     derivative is then zero and the torque comes from ``delta``).
     """
@@ -114,7 +119,11 @@ def plant_dynamics(s, delta, d, p: VehicleParams, u=None):
         fmin, fmax = (ca.fmin, ca.fmax) if symbolic else (np.minimum, np.maximum)
         N = fmin(fmax(N, -p.torque_limit), p.torque_limit)
     rate = dynamics(x, N, w, p, u)
-    along = u * cos(s[2]) - s[3] * sin(s[2]) + d[0]
+    if u_h is None:
+        u_h = u
+    else:
+        rate[0] = rate[0] + (u_h - u) * sin(s[2])  # the position moves at u_h
+    along = u_h * cos(s[2]) - s[3] * sin(s[2]) + d[0]
     fin_rate = (delta - s[5]) / lag if lag > 0.0 else 0.0 * s[5]
     if symbolic:
         return ca.vertcat(along, rate, fin_rate)
@@ -242,12 +251,15 @@ def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonl
 
 
 def plant_step_function(p: VehicleParams, dt: float, substeps: int) -> ca.Function:
-    """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u) -> s+`` on the
-    state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on the fin
-    command, the environment and the surge speed)."""
+    """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u, u_h) -> s+`` on
+    the state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on the fin
+    command, the environment, the surge speed and its horizontal component ``u_h``: ``u`` for
+    a level vehicle)."""
     s = ca.SX.sym('s', 6)
     delta = ca.SX.sym('delta')
     d = ca.SX.sym('d', 5)
     u = ca.SX.sym('u')
-    s_next = rk4(lambda si: plant_dynamics(si, delta, d, p, u), s, dt, substeps)
-    return ca.Function('G', [s, delta, d, u], [s_next], ['s', 'delta', 'd', 'u'], ['s_next'])
+    u_h = ca.SX.sym('u_h')
+    s_next = rk4(lambda si: plant_dynamics(si, delta, d, p, u, u_h), s, dt, substeps)
+    return ca.Function('G', [s, delta, d, u, u_h], [s_next], ['s', 'delta', 'd', 'u', 'u_h'],
+                       ['s_next'])

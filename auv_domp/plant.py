@@ -66,6 +66,9 @@ class Plant:
         end of the period reports as applied).
     fin_means : (periods,) the mean fin angle over each period of the last advance, rad.
     u : surge speed of the period being integrated, m/s.
+    attitude : (pitch rad, positive nose down; heave velocity m/s, up) of the vehicle over
+        the next period, set by the vertical plane's plant: the position moves at the
+        horizontal part ``u cos(pitch) + w sin(pitch)`` of the body velocity. (0, 0): level.
     t : simulated time, s.
     current : (2,) world current of the period being integrated, m/s.
     """
@@ -87,6 +90,7 @@ class Plant:
         self.fin = 0.0
         self.fin_mean = 0.0
         self.fin_means = np.zeros(0)
+        self.attitude = (0.0, 0.0)
         self.t = 0.0
         self.u = surge_speed(config, 0.0)
         self._k = 0
@@ -135,8 +139,10 @@ class Plant:
         if step is None:
             step = self._steps[periods] = self._step.mapaccum(periods)
         s = np.append(self.s, self.fin)
+        pitch, heave = self.attitude
+        u_h = self.u * math.cos(pitch) + heave * math.sin(pitch)
         states = step(s, np.full((1, periods), delta), np.tile(self._d[:, None], periods),
-                      self.u)
+                      self.u, u_h)
         states = states.full().T
         self.s = states[-1, :5].copy()
         # Without a lag the fin is the command itself (plant_dynamics); with one, its mean

@@ -190,11 +190,23 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
         solve_times[k], iterations[k], fallbacks[k] = (step.mpc.solve_time,
                                                        step.mpc.iterations, step.mpc.fallback)
         delta = config.vehicle.fin_angle(step.N, step.u)
-        start = plant.s
-        advanced = plant.advance_fin(delta, ticks) if fin_input else plant.advance(step.N, ticks)
-        states = np.vstack((start, advanced[:-1]))
-        measured = plant.reported(states + noise)
+        if vertical is None:
+            start = plant.s
+            advanced = (plant.advance_fin(delta, ticks) if fin_input
+                        else plant.advance(step.N, ticks))
+            states = np.vstack((start, advanced[:-1]))
+            measured, fin_means = plant.reported(states + noise), plant.fin_means
+        else:
+            states, measured, fin_means = np.empty((ticks, 5)), np.empty((ticks, 5)), []
         for j in range(ticks):
+            if vertical is not None:
+                # Period by period, as plant_node: the horizontal plane moves at the pitch and
+                # heave velocity of the period's start (the vertical plane's 3-D kinematics).
+                states[j] = plant.s
+                measured[j] = plant.reported(plant.s[None, :] + noise[j:j + 1])[0]
+                plant.attitude = (float(vertical.plant.s[1]), float(vertical.plant.s[2]))
+                plant.advance_fin(delta, 1) if fin_input else plant.advance(step.N, 1)
+                fin_means.append(plant.fin_mean)
             if guidance.track(*measured[j, :2]):
                 # The estimate moves to the new leg's frame: its own state from the
                 # measurement, the current across it from the memory of earlier legs.
@@ -208,7 +220,7 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
             delta_log[i] = delta
             if j:
                 speed.update(plant.reported_surge(u_log[i], states[j, 2]), period)
-            booked = (config.vehicle.fin_torque(plant.fin_means[j], speed.value) if feedback
+            booked = (config.vehicle.fin_torque(fin_means[j], speed.value) if feedback
                       else step.N)
             estimate = observer.update(guidance.leg.path_state(*measured[j]), booked,
                                        u=speed.value)

@@ -4,9 +4,10 @@ Integrates :func:`auv_domp.vertical_model.plant_dynamics` (the level line ``z = 
 reference, so ``e_z`` is the height ``Z``) with RK4 at ``plant.dt`` and a zero-order hold on
 the stern-plane command, in step with the horizontal :class:`~auv_domp.plant.Plant` and at its
 surge speed. The environment comes from the ``vertical`` group: a vertical current, an
-external heave force and pitch moment. The planes are simulated apart: roll, the effect of
-pitch on the horizontal speed (``cos theta``, 1.5 % at 10 deg) and on the yaw equation are
-not modelled.
+external heave force and pitch moment. The horizontal plane takes this plane's pitch and heave
+velocity for its kinematics (:attr:`auv_domp.plant.Plant.attitude`: the position moves at
+``u cos theta + w sin theta``); roll and the effect of pitch on the yaw equation are not
+modelled.
 """
 
 from __future__ import annotations

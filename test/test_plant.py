@@ -109,3 +109,16 @@ def test_a_non_finite_command_holds_the_fin_and_never_poisons_the_state():
     assert np.all(np.isfinite(plant.s)) and plant.fin == pytest.approx(command, abs=1e-6)
     plant.advance(float('nan'))  # a NaN torque: the same
     assert np.all(np.isfinite(plant.s))
+
+
+@pytest.mark.parametrize('yaw', [0.0, 0.7])
+def test_a_pitched_vehicle_moves_at_the_horizontal_part_of_its_velocity(yaw):
+    # 10 s at 2.5 m/s pitched 0.2 rad nose down with a heave velocity of 0.1 m/s up: the
+    # position moves 10 (2.5 cos 0.2 + 0.1 sin 0.2) m along the heading, the sway and yaw
+    # stay at rest (their dynamics take u).
+    plant = Plant(CALM.replace(plant__initial_pose=[0.0, 0.0, yaw]), period=0.1)
+    plant.attitude = (0.2, 0.1)
+    plant.advance(0.0, 100)
+    along = 10.0 * (2.5 * np.cos(0.2) + 0.1 * np.sin(0.2))
+    np.testing.assert_allclose(plant.s, [along * np.cos(yaw), along * np.sin(yaw), yaw, 0.0,
+                                         0.0], atol=1e-12)

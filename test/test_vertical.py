@@ -242,12 +242,22 @@ def test_the_pid_baseline_holds_depth_worse_than_the_do_mpc(survey3d):
     assert max(errors) > 10 * max(abs(result.vertical.x[k, 0]) for k in ends)
 
 
-def test_the_horizontal_plane_is_unchanged_when_the_vertical_plane_is_on():
+def test_the_vertical_plane_moves_the_horizontal_one_only_through_the_3d_kinematics(
+        monkeypatch):
+    # With the vertical plane on, the horizontal plane is the 2-D run's to the bit once the
+    # plant's position is moved at u instead of u cos(theta) + w sin(theta); with it, the
+    # cross-track error differs by what the pitch of the trim does (measured: 0.0055 m over
+    # the paper's first 60 s).
+    from auv_domp.plant import Plant
     config = Config().replace(sim__duration=60.0)
     flat = simulate(config)
     both = simulate(config.replace(vertical__enabled=True))
-    assert np.array_equal(flat.x, both.x) and np.array_equal(flat.N, both.N)
     assert flat.vertical is None and both.vertical is not None
+    assert 1e-3 < np.max(np.abs(both.x[:, 0] - flat.x[:, 0])) < 0.02
+    monkeypatch.setattr(Plant, 'attitude', property(lambda self: (0.0, 0.0),
+                                                    lambda self, value: None), raising=False)
+    level = simulate(config.replace(vertical__enabled=True))
+    assert np.array_equal(flat.x, level.x) and np.array_equal(flat.N, level.N)
 
 
 def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does():

@@ -177,6 +177,10 @@ class PlantNode(Node):
                 self.waits += 1
                 return
             self._waited = 0
+            if self.vertical is not None:
+                # The horizontal plane moves at the pitch and heave velocity of the period's
+                # start (the 3-D kinematics), as in simulate.
+                self.plant.attitude = (float(self.vertical.s[1]), float(self.vertical.s[2]))
             self._advance_vertical()
             if self.config.plant.input == 'fin':
                 self.plant.advance_fin(self.delta)
