@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from array import array
 from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Any, Callable, Iterator, Sequence, TYPE_CHECKING
 
@@ -338,12 +339,20 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     from auv_domp.identification import Recording
 
     odom, command, kind, config = _samples(
-        bag, config, kind, [1, 2, 4, 6, 7, 10, 5, 8], 6, FIN, RUDDER_JOINT,
-        'identification needs odometry and the {kind} commands', TORQUE, progress)
-    pitch, heave = odom[:, 7], odom[:, 8]  # level odometry: the surge speed itself
+        bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
+        'identification needs odometry and the {kind} commands', TORQUE, progress,
+        derived=_horizontal_speed)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind,
-                     horizontal=odom[:, 4] * np.cos(pitch) + heave * np.sin(pitch)), config
+                     horizontal=odom[:, 7]), config
+
+
+def _horizontal_speed(row: tuple[float, ...]) -> float:
+    """The horizontal part of the body velocity along the heading of an odometry row of
+    :func:`_odometry_row`, ``u cos(pitch) + w sin(pitch)``, m/s (the surge speed itself for a
+    level vehicle)."""
+    pitch = row[5]
+    return row[6] * math.cos(pitch) + row[8] * math.sin(pitch)
 
 
 def read_vertical_recording(bag: str | Path, config: Config | None = None,
@@ -373,8 +382,10 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
 
 def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns: list[int],
              torque_field: int, fin_topic: str, fin_joint: str, need: str, torque_topic: str,
-             progress: Callable[[int, int], None] | None = None):
-    """The odometry rows (stamp, then the ``odometry_columns`` of :func:`_odometry_row`) and
+             progress: Callable[[int, int], None] | None = None,
+             derived: Callable[[tuple[float, ...]], float] | None = None):
+    """The odometry rows (stamp, then the ``odometry_columns`` of :func:`_odometry_row`, and
+    ``derived`` of the row when given) and
     the chosen commands (stamp, value: field ``torque_field`` of
     :func:`auv_domp.recording.cdr.vector_pair_stamped` of ``rudder_torque``, or
     ``fin_joint``'s position on ``fin_topic``) of a bag, the command kind chosen (``auto``:
@@ -390,12 +401,14 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     bag = Path(bag)
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
-    odometry, commands = _Rows(len(columns)), {'fin': _Rows(2), 'torque': _Rows(2)}
+    odometry = _Rows(len(columns) + (derived is not None))
+    commands = {'fin': _Rows(2), 'torque': _Rows(2)}
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
                 row = _odometry_row(message.data)
-                odometry.append([row[k] for k in columns])
+                odometry.append([row[k] for k in columns]
+                                + ([derived(row)] if derived is not None else []))
             elif message.topic == TORQUE:
                 fields = cdr.vector_pair_stamped(message.data)
                 commands['torque'].append((fields[0], fields[torque_field]))
