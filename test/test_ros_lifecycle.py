@@ -32,7 +32,16 @@ def call(harness, service_type, name, request, timeout=30.0):
 
 
 def state(harness):
-    return call(harness, GetState, '/mpc_node/get_state', GetState.Request()).current_state.label
+    # A query, so asked again when unanswered: a service offered moments ago can lose the
+    # first answer while its response writer has not yet matched the new client (it did once
+    # in CI, under the suite's load); a transition is never repeated.
+    for attempt in range(3):
+        try:
+            return call(harness, GetState, '/mpc_node/get_state', GetState.Request(),
+                        timeout=10.0).current_state.label
+        except AssertionError:
+            if attempt == 2:
+                raise
 
 
 def transition(harness, transition_id):
