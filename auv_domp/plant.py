@@ -25,6 +25,13 @@ from auv_domp.config import Config, VehicleParams
 Array = npt.NDArray[np.float64]
 
 
+def lagged_mean(start: npt.ArrayLike, command: float, tau: float, period: float):
+    """Mean over ``period`` (s) of a first-order lag of time constant ``tau`` (s) that starts
+    at ``start`` and is driven by the held ``command`` (the same unit, rad for a fin): exact
+    for the continuous lag."""
+    return command + (start - command) * tau / period * (1.0 - np.exp(-period / tau))
+
+
 def lumped_disturbance(config: Config, line: Line) -> Array:
     """The plant's environment as the model's lumped ``w = [w1, w2, w3, w4]`` for ``line``
     (forces divided by the simulated vehicle's masses)."""
@@ -150,8 +157,7 @@ class Plant:
         tau = self.vehicle.fin_time_constant
         if tau > 0.0:
             starts = np.concatenate(([self.fin], states[:-1, 5]))
-            self.fin_means = delta + (starts - delta) * tau / self.period * (
-                1.0 - np.exp(-self.period / tau))
+            self.fin_means = lagged_mean(starts, delta, tau, self.period)
             self.fin = float(states[-1, 5])
         else:
             self.fin, self.fin_means = delta, np.full(periods, float(delta))

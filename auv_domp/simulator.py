@@ -205,7 +205,10 @@ def simulate(config: Config, progress: Callable[[float], None] | None = None,
                 states[j] = plant.s
                 measured[j] = plant.reported(plant.s[None, :] + noise[j:j + 1])[0]
                 plant.attitude = (float(vertical.plant.s[1]), float(vertical.plant.s[2]))
-                plant.advance_fin(delta, 1) if fin_input else plant.advance(step.N, 1)
+                if fin_input:
+                    plant.advance_fin(delta, 1)
+                else:
+                    plant.advance(step.N, 1)
                 fin_means.append(plant.fin_mean)
             if guidance.track(*measured[j, :2]):
                 # The estimate moves to the new leg's frame: its own state from the

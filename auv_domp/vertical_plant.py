@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.config import Config
+from auv_domp.plant import lagged_mean
 from auv_domp.vertical_model import plant_step_function
 
 Array = npt.NDArray[np.float64]
@@ -67,9 +68,7 @@ class VerticalPlant:
         self.s = state[:4]
         tau = self.vehicle.stern_time_constant
         if tau > 0.0:
-            # The mean of the first-order response to the held command, exact for it.
-            self.fin_mean = delta + (self.fin - delta) * tau / self.period * (
-                1.0 - math.exp(-self.period / tau))
+            self.fin_mean = float(lagged_mean(self.fin, delta, tau, self.period))
             self.fin = float(state[4])
         else:
             self.fin = self.fin_mean = delta

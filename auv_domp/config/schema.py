@@ -282,6 +282,12 @@ class ObserverParams:
                                    'interval\'s end is the fin over that interval (a driver '
                                    'stamps with its own clock), 1', low=0.0, high=0.49)
 
+    @property
+    def feedback_window(self) -> float:
+        """How far a joint_states report may be stamped from an interval's end and still be
+        its feedback: ``feedback_tolerance`` of the period ``1 / rate``, s."""
+        return self.feedback_tolerance / self.rate
+
 
 @dataclass(frozen=True)
 class MpcParams:

@@ -61,15 +61,14 @@ class ReportedAngles:
             self.missing += 1
         return angle
 
-    def newest(self) -> int | None:
-        """Stamp of the newest report, ns (None before one)."""
-        return max(self._angles) if self._angles else None
+    def newest(self) -> float | None:
+        """Stamp of the newest report, s (None before one)."""
+        return max(self._angles) * 1e-9 if self._angles else None
 
     def passed(self, end: float) -> bool:
         """Whether a report stamped beyond ``end`` (s) and its tolerance has come: the one for
         the interval ending at ``end`` will not (one topic's samples arrive in order)."""
-        newest = self.newest()
-        return newest is not None and newest > _ns(end) + _ns(self.tolerance)
+        return bool(self._angles) and max(self._angles) > _ns(end) + _ns(self.tolerance)
 
     def clear(self) -> None:
         """Forget every report (a source that restarted its clock)."""

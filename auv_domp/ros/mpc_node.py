@@ -209,8 +209,7 @@ class MpcNode(Managed, LifecycleNode):
         self._next_time, self._pending, self._parked = None, None, None
         self._sterns, self._reported_stern_fallbacks = None, 0
         if self.vertical is not None and self.config.observer.input == 'feedback':
-            observer = self.config.observer
-            self._sterns = ReportedAngles(observer.feedback_tolerance / observer.rate)
+            self._sterns = ReportedAngles(self.config.observer.feedback_window)
         self.torque_pub = self.create_publisher(WrenchStamped, topics.RUDDER_TORQUE, qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, topics.RUDDER_ANGLE, qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_PATH, qos.PUBLISHER)
@@ -340,7 +339,7 @@ class MpcNode(Managed, LifecycleNode):
         limiter.continue_from(self.limiter)
         self.config, self.guidance, self.speed, self.limiter = config, guidance, speed, limiter
         if self._sterns is not None:
-            self._sterns.tolerance = config.observer.feedback_tolerance / config.observer.rate
+            self._sterns.tolerance = config.observer.feedback_window
         self.rebuilds += 1
         self.log.info(f'new controller in charge (built in {seconds:.2f} s while the previous '
                       f'one kept commanding; {self.rebuilds} so far)', 1.0, key='rebuilt')
@@ -559,7 +558,7 @@ class MpcNode(Managed, LifecycleNode):
         each sample would be a period late)."""
         newest = self._sterns.newest() if self._sterns else None
         return (newest is not None
-                and newest * 1e-9 >= seconds - self.config.safety.odom_timeout
+                and newest >= seconds - self.config.safety.odom_timeout
                 and self.vertical.books_period(seconds) and self._sterns.at(seconds) is None)
 
     def _release_parked(self) -> None:

@@ -125,9 +125,9 @@ class ObserverNode(Managed, LifecycleNode):
         self._reported_fallbacks = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self.feedback = self.config.observer.input == 'feedback'
-        tolerance = self.config.observer.feedback_tolerance / self.config.observer.rate
-        self._fins = ReportedAngles(tolerance)  # reported rudder angles (feedback)
-        self._sterns = ReportedAngles(tolerance)  # reported stern-plane angles (feedback)
+        window = self.config.observer.feedback_window
+        self._fins = ReportedAngles(window)  # reported rudder angles (feedback)
+        self._sterns = ReportedAngles(window)  # reported stern-plane angles (feedback)
         # The estimate already published for the next stamp: (stamp, state before it).
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
@@ -217,8 +217,7 @@ class ObserverNode(Managed, LifecycleNode):
         self.speed = SurgeSpeed(config)
         self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
         if hasattr(self, '_fins'):  # a parameter change may move the tolerance
-            self._fins.tolerance = self._sterns.tolerance = (
-                config.observer.feedback_tolerance / config.observer.rate)
+            self._fins.tolerance = self._sterns.tolerance = config.observer.feedback_window
 
     def _on_config(self, config: Config) -> None:
         config, dropped = self.routes.apply(config)
