@@ -8,11 +8,10 @@ bag's ``custom_data`` (``auv_domp.params``), written by ``auv-domp run --bag``.
 
 from __future__ import annotations
 
-from array import array
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Any, Callable, Iterator, Sequence, TYPE_CHECKING
+from typing import Any, Callable, Iterator, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -25,7 +24,7 @@ from auv_domp.recording import cdr
 from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
 from auv_domp.route import Route
-from auv_domp.trace import (build_trace, covers_end, held_values,
+from auv_domp.trace import (build_trace, covers_end, held_values, Rows,
                             StatusWindow, trace_metrics, unique_samples,
                             vertical_trace_metrics)
 from auv_domp.estimation.gate import fin_position, RUDDER_JOINT, STERN_JOINT
@@ -84,24 +83,6 @@ class BagRun:
     params_source: str = 'bag'
     vertical: dict[str, Any] | None = None
     fin: Array | None = None
-
-
-class _Rows:
-    """Rows of floats gathered one at a time into a flat ``array('d')`` (8 bytes a value, not a
-    Python float object each), as an (n, width) array at the end."""
-
-    def __init__(self, width: int) -> None:
-        self.width = width
-        self.values = array('d')
-
-    def append(self, row: Sequence[float]) -> None:
-        self.values.extend(row)
-
-    def __len__(self) -> int:
-        return len(self.values) // self.width
-
-    def array(self) -> Array:
-        return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
 
 
 def _loop_messages(reader: BagReader, topics: set[str] | None,
@@ -201,7 +182,7 @@ def _config(bag: Path, custom: dict[str, str], fallback: Config | None
     return config_from_text(text, f'{bag} (custom_data auv_domp.params)'), 'bag'
 
 
-def _disturbances(current: _Rows, wrench: _Rows, config: Config) -> tuple[Array, Array]:
+def _disturbances(current: Rows, wrench: Rows, config: Config) -> tuple[Array, Array]:
     """(stamps, w (m, 4)) at the stamps that have both a current (stamp, linear.y,
     angular.z) and a wrench (stamp, force.y, torque.z) sample, the last of each per stamp."""
     v = config.vehicle
@@ -230,8 +211,8 @@ def read_run(bag: str | Path, config: Config | None = None,
     """
     bag = Path(bag)
     reader = BagReader(bag)
-    odometry, torques, fins = _Rows(11), _Rows(3), _Rows(2)  # (stamp, N, M), (stamp, delta)
-    estimate = {topic: _Rows(3) for topic in (*ESTIMATE, *TRUTH)}
+    odometry, torques, fins = Rows(11), Rows(3), Rows(2)  # (stamp, N, M), (stamp, delta)
+    estimate = {topic: Rows(3) for topic in (*ESTIMATE, *TRUTH)}
     statuses = StatusWindow()  # the MPC's statuses that may describe the end
     counts: dict[str, int] = {}
     try:
@@ -401,8 +382,8 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     bag = Path(bag)
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
-    odometry = _Rows(len(columns) + (derived is not None))
-    commands = {'fin': _Rows(2), 'torque': _Rows(2)}
+    odometry = Rows(len(columns) + (derived is not None))
+    commands = {'fin': Rows(2), 'torque': Rows(2)}
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:

@@ -8,6 +8,7 @@ before it (zero-order hold; zero before the first command; of one stamp, the fir
 
 from __future__ import annotations
 
+from array import array
 import math
 from typing import Any, Sequence
 
@@ -24,6 +25,25 @@ STAMP_TOLERANCE = 1e-9
 """Stamps closer than this are one instant, s."""
 BLOCK = 4096
 """Samples converted to Python floats at a time when walking a trace."""
+
+
+class Rows:
+    """Rows of floats gathered one at a time into a flat ``array('d')`` (8 bytes a value, not a
+    Python float object each: a tuple of six floats is about 200 bytes), as an (n, width)
+    array at the end."""
+
+    def __init__(self, width: int) -> None:
+        self.width = width
+        self.values = array('d')
+
+    def append(self, row: Sequence[float]) -> None:
+        self.values.extend(row)
+
+    def __len__(self) -> int:
+        return len(self.values) // self.width
+
+    def array(self) -> Array:
+        return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
 
 
 def held_values(stamps: npt.ArrayLike, samples: npt.ArrayLike) -> Array:

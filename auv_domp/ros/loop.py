@@ -41,8 +41,8 @@ from auv_domp.config import Config, dump_config
 from auv_domp.ros import conversions
 from auv_domp.route import Route
 from auv_domp.estimation.gate import fin_position
-from auv_domp.trace import (build_trace, covers_end, final_diagnostics, held_values,
-                            trace_metrics, vertical_trace_metrics)
+from auv_domp.trace import (build_trace, covers_end, final_diagnostics, held_values, Rows,
+                            StatusWindow, trace_metrics, vertical_trace_metrics)
 
 NODES = ('plant_node', 'observer_node', 'mpc_node')
 RECORDER = 'recorder_node'
@@ -231,23 +231,29 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             logs: dict[str, Any], progress: Callable[[float], None] | None,
             on_diagnostics: Callable[[dict[str, str]], None] | None = None) -> LoopTrace:
     route = Route.from_config(config)
-    odometry: list[tuple[float, ...]] = []
-    torques: list[tuple[float, float]] = []
-    vertical: list[tuple[float, ...]] = []  # (stamp, X, Y, Z, pitch, w, q, u)
-    moments: list[tuple[float, float]] = []
-    fins: list[tuple[float, float]] = []  # (stamp, rudder angle)
-    statuses: list[dict[str, str]] = []
+    # Flat rows and a window of statuses: a long run keeps 8 bytes a value, not a tuple of
+    # Python floats a sample nor every diagnostics status.
+    odometry = Rows(6)  # (stamp, X, Y, yaw, v, r)
+    torques, moments = Rows(2), Rows(2)  # (stamp, N), (stamp, M)
+    vertical = Rows(8)  # (stamp, X, Y, Z, pitch, w, q, u)
+    fins = Rows(2)  # (stamp, rudder angle)
+    statuses = StatusWindow()
+    newest = {'odometry': 0.0, 'torque': -math.inf}  # stamps, s
 
     def on_odom(msg: Odometry) -> None:
-        odometry.append((conversions.to_seconds(msg.header.stamp),
-                         *conversions.pose_twist(msg)))
+        stamp = conversions.to_seconds(msg.header.stamp)
+        pose_twist = conversions.pose_twist(msg)
+        odometry.append((stamp, *pose_twist))
+        newest['odometry'] = max(newest['odometry'], stamp)
         if config.vertical.enabled:
-            vertical.append((odometry[-1][0], *odometry[-1][1:3],
-                             *conversions.vertical_state(msg), msg.twist.twist.linear.x))
+            vertical.append((stamp, *pose_twist[:2], *conversions.vertical_state(msg),
+                             msg.twist.twist.linear.x))
 
     def on_torque(msg: WrenchStamped) -> None:
-        torques.append((conversions.to_seconds(msg.header.stamp), msg.wrench.torque.z))
-        moments.append((torques[-1][0], msg.wrench.torque.y))
+        stamp = conversions.to_seconds(msg.header.stamp)
+        torques.append((stamp, msg.wrench.torque.z))
+        moments.append((stamp, msg.wrench.torque.y))
+        newest['torque'] = max(newest['torque'], stamp)
 
     def on_fin(msg: JointState) -> None:
         delta = fin_position(msg.name, msg.position)
@@ -257,9 +263,10 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     def diagnostics_arrived(msg: DiagnosticArray) -> None:
         for status in msg.status:
             if status.name.startswith('mpc_node'):
-                statuses.append({kv.key: kv.value for kv in status.values})
+                values = {kv.key: kv.value for kv in status.values}
+                statuses.add(values)
                 if on_diagnostics is not None:
-                    on_diagnostics(statuses[-1])
+                    on_diagnostics(values)
 
     context = rclpy.context.Context()
     # rclpy's own handlers would take SIGINT and SIGTERM from _signals_as_stop_request.
@@ -311,7 +318,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         advanced = [0.0, time.monotonic()]  # sim time seen, wall time it was first seen
 
         def done() -> bool:
-            now = odometry[-1][0] if odometry else 0.0
+            now = newest['odometry']
             if now > advanced[0]:
                 advanced[:] = [now, time.monotonic()]
             elif time.monotonic() - advanced[1] > STALL_TIMEOUT:
@@ -328,11 +335,11 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             # Stopped by the user: what ran is still a run, with its metrics.
             if not odometry:
                 raise
-            interrupted_at = duration = odometry[-1][0]
+            interrupted_at = duration = newest['odometry']
         # The command answering the last odometry (the MPC answers each one), and one more
         # diagnostics message, so that torque and solver figures cover the whole run.
-        _spin_until(executor, lambda: max(t for t, _ in torques) >= duration - 1e-9 and any(
-            covers_end(s, duration, config.mpc.Ts) for s in statuses),
+        _spin_until(executor, lambda: newest['torque'] >= duration - 1e-9 and any(
+            covers_end(s, duration, config.mpc.Ts) for s in statuses.statuses),
             # After Ctrl-C from a terminal the nodes got it too and may be gone already.
             1.0 if interrupted_at is not None else 10.0,
             {} if interrupted_at is not None else procs, logs,
@@ -343,13 +350,17 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         node.destroy_node()
         rclpy.try_shutdown(context=context)
 
-    t, x, N = build_trace(odometry, torques, route, end=duration)
-    diagnostics = final_diagnostics(statuses, duration, config.mpc.Ts)
+    t, x, N = build_trace(odometry.array(), torques.array(), route, end=duration)
+    # (None only for a status stamped well past the run's end, which a paused plant does
+    # not give: then the newest statuses.)
+    diagnostics = (statuses.final(duration, config.mpc.Ts)
+                   or final_diagnostics(statuses.statuses, duration, config.mpc.Ts))
     return LoopTrace(t=t, x=x, N=N, N_max=config.vehicle.N_max, diagnostics=diagnostics,
                      interrupted_at=interrupted_at,
-                     vertical=vertical_trace_metrics(vertical, moments, config, diagnostics,
-                                                     end=duration) if vertical else None,
-                     fin=held_values(t, fins) if fins else None)
+                     vertical=vertical_trace_metrics(vertical.array(), moments.array(), config,
+                                                     diagnostics, end=duration)
+                     if vertical else None,
+                     fin=held_values(t, fins.array()) if fins else None)
 
 
 def call_until_success(node: Node, executor, service: str,
