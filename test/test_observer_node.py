@@ -228,6 +228,39 @@ def test_an_interval_without_feedback_books_the_command_and_counts_it():
         rclpy.try_shutdown(context=context)
 
 
+def test_a_changed_feedback_tolerance_matches_the_next_reports_with_it():
+    # observer.feedback_tolerance set at run time: a report 1 ms off its interval's end is
+    # the interval's under the default 0.25 of a period, a fallback to the command under 0.0
+    # once the change is in, and the interval's again when the tolerance is set back.
+    from rclpy.parameter import Parameter
+    context, node, published = feedback_node()
+    try:
+        def interval(k):
+            node._on_torque(torque(k, 2.0))
+            node._on_fin(conversions.fin_command(0.05, (k + 1) * PERIOD + 0.001, 'base_link'))
+            node._on_odom(odom(k + 1))
+
+        def tolerance(value):
+            result = node.set_parameters([Parameter('observer.feedback_tolerance',
+                                                    value=value)])
+            assert result[0].successful
+
+        node._on_odom(odom(0))
+        interval(0)
+        assert node.feedback_fallbacks == 0
+        tolerance(0.0)
+        for k in (1, 2, 3):  # the rebuild at the next sample judges its interval already
+            interval(k)
+        assert node.feedback_fallbacks == 3
+        tolerance(0.25)
+        for k in (4, 5, 6):
+            interval(k)
+        assert node.feedback_fallbacks == 3
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 def test_a_route_received_moves_the_estimate_to_its_first_leg(node):
     # A reversed line: the current across it is the one across the old line, negated (the
     # memory of the world current), and the leg is the new route's first from the next sample.
@@ -435,6 +468,48 @@ def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
         k = len(sterns) + round(config.safety.odom_timeout / PERIOD) + 1  # reports stopped
         node._on_odom(vertical_odom(k))
         assert round(k * PERIOD, 9) in sent and node.stern_fallbacks == 1
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+def test_mpc_node_matches_stern_reports_with_a_changed_feedback_tolerance():
+    # observer.feedback_tolerance set at run time on mpc_node: a stern report 1 ms after its
+    # interval's end releases the parked sample as the interval's under the default 0.25 of
+    # a period, and as a fallback to the command once the new controller with 0.0 is in.
+    import time
+    from rclpy.parameter import Parameter
+    from auv_domp.ros.mpc_node import MpcNode
+    config = VERTICAL.replace(observer__input='feedback', observer__enabled=False,
+                              vertical__controller='pid')
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    node._send = lambda command, seconds, u, M=0.0: None
+    try:
+        def sample(k):
+            node._on_odom(conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
+                                               vertical=vertical_state(k)))
+            report = joint_states(k - 1, 0.0, 0.01)
+            report.header.stamp = conversions.to_stamp(k * PERIOD + 0.001)
+            node._on_joint_states(report)
+
+        for k in range(4):
+            sample(k)
+        assert node.stern_fallbacks == 0
+        result = node.set_parameters([Parameter('observer.feedback_tolerance', value=0.0)])
+        assert result[0].successful
+        deadline = time.monotonic() + 60.0
+        while node._built is None and time.monotonic() < deadline:  # built in its thread
+            time.sleep(0.01)
+        k = 4
+        while node.rebuilds == 0 and k < 4 + 2 * round(config.mpc.Ts / PERIOD):
+            sample(k)  # the new controller takes over at a control step
+            k += 1
+        before = node.stern_fallbacks
+        for k in range(k, k + 4):
+            sample(k)
+        assert node.rebuilds == 1 and node.stern_fallbacks - before == 4
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
