@@ -122,3 +122,57 @@ def test_the_stored_sweep_is_what_the_sweep_gives_now():
                 assert old == pytest.approx(value, rel=1e-9, abs=1e-12, nan_ok=True), key
             else:
                 assert old == value, key
+
+
+def test_the_sweep_findings_count_what_the_stored_rows_hold():
+    # The findings that docs/routes.md quotes, counted again from the stored CSV by plain
+    # loops over its text cells (not sweep_report's reading or sets): the scenario classes
+    # from the true steady need against the true limit, and each count the findings print.
+    import csv
+    import re
+    from auv_domp.docs_figures import SWEEP_ROWS
+    from auv_domp.sweep_report import findings, read_rows
+    with open(SWEEP_ROWS, newline='') as handle:
+        cells = list(csv.DictReader(handle))
+    need = {int(c['scenario']): (float(c['N_ss_true']), float(c['N_max_true'])) for c in cells}
+    kind = {}
+    for scenario, (N_ss, N_max) in need.items():
+        if N_ss != N_ss or abs(N_ss) > N_max:
+            kind[scenario] = 'infeasible'
+        elif N_max - abs(N_ss) < sweep.MARGIN:
+            kind[scenario] = 'marginal'
+        else:
+            kind[scenario] = 'enough'
+    held = {(int(c['scenario']), c['controller']): c['held'] == 'True' for c in cells}
+    iae = {(int(c['scenario']), c['controller']): float(c['iae']) for c in cells}
+
+    def count(names, scenarios, test):
+        return [sum(1 for k in scenarios if test(k, name)) for name in names]
+
+    enough = [k for k in kind if kind[k] == 'enough']
+    infeasible = [k for k in kind if kind[k] == 'infeasible']
+    marginal = [k for k in kind if kind[k] == 'marginal']
+    offsets = sum(1 for c in cells
+                  if c['controller'] == 'MPC without observer' and c['reason'] == 'steady offset')
+    missed_mpc, missed_ilos = count(('DO-MPC', 'ILOS'), enough,
+                                    lambda k, name: not held[(k, name)])
+    both = {rival: [k for k in enough if held[(k, 'DO-MPC')] and held[(k, rival)]]
+            for rival in ('ILOS', 'DO-LMPC')}
+    mpc_lower_vs_ilos = sum(1 for k in both['ILOS'] if iae[(k, 'DO-MPC')] < iae[(k, 'ILOS')])
+    lmpc_lower = sum(1 for k in both['DO-LMPC'] if not iae[(k, 'DO-MPC')] < iae[(k, 'DO-LMPC')])
+    marginal_failed = count(('DO-MPC', 'DO-LMPC', 'ILOS'), marginal,
+                            lambda k, name: not held[(k, name)])
+    held_infeasible = sum(1 for (k, _), h in held.items() if h and kind[k] == 'infeasible')
+    expected = [offsets, len(enough), missed_mpc, missed_ilos, mpc_lower_vs_ilos,
+                len(both['ILOS']), lmpc_lower, len(both['DO-LMPC']), held_infeasible,
+                len(infeasible), min(marginal_failed), max(marginal_failed), len(marginal)]
+
+    text = findings(read_rows(SWEEP_ROWS))
+    printed = [int(re.search(pattern, text).group(1)) for pattern in (
+        r'offset \(median \d+ m where the line can be held\) in (\d+) scenarios',
+        r'of the (\d+) lines with authority to spare', r'DO-MPC misses (\d+)',
+        r'and ILOS (\d+);', r'lower IAE in (\d+) of the', r'of the (\d+) scenarios both hold\. '
+        'ILOS', r'LMPC has the lower IAE in (\d+) of', r'in \d+ of the (\d+) scenarios both '
+        r'hold\. The', r'(\d+) runs of the', r'runs of the (\d+) infeasible', r'and (\d+) to',
+        r'to (\d+) of the', r'of the (\d+) marginal')]
+    assert printed == expected
