@@ -20,6 +20,7 @@ import yaml
 from auv_domp import safe_yaml
 from auv_domp.geometry import pitch_from_quaternion, yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
+from auv_domp.metrics import array_blocks
 from auv_domp.recording import cdr
 from auv_domp.recording.reader import BagMessage, BagReader
 from auv_domp.recording.writer import BagError, EARLY_CUSTOM_DATA
@@ -185,12 +186,92 @@ def _config(bag: Path, custom: dict[str, str], fallback: Config | None
 def _disturbances(current: Rows, wrench: Rows, config: Config) -> tuple[Array, Array]:
     """(stamps, w (m, 4)) at the stamps that have both a current (stamp, linear.y,
     angular.z) and a wrench (stamp, force.y, torque.z) sample, the last of each per stamp."""
+    return disturbances(*(unique_samples(rows.array(), 3) for rows in (current, wrench)),
+                        config)
+
+
+def disturbances(current: Array, wrench: Array, config: Config) -> tuple[Array, Array]:
+    """:func:`_disturbances` of current and wrench rows already one per stamp in order."""
     v = config.vehicle
-    current_rows, wrench_rows = (unique_samples(rows.array(), 3) for rows in (current, wrench))
-    stamps, i, j = np.intersect1d(current_rows[:, 0], wrench_rows[:, 0], return_indices=True)
-    w = np.column_stack([current_rows[i, 1], current_rows[i, 2],
-                         wrench_rows[j, 1] / v.m22, wrench_rows[j, 2] / v.m33])
+    stamps, i, j = np.intersect1d(current[:, 0], wrench[:, 0], return_indices=True)
+    w = np.column_stack([current[i, 1], current[i, 2], wrench[j, 1] / v.m22,
+                         wrench[j, 2] / v.m33])
     return stamps, w.reshape(-1, 4)
+
+
+@dataclass
+class BagNumbers:
+    """The numbers of a bag's loop topics, as :func:`read_numbers` gathered them: per topic
+    a store of rows (odometry: :func:`_odometry_row`; torque: (stamp, N, M); fin: (stamp,
+    delta); estimates and truth: (stamp, y, z)), the MPC statuses that may describe the end,
+    the messages per topic, the run's parameters and span."""
+
+    reader: BagReader
+    stores: dict[str, Rows]
+    statuses: StatusWindow
+    counts: dict[str, int]
+    config: Config
+    source: str
+    end: float | None
+
+    def close(self) -> None:
+        """Drop the stores' temporary files."""
+        for rows in self.stores.values():
+            rows.close()
+
+
+def read_numbers(bag: str | Path, config: Config | None = None,
+                 progress: Callable[[int, int], None] | None = None,
+                 spill: int | None = None) -> BagNumbers:
+    """Read the loop's topics of a bag once, reporting ``progress(bytes read, file size)``,
+    into stores that keep ``spill`` rows in memory (None: all; see
+    :class:`~auv_domp.trace.Rows`).
+
+    Raises
+    ------
+    BagError
+        for a missing or non-MCAP path, a loop topic of another type or a message cut
+        short, or a bag without odometry and torque.
+    """
+    bag = Path(bag)
+    reader = BagReader(bag)
+    widths = {ODOM: 11, TORQUE: 3, FIN: 2, **{topic: 3 for topic in (*ESTIMATE, *TRUTH)}}
+    stores = {topic: Rows(width, spill) for topic, width in widths.items()}
+    statuses = StatusWindow()  # the MPC's statuses that may describe the end
+    counts: dict[str, int] = {}
+    try:
+        for message in _loop_messages(reader, None, progress):
+            counts[message.topic] = counts.get(message.topic, 0) + 1
+            if message.topic not in RUN_TOPICS:
+                continue
+            data = message.data
+            if message.topic == ODOM:
+                stores[ODOM].append(_odometry_row(data))
+            elif message.topic == TORQUE:
+                t, _, _, _, _, M, N = cdr.vector_pair_stamped(data)
+                stores[TORQUE].append((t, N, M))
+            elif message.topic == FIN:
+                t, names, positions = cdr.joint_state(data)
+                delta = fin_position(names, positions, RUDDER_JOINT)
+                if delta is not None:
+                    stores[FIN].append((t, delta))
+            elif message.topic == DIAGNOSTICS:
+                for status in _mpc_statuses(reader, message):
+                    statuses.add(status)
+            else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
+                t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
+                stores[message.topic].append((t, y, z))
+    except cdr.CdrError as err:
+        raise _damaged(reader, message, err) from None
+    missing = [topic for topic in (ODOM, TORQUE) if not counts.get(topic)]
+    if missing:
+        raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
+                       f'{", ".join(sorted(counts)) or "no messages"}')
+    custom = custom_data(bag, reader)
+    config, source = _config(bag, custom, config)
+    # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
+    end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
+    return BagNumbers(reader, stores, statuses, counts, config, source, end)
 
 
 def read_run(bag: str | Path, config: Config | None = None,
@@ -201,62 +282,38 @@ def read_run(bag: str | Path, config: Config | None = None,
     Only the numbers are kept, in flat arrays, not the messages, and of the MPC's
     diagnostics the statuses that may describe the end (:class:`~auv_domp.trace.
     StatusWindow`): at the peak, with the trace built, about 420 bytes per odometry sample
-    with its command and estimates (measured on 24 h with benchmarks/large_bag.py).
+    with its command and estimates (measured on 24 h with benchmarks/large_bag.py; the
+    figures alone in bounded memory: :mod:`auv_domp.streamed_analysis`).
 
     Raises
     ------
     BagError
-        for a missing or non-MCAP path, a loop topic of another type or a message cut
-        short, or a bag without odometry and torque.
+        as :func:`read_numbers`.
     """
-    bag = Path(bag)
-    reader = BagReader(bag)
-    odometry, torques, fins = Rows(11), Rows(3), Rows(2)  # (stamp, N, M), (stamp, delta)
-    estimate = {topic: Rows(3) for topic in (*ESTIMATE, *TRUTH)}
-    statuses = StatusWindow()  # the MPC's statuses that may describe the end
-    counts: dict[str, int] = {}
-    try:
-        for message in _loop_messages(reader, None, progress):
-            counts[message.topic] = counts.get(message.topic, 0) + 1
-            if message.topic not in RUN_TOPICS:
-                continue
-            data = message.data
-            if message.topic == ODOM:
-                odometry.append(_odometry_row(data))
-            elif message.topic == TORQUE:
-                t, _, _, _, _, M, N = cdr.vector_pair_stamped(data)
-                torques.append((t, N, M))
-            elif message.topic == FIN:
-                t, names, positions = cdr.joint_state(data)
-                delta = fin_position(names, positions, RUDDER_JOINT)
-                if delta is not None:
-                    fins.append((t, delta))
-            elif message.topic == DIAGNOSTICS:
-                for status in _mpc_statuses(reader, message):
-                    statuses.add(status)
-            else:  # current: (linear.y, angular.z); wrench: (force.y, torque.z)
-                t, _, y, _, _, _, z = cdr.vector_pair_stamped(data)
-                estimate[message.topic].append((t, y, z))
-    except cdr.CdrError as err:
-        raise _damaged(reader, message, err) from None
-    missing = [topic for topic in (ODOM, TORQUE) if not counts.get(topic)]
-    if missing:
-        raise BagError(f'{bag}: no messages on {", ".join(missing)}; the bag holds '
-                       f'{", ".join(sorted(counts)) or "no messages"}')
-    custom = custom_data(bag, reader)
-    config, source = _config(bag, custom, config)
-    route = Route.from_config(config)
-    # A bag of `auv-domp run` goes on while the nodes stop: analyse the run's own span.
-    end = float(custom['auv_domp.run_duration']) if 'auv_domp.run_duration' in custom else None
-    rows, commands = odometry.array(), torques.array()
-    t, x, N = build_trace(rows[:, HORIZONTAL_COLUMNS], commands[:, :2], route, end=end)
-    diagnostics = statuses.final(t[-1], config.mpc.Ts)
-    if diagnostics is None:  # the run ends before statuses that were dropped: read them again
-        diagnostics = final_status(reader, t[-1], config.mpc.Ts)
-    return BagRun(t=t, x=x, N=N, w_hat=_disturbances(*(estimate[k] for k in ESTIMATE), config),
-                  w_true=_disturbances(*(estimate[k] for k in TRUTH), config),
+    return bag_run(read_numbers(bag, config, progress))
+
+
+def diagnostics_at(numbers: BagNumbers, end: float) -> dict[str, str]:
+    """The MPC status that describes a run ending at ``end`` s (read again when it was
+    dropped)."""
+    Ts = numbers.config.mpc.Ts
+    diagnostics = numbers.statuses.final(end, Ts)
+    return final_status(numbers.reader, end, Ts) if diagnostics is None else diagnostics
+
+
+def bag_run(numbers: BagNumbers) -> BagRun:
+    """The :class:`BagRun` of a bag's numbers (in memory)."""
+    config, stores, end = numbers.config, numbers.stores, numbers.end
+    rows, commands = stores[ODOM].array(), stores[TORQUE].array()
+    t, x, N = build_trace(rows[:, HORIZONTAL_COLUMNS], commands[:, :2],
+                          Route.from_config(config), end=end)
+    diagnostics = diagnostics_at(numbers, t[-1])
+    fins = stores[FIN]
+    return BagRun(t=t, x=x, N=N, w_hat=_disturbances(*(stores[k] for k in ESTIMATE), config),
+                  w_true=_disturbances(*(stores[k] for k in TRUTH), config),
                   diagnostics=diagnostics, config=config,
-                  truncated=reader.truncated, counts=counts, params_source=source,
+                  truncated=numbers.reader.truncated, counts=numbers.counts,
+                  params_source=numbers.source,
                   vertical=vertical_trace_metrics(rows[:, VERTICAL_COLUMNS], commands[:, [0, 2]],
                                                   config, diagnostics, end)
                   if config.vertical.enabled else None,
@@ -266,19 +323,46 @@ def read_run(bag: str | Path, config: Config | None = None,
 def estimate_errors(run: BagRun) -> dict[str, dict[str, float | None]]:
     """Per channel: final, RMS and max |estimate - truth| over the common stamps, and the
     error's RMS over the second half of the run (after convergence)."""
-    (t_hat, w_hat), (t_true, w_true) = run.w_hat, run.w_true
+    return error_figures(array_blocks(*estimate_differences(run.w_hat, run.w_true)))
+
+
+def estimate_differences(w_hat: tuple[Array, Array], w_true: tuple[Array, Array]
+                         ) -> tuple[Array, Array]:
+    """(stamps (m,), estimate - truth (m, 4)) at the stamps both have."""
+    (t_hat, hat), (t_true, true) = w_hat, w_true
     common, i_hat, i_true = np.intersect1d(t_hat, t_true, return_indices=True)
-    out: dict[str, dict[str, float | None]] = {}
-    for k, name in enumerate(CHANNELS):
-        if common.size == 0:
-            out[name] = {'final': None, 'rms': None, 'max_abs': None, 'rms_second_half': None}
-            continue
-        err = w_hat[i_hat, k] - w_true[i_true, k]
-        late = common >= common[0] + 0.5 * (common[-1] - common[0])
-        out[name] = {'final': float(err[-1]), 'rms': float(np.sqrt(np.mean(err ** 2))),
-                     'max_abs': float(np.max(np.abs(err))),
-                     'rms_second_half': float(np.sqrt(np.mean(err[late] ** 2)))}
-    return out
+    return common, (hat[i_hat] - true[i_true]).reshape(-1, 4)
+
+
+def error_figures(blocks: Callable[[], Iterator[tuple[Array, ...]]]
+                  ) -> dict[str, dict[str, float | None]]:
+    """:func:`estimate_errors` from a source of blocks (stamps (m,), errors (m, 4)) in stamp
+    order (:func:`auv_domp.metrics.array_blocks`)."""
+    count, first, last = 0, None, None
+    squares, largest = np.zeros(len(CHANNELS)), np.full(len(CHANNELS), -np.inf)
+    for stamps, err in blocks():
+        if first is None:
+            first = float(stamps[0])
+        for k in range(len(CHANNELS)):
+            squares[k] += float(np.sum(err[:, k] ** 2))
+            largest[k] = np.maximum(largest[k], np.max(np.abs(err[:, k])))  # NaN stays
+        count += len(stamps)
+        last = float(stamps[-1]), err[-1]
+    if not count:
+        return {name: {'final': None, 'rms': None, 'max_abs': None, 'rms_second_half': None}
+                for name in CHANNELS}
+    start = first + 0.5 * (last[0] - first)
+    late, late_squares = 0, np.zeros(len(CHANNELS))
+    for stamps, err in blocks():
+        if stamps[-1] >= start:
+            on = stamps >= start
+            late += int(np.sum(on))
+            for k in range(len(CHANNELS)):
+                late_squares[k] += float(np.sum(err[on, k] ** 2))
+    return {name: {'final': float(last[1][k]), 'rms': math.sqrt(squares[k] / count),
+                   'max_abs': float(largest[k]),
+                   'rms_second_half': math.sqrt(late_squares[k] / late)}
+            for k, name in enumerate(CHANNELS)}
 
 
 def analyze(bag: str | Path, config: Config | None = None) -> dict[str, Any]:

@@ -7,10 +7,13 @@ simulate`` prints and that ``analyze`` recomputes from a bag.
 
 from __future__ import annotations
 
-from typing import Any
+import math
+from typing import Any, Callable, Iterator
 
 import numpy as np
 import numpy.typing as npt
+
+Array = npt.NDArray[np.float64]
 
 SETTLING_BAND = 0.5
 """|e| band that defines the settling time, m."""
@@ -42,6 +45,24 @@ def settling_time(t: npt.ArrayLike, e: npt.ArrayLike, band: float = SETTLING_BAN
     return float(t[np.flatnonzero(outside)[-1] + 1])
 
 
+BLOCK = 2 ** 18
+"""Samples reduced at a time (:func:`trace_reduction`): a trace of any length, in memory or
+read back from disk in blocks of this size, gives the same figures to the bit, and one of up
+to this many samples (3.6 h at 20 Hz) those of whole-array NumPy."""
+
+
+def array_blocks(*columns: npt.ArrayLike) -> Callable[[], Iterator[tuple[Array, ...]]]:
+    """A source of :data:`BLOCK`-sample blocks of in-memory columns (each (n, ...)): a
+    function that starts a new pass over them."""
+    arrays = [np.asarray(c, dtype=float) for c in columns]
+    n = len(arrays[0])
+
+    def blocks() -> Iterator[tuple[Array, ...]]:
+        for start in range(0, n, BLOCK):
+            yield tuple(a[start:start + BLOCK] for a in arrays)
+    return blocks
+
+
 def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max: float,
                     solve_times: npt.ArrayLike = (), solver_failures: int = 0,
                     N_limit: npt.ArrayLike | None = None) -> dict[str, Any]:
@@ -70,34 +91,96 @@ def compute_metrics(t: npt.ArrayLike, x: npt.ArrayLike, N: npt.ArrayLike, N_max:
     p99, max), ``solver_failures`` and ``duration`` (s).
     """
     t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
     N = np.asarray(N, dtype=float)
     limit = np.full(N.shape, float(N_max)) if N_limit is None else np.asarray(N_limit, float)
-    finite = np.isfinite(N)
-    # A NaN must not hide a violation: the maximum is over the finite commands and the
-    # non-finite ones are counted.
-    largest = float(np.max(np.abs(N[finite]))) if finite.any() else float('nan')
-    beyond = int(np.sum(finite & (np.abs(N) > limit * (1 + 1e-9) + 1e-12)))
-    e = x[:, 0]
-    steady = t >= t[0] + (1.0 - STEADY_FRACTION) * (t[-1] - t[0])
+    return trace_reduction(array_blocks(t, x, N, limit), N_max, solve_times, solver_failures)
+
+
+def trace_reduction(blocks: Callable[[], Iterator[tuple[Array, ...]]], N_max: float,
+                    solve_times: npt.ArrayLike = (), solver_failures: int = 0
+                    ) -> dict[str, Any]:
+    """:func:`compute_metrics` from a source of blocks ``(t (m,), x (m, 4), N (m,), N_limit
+    (m,))`` in time order, :data:`BLOCK` samples each but the last: one pass over the whole
+    trace and two more over its last 10 %, a block in memory at a time."""
+    n = beyond = violations = non_finite = 0
+    largest, max_abs_e, iae = -math.inf, -math.inf, 0.0
+    t0 = last_outside_t = None  # the time after the last sample outside the band
+    outside_at_end = False
+    previous: tuple[float, float] | None = None  # (t, |e|) of the last sample of a block
+    for t, x, N, limit in blocks():
+        if t0 is None:
+            t0 = float(t[0])
+        abs_e = np.abs(x[:, 0])
+        finite = np.isfinite(N)
+        # A NaN must not hide a violation: the maximum is over the finite commands and the
+        # non-finite ones are counted.
+        if finite.any():
+            largest = max(largest, float(np.max(np.abs(N[finite]))))
+        non_finite += int(np.sum(~finite))
+        beyond += int(np.sum(finite & (np.abs(N) > limit * (1 + 1e-9) + 1e-12)))
+        violations += int(np.sum(~(np.abs(N) <= limit * (1 + 1e-9) + 1e-12)))
+        max_abs_e = float(np.maximum(max_abs_e, np.max(abs_e)))  # a NaN stays
+        if previous is None:
+            iae += float(np.trapezoid(abs_e, t))
+        else:  # the interval between the blocks with the rest
+            iae += float(np.trapezoid(np.concatenate(([previous[1]], abs_e)),
+                                      np.concatenate(([previous[0]], t))))
+        outside = abs_e >= SETTLING_BAND
+        if outside_at_end:  # the previous block ended outside: this one's first sample
+            last_outside_t = float(t[0])
+        if outside.any():
+            k = int(np.flatnonzero(outside)[-1])
+            if k + 1 < len(t):
+                last_outside_t = float(t[k + 1])
+        outside_at_end = bool(outside[-1])
+        previous = float(t[-1]), float(abs_e[-1])
+        final = x[-1], float(N[-1])
+        n += len(t)
+    end = previous[0]
+    steady = _steady_sums(blocks, t0 + (1.0 - STEADY_FRACTION) * (end - t0))
+    x_end, N_end = final
     return {
-        'final': {'e': float(e[-1]), 'psi': float(x[-1, 1]), 'v': float(x[-1, 2]),
-                  'r': float(x[-1, 3]), 'N': float(N[-1])},
-        'e_ss': float(np.mean(e[steady])),
-        'max_abs_e': float(np.max(np.abs(e))),
-        'iae': float(np.trapezoid(np.abs(e), t)),
-        'settling_time': settling_time(t, e),
-        'max_abs_N': largest,
+        'final': {'e': float(x_end[0]), 'psi': float(x_end[1]), 'v': float(x_end[2]),
+                  'r': float(x_end[3]), 'N': N_end},
+        'e_ss': steady['e_ss'],
+        'max_abs_e': max_abs_e,
+        'iae': iae,
+        'settling_time': (None if outside_at_end
+                          else t0 if last_outside_t is None else last_outside_t),
+        'max_abs_N': largest if math.isfinite(largest) else float('nan'),
         'N_max': float(N_max),
-        'non_finite_N': int(np.sum(~finite)),
+        'non_finite_N': non_finite,
         'beyond_limit_N': beyond,
-        'N_std_ss': float(np.std(N[steady])),
-        'saturated_ss': float(np.mean(np.abs(N[steady]) >= SATURATED * limit[steady])),
-        'limit_violations': int(np.sum(~(np.abs(N) <= limit * (1 + 1e-9) + 1e-12))),
+        'N_std_ss': steady['N_std_ss'],
+        'saturated_ss': steady['saturated_ss'],
+        'limit_violations': violations,
         'solve_ms': percentiles_ms(solve_times),
         'solver_failures': int(solver_failures),
-        'duration': float(t[-1] - t[0]),
+        'duration': end - t0,
     }
+
+
+def _steady_sums(blocks: Callable[[], Iterator[tuple[Array, ...]]], start: float
+                 ) -> dict[str, float]:
+    """Mean e, standard deviation of N and the share at the limit over the samples at or
+    after ``start`` s (as ``np.mean`` and ``np.std`` of one block compute them)."""
+    count, saturated, e_sum, N_sum = 0, 0, 0.0, 0.0
+    for t, x, N, limit in blocks():
+        if t[-1] < start:
+            continue
+        on = t >= start
+        count += int(np.sum(on))
+        e_sum += float(np.sum(x[on, 0]))
+        N_sum += float(np.sum(N[on]))
+        saturated += int(np.sum(np.abs(N[on]) >= SATURATED * limit[on]))
+    N_mean = N_sum / count
+    spread = 0.0
+    for t, _, N, _ in blocks():
+        if t[-1] >= start:
+            deviation = N[t >= start] - N_mean
+            spread += float(np.sum(deviation * deviation))
+    return {'e_ss': e_sum / count, 'N_std_ss': math.sqrt(spread / count),
+            'saturated_ss': saturated / count}
 
 
 def leg_metrics(t: npt.ArrayLike, e: npt.ArrayLike, leg: npt.ArrayLike) -> list[dict[str, Any]]:
@@ -230,19 +313,59 @@ def vertical_metrics(t: npt.ArrayLike, x: npt.ArrayLike, depth: npt.ArrayLike,
     (rad), ``max_abs_stern`` (rad), ``stern_std_ss`` (rad: stern-plane activity),
     ``leg_end_e_z`` (e_z at the last sample of each leg, m) and ``solve_ms``.
     """
-    t, x, leg = np.asarray(t, float), np.asarray(x, float), np.asarray(leg)
-    depth, pitch, delta = (np.asarray(a, float) for a in (depth, pitch, delta))
-    tail = t >= t[0] + (1.0 - STEADY_FRACTION) * (t[-1] - t[0])
-    ends = np.flatnonzero(np.diff(leg) != 0).tolist() + [len(leg) - 1]
+    metrics = vertical_reduction(array_blocks(t, x, depth, pitch, delta, leg))
+    metrics['solve_ms'] = percentiles_ms(solve_times)
+    return metrics
+
+
+def vertical_reduction(blocks: Callable[[], Iterator[tuple[Array, ...]]]) -> dict[str, Any]:
+    """The figures of :func:`vertical_metrics` but ``solve_ms`` from a source of blocks
+    ``(t, x (m, 4), depth, pitch, delta, leg)`` in time order (as :func:`trace_reduction`)."""
+    t0 = previous = previous_leg = None
+    iae, max_abs_e_z, depth_min, depth_max = 0.0, -math.inf, math.inf, -math.inf
+    max_abs_pitch = max_abs_stern = -math.inf
+    leg_end_e_z: list[float] = []
+    for t, x, depth, pitch, delta, leg in blocks():
+        if t0 is None:
+            t0 = float(t[0])
+        abs_e_z = np.abs(x[:, 0])
+        max_abs_e_z = float(np.maximum(max_abs_e_z, np.max(abs_e_z)))  # a NaN stays
+        if previous is None:
+            iae += float(np.trapezoid(abs_e_z, t)) if len(t) > 1 else 0.0
+        else:
+            iae += float(np.trapezoid(np.concatenate(([previous[1]], abs_e_z)),
+                                      np.concatenate(([previous[0]], t))))
+        depth_min = float(np.minimum(depth_min, depth.min()))
+        depth_max = float(np.maximum(depth_max, depth.max()))
+        max_abs_pitch = float(np.maximum(max_abs_pitch, np.max(np.abs(pitch))))
+        max_abs_stern = float(np.maximum(max_abs_stern, np.max(np.abs(delta))))
+        if previous_leg is not None and leg[0] != previous_leg:
+            leg_end_e_z.append(previous[2])  # the last sample of the previous block's leg
+        leg_end_e_z += [float(x[k, 0]) for k in np.flatnonzero(np.diff(leg) != 0)]
+        previous, previous_leg = (float(t[-1]), float(abs_e_z[-1]), float(x[-1, 0])), leg[-1]
+        final = x[-1]
+    leg_end_e_z.append(previous[2])
+    start = t0 + (1.0 - STEADY_FRACTION) * (previous[0] - t0)
+    count, e_sum, delta_sum = 0, 0.0, 0.0
+    for t, x, _, _, delta, _ in blocks():
+        if t[-1] >= start:
+            on = t >= start
+            count += int(np.sum(on))
+            e_sum += float(np.sum(x[on, 0]))
+            delta_sum += float(np.sum(delta[on]))
+    spread = 0.0
+    for t, _, _, _, delta, _ in blocks():
+        if t[-1] >= start:
+            deviation = delta[t >= start] - delta_sum / count
+            spread += float(np.sum(deviation * deviation))
     return {
-        'final': dict(zip(('e_z', 'theta_r', 'w', 'q'), (float(v) for v in x[-1]))),
-        'e_z_ss': float(np.mean(x[tail, 0])),
-        'max_abs_e_z': float(np.max(np.abs(x[:, 0]))),
-        'iae_z': float(np.trapezoid(np.abs(x[:, 0]), t)) if len(t) > 1 else 0.0,
-        'depth': {'min': float(depth.min()), 'max': float(depth.max())},
-        'max_abs_pitch': float(np.max(np.abs(pitch))),
-        'max_abs_stern': float(np.max(np.abs(delta))),
-        'stern_std_ss': float(np.std(delta[tail])),
-        'leg_end_e_z': [float(x[k, 0]) for k in ends],
-        'solve_ms': percentiles_ms(solve_times),
+        'final': dict(zip(('e_z', 'theta_r', 'w', 'q'), (float(v) for v in final))),
+        'e_z_ss': e_sum / count,
+        'max_abs_e_z': max_abs_e_z,
+        'iae_z': iae,
+        'depth': {'min': depth_min, 'max': depth_max},
+        'max_abs_pitch': max_abs_pitch,
+        'max_abs_stern': max_abs_stern,
+        'stern_std_ss': math.sqrt(spread / count),
+        'leg_end_e_z': leg_end_e_z,
     }

@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from array import array
 import math
-from typing import Any, Sequence
+import os
+import tempfile
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -30,20 +32,77 @@ BLOCK = 4096
 class Rows:
     """Rows of floats gathered one at a time into a flat ``array('d')`` (8 bytes a value, not a
     Python float object each: a tuple of six floats is about 200 bytes), as an (n, width)
-    array at the end."""
+    array at the end, or read back in blocks.
 
-    def __init__(self, width: int) -> None:
+    With ``spill`` (rows) the rows beyond that many go to an anonymous temporary file as
+    they come, so that gathering a recording of any length takes ``spill`` rows of memory;
+    :meth:`blocks` reads them back a block at a time.
+    """
+
+    def __init__(self, width: int, spill: int | None = None) -> None:
         self.width = width
         self.values = array('d')
+        self._spill = spill
+        self._file: Any = None
+        self._spilled = 0  # rows in the file
 
     def append(self, row: Sequence[float]) -> None:
         self.values.extend(row)
+        self._spill_full()
+
+    def extend(self, block: Array) -> None:
+        """Append the rows of a (m, width) array."""
+        self.values.frombytes(np.ascontiguousarray(block, dtype=float).tobytes())
+        self._spill_full()
+
+    def _spill_full(self) -> None:
+        if self._spill is not None and len(self.values) >= self._spill * self.width:
+            if self._file is None:
+                self._file = tempfile.TemporaryFile()
+            self.values.tofile(self._file)
+            self._file.flush()
+            self._spilled += len(self.values) // self.width
+            self.values = array('d')
 
     def __len__(self) -> int:
-        return len(self.values) // self.width
+        return self._spilled + len(self.values) // self.width
 
     def array(self) -> Array:
-        return np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
+        """All rows, (n, width) (read into memory when they were spilled)."""
+        tail = np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
+        if not self._spilled:
+            return tail
+        return np.concatenate(list(self.blocks(len(self))))
+
+    def blocks(self, rows: int) -> Iterator[Array]:
+        """The rows in order, ``rows`` at a time (only the last block shorter)."""
+        pending: list[Array] = []
+        held = 0
+        for piece in self._pieces(rows):
+            while len(piece):
+                take = piece[:rows - held]
+                pending.append(take)
+                held += len(take)
+                piece = piece[len(take):]
+                if held == rows:
+                    yield pending[0] if len(pending) == 1 else np.concatenate(pending)
+                    pending, held = [], 0
+        if held:
+            yield pending[0] if len(pending) == 1 else np.concatenate(pending)
+
+    def _pieces(self, rows: int) -> Iterator[Array]:
+        """The spilled rows read ``rows`` at a time, then the rows in memory."""
+        size, stored = rows * self.width * 8, self._spilled * self.width * 8
+        for offset in range(0, stored, size):
+            data = os.pread(self._file.fileno(), min(size, stored - offset), offset)
+            yield np.frombuffer(data, dtype=float).reshape(-1, self.width)
+        yield np.frombuffer(self.values, dtype=float).reshape(-1, self.width)
+
+    def close(self) -> None:
+        """Drop the temporary file."""
+        if self._file is not None:
+            self._file.close()
+            self._file, self._spilled = None, 0
 
 
 def held_values(stamps: npt.ArrayLike, samples: npt.ArrayLike) -> Array:
@@ -79,7 +138,14 @@ def build_trace(odometry: npt.ArrayLike, torques: npt.ArrayLike, route: Route,
     The states are taken against the active leg of ``route``, switched by its rule along the
     samples as the nodes switch it."""
     samples = unique_samples(odometry, 6, end)
-    tracker = LegTracker(route)
+    x = path_states(LegTracker(route), samples)
+    t = samples[:, 0].copy()
+    return t, x, held_values(t, torques)
+
+
+def path_states(tracker: LegTracker, samples: Array) -> Array:
+    """The path-frame states (n, 4) of odometry samples (stamp, X, Y, yaw, v, r) in order,
+    against the leg ``tracker`` has active, switched along them."""
     x = np.empty((len(samples), 4))
     for start in range(0, len(samples), BLOCK):
         # Python floats, a block at a time (the whole list of a long recording is 250 B a
@@ -87,8 +153,7 @@ def build_trace(odometry: npt.ArrayLike, torques: npt.ArrayLike, route: Route,
         for k, sample in enumerate(samples[start:start + BLOCK].tolist(), start):
             tracker.update(sample[1], sample[2])
             x[k] = tracker.leg.path_state(*sample[1:])
-    t = samples[:, 0].copy()
-    return t, x, held_values(t, torques)
+    return x
 
 
 def vertical_trace_metrics(odometry: npt.ArrayLike, moments: npt.ArrayLike, config: Any,
@@ -100,19 +165,41 @@ def vertical_trace_metrics(odometry: npt.ArrayLike, moments: npt.ArrayLike, conf
     profile of ``config``'s route (the legs switched by the route's rule along the samples),
     the stern-plane angle of the moment held at each sample at its measured speed. The solver
     figures (``solve_ms``, ``solver_failures``) come from the MPC's diagnostics status."""
-    samples = unique_samples(odometry, 8, end)
-    route = Route.from_config(config)
-    profile = DepthProfile.from_config(config, route.legs)
-    tracker = LegTracker(route)
-    legs, states = [], []
-    for t, X, Y, Z, pitch, heave, q, _ in samples:
-        tracker.update(X, Y)
-        legs.append(tracker.index)
-        states.append(profile.path_state(tracker.index, X, Y, np.array([Z, pitch, heave, q]))[0])
-    M = held_values(samples[:, 0], moments)
-    delta = [config.vertical.fin_angle(m, u) for m, u in zip(M, samples[:, 7])]
-    metrics = vertical_metrics(samples[:, 0], np.array(states).reshape(-1, 4), -samples[:, 3],
-                               samples[:, 4], delta, legs)
+    trace = VerticalTrace(config)
+    columns = trace.samples(unique_samples(odometry, 8, end), moments)
+    metrics = vertical_metrics(*columns[:2], *columns[2:])
+    return with_vertical_diagnostics(metrics, diagnostics)
+
+
+class VerticalTrace:
+    """The vertical path states of odometry samples taken in order, a block at a time (the
+    legs switched by the route's rule as the nodes switch them)."""
+
+    def __init__(self, config: Any) -> None:
+        self.config = config
+        route = Route.from_config(config)
+        self.profile = DepthProfile.from_config(config, route.legs)
+        self.tracker = LegTracker(route)
+
+    def samples(self, samples: Array, moments: npt.ArrayLike) -> tuple[Array, ...]:
+        """(t, x (n, 4) [e_z, theta_r, w, q], depth, pitch, stern angle, leg) of samples
+        (stamp, X, Y, Z, pitch, w, q, u), one per stamp in order, with the moments (stamp, M)
+        held at them."""
+        legs, states = [], []
+        for t, X, Y, Z, pitch, heave, q, _ in samples:
+            self.tracker.update(X, Y)
+            legs.append(self.tracker.index)
+            states.append(self.profile.path_state(self.tracker.index, X, Y,
+                                                  np.array([Z, pitch, heave, q]))[0])
+        M = held_values(samples[:, 0], moments)
+        delta = [self.config.vertical.fin_angle(m, u) for m, u in zip(M, samples[:, 7])]
+        return (samples[:, 0], np.array(states).reshape(-1, 4), -samples[:, 3], samples[:, 4],
+                np.asarray(delta, dtype=float), np.asarray(legs, dtype=float))
+
+
+def with_vertical_diagnostics(metrics: dict[str, Any], diagnostics: dict[str, str]
+                              ) -> dict[str, Any]:
+    """Vertical ``metrics`` with the solver figures of the MPC's diagnostics status."""
     metrics['solve_ms'] = {k: float(diagnostics[f'vertical_solve_ms_{k}'])
                            if diagnostics.get(f'vertical_solve_ms_{k}') else None
                            for k in ('median', 'p90', 'p99', 'max')}
@@ -202,7 +289,12 @@ def trace_metrics(t: Array, x: Array, N: Array, N_max: float,
     (``solve_ms``, ``solver_failures``) and the feasibility monitor's ``infeasible_steps``
     taken from the MPC's diagnostics status, and that status's ``control_steps`` and
     ``diagnostics_stamp`` (s)."""
-    metrics = compute_metrics(t, x, N, N_max)
+    return with_diagnostics(compute_metrics(t, x, N, N_max), diagnostics)
+
+
+def with_diagnostics(metrics: dict[str, Any], diagnostics: dict[str, str]) -> dict[str, Any]:
+    """``metrics`` of a trace with the solver figures of the MPC's diagnostics status (see
+    :func:`trace_metrics`)."""
     metrics['solve_ms'] = {k: float(diagnostics[f'solve_ms_{k}'])
                            if diagnostics.get(f'solve_ms_{k}') else None
                            for k in ('median', 'p90', 'p99', 'max')}

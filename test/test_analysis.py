@@ -233,6 +233,127 @@ def test_reading_a_bag_keeps_numbers_not_messages():
     assert [done for done, _ in reports] == sorted(done for done, _ in reports)
 
 
+def _large_bag():
+    """benchmarks/large_bag.py (its writer repeats the 250 s sample, stamped later)."""
+    import importlib.util
+    path = Path(__file__).resolve().parents[1] / 'benchmarks' / 'large_bag.py'
+    spec = importlib.util.spec_from_file_location('large_bag', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture
+def small_windows(monkeypatch):
+    """The streamed analysis with windows, stores and blocks of a few thousand rows, so that
+    a sample bag takes many of each (a real recording: 65536 and 262144)."""
+    from auv_domp import metrics, streamed_analysis
+    monkeypatch.setattr(streamed_analysis, 'WINDOW', 1000)
+    monkeypatch.setattr(streamed_analysis, 'SPILL', 777)
+    monkeypatch.setattr(metrics, 'BLOCK', 2500)
+    monkeypatch.setattr(streamed_analysis, 'BLOCK', 2500)
+    fallbacks = []
+    original = streamed_analysis.bag_run
+    monkeypatch.setattr(streamed_analysis, 'bag_run',
+                        lambda numbers: fallbacks.append(1) or original(numbers))
+    return fallbacks
+
+
+@pytest.mark.parametrize('name', ['paper_A_observer', 'paper_A_no_observer'])
+def test_the_streamed_analysis_gives_the_figures_of_the_whole_run(name, small_windows):
+    # analyze without --plot reads window by window (the estimates arrive out of stamp
+    # order: published ahead, confirmed after the next): the JSON of the analysis in
+    # memory, to the bit and key by key, with blocks of the same size.
+    from auv_domp.streamed_analysis import analyze_streamed
+    streamed = analyze_streamed(SAMPLES / name)
+    assert not small_windows  # windowed, not read whole
+    assert json.dumps(streamed) == json.dumps(analyze(SAMPLES / name))
+
+
+def test_the_streamed_analysis_takes_the_same_memory_for_a_longer_recording(tmp_path):
+    # The sample repeated 1 and 3 times (6025 and 18075 odometry samples): the streamed
+    # analysis peaks at the same traced memory (4.0 MB both, measured: the reader's chunks;
+    # in memory 4.0 and 7.4 MB). The figures are the same as in memory.
+    import tracemalloc
+    from auv_domp import metrics, streamed_analysis
+    large_bag = _large_bag()
+    peaks = {}
+    with pytest.MonkeyPatch.context() as patch:
+        for name, value in (('WINDOW', 2048), ('SPILL', 2048), ('BLOCK', 4096)):
+            patch.setattr(streamed_analysis, name, value)
+        patch.setattr(metrics, 'BLOCK', 4096)
+        for copies in (1, 3):
+            bag = tmp_path / f'copies{copies}'
+            large_bag.write(bag, copies * large_bag.PERIOD_S / 3600)
+            tracemalloc.start()
+            try:
+                figures = streamed_analysis.analyze_streamed(bag)
+                peaks[copies] = tracemalloc.get_traced_memory()[1]
+            finally:
+                tracemalloc.stop()
+        assert json.dumps(figures) == json.dumps(analyze(bag))
+    assert peaks[3] < 1.1 * peaks[1]
+
+
+def test_stamp_windows_take_every_row_once_in_bounded_windows(monkeypatch):
+    # A paused plant repeats a stamp: a window never ends inside the repeats (the rows of a
+    # stamp stay together) and never swallows the rest of the store because the rows read so
+    # far end in them. A command repeated after its window is dropped; any other row of a
+    # window already taken means the store cannot be windowed.
+    from auv_domp import streamed_analysis
+    from auv_domp.trace import Rows
+    monkeypatch.setattr(streamed_analysis, 'SPILL', 4)  # read back 4 rows at a time
+    stamps = [1, 2, 3, 4, 5, 6] + [7] * 6 + [8, 9, 10, 11, 12, 13, 14, 15, 16]
+    rows = Rows(2, spill=4)
+    for k, stamp in enumerate(stamps):
+        rows.append((stamp, k))
+    windows = streamed_analysis.StampWindows(rows, 'last')
+    taken, ends = [], []
+    while True:
+        until = windows.boundary(7)
+        ends.append(until)
+        taken.append(windows.take(until)[:, 1].tolist())
+        if until == float('inf'):
+            break
+    assert ends == [7.0, 14.0, float('inf')]
+    assert taken == [list(range(12)), list(range(12, 19)), [19, 20]]
+
+    sent = ((1, 0.1), (2, 0.2), (2, 0.25), (20, 2.0), (2, 0.3), (30, 3.0))
+    for late in ((), ((1.5, 9.0),)):
+        commands = Rows(2, spill=4)
+        for row in sent + late:
+            commands.append(row)
+        windows = streamed_analysis.StampWindows(commands, 'first')
+        assert windows.take(2)[:, 1].tolist() == [0.1, 0.2, 0.25]
+        if late:  # 1.5 s came after the 2 s window was taken
+            with pytest.raises(streamed_analysis.Unordered):
+                windows.take(float('inf'))
+        else:  # the 2 s command repeated later: the first of its stamp was taken
+            assert windows.take(float('inf'))[:, 1].tolist() == [2.0, 3.0]
+
+
+def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_windows):
+    # The sample's messages written twice with the same stamps (a plant restarted inside
+    # one recording): no window can take them in stamp order, so the stores are read whole
+    # and the figures are those of the analysis in memory.
+    from auv_domp.recording.reader import BagReader
+    from auv_domp.recording.writer import BagWriter
+    from auv_domp.streamed_analysis import analyze_streamed
+    large_bag = _large_bag()
+    reader = BagReader(large_bag.SAMPLE)
+    messages = [m for m in reader.messages(large_bag.TOPICS)]
+    with BagWriter(tmp_path / 'twice', custom_data={}) as writer:
+        for topic in sorted(large_bag.TOPICS):
+            writer.add_topic(topic, reader.types[topic], [])
+        for copy in range(2):
+            for m in messages:
+                stamp = m.log_time + copy * 300 * 10 ** 9
+                writer.write(m.topic, m.data, stamp, stamp)
+    streamed = analyze_streamed(tmp_path / 'twice')
+    assert small_windows == [1]
+    assert json.dumps(streamed) == json.dumps(analyze(tmp_path / 'twice'))
+
+
 def test_a_loop_topic_of_another_type_is_refused(tmp_path):
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter

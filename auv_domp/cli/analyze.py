@@ -13,7 +13,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``analyze`` subcommand."""
     p = sub.add_parser('analyze', help='metrics, estimate errors and figures of a bag',
                        description='Decode a bag without ROS and compute the metrics of '
-                       'simulate, estimate-against-truth errors and solver timing.')
+                       'simulate, estimate-against-truth errors and solver timing (in bounded '
+                       'memory for a recording of any length; --plot holds the whole run).')
     p.add_argument('bag', help='bag directory or .mcap file')
     options.add_params(p, 'parameters if the bag has none stored')
     p.add_argument('--plot', metavar='FILE.png',
@@ -26,8 +27,12 @@ def run(args: argparse.Namespace) -> int:
     """Analyse, optionally plot, and print."""
     from auv_domp.analysis import read_run, run_metrics
     from auv_domp.plots import commands_the_fin, plot_estimates, plot_runs
+    from auv_domp.streamed_analysis import analyze_streamed
 
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
+        if not args.plot:  # the figures alone, in bounded memory
+            metrics = analyze_streamed(args.bag, options.bag_config(args), progress)
+            return options.emit(args, metrics, lambda: _show(args, metrics))
         run = read_run(args.bag, options.bag_config(args), progress)
     metrics = run_metrics(run)
     if args.plot:
