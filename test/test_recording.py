@@ -131,6 +131,57 @@ def test_truncated_file_keeps_complete_chunks_and_recovers(tmp_path):
         assert len(list(reader.messages())) == len(kept)
 
 
+def _mcap_messages(path):
+    """What mcap's stream reader gives of a file, whole or cut: (topic, log time, publish
+    time, payload) of each message up to where it ends."""
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+    channels, messages = {}, []
+    with open(path, 'rb') as stream:
+        try:
+            for record in StreamReader(stream, skip_magic=False).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, Message):
+                    messages.append((channels[record.channel_id], record.log_time,
+                                     record.publish_time, record.data))
+        except Exception:  # noqa: BLE001 - the cut
+            pass
+    return messages
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none', 'unchunked'])
+def test_the_reader_gives_the_messages_mcap_gives_whole_and_cut(tmp_path, compression):
+    # BagReader frames the records and the chunks itself (mcap's stream reader parses every
+    # message index too: 4 times slower). Every message of a file, and of the file cut at
+    # any of a dozen places (a killed recorder), is the one mcap's reader gives.
+    from mcap.writer import CompressionType, Writer
+    path = tmp_path / 'bag.mcap'
+    with open(path, 'wb') as stream:
+        writer = Writer(stream, chunk_size=4096, use_chunking=compression != 'unchunked',
+                        compression=CompressionType.NONE if compression in ('none', 'unchunked')
+                        else CompressionType[compression.upper()])
+        writer.start()
+        schema = writer.register_schema('nav_msgs/msg/Odometry', 'ros2msg', b'')
+        channels = [writer.register_channel(topic, 'cdr', schema)
+                    for topic in ('/odom', '/other')]
+        for i in range(300):
+            writer.add_message(channels[i % 2], log_time=i, publish_time=i + 7,
+                               data=odometry(i), sequence=i)
+        writer.finish()
+    data = path.read_bytes()
+    reader = BagReader(path)
+    ours = [(m.topic, m.log_time, m.publish_time, m.data) for m in reader.messages()]
+    assert ours == _mcap_messages(path) and len(ours) == 300 and not reader.truncated
+    for k in range(1, 13):
+        cut = tmp_path / f'cut{k}.mcap'
+        cut.write_bytes(data[:len(data) * k // 13])
+        reader = BagReader(cut)
+        assert [(m.topic, m.log_time, m.publish_time, m.data)
+                for m in reader.messages()] == _mcap_messages(cut)
+        assert reader.truncated
+
+
 def test_recover_leaves_a_complete_bag_alone_and_refuses_an_empty_file(tmp_path):
     write_bag(tmp_path / 'full', 40)
     before = (tmp_path / 'full' / 'full_0.mcap').read_bytes()

@@ -3,7 +3,8 @@
 The bag analysis of a long recording spends its time decoding: ``mcap-ros2-support`` builds
 every field of every message as Python objects (50 us for an Odometry message, covariances
 included), ``rosbags`` 27 us. The readers here take only the numbers a trace needs with
-``struct`` at offsets computed from the string lengths (2-4 us), for the four message types
+``struct`` at offsets computed from the string lengths (1-2 us: the header and the fields
+after it in one precompiled layout each), for the four message types
 of the loop, in either byte order (the encapsulation header says which). Each returns a tuple
 of floats; :mod:`test.test_cdr` checks them against ``mcap-ros2-support`` message by message.
 
@@ -77,23 +78,53 @@ class _Cursor:
         return sec + nanosec * 1e-9
 
 
+_HEADER = {order: struct.Struct(order + 'iII') for order in '<>'}
+"""A std_msgs/Header's stamp (int32 s, uint32 ns) and its frame_id's length."""
+_LENGTH = {order: struct.Struct(order + 'I') for order in '<>'}
+_VECTOR_PAIR = {order: struct.Struct(order + '6d') for order in '<>'}
+_POSE_TWIST = {order: struct.Struct(order + '7d288x6d') for order in '<>'}
+"""An Odometry's pose, its covariance (36 doubles, skipped) and its twist."""
+
+
+def _header(data: bytes) -> tuple[str, float, int]:
+    """The byte order, a leading Header's stamp (s) and the offset after its frame_id."""
+    if len(data) < ENCAPSULATION + 8:
+        raise CdrError(f'a CDR payload of {len(data)} bytes is too short')
+    order = '<' if data[1] & 1 else '>'
+    sec, nanosec, length = _unpack(_HEADER[order], data, ENCAPSULATION)
+    offset = ENCAPSULATION + 12 + length
+    if offset > len(data):
+        raise CdrError('a string runs past the end of the payload')
+    return order, sec + nanosec * 1e-9, offset
+
+
+def _unpack(layout: struct.Struct, data: bytes, offset: int) -> tuple:
+    try:
+        return layout.unpack_from(data, offset)
+    except struct.error as err:
+        raise CdrError(str(err)) from None
+
+
+def _aligned(offset: int, size: int) -> int:
+    return offset + -(offset - ENCAPSULATION) % size
+
+
 def odometry(data: bytes) -> tuple[float, ...]:
     """nav_msgs/Odometry: (stamp, px, py, pz, qx, qy, qz, qw, vx, vy, vz, wx, wy, wz)."""
-    cursor = _Cursor(data)
-    stamp = cursor.stamp()
-    cursor.skip_string()  # child_frame_id
-    pose = cursor.doubles(7)
-    cursor.doubles(36)  # pose covariance
-    twist = cursor.doubles(6)
-    return (stamp, *pose, *twist)
+    order, stamp, offset = _header(data)
+    offset = _aligned(offset, 4)
+    (length,) = _unpack(_LENGTH[order], data, offset)  # child_frame_id
+    offset += 4 + length
+    if offset > len(data):
+        raise CdrError('a string runs past the end of the payload')
+    return (stamp, *_unpack(_POSE_TWIST[order], data, _aligned(offset, 8)))
 
 
 def vector_pair_stamped(data: bytes) -> tuple[float, ...]:
     """geometry_msgs/WrenchStamped or TwistStamped: (stamp, force/linear xyz, torque/angular
     xyz)."""
-    cursor = _Cursor(data)
-    stamp = cursor.stamp()
-    return (stamp, *cursor.doubles(6))
+    order, stamp, offset = _header(data)
+    return (stamp, *_unpack(_VECTOR_PAIR[order], data, _aligned(offset, 8)))
 
 
 def joint_state(data: bytes) -> tuple[float, list[str], tuple[float, ...]]:
