@@ -55,10 +55,17 @@ def test_commands_only_in_the_active_state(manager, dds_env):
     proc = start_mpc(dds_env, 'ros.autostart:=false', 'observer.enabled:=false')
     k = 0
 
-    def publish(count):
+    def publish(count, answered=False):
+        # answered: wait for the command answering the last sample (one that comes after
+        # the publishing, under load, would be counted with the next phase's).
         nonlocal k
         harness.publish([odometry(i) for i in range(k + 1, k + count + 1)])
         k += count
+        if answered:
+            last = 0.05 * k - 1e-6
+            harness.spin_until(lambda: harness.torque_stamps
+                               and max(harness.torque_stamps) >= last, 10,
+                               'the command answering the last sample')
         return len(harness.torques)
 
     try:
@@ -69,14 +76,14 @@ def test_commands_only_in_the_active_state(manager, dds_env):
         harness.spin_until(lambda: harness.matched >= 1, 30, 'the configured node to subscribe')
         assert publish(20) == 0  # configured, taking odometry, silent
         transition(harness, Transition.TRANSITION_ACTIVATE)
-        active = publish(20)
+        active = publish(20, answered=True)
         assert active >= 15  # one per odometry sample (held between steps)
         transition(harness, Transition.TRANSITION_DEACTIVATE)
         harness.spin_until(lambda: len(harness.torques) > active, 5, 'the zero command')
         assert harness.torques[active:] == [0.0]
         assert publish(20) == active + 1  # then silence
         transition(harness, Transition.TRANSITION_ACTIVATE)
-        again = publish(20)
+        again = publish(20, answered=True)
         assert again >= active + 1 + 15 and any(n != 0.0 for n in harness.torques[active + 1:])
         transition(harness, Transition.TRANSITION_DEACTIVATE)
         transition(harness, Transition.TRANSITION_CLEANUP)
