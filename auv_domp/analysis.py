@@ -387,14 +387,15 @@ def run_metrics(run: BagRun) -> dict[str, Any]:
 
 
 def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'auto',
-                   progress: Callable[[int, int], None] | None = None
-                   ) -> tuple[Recording, Config]:
+                   progress: Callable[[int, int], None] | None = None,
+                   span: tuple[float, float] | None = None) -> tuple[Recording, Config]:
     """Odometry and commands of a bag for :func:`auv_domp.identification.identify`, and the
     run's parameters (``config``, else the bag's stored ones, else the defaults).
 
     ``kind`` picks the command: ``fin`` (``rudder_angle``), ``torque`` (``rudder_torque``) or
     ``auto``: what the simulated plant took (``plant.input``) when the bag stores parameters,
-    else the fin angle when the bag has one.
+    else the fin angle when the bag has one. ``span``: (start, duration) s from the first
+    odometry stamp, the part kept (default all).
 
     Raises
     ------
@@ -406,7 +407,7 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     odom, command, kind, config = _samples(
         bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
         'identification needs odometry and the {kind} commands', TORQUE, progress,
-        derived=_horizontal_speed)
+        derived=_horizontal_speed, span=span)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind,
                      horizontal=odom[:, 7]), config
@@ -422,13 +423,14 @@ def _horizontal_speed(row: tuple[float, ...]) -> float:
 
 def read_vertical_recording(bag: str | Path, config: Config | None = None,
                             kind: str = 'auto',
-                            progress: Callable[[int, int], None] | None = None):
+                            progress: Callable[[int, int], None] | None = None,
+                            span: tuple[float, float] | None = None):
     """The vertical odometry and stern-plane commands of a bag for
     :func:`auv_domp.vertical_identification.identify_vertical`, and the run's parameters.
 
     ``kind``: ``fin`` (``stern_angle``), ``torque`` (``torque.y`` of ``rudder_torque``) or
     ``auto`` (what the plant took, ``plant.input``, when the bag stores parameters, else the
-    stern-plane angle when the bag has one).
+    stern-plane angle when the bag has one); ``span`` as in :func:`read_recording`.
 
     Raises
     ------
@@ -440,7 +442,7 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
     odom, command, kind, config = _samples(
         bag, config, kind, [3, 5, 8, 9, 6], 5, STERN, STERN_JOINT,
         'vertical identification needs odometry and the stern-plane commands (a run with '
-        'vertical.enabled)', f'{TORQUE} (torque.y)', progress)
+        'vertical.enabled)', f'{TORQUE} (torque.y)', progress, span=span)
     return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
                              command_t=command[:, 0], command=command[:, 1], kind=kind), config
 
@@ -448,14 +450,17 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
 def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns: list[int],
              torque_field: int, fin_topic: str, fin_joint: str, need: str, torque_topic: str,
              progress: Callable[[int, int], None] | None = None,
-             derived: Callable[[tuple[float, ...]], float] | None = None):
+             derived: Callable[[tuple[float, ...]], float] | None = None,
+             span: tuple[float, float] | None = None):
     """The odometry rows (stamp, then the ``odometry_columns`` of :func:`_odometry_row`, and
     ``derived`` of the row when given) and
     the chosen commands (stamp, value: field ``torque_field`` of
     :func:`auv_domp.recording.cdr.vector_pair_stamped` of ``rudder_torque``, or
     ``fin_joint``'s position on ``fin_topic``) of a bag, the command kind chosen (``auto``:
     what the plant took, ``plant.input``, when the bag stores parameters, else the fin angle
-    when it has one) and the run's parameters.
+    when it has one) and the run's parameters. ``span`` (start, duration), s from the first
+    odometry stamp: only the samples within it and the commands in force over it are kept
+    (the memory of that part only).
 
     Raises
     ------
@@ -467,23 +472,29 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry = Rows(len(columns) + (derived is not None))
-    commands = {'fin': Rows(2), 'torque': Rows(2)}
+    commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
+    window = _Span(span)
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
                 row = _odometry_row(message.data)
-                odometry.append([row[k] for k in columns]
-                                + ([derived(row)] if derived is not None else []))
+                if window.holds(row[0], first=True):
+                    odometry.append([row[k] for k in columns]
+                                    + ([derived(row)] if derived is not None else []))
             elif message.topic == TORQUE:
                 fields = cdr.vector_pair_stamped(message.data)
-                commands['torque'].append((fields[0], fields[torque_field]))
+                commands['torque'].add(window, fields[0], fields[torque_field])
             else:
                 t, names, positions = cdr.joint_state(message.data)
                 delta = fin_position(names, positions, fin_joint)
                 if delta is not None:
-                    commands['fin'].append((t, delta))
+                    commands['fin'].add(window, t, delta)
     except cdr.CdrError as err:
         raise _damaged(reader, message, err) from None
+    if span is not None and not len(odometry) and window.start is not None:
+        part = f'{span[0]:g} s' + (f' for {span[1]:g} s' if math.isfinite(span[1]) else '')
+        raise BagError(f'{bag}: no odometry from {part} after the first odometry sample; the '
+                       'recording is shorter')
     custom = custom_data(bag, reader)
     stored = 'auv_domp.params' in custom
     config, _ = _config(bag, custom, config)
@@ -494,7 +505,55 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
         missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
                             if not have)
         raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
-    return odometry.array(), commands[kind].array(), kind, config
+    return odometry.array(), commands[kind].array(window), kind, config
+
+
+class _Span:
+    """The part of a recording to keep: (start, duration) s from its first odometry stamp
+    (None: all of it)."""
+
+    def __init__(self, span: tuple[float, float] | None) -> None:
+        self.span = span
+        self.start: float | None = None if span is not None else -math.inf
+        self.end = math.inf
+
+    def holds(self, stamp: float, first: bool = False) -> bool:
+        """Whether ``stamp`` (s) is within the span; ``first``: an odometry stamp, the
+        first of which fixes the span."""
+        if self.start is None:
+            if not first:
+                return True  # (before the first odometry: kept as the span may start here)
+            self.start = stamp + self.span[0]
+            self.end = self.start + self.span[1]
+        return self.start <= stamp <= self.end
+
+
+class _SpanCommands:
+    """Commands (stamp, value) of a span: those stamped within it, after the one in force at
+    its start."""
+
+    def __init__(self) -> None:
+        self.rows = Rows(2)
+        self.early: list[tuple[float, float]] = []  # before the first odometry (a few)
+        self.before: tuple[float, float] | None = None  # the newest before the span
+
+    def add(self, window: _Span, stamp: float, value: float) -> None:
+        if window.start is None:
+            self.early.append((stamp, value))
+        elif stamp < window.start:
+            self.before = (stamp, value)
+        elif stamp <= window.end:
+            self.rows.append((stamp, value))
+
+    def __len__(self) -> int:
+        return len(self.rows) + len(self.early) + (self.before is not None)
+
+    def array(self, window: _Span) -> Array:
+        """The rows in arrival order, the one in force at the span's start first."""
+        before = [row for row in self.early if row[0] < window.start]
+        within = [row for row in self.early if window.start <= row[0] <= window.end]
+        first = [self.before] if self.before is not None else before[-1:]
+        return np.concatenate((np.array(first + within).reshape(-1, 2), self.rows.array()))
 
 
 def read_run_config(bag: str | Path, config: Config | None = None) -> Config:

@@ -354,6 +354,32 @@ def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_window
     assert json.dumps(streamed) == json.dumps(analyze(tmp_path / 'twice'))
 
 
+def test_identify_reads_only_the_part_of_the_recording_asked_for(tmp_path):
+    # identify --start/--duration: the odometry samples within the part (from the first
+    # odometry stamp) and the commands over it, the one in force at its start first; the
+    # rest of a long mission's bag is streamed past, not kept.
+    from auv_domp.analysis import read_recording
+    bag = SAMPLES / 'paper_A_observer'
+    whole, _ = read_recording(bag, kind='torque')
+    part, _ = read_recording(bag, kind='torque', span=(50.0, 100.0))
+    start = whole.t[0] + 50.0
+    inside = (whole.t >= start) & (whole.t <= start + 100.0)
+    assert np.array_equal(part.t, whole.t[inside]) and part.t.size == 2001
+    assert np.array_equal(part.twist, whole.twist[inside])
+    assert np.array_equal(part.horizontal, whole.horizontal[inside])
+    commands = (whole.command_t >= start) & (whole.command_t <= start + 100.0)
+    in_force = np.flatnonzero(whole.command_t < start)[-1]
+    assert np.array_equal(part.command_t, np.r_[whole.command_t[in_force],
+                                                whole.command_t[commands]])
+    assert np.array_equal(part.command, np.r_[whole.command[in_force],
+                                              whole.command[commands]])
+    proc = auv_domp('identify', str(bag), '--start', '1000')
+    assert proc.returncode == 2 and proc.stderr.count('\n') == 1
+    assert 'no odometry from 1000 s after the first odometry sample' in proc.stderr
+    proc = auv_domp('identify', str(bag), '--duration', 'nan')
+    assert proc.returncode == 2 and "'nan' must be a finite number > 0" in proc.stderr
+
+
 def test_a_loop_topic_of_another_type_is_refused(tmp_path):
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter

@@ -4,11 +4,13 @@ held-out data, and written as the vehicle's params file."""
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 import sys
 
 from auv_domp.cli import options
 from auv_domp.config import ConfigError
+from auv_domp.recording.replay_options import number
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -39,6 +41,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    'recording shows above the prior\'s (default: never above it)')
     p.add_argument('--force', action='store_true',
                    help='write the file even when the held-out prediction is too far off')
+    p.add_argument('--start', type=number(float, 0.0, False), default=0.0, metavar='S',
+                   help='identify from S seconds after the first odometry sample (default 0)')
+    p.add_argument('--duration', type=number(float, 0.0, True), metavar='S',
+                   help='identify from S seconds of the recording (default: to its end); '
+                   'only that part is kept in memory, so a part of a long mission\'s bag '
+                   'takes the memory of that part')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
     p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
     options.add_json(p)
@@ -55,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
 
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
         recording, prior = read_recording(args.bag, options.bag_config(args), args.input,
-                                          progress)
+                                          progress, _span(args))
     result, summary = _fitted(args, lambda: identify(recording, prior,
                                                      args.allow_limit_increase))
     if args.out:
@@ -96,13 +104,20 @@ def _plane(args: argparse.Namespace) -> str:
     return 'vertical' if vertical and not excited else 'horizontal'
 
 
+def _span(args: argparse.Namespace) -> tuple[float, float] | None:
+    """The part of the recording asked for (start, duration), s; None: all of it."""
+    if args.start == 0.0 and args.duration is None:
+        return None
+    return args.start, math.inf if args.duration is None else args.duration
+
+
 def _run_vertical(args: argparse.Namespace) -> int:
     from auv_domp.analysis import read_vertical_recording
     from auv_domp.vertical_identification import identify_vertical, write_vertical_params
 
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
         recording, prior = read_vertical_recording(args.bag, options.bag_config(args),
-                                                   args.input, progress)
+                                                   args.input, progress, _span(args))
     result, summary = _fitted(args, lambda: identify_vertical(recording, prior))
     if args.out:
         summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))

@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 
 
-def _number(kind: type, low: float, open_low: bool):
+def number(kind: type, low: float, open_low: bool):
     """An argparse type: a finite ``kind`` above ``low`` (``open_low``) or at least it."""
     def parse(text: str):
         try:
@@ -27,13 +27,13 @@ def _number(kind: type, low: float, open_low: bool):
 def add_replay_arguments(parser: argparse.ArgumentParser) -> None:
     """Add BAG, --rate, --topics, --loop, --start, --clock and --wait-for-subscribers."""
     parser.add_argument('bag', help='bag directory or .mcap file')
-    parser.add_argument('--rate', type=_number(float, 0.0, True), default=1.0,
+    parser.add_argument('--rate', type=number(float, 0.0, True), default=1.0,
                         help='speed factor (default 1)')
     parser.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
     parser.add_argument('--loop', action='store_true', help='start again at the end')
-    parser.add_argument('--start', type=_number(float, 0.0, False), default=0.0, metavar='S',
+    parser.add_argument('--start', type=number(float, 0.0, False), default=0.0, metavar='S',
                         help='skip the first S seconds of the bag')
     parser.add_argument('--clock', action='store_true', help='publish /clock from log times')
-    parser.add_argument('--wait-for-subscribers', type=_number(int, 0, False), default=0,
+    parser.add_argument('--wait-for-subscribers', type=number(int, 0, False), default=0,
                         metavar='N',
                         help='wait until every topic has N matched subscriptions (max 30 s)')
