@@ -407,18 +407,20 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     odom, command, kind, config = _samples(
         bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
         'identification needs odometry and the {kind} commands', TORQUE, progress,
-        derived=_horizontal_speed, span=span)
+        derived=_horizontal_kinematics, span=span)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind,
-                     horizontal=odom[:, 7]), config
+                     horizontal=odom[:, 7], yaw_rate_scale=odom[:, 8]), config
 
 
-def _horizontal_speed(row: tuple[float, ...]) -> float:
-    """The horizontal part of the body velocity along the heading of an odometry row of
-    :func:`_odometry_row`, ``u cos(pitch) + w sin(pitch)``, m/s (the surge speed itself for a
-    level vehicle)."""
+def _horizontal_kinematics(row: tuple[float, ...]) -> tuple[float, float]:
+    """Of an odometry row of :func:`_odometry_row`: the horizontal part of the body velocity
+    along the heading, ``u cos(pitch) + w sin(pitch)``, m/s (the surge speed itself for a
+    level vehicle), and the yaw-rate scale ``1 / cos(pitch)`` (the heading turns at ``r``
+    times it)."""
     pitch = row[5]
-    return row[6] * math.cos(pitch) + row[8] * math.sin(pitch)
+    cos = math.cos(pitch)
+    return row[6] * cos + row[8] * math.sin(pitch), 1.0 / cos
 
 
 def read_vertical_recording(bag: str | Path, config: Config | None = None,
@@ -450,10 +452,10 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
 def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns: list[int],
              torque_field: int, fin_topic: str, fin_joint: str, need: str, torque_topic: str,
              progress: Callable[[int, int], None] | None = None,
-             derived: Callable[[tuple[float, ...]], float] | None = None,
+             derived: Callable[[tuple[float, ...]], tuple[float, ...]] | None = None,
              span: tuple[float, float] | None = None):
     """The odometry rows (stamp, then the ``odometry_columns`` of :func:`_odometry_row`, and
-    ``derived`` of the row when given) and
+    the two values ``derived`` of the row when given) and
     the chosen commands (stamp, value: field ``torque_field`` of
     :func:`auv_domp.recording.cdr.vector_pair_stamped` of ``rudder_torque``, or
     ``fin_joint``'s position on ``fin_topic``) of a bag, the command kind chosen (``auto``:
@@ -471,7 +473,7 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     bag = Path(bag)
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
-    odometry = Rows(len(columns) + (derived is not None))
+    odometry = Rows(len(columns) + (2 if derived is not None else 0))
     commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
     window = _Span(span)
     try:
@@ -480,7 +482,7 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
                 row = _odometry_row(message.data)
                 if window.holds(row[0], first=True):
                     odometry.append([row[k] for k in columns]
-                                    + ([derived(row)] if derived is not None else []))
+                                    + (list(derived(row)) if derived is not None else []))
             elif message.topic == TORQUE:
                 fields = cdr.vector_pair_stamped(message.data)
                 commands['torque'].add(window, fields[0], fields[torque_field])

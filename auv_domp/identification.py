@@ -132,6 +132,8 @@ class Recording:
     horizontal : (n,) the body velocity's horizontal part along the heading, m/s: ``u
         cos(pitch) + w sin(pitch)`` of a vehicle that pitches (the position moves at it);
         None: ``u`` (level).
+    yaw_rate_scale : (n,) ``1 / cos(pitch)``: the heading turns at ``r`` times it; None: 1
+        (level).
     """
 
     t: Array
@@ -141,11 +143,17 @@ class Recording:
     command: Array
     kind: str
     horizontal: Array | None = None
+    yaw_rate_scale: Array | None = None
 
     @property
     def along(self) -> Array:
         """:attr:`horizontal`, or the surge speed of a level recording, m/s."""
         return self.twist[:, 0] if self.horizontal is None else self.horizontal
+
+    @property
+    def turn(self) -> Array:
+        """:attr:`yaw_rate_scale`, or ones for a level recording."""
+        return np.ones(self.t.size) if self.yaw_rate_scale is None else self.yaw_rate_scale
 
 
 @dataclass
@@ -264,28 +272,33 @@ class _Segment:
     r: Array
     command: Array
     u_h: Array  # the horizontal part of the body velocity along the heading, m/s
+    k_psi: Array  # the yaw-rate scale 1 / cos(pitch)
 
 
 def finite_part(recording: Recording) -> tuple[Recording, int, int]:
     """``recording`` without its non-finite odometry samples and commands (a NaN from a
     navigation filter, an Inf from a driver), and how many of each were dropped."""
     odom = np.isfinite(recording.t) & np.all(np.isfinite(recording.pose), axis=1) & np.all(
-        np.isfinite(recording.twist), axis=1) & np.isfinite(recording.along)
+        np.isfinite(recording.twist), axis=1) & np.isfinite(recording.along) & np.isfinite(
+        recording.turn)
     commands = np.isfinite(recording.command_t) & np.isfinite(recording.command)
     horizontal = None if recording.horizontal is None else recording.horizontal[odom]
+    scale = None if recording.yaw_rate_scale is None else recording.yaw_rate_scale[odom]
     kept = dataclasses.replace(recording, t=recording.t[odom], pose=recording.pose[odom],
                                twist=recording.twist[odom], horizontal=horizontal,
+                               yaw_rate_scale=scale,
                                command_t=recording.command_t[commands],
                                command=recording.command[commands])
     return kept, int(np.sum(~odom)), int(np.sum(~commands))
 
 
 def _prepare(recording: Recording) -> list[_Segment]:
-    t, pose, twist, along = recording.t, recording.pose, recording.twist, recording.along
+    t, pose, twist = recording.t, recording.pose, recording.twist
+    along, turn = recording.along, recording.turn
     order = np.argsort(t, kind='stable')
-    t, pose, twist, along = t[order], pose[order], twist[order], along[order]
+    t, pose, twist, along, turn = t[order], pose[order], twist[order], along[order], turn[order]
     keep = np.concatenate(([True], np.diff(t) > 1e-9))
-    t, pose, twist, along = t[keep], pose[keep], twist[keep], along[keep]
+    t, pose, twist, along, turn = t[keep], pose[keep], twist[keep], along[keep], turn[keep]
     command = held_command(t, recording.command_t, recording.command)
     out = []
     for part in segments(t):
@@ -295,7 +308,7 @@ def _prepare(recording: Recording) -> list[_Segment]:
         out.append(_Segment(dt=float(np.median(np.diff(ts))), t=ts, X=pose[part, 0],
                             Y=pose[part, 1], yaw=np.unwrap(pose[part, 2]), u=twist[part, 0],
                             v=twist[part, 1], r=twist[part, 2], command=command[part],
-                            u_h=along[part]))
+                            u_h=along[part], k_psi=turn[part]))
     return out
 
 
@@ -792,7 +805,7 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
             pred = [s[:3].copy()]
             for k in range(k0, k0 + steps):
                 delta = _fin(part.command[k], part.u[k], kind, vehicle)
-                s = step(s, delta, d, part.u[k], part.u_h[k]).full().ravel()
+                s = step(s, delta, d, part.u[k], part.u_h[k], part.k_psi[k]).full().ravel()
                 pred.append(s[:3].copy())
             pred = np.array(pred)
             end = k0 + steps

@@ -81,7 +81,7 @@ def dynamics(x, N, w, p: VehicleParams, u=None):
     ], symbolic)
 
 
-def plant_dynamics(s, delta, d, p: VehicleParams, u=None, u_h=None):
+def plant_dynamics(s, delta, d, p: VehicleParams, u=None, u_h=None, yaw_rate_scale=None):
     """World-frame vehicle for simulation: the same model with the line along the world x axis,
     driven by the fin through a first-order lag.
 
@@ -97,6 +97,8 @@ def plant_dynamics(s, delta, d, p: VehicleParams, u=None, u_h=None):
         w sin(theta)`` of a vehicle pitched by ``theta`` (nose down) with heave velocity ``w``
         (up); default ``u`` (level). It moves the position; the sway and yaw dynamics take
         ``u``.
+    yaw_rate_scale : ``1 / cos(theta)`` of a vehicle pitched by ``theta`` without roll: the
+        heading turns at ``r / cos(theta)`` (the Euler-angle kinematics); default 1 (level).
 
     Returns
     -------
@@ -119,6 +121,8 @@ def plant_dynamics(s, delta, d, p: VehicleParams, u=None, u_h=None):
         fmin, fmax = (ca.fmin, ca.fmax) if symbolic else (np.minimum, np.maximum)
         N = fmin(fmax(N, -p.torque_limit), p.torque_limit)
     rate = dynamics(x, N, w, p, u)
+    if yaw_rate_scale is not None:
+        rate[1] = x[3] * yaw_rate_scale + w[1]
     if u_h is None:
         u_h = u
     else:
@@ -251,15 +255,16 @@ def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonl
 
 
 def plant_step_function(p: VehicleParams, dt: float, substeps: int) -> ca.Function:
-    """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u, u_h) -> s+`` on
-    the state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on the fin
-    command, the environment, the surge speed and its horizontal component ``u_h``: ``u`` for
-    a level vehicle)."""
+    """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u, u_h, k_psi) ->
+    s+`` on the state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on
+    the fin command, the environment, the surge speed, its horizontal component ``u_h`` and
+    the yaw-rate scale ``k_psi = 1 / cos(pitch)``: ``u`` and 1 for a level vehicle)."""
     s = ca.SX.sym('s', 6)
     delta = ca.SX.sym('delta')
     d = ca.SX.sym('d', 5)
     u = ca.SX.sym('u')
     u_h = ca.SX.sym('u_h')
-    s_next = rk4(lambda si: plant_dynamics(si, delta, d, p, u, u_h), s, dt, substeps)
-    return ca.Function('G', [s, delta, d, u, u_h], [s_next], ['s', 'delta', 'd', 'u', 'u_h'],
-                       ['s_next'])
+    k_psi = ca.SX.sym('k_psi')
+    s_next = rk4(lambda si: plant_dynamics(si, delta, d, p, u, u_h, k_psi), s, dt, substeps)
+    return ca.Function('G', [s, delta, d, u, u_h, k_psi], [s_next],
+                       ['s', 'delta', 'd', 'u', 'u_h', 'k_psi'], ['s_next'])

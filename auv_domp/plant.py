@@ -75,7 +75,8 @@ class Plant:
     u : surge speed of the period being integrated, m/s.
     attitude : (pitch rad, positive nose down; heave velocity m/s, up) of the vehicle over
         the next period, set by the vertical plane's plant: the position moves at the
-        horizontal part ``u cos(pitch) + w sin(pitch)`` of the body velocity. (0, 0): level.
+        horizontal part ``u cos(pitch) + w sin(pitch)`` of the body velocity and the heading
+        turns at ``r / cos(pitch)``. (0, 0): level.
     t : simulated time, s.
     current : (2,) world current of the period being integrated, m/s.
     """
@@ -149,7 +150,7 @@ class Plant:
         pitch, heave = self.attitude
         u_h = self.u * math.cos(pitch) + heave * math.sin(pitch)
         states = step(s, np.full((1, periods), delta), np.tile(self._d[:, None], periods),
-                      self.u, u_h)
+                      self.u, u_h, 1.0 / math.cos(pitch))
         states = states.full().T
         self.s = states[-1, :5].copy()
         # Without a lag the fin is the command itself (plant_dynamics); with one, its mean

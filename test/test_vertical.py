@@ -260,6 +260,25 @@ def test_the_vertical_plane_moves_the_horizontal_one_only_through_the_3d_kinemat
     assert np.array_equal(flat.x, level.x) and np.array_equal(flat.N, level.N)
 
 
+def test_a_pitched_plant_turns_at_r_over_cos_pitch():
+    # Without roll the heading turns at r / cos(theta) (Euler angles): from the same state
+    # and command, the pitched plant's heading change is the level one's over cos(theta),
+    # with the same sway and yaw rate (their dynamics do not see the heading).
+    import math
+    from auv_domp.plant import Plant
+    config = Config().replace(plant__initial_twist=[0.1, 0.02])
+    turns = {}
+    for pitch in (0.0, 0.3):
+        plant = Plant(config, 0.2)
+        plant.attitude = (pitch, 0.0)
+        before = plant.s.copy()
+        after = plant.advance(3.0)[-1]
+        turns[pitch] = after[2] - before[2], after[3:5]
+    assert abs(turns[0.0][0]) > 1e-3
+    assert turns[0.3][0] == pytest.approx(turns[0.0][0] / math.cos(0.3), rel=1e-12)
+    assert np.array_equal(turns[0.3][1], turns[0.0][1])
+
+
 def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does():
     # Np * Nc = 420 > FUSED_LIMIT: the rollout evaluation, its soft bounds in NumPy. (Np = 50
     # at 0.2 s fails: 10 s of the unstable pitch mode, e^15, is beyond single shooting.)
