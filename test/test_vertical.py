@@ -279,6 +279,20 @@ def test_a_pitched_plant_turns_at_r_over_cos_pitch():
     assert np.array_equal(turns[0.3][1], turns[0.0][1])
 
 
+def test_a_vertical_horizon_single_shooting_cannot_hold_is_refused_by_name():
+    # vertical.Np = 50 at 2.5 m/s: 10 s of the +1.56 1/s pitch mode, e^15.6, which the SQP
+    # fails to solve at 30 to 851 steps in 1000 on the 3-D survey: refused with the largest
+    # horizon it holds at that speed; at 1 m/s the mode is slow and 50 steps are taken.
+    from auv_domp.control.vertical_guidance import VerticalGuidance
+    config = Config().replace(vertical__enabled=True, vertical__Np=50, vertical__Nc=10)
+    with pytest.raises(ConfigError, match=r'vertical\.Np = 50 predicts 10 s of the unstable '
+                       r'pitch mode \(\+1\.56 1/s at vehicle\.u = 2\.5 m/s\).*at most 41'):
+        VerticalGuidance(config, Route.from_config(config))
+    VerticalGuidance(config.replace(vertical__Np=41), Route.from_config(config))
+    slow = config.replace(vehicle__u=1.0)
+    VerticalGuidance(slow, Route.from_config(slow))
+
+
 def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does():
     # Np * Nc = 420 > FUSED_LIMIT: the rollout evaluation, its soft bounds in NumPy. (Np = 50
     # at 0.2 s fails: 10 s of the unstable pitch mode, e^15, is beyond single shooting.)

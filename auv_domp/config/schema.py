@@ -525,7 +525,9 @@ class VerticalParams:
                    'periods; REMUS is open-loop unstable in pitch at speed, doubling in about '
                    '0.4 s at 2.5 m/s, so it needs a faster loop than the horizontal plane)',
                    low=0.0, low_open=True, high=10.0, read_only=True)
-    Np: int = _p(15, 'prediction horizon of the vertical MPC, steps', low=1, high=500)
+    Np: int = _p(15, 'prediction horizon of the vertical MPC, steps (the controller refuses one '
+                 'over which the unstable pitch mode grows beyond e^13: 41 steps of 0.2 s at '
+                 '2.5 m/s for REMUS)', low=1, high=500)
     Nc: int = _p(10, 'control horizon of the vertical MPC, steps (moments held after Nc)',
                  low=1, high=500)
     substeps: int = _p(2, 'RK4 sub-steps per vertical control period in the prediction',

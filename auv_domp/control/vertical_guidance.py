@@ -66,7 +66,8 @@ class VerticalGuidance(VerticalEstimator):
         elif vertical.controller == 'zigzag':
             self.controller = VerticalZigzag(vertical, vertical.Ts)
         else:
-            self.controller = VerticalMpc(vertical, config.mpc.offset_free, config.mpc.max_iter)
+            self.controller = VerticalMpc(vertical, config.mpc.offset_free, config.mpc.max_iter,
+                                          speed=config.vehicle.u)
         self.command: VerticalCommand | None = None  # the last step's
         self._next_time: float | None = None  # the next control instant, s
         self._last: tuple[Array, float, float] | None = None  # (x, M, u) of the last sample

@@ -23,21 +23,29 @@ where that cannot be built.
 
 from __future__ import annotations
 
+import math
 import time
 from typing import NamedTuple
 
+import casadi as ca
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.config import VerticalParams
+from auv_domp.config import ConfigError, VerticalParams
 from auv_domp.control.condensed import CondensedSolver, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
-from auv_domp.vertical_model import discrete_model, NX, steady_state
+from auv_domp.vertical_model import discrete_model, dynamics, NX, steady_state
 
 Array = npt.NDArray[np.float64]
 
 UNBOUNDED = 1e9
 """Bound of the states that have none (heave velocity, pitch rate)."""
+
+MAX_GROWTH = 13.0
+"""The largest growth over the horizon of the unstable pitch mode, as a natural log, that
+the single-shooting SQP solves reliably: on the 3-D survey at 2.5 m/s (+1.56 1/s) 40 steps
+of 0.2 s (e^12.5) fail 1 to 18 steps in 1000, 45 (e^14.0) 175 and 50 (e^15.6) 30 to 851,
+by ``vertical.Nc``."""
 
 PITCH_MARGIN = 0.01
 """The plan keeps the pitch this far inside ``theta_max``, rad: the soft bound lets a stage
@@ -78,13 +86,22 @@ class VerticalMpc:
     vertical : the vertical plane's coefficients, limits and weights.
     offset_free : track the steady state under the estimate (else zero).
     max_iter : SQP iterations per solve.
+    speed : the vehicle's nominal surge speed, m/s, at which the horizon is checked
+        (:func:`check_horizon`); None: not checked.
+
+    Raises
+    ------
+    ConfigError
+        for a horizon beyond :func:`check_horizon`'s.
     """
 
     def __init__(self, vertical: VerticalParams, offset_free: bool = True,
-                 max_iter: int = 50) -> None:
+                 max_iter: int = 50, speed: float | None = None) -> None:
         self.params = vertical
         self.offset_free = offset_free
         self._F = discrete_model(vertical, vertical.Ts, vertical.substeps)
+        if speed is not None:
+            check_horizon(vertical, speed)
         no_terminal = np.zeros((NX, NX))
         self._native: NativeStep | None = None
         try:
@@ -176,3 +193,30 @@ class VerticalMpc:
                                           -M_max, M_max)
         M = min(max(float(M_pred[0]), -M_max), M_max)
         return VerticalStep(M, success, status, solve_time, iterations, X, M_pred, M_max)
+
+
+def unstable_rate(vertical: VerticalParams, u: float) -> float:
+    """The growth rate of the vertical model linearised about level flight at surge speed
+    ``u`` (m/s): the largest real part of its eigenvalues, 1/s (0 when nothing grows)."""
+    x = ca.SX.sym('x', NX)
+    A = ca.Function('A', [x], [ca.jacobian(dynamics(x, 0.0, np.zeros(NX), vertical, u), x)])
+    return max(0.0, float(np.linalg.eigvals(np.array(A(np.zeros(NX)))).real.max()))
+
+
+def check_horizon(vertical: VerticalParams, u: float) -> None:
+    """Refuse a vertical horizon over which the unstable pitch mode grows beyond
+    :data:`MAX_GROWTH` at surge speed ``u`` (m/s): single shooting cannot solve it.
+
+    Raises
+    ------
+    ConfigError
+        naming ``vertical.Np``, the growth and the largest horizon allowed.
+    """
+    rate = unstable_rate(vertical, u) * vertical.Ts  # per step
+    if rate * vertical.Np <= MAX_GROWTH:
+        return
+    raise ConfigError(
+        f'vertical.Np = {vertical.Np} predicts {vertical.Np * vertical.Ts:g} s of the unstable '
+        f'pitch mode (+{rate / vertical.Ts:.2f} 1/s at vehicle.u = {u:g} m/s), a growth of '
+        f'e^{rate * vertical.Np:.1f}; the single-shooting solver holds up to '
+        f'e^{MAX_GROWTH:g}: vertical.Np at most {math.floor(MAX_GROWTH / rate)} at this speed')
