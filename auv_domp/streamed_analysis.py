@@ -119,10 +119,11 @@ class _Held:
     start (the first of its stamp)."""
 
     def __init__(self) -> None:
-        self._carry = np.empty((0, 2))
+        self._carry: Array | None = None  # the first row of the newest stamp so far
 
     def rows(self, new: Array) -> Array:
-        rows = np.concatenate((self._carry, new)) if len(self._carry) else new
+        """The commands a window needs: the one in force at its start, then its own."""
+        rows = new if self._carry is None else np.concatenate((self._carry, new))
         if len(rows):
             newest = rows[:, 0] == rows[:, 0].max()
             self._carry = rows[np.flatnonzero(newest)[:1]]
