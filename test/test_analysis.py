@@ -54,6 +54,13 @@ def test_analyze_cli_and_plots(tmp_path):
     settle = next(line for line in lines if 'settling time' in line)
     assert settle.count('not settled') == 2 and not settle.rstrip().endswith('s')
     assert 'e+' not in proc.stdout
+    # Without --plot compare reads each bag streamed: the figures of the analysis in memory.
+    proc = auv_domp('compare', str(SAMPLES / 'paper_A_observer'),
+                    str(SAMPLES / 'paper_A_no_observer'), '--json')
+    runs = json.loads(proc.stdout)['runs']
+    names = ('paper_A_observer', 'paper_A_no_observer')
+    assert [json.dumps(r) for r in runs.values()] == [json.dumps(analyze(SAMPLES / name))
+                                                      for name in names]
 
 
 def test_bad_input_is_one_line_and_nonzero(tmp_path):

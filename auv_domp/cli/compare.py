@@ -13,8 +13,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``compare`` subcommand."""
     p = sub.add_parser('compare', help='overlay two recorded runs',
                        description='Tabulate the metrics of two bags side by side (with '
-                       'units; the vertical plane where both have it) and, with --plot, '
-                       'overlay them on the paper figure set.')
+                       'units; the vertical plane where both have it; in bounded memory for '
+                       'recordings of any length) and, with --plot, overlay them on the paper '
+                       'figure set (the whole runs in memory).')
     p.add_argument('bag_a')
     p.add_argument('bag_b')
     options.add_params(p, 'parameters if the bags have none')
@@ -30,13 +31,18 @@ def run(args: argparse.Namespace) -> int:
     from auv_domp.analysis import read_run, run_metrics
     from auv_domp.metrics import compare_table
     from auv_domp.plots import commands_the_fin, plot_runs
+    from auv_domp.streamed_analysis import analyze_streamed
 
     config = options.bag_config(args)
     bags = (args.bag_a, args.bag_b)
-    runs = []
+    runs, rows = [], {}
     for bag in bags:
         with options.bag_progress(args, f'reading {Path(bag).name}') as progress:
-            runs.append(read_run(bag, config, progress))
+            if args.plot:  # the figure needs the whole runs
+                runs.append(read_run(bag, config, progress))
+                rows[bag] = run_metrics(runs[-1])
+            else:  # the figures alone, in bounded memory
+                rows[bag] = analyze_streamed(bag, config, progress)
     if args.plot:
         # Beside the torque, the fin angle of a run that steered by it (NaN for the other).
         fin = [r.fin is not None and commands_the_fin(r.config) for r in runs]
@@ -45,7 +51,6 @@ def run(args: argparse.Namespace) -> int:
                   args.plot, f'{Path(args.bag_a).name} against {Path(args.bag_b).name}',
                   N_max=runs[0].config.vehicle.N_max, fins=fins if any(fin) else None,
                   delta_max=runs[0].config.vehicle.delta_max)
-    rows = {bag: run_metrics(run) for bag, run in zip(bags, runs)}
 
     def show_text() -> None:
         names = [Path(bag).name for bag in rows]
