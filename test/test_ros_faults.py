@@ -512,6 +512,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         client = harness.service(SetParameters, 'set_parameters')
         before, first = resident_mb(proc.pid), len(harness.torque_arrivals)
         values, futures, k = (0.0015, 0.0025), [], 21
+        sent = {}  # storm sample stamp (s) -> when it was published (monotonic s)
         start = time.monotonic()
         next_set = next_odom = start
         while time.monotonic() - start < STORM:
@@ -523,6 +524,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
                 next_set = max(next_set + 0.01, now - 0.01)
             if now >= next_odom:
                 harness.odom.publish(odometry(k))
+                sent[round(0.05 * k, 6)] = time.monotonic()
                 k += 1
                 next_odom += 0.05
             harness.executor.spin_once(timeout_sec=0.001)
@@ -530,15 +532,23 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         harness.publish([odometry(j) for j in range(k, k + 40)])
         after = resident_mb(proc.pid)
         gaps = np.diff(harness.torque_arrivals[first:])
+        # The node's own delay: each storm sample's publication to its command's arrival (a
+        # gap in arrivals can also be this process starved, publishing late).
+        answers = dict(zip((round(t, 6) for t in harness.torque_stamps),
+                           harness.torque_arrivals))
+        delays = [answers[t] - sent[t] for t in sent if t in answers]
         answered = [n for n, f in enumerate(futures) if f.done()]
         print(f'storm: {len(futures)} changes ({len(answered)} answered), max gap '
-              f'{gaps.max():.3f} s, resident {before:.0f} -> {after:.0f} MB')
+              f'{gaps.max():.3f} s, max delay {max(delays):.3f} s, odometry gap '
+              f'{np.diff(sorted(sent.values())).max():.3f} s, resident {before:.0f} -> '
+              f'{after:.0f} MB')
         assert all(futures[n].result().results[0].successful for n in answered)
         # At most 10 requests wait, so the rate follows the node's answers: 3000 sent in 30 s
         # idle (max gap 0.068 s, 112 -> 116 MB); in CI beside the suite's other worker a 5 s
         # storm sent 333 of 500 (each change builds a controller).
         assert len(answered) == len(futures) > 0.5 * STORM * 100
         assert gaps.max() < 0.3, gaps.max()
+        assert len(delays) == len(sent) and max(delays) < 0.25, max(delays)
         assert_bounded(harness.torques)
         from rcl_interfaces.srv import GetParameters
         answer = harness.service(GetParameters, 'get_parameters').call_async(
@@ -547,6 +557,14 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         assert answer.result().values[0].double_value == values[answered[-1] % 2]
         harness.spin_until(lambda: harness.statuses and int(
             harness.statuses[-1][2]['rebuilds']) >= 1, 10, 'a new controller in charge')
+        # The changes are built once they pause, or once a second while they go on (a
+        # build per change took the interpreter from the steps: 0.49 s from a sample to its
+        # command beside four busy processes, 0.066 s since).
+        from auv_domp.ros.mpc_node import REBUILD_WAIT
+        settled = time.monotonic() + 2 * REBUILD_WAIT
+        harness.spin_until(lambda: time.monotonic() > settled, 5, 'the last diagnostics')
+        rebuilds = int(harness.statuses[-1][2]['rebuilds'])
+        assert 1 <= rebuilds <= STORM / REBUILD_WAIT + 2, rebuilds
         assert after - before < 30
     finally:
         stop(proc)

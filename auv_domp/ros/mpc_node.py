@@ -111,6 +111,10 @@ MARKER_PERIOD = 1.0
 STALE_CHECK_PERIOD = 0.1
 """How often the input ages are checked, steady-clock seconds."""
 
+REBUILD_SETTLE = 0.1
+"""A parameter change is built once no other has come for this long, s."""
+REBUILD_WAIT = 1.0
+"""...or once changes have kept coming for this long, s (a storm still takes effect)."""
 LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: DiagnosticStatus.ERROR}
 """The status levels of :func:`auv_domp.control.health.controller_status` as diagnostic
 levels."""
@@ -301,9 +305,7 @@ class MpcNode(Managed, LifecycleNode):
         """Worker thread: build the controller of the newest requested configuration (a new
         solver may need gcc for seconds) and hand it over."""
         while True:
-            config = self._requests.get()
-            while not self._requests.empty():  # only the newest request matters
-                config = self._requests.get()
+            config = self._newest_request()
             normal_scheduling()  # a build (gcc for seconds) must not hold a real-time core
             start = time.monotonic()
             try:
@@ -316,6 +318,20 @@ class MpcNode(Managed, LifecycleNode):
                 continue
             with self._built_lock:
                 self._built = (config, guidance, vertical, time.monotonic() - start)
+
+    def _newest_request(self) -> Config:
+        """The newest configuration requested once the requests pause for
+        :data:`REBUILD_SETTLE` s (or after :data:`REBUILD_WAIT` s of a storm): only the
+        newest matters, and a build per change of a dragged slider would take the
+        interpreter from the control steps."""
+        config = self._requests.get()
+        deadline = time.monotonic() + REBUILD_WAIT
+        while (remaining := deadline - time.monotonic()) > 0.0:
+            try:
+                config = self._requests.get(timeout=min(REBUILD_SETTLE, remaining))
+            except queue.Empty:
+                break
+        return config
 
     def _take_over(self) -> None:
         """Put a controller built by :meth:`_builder` in charge, between two steps."""
