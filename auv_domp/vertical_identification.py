@@ -34,6 +34,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.config import Config, VerticalParams
+from auv_domp.control.vertical_mpc import largest_horizon, MAX_GROWTH, unstable_rate
 from auv_domp.identification import (_stack_segments, _trapezoids,
                                      _lagged_integrals, _windows, Coefficient, held_command,
                                      HOLDOUT, IdentificationError, lagged, LAGS, MIN_DURATION,
@@ -305,12 +306,29 @@ def identify_vertical(recording: VerticalRecording, prior: Config) -> VerticalId
                               for name in (*coefficients, 'stern_time_constant')},
                            **no_excitation(prior))
     u = float(np.median(np.concatenate([p.u for p in parts])))
+    config, reasons = _horizon_held(config)
     config, reason = choose_weight(config, u)
     fit = {'pitch_residual_std': sigma_q, 'heave_residual_std': sigma_w,
            'pitch_condition': cond_q, 'heave_condition': cond_w,
            'quadratic_pitch_damping': quad_q, 'quadratic_heave_damping': quad_w}
     return VerticalIdentification(config.vertical, coefficients, tau, disturbances, fit,
-                                  validation, config, warnings, [reason], windows)
+                                  validation, config, warnings, [reason, *reasons], windows)
+
+
+def _horizon_held(config: Config) -> tuple[Config, list[str]]:
+    """``config`` with ``vertical.Np`` (and ``Nc``) lowered to the largest horizon the
+    controller takes for the identified model at ``vehicle.u``
+    (:func:`~auv_domp.control.vertical_mpc.check_horizon`: a file it would refuse is not
+    written), and why (nothing when the prior's horizon holds)."""
+    vertical = config.vertical
+    largest = largest_horizon(vertical, config.vehicle.u)
+    if largest is None or vertical.Np <= largest:
+        return config, []
+    config = config.replace(vertical__Np=largest, vertical__Nc=min(vertical.Nc, largest))
+    return config, [f'vertical.Np = {largest} (the prior\'s {vertical.Np}): the identified '
+                    f'pitch mode grows +{unstable_rate(vertical, config.vehicle.u):.2f} 1/s '
+                    f'at vehicle.u = {config.vehicle.u:g} m/s, and the controller takes no '
+                    f'horizon over which it grows beyond e^{MAX_GROWTH:g}']
 
 
 WEIGHT_FACTORS = 0.5 ** np.arange(7)

@@ -355,8 +355,8 @@ def test_the_vertical_zigzag_identifies_the_ratios_and_an_mpc_run_is_refused():
                           * v.pitch_damping_quadratic,
                           plant_vertical__stern_gain=0.7 * v.stern_gain,
                           plant_vertical__restoring=1.5 * v.restoring, sim__duration=200.0)
-    result = identify_vertical(_vertical_recording(
-        simulate(plant.replace(vertical__controller='zigzag'))), prior)
+    recording = _vertical_recording(simulate(plant.replace(vertical__controller='zigzag')))
+    result = identify_vertical(recording, prior)
     true, found = plant.plant_vertical, result.vertical
     assert found.pitch_inertia == v.pitch_inertia  # the prior's
     for name in ('stern_gain', 'restoring', 'munk', 'pitch_damping'):  # measured 2-8 % off
@@ -367,6 +367,15 @@ def test_the_vertical_zigzag_identifies_the_ratios_and_an_mpc_run_is_refused():
     # The prior's weight is an unstable law on the identified model (measured: inf).
     assert result.config.vertical.R < v.R and 'vertical.R' in result.reasons[0]
     assert result.config.vertical.controller == 'mpc'  # the file flies no excitation
+    # A prior horizon of 40 steps holds the prior's model (e^12.5) but not the identified,
+    # faster one: the file gets the largest the controller takes for it, and says why.
+    from auv_domp.control.vertical_mpc import check_horizon, largest_horizon
+    assert result.config.vertical.Np == v.Np  # 15 steps hold both
+    long = identify_vertical(recording, prior.replace(vertical__Np=40))
+    assert long.config.vertical.Np == largest_horizon(long.vertical, prior.vehicle.u) < 40
+    check_horizon(long.config.vertical, prior.vehicle.u)
+    assert any(r.startswith(f'vertical.Np = {long.config.vertical.Np} (the prior\'s 40)')
+               for r in long.reasons)
     with pytest.raises(IdentificationError, match='reversed .* vertical zig-zag'):
         identify_vertical(_vertical_recording(simulate(plant.replace(sim__duration=60.0))),
                           prior)

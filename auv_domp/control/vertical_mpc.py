@@ -203,6 +203,13 @@ def unstable_rate(vertical: VerticalParams, u: float) -> float:
     return max(0.0, float(np.linalg.eigvals(np.array(A(np.zeros(NX)))).real.max()))
 
 
+def largest_horizon(vertical: VerticalParams, u: float) -> int | None:
+    """The largest ``vertical.Np`` :func:`check_horizon` takes at surge speed ``u`` (m/s);
+    None: any (nothing grows)."""
+    rate = unstable_rate(vertical, u) * vertical.Ts
+    return math.floor(MAX_GROWTH / rate) if rate > 0.0 else None
+
+
 def check_horizon(vertical: VerticalParams, u: float) -> None:
     """Refuse a vertical horizon over which the unstable pitch mode grows beyond
     :data:`MAX_GROWTH` at surge speed ``u`` (m/s): single shooting cannot solve it.
@@ -212,11 +219,12 @@ def check_horizon(vertical: VerticalParams, u: float) -> None:
     ConfigError
         naming ``vertical.Np``, the growth and the largest horizon allowed.
     """
-    rate = unstable_rate(vertical, u) * vertical.Ts  # per step
-    if rate * vertical.Np <= MAX_GROWTH:
+    largest = largest_horizon(vertical, u)
+    if largest is None or vertical.Np <= largest:
         return
+    rate = unstable_rate(vertical, u)
     raise ConfigError(
         f'vertical.Np = {vertical.Np} predicts {vertical.Np * vertical.Ts:g} s of the unstable '
-        f'pitch mode (+{rate / vertical.Ts:.2f} 1/s at vehicle.u = {u:g} m/s), a growth of '
-        f'e^{rate * vertical.Np:.1f}; the single-shooting solver holds up to '
-        f'e^{MAX_GROWTH:g}: vertical.Np at most {math.floor(MAX_GROWTH / rate)} at this speed')
+        f'pitch mode (+{rate:.2f} 1/s at vehicle.u = {u:g} m/s), a growth of '
+        f'e^{rate * vertical.Ts * vertical.Np:.1f}; the single-shooting solver holds up to '
+        f'e^{MAX_GROWTH:g}: vertical.Np at most {largest} at this speed')
