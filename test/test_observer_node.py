@@ -431,19 +431,25 @@ def test_a_missing_stern_report_books_the_command_and_counts_it():
         rclpy.try_shutdown(context=context)
 
 
+def stern_feedback_mpc_node():
+    """mpc_node in this process with stern-plane feedback, no observer and the PID in the
+    vertical plane (no solver to build): (context, node, config)."""
+    from auv_domp.ros.mpc_node import MpcNode
+    config = VERTICAL.replace(observer__input='feedback', observer__enabled=False,
+                              vertical__controller='pid')
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    return context, MpcNode(context=context, parameter_overrides=overrides(config)), config
+
+
 def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
     # mpc_node with stern feedback: a sample whose joint_states has not come is parked (no
     # command answers it yet); the report releases it, and the vertical estimator books the
     # reported angle as the core's VerticalGuidance does. Reports that stop for longer than
     # safety.odom_timeout are no longer waited for: the command then books, counted.
     from auv_domp.control.vertical_guidance import VerticalGuidance
-    from auv_domp.ros.mpc_node import MpcNode
     from auv_domp.route import Route
-    config = VERTICAL.replace(observer__input='feedback', observer__enabled=False,
-                              vertical__controller='pid')
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    context, node, config = stern_feedback_mpc_node()
     sent = []
     node._send = lambda command, seconds, u, M=0.0: sent.append(round(seconds, 9))
     reference = VerticalGuidance(config, Route.from_config(config))
@@ -479,12 +485,7 @@ def test_mpc_node_matches_stern_reports_with_a_changed_feedback_tolerance():
     # a period, and as a fallback to the command once the new controller with 0.0 is in.
     import time
     from rclpy.parameter import Parameter
-    from auv_domp.ros.mpc_node import MpcNode
-    config = VERTICAL.replace(observer__input='feedback', observer__enabled=False,
-                              vertical__controller='pid')
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    context, node, config = stern_feedback_mpc_node()
     node._send = lambda command, seconds, u, M=0.0: None
     try:
         def sample(k):
