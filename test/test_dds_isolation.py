@@ -63,3 +63,21 @@ def test_a_node_listens_on_loopback_only(tmp_path, dds_env):
     # Beyond loopback only the kernel's ephemeral send sockets of rmw's own UDP transport.
     first, last = map(int, Path('/proc/sys/net/ipv4/ip_local_port_range').read_text().split())
     assert all(first <= p <= last for a, p in sockets if a != '127.0.0.1'), sockets
+
+
+def test_processes_alive_at_once_never_pick_the_same_domain():
+    # pick_domain_id derives an id from the process id: two living processes whose ids give
+    # the same one (as a test worker and a run once did in CI) now get different ids, the
+    # second the next free one (the claim is a lock the process holds while it lives).
+    import sys
+    code = ('import sys, time; from auv_domp.runtime.dds import pick_domain_id; '
+            'print(pick_domain_id(seed=1000), flush=True); sys.stdin.read()')
+    first = subprocess.Popen([sys.executable, '-c', code], stdin=subprocess.PIPE,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        held = int(first.stdout.readline())
+        second = subprocess.run([sys.executable, '-c', code], input='', capture_output=True,
+                                text=True, timeout=60)
+        assert int(second.stdout) != held
+    finally:
+        first.communicate('', timeout=60)

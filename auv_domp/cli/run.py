@@ -30,8 +30,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--speed', type=float, default=10.0, metavar='K',
                    help='real-time factor of the plant (default 10)')
     options.add_controller(p)
-    options.add_domain_id(p, 'ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else derived from '
-                          'the process id, 1..100)')
+    options.add_domain_id(p, 'ROS_DOMAIN_ID (default: $AUV_DOMP_DOMAIN_ID, else one in 1..100 '
+                          'that no other living process picked, from the process id)')
     p.add_argument('--plot', metavar='FILE.png', help='write the e, psi, v, r, N figure')
     p.add_argument('--bag', metavar='DIR', help='record the run to this rosbag2 MCAP bag '
                    f'directory (with {RUN_METRICS} beside the file)')

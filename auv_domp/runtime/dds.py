@@ -6,8 +6,10 @@ imported by any process of a run.
 
 from __future__ import annotations
 
+import fcntl
 import os
 from pathlib import Path
+import tempfile
 from typing import Mapping
 
 FASTDDS_PROFILE = Path(__file__).with_name('fastdds_loopback.xml')
@@ -17,10 +19,42 @@ DOMAIN_ID_RANGE = (1, 101)
 """Domain ids handed out for isolated runs (0 is left to the user's own graph)."""
 
 
+CLAIMS = Path(tempfile.gettempdir()) / 'auv_domp_domains'
+"""One lock file per domain id: a process that picked an id holds its lock while it lives."""
+
+_claimed: list = []  # the open lock files of this process's claims
+
+
 def pick_domain_id(seed: int | None = None) -> int:
-    """A ROS_DOMAIN_ID in DOMAIN_ID_RANGE derived from ``seed`` (default: this process id)."""
+    """A ROS_DOMAIN_ID in DOMAIN_ID_RANGE that no other living process of this machine picked:
+    the first free from the one ``seed`` (default: this process id) gives, claimed for this
+    process's life (a lock on its file in :data:`CLAIMS`; two test workers and a run each
+    derived theirs from their process ids, and two such ids met once in CI: the run's nodes
+    took the other test's lifecycle transitions). When every id is held, the derived one."""
     low, high = DOMAIN_ID_RANGE
-    return low + (os.getpid() if seed is None else seed) % (high - low)
+    start = (os.getpid() if seed is None else seed) % (high - low)
+    for k in range(high - low):
+        domain = low + (start + k) % (high - low)
+        if _claim(domain):
+            return domain
+    return low + start
+
+
+def _claim(domain: int) -> bool:
+    """Lock ``domain``'s claim for this process; False when another holds it (or the claims
+    cannot be written here)."""
+    try:
+        CLAIMS.mkdir(exist_ok=True)
+        handle = open(CLAIMS / f'{domain}.lock', 'a')
+    except OSError:
+        return False
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.close()
+        return False
+    _claimed.append(handle)
+    return True
 
 
 def isolated_dds_environment(base: Mapping[str, str], domain_id: int | None = None
