@@ -514,3 +514,46 @@ def test_mpc_node_matches_stern_reports_with_a_changed_feedback_tolerance():
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_mpc_node_keeps_its_controller_when_a_new_vertical_horizon_is_refused():
+    # vertical.Np = 50 set at run time passes the parameter rules, but the vertical MPC
+    # refuses it (its pitch mode would grow e^15.6 over the horizon): the controller in charge
+    # goes on commanding, and a horizon it takes is built and put in charge after it.
+    import time
+    from rclpy.parameter import Parameter
+    from auv_domp.ros.mpc_node import MpcNode
+    config = VERTICAL.replace(observer__enabled=False)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    sent = []
+    node._send = lambda command, seconds, u, M=0.0: sent.append(round(seconds, 9))
+    try:
+        k = 0
+
+        def control_step():  # samples up to and through the next control step
+            nonlocal k
+            for _ in range(round(config.mpc.Ts / PERIOD) + 1):
+                node._on_odom(conversions.odometry(state(k), 2.5, k * PERIOD, 'odom',
+                                                   'base_link', vertical=vertical_state(k)))
+                k += 1
+
+        def change(Np):
+            assert node.set_parameters([Parameter('vertical.Np', value=Np)])[0].successful
+            deadline = time.monotonic() + 60.0
+            while not node._requests.empty() and time.monotonic() < deadline:
+                time.sleep(0.01)  # taken by the builder thread ...
+            time.sleep(0.5)  # ... which builds it (or fails) in far less
+
+        control_step()
+        change(50)
+        control_step()
+        assert node.rebuilds == 0 and node.vertical.controller.params.Np == 15
+        assert round((k - 1) * PERIOD, 9) in sent  # still commanding
+        change(20)
+        control_step()
+        assert node.rebuilds == 1 and node.vertical.controller.params.Np == 20
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
