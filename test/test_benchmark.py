@@ -54,6 +54,7 @@ def test_bench_quick_json_has_the_fields():
         assert step['vertical_max_move'] <= 0.05 * 0.2 * (1 + 1e-9)  # rad per vertical period
 
 
+@pytest.mark.ros  # a ROS loop: with the other ROS tests, one after another, never beside them
 def test_ros_latency_pairs_each_control_odometry_with_its_torque():
     from auv_domp.benchmark import ros_latency
     default = Path(__file__).resolve().parents[1] / 'config' / 'default.yaml'
