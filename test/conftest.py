@@ -9,6 +9,12 @@ environment set here.
 process with a domain of its own: the ROS tests (marker ``ros``) in one group, so that one
 worker runs them one after the other (two ROS loops at once on two cores would slow both),
 while the other worker takes the core's files, each file whole (its module fixtures once).
+An xdist worker lowers its CPU priority (``nice`` +10) when it starts its first test that
+starts no ROS node. The ROS tests check that the nodes answer each sample in time, and on two
+cores the core's simulations beside them took the CPU a node needed at that moment (in CI a
+0.36 s gap of mpc_node's commands while it built a new solver; 0.06 s at most alone). Raising
+the priority back needs privileges, so a worker stays lowered; the ROS group, the largest, is
+handed out first and runs before anything else on its worker.
 """
 
 import os
@@ -24,6 +30,17 @@ os.environ.update(isolated_dds_environment(os.environ))
 def dds_env() -> dict:
     """Environment for a subprocess that joins this test process's DDS domain."""
     return dict(os.environ)
+
+
+CORE_NICENESS = 10
+"""Niceness of a worker once it runs the core's tests (CPU share about a tenth of a node's
+when both want the CPU)."""
+
+
+def pytest_runtest_setup(item):
+    if (os.environ.get('PYTEST_XDIST_WORKER') and item.get_closest_marker('ros') is None
+            and os.nice(0) < CORE_NICENESS):
+        os.nice(CORE_NICENESS - os.nice(0))
 
 
 def pytest_collection_modifyitems(config, items):
