@@ -5,6 +5,8 @@ The C code is generated into a temporary directory of its own (never through the
 directory: a controller is rebuilt in a thread beside the running one, and chdir is
 process-wide), compiled with gcc (or cc) into ``cache_dir()`` under a name keyed by the code's
 sha256, and moved into place atomically, so that parallel builders never load half a file.
+The compiler runs at the lowest CPU priority (``nice`` 19 where ``nice`` is installed): a new
+solver is compiled beside the running controller, whose steps must keep the CPU.
 ``AUV_DOMP_NO_CODEGEN`` set, or no C compiler: nothing is compiled (:func:`compiler` is None).
 """
 
@@ -19,6 +21,11 @@ import tempfile
 from typing import Iterable
 
 import casadi as ca
+
+
+COMPILE_NICENESS = 19
+"""Niceness of the compiler: on two cores a build at the node's own priority, beside its
+steps and another busy process, left a gap of 0.36 s in mpc_node's commands."""
 
 
 class BuildFailed(RuntimeError):
@@ -73,12 +80,18 @@ def build_library(code: str, name: str, flags: Iterable[str], key: str = '') -> 
     with tempfile.TemporaryDirectory() as tmp:
         source = Path(tmp) / f'{name}.c'
         source.write_text(code)
-        result = subprocess.run([cc, *flags, str(source), '-o', str(partial), '-lm'],
-                                capture_output=True, text=True)
+        result = subprocess.run(_lowest_priority([cc, *flags, str(source), '-o', str(partial),
+                                                  '-lm']), capture_output=True, text=True)
     if result.returncode != 0:
         raise BuildFailed(result.stderr[-2000:])
     partial.replace(library)  # atomic: parallel builders never load half a file
     return library
+
+
+def _lowest_priority(command: list[str]) -> list[str]:
+    """``command`` run through ``nice`` at :data:`COMPILE_NICENESS`, where it is installed."""
+    nice = shutil.which('nice')
+    return [nice, '-n', str(COMPILE_NICENESS), *command] if nice else command
 
 
 def compile_function(function: ca.Function) -> ca.Function:
