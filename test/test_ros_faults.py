@@ -74,6 +74,7 @@ class Harness:
                                                event_callbacks=events)
         self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
         self.torques, self.torque_arrivals, self.torque_stamps, self.statuses = [], [], [], []
+        self.sent = {}  # odometry stamp (s, rounded) -> when it was published (monotonic s)
         self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, RELIABLE)
 
@@ -100,10 +101,27 @@ class Harness:
         for msg in messages:
             if clock:  # sim time: the clock reaches each stamp as its sample goes out
                 self.clock.publish(Clock(clock=msg.header.stamp))
-            self.odom.publish(msg)
+            self.send(msg)
             end = time.monotonic() + period
             while time.monotonic() < end:
                 self.executor.spin_once(timeout_sec=0.005)
+
+    def send(self, msg):
+        """Publish one odometry sample and note when."""
+        self.odom.publish(msg)
+        self.sent[round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)] = \
+            time.monotonic()
+
+    def delays(self, since, until):
+        """The node's own delay for each sample stamped in [``since``, ``until``) (s): its
+        publication here to the arrival of its first command, s (None for a sample never
+        answered). A gap between the commands' arrivals can also be this process starved,
+        publishing late."""
+        answers = {}
+        for stamp, arrival in zip(self.torque_stamps, self.torque_arrivals):
+            answers.setdefault(round(stamp, 6), arrival)
+        return [answers[t] - sent if t in answers else None
+                for t, sent in self.sent.items() if round(since, 6) <= t < round(until, 6)]
 
     def service(self, kind, name):
         """A client of mpc_node's service ``name`` of type ``kind``, once it is ready."""
@@ -273,6 +291,7 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
         harness.spin_until(future.done, 10, 'the parameter change')
         assert future.result().results[0].successful
         changed = len(harness.torque_arrivals)
+        since = 0.05 * 21
         k = 21
         while not (harness.statuses and int(harness.statuses[-1][2]['rebuilds']) >= 1):
             assert k < 1200, 'the new controller never took over'
@@ -280,9 +299,12 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
             k += 1
         harness.publish([odometry(j) for j in range(k, k + 10)])
         gaps = np.diff(harness.torque_arrivals[changed - 1:])
-        # One command per 20 Hz odometry sample throughout the build: never a gap near the
-        # stale timeout (0.5 s here).
-        assert gaps.max() < 0.3, gaps.max()
+        delays = harness.delays(since, 0.05 * k)
+        print(f'new solver: {len(delays)} samples, max delay '
+              f'{max(d or np.inf for d in delays):.3f} s, max gap {gaps.max():.3f} s')
+        # One command per 20 Hz odometry sample throughout the build, each well within the
+        # stale timeout (0.5 s here): 0.012 s at most alone, the build's gcc beside it.
+        assert None not in delays and max(delays) < 0.25, delays
         assert_bounded(harness.torques)
     finally:
         out = stop(proc)
@@ -487,7 +509,6 @@ STORM = float(os.environ.get('AUV_DOMP_STORM_S', 5.0))
 3000 changes all answered, max command gap 0.068 s, 112 -> 116 MB, on an idle machine); the
 suite runs 5 s, because beside the other worker's load a 30 s storm once saw a 0.41 s gap
 in CI (the gap is a timing figure)."""
-"""Seconds of the parameter storm in the suite (benchmarks/parameter_storm.py runs 30)."""
 
 
 def resident_mb(pid):
@@ -512,7 +533,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         client = harness.service(SetParameters, 'set_parameters')
         before, first = resident_mb(proc.pid), len(harness.torque_arrivals)
         values, futures, k = (0.0015, 0.0025), [], 21
-        sent = {}  # storm sample stamp (s) -> when it was published (monotonic s)
+        since = 0.05 * k
         start = time.monotonic()
         next_set = next_odom = start
         while time.monotonic() - start < STORM:
@@ -523,8 +544,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
                     Parameter('mpc.R', value=values[len(futures) % 2]).to_parameter_msg()])))
                 next_set = max(next_set + 0.01, now - 0.01)
             if now >= next_odom:
-                harness.odom.publish(odometry(k))
-                sent[round(0.05 * k, 6)] = time.monotonic()
+                harness.send(odometry(k))
                 k += 1
                 next_odom += 0.05
             harness.executor.spin_once(timeout_sec=0.001)
@@ -532,23 +552,22 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         harness.publish([odometry(j) for j in range(k, k + 40)])
         after = resident_mb(proc.pid)
         gaps = np.diff(harness.torque_arrivals[first:])
-        # The node's own delay: each storm sample's publication to its command's arrival (a
-        # gap in arrivals can also be this process starved, publishing late).
-        answers = dict(zip((round(t, 6) for t in harness.torque_stamps),
-                           harness.torque_arrivals))
-        delays = [answers[t] - sent[t] for t in sent if t in answers]
+        delays = harness.delays(since, 0.05 * k)
+        published = sorted(t for stamp, t in harness.sent.items()
+                           if round(since, 6) <= stamp < round(0.05 * k, 6))
         answered = [n for n, f in enumerate(futures) if f.done()]
         print(f'storm: {len(futures)} changes ({len(answered)} answered), max gap '
-              f'{gaps.max():.3f} s, max delay {max(delays):.3f} s, odometry gap '
-              f'{np.diff(sorted(sent.values())).max():.3f} s, resident {before:.0f} -> '
+              f'{gaps.max():.3f} s, max delay {max(d or np.inf for d in delays):.3f} s, '
+              f'odometry gap {np.diff(published).max():.3f} s, resident {before:.0f} -> '
               f'{after:.0f} MB')
         assert all(futures[n].result().results[0].successful for n in answered)
         # At most 10 requests wait, so the rate follows the node's answers: 3000 sent in 30 s
         # idle (max gap 0.068 s, 112 -> 116 MB); in CI beside the suite's other worker a 5 s
         # storm sent 333 of 500 (each change builds a controller).
         assert len(answered) == len(futures) > 0.5 * STORM * 100
-        assert gaps.max() < 0.3, gaps.max()
-        assert len(delays) == len(sent) and max(delays) < 0.25, max(delays)
+        # Every sample answered within half the stale timeout (the gap between commands is the
+        # odometry's own plus this).
+        assert None not in delays and max(delays) < 0.25, delays
         assert_bounded(harness.torques)
         from rcl_interfaces.srv import GetParameters
         answer = harness.service(GetParameters, 'get_parameters').call_async(
