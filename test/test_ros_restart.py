@@ -32,8 +32,12 @@ class Loop:
         self.params, self.env, self.logs, self.procs = params, env, logs, {}
         self.recorder = None
         if bag is not None:
+            # Ready once the topics the test reads back have reached it: a match seen by the
+            # recorder alone did not mean the observer had matched it (in CI the first
+            # observer's estimates never reached the bag before its kill).
             self.recorder = self._popen('recorder_node', [
                 sys.executable, '-m', 'auv_domp.ros.recorder_node', '--output', str(bag),
+                '--ready-after', 'odom', 'disturbance/current', 'rudder_torque',
                 '--ros-args', '-p', 'use_sim_time:=true'])
         for name in NODES:
             self.start(name)
@@ -105,8 +109,8 @@ def _observer_and_mpc(tmp_path, domain):
             return lambda: len(harness.torques) >= count + extra
 
         harness.spin_until(flowing(), 60, 'commands')
-        # The recorder has matched every publisher, and has had a second of sim time to
-        # record them, before the first kill.
+        # The recorder has matched every publisher, received the topics checked below, and
+        # has had a second of sim time to record them, before the first kill.
         call_until_success(harness.node, harness.executor, 'recorder_node/ready')
         harness.spin_until(flowing(), 60, 'commands while the recorder records')
         loop.kill('observer_node')
