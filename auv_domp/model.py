@@ -212,9 +212,12 @@ def _steady_terms(w, p: VehicleParams, u):
     return r, v, N, speed
 
 
+@functools.lru_cache(maxsize=16)
 def steady_state_function(p: VehicleParams) -> ca.Function:
     """:func:`steady_state` as a CasADi Function ``(w, u) -> (x_t, N_t, ok)`` for compiled
-    code: ``ok`` is 0 where no heading holds the line (then ``x_t`` is not meaningful)."""
+    code: ``ok`` is 0 where no heading holds the line (then ``x_t`` is not meaningful).
+    Built once per vehicle in a process, as :func:`discrete_model` (the native step's
+    library is kept per pair of the two)."""
     w, u = ca.SX.sym('w', NX), ca.SX.sym('u')
     r, v, N, speed = _steady_terms(w, p, u)
     ok = speed - ca.fabs(w[0]) > 0

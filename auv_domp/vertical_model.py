@@ -29,6 +29,7 @@ of the compiled functions, so a change of speed or of leg needs no rebuild.
 from __future__ import annotations
 
 import math
+from typing import Callable, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -127,7 +128,8 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
 
     ``q = -w2``; the heave velocity solves the heave equation with the moment of the pitch
     equation (Newton on one scalar); the pitch follows from the kinematics,
-    ``theta_r = atan2(w, u) + asin(w1 / sqrt(u^2 + w^2))``.
+    ``theta_r = atan2(w, u) + asin(w1 / sqrt(u^2 + w^2))``. The same formulas, as compiled
+    code for the native step: :func:`steady_state_function`.
 
     Returns
     -------
@@ -145,7 +147,10 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
     q = -w[1]
     heave = 0.0
     for _ in range(TARGET_ITERATIONS):
-        residual, slope = _heave_balance(heave, w, q, p, u, theta_p)
+        step = 1e-6  # the slope by a central difference
+        residual = _heave_residual(heave, w, q, p, u, theta_p, _FLOAT)
+        slope = (_heave_residual(heave + step, w, q, p, u, theta_p, _FLOAT)
+                 - _heave_residual(heave - step, w, q, p, u, theta_p, _FLOAT)) / (2 * step)
         step = residual / slope
         heave -= step
         if abs(step) <= 1e-15 * (1.0 + abs(heave)):
@@ -154,29 +159,64 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
     if abs(w[0]) >= speed:
         raise ValueError(f'vertical current across the leg {w[0]:g} m/s is not below the '
                          f'vehicle speed {speed:g} m/s')
-    theta = _pitch(heave, w[0], u)
-    M = _moment(theta, heave, q, w, p, u, theta_p)
+    theta = _pitch(heave, w[0], u, _FLOAT)
+    M = _moment(theta, heave, q, w, p, u, theta_p, _FLOAT)
     return np.array([0.0, theta, heave, q]), float(M)
 
 
-def _pitch(heave, w1, u):
-    return math.atan2(heave, u) + math.asin(min(max(w1 / math.hypot(u, heave), -1.0), 1.0))
+def steady_state_function(p: VerticalParams) -> ca.Function:
+    """:func:`steady_state` as a CasADi Function ``(w, c) -> (x_t, M_t, ok)`` with
+    ``c = [u, theta_p]``, for the native step: :data:`TARGET_ITERATIONS` Newton steps with
+    the exact slope; ``ok`` is 0 where the current normal to the leg is not below the speed
+    (then ``x_t`` is not meaningful)."""
+    w, c, h = ca.SX.sym('w', NX), ca.SX.sym('c', 2), ca.SX.sym('h')
+    u, theta_p, q = c[0], c[1], -w[1]
+    residual = _heave_residual(h, w, q, p, u, theta_p, _SYMBOLIC)
+    balance = ca.Function('balance', [h, w, c], [residual, ca.jacobian(residual, h)])
+    heave = ca.SX(0.0)
+    for _ in range(TARGET_ITERATIONS):
+        value, slope = balance(heave, w, c)
+        heave = heave - ca.if_else(slope != 0, value / slope, 0.0)
+    ok = ca.sqrt(u ** 2 + heave ** 2) - ca.fabs(w[0]) > 0
+    theta = _pitch(heave, w[0], u, _SYMBOLIC)
+    M = _moment(theta, heave, q, w, p, u, theta_p, _SYMBOLIC)
+    return ca.Function('auv_domp_target', [w, c], [ca.vertcat(0.0, theta, heave, q), M, ok],
+                       ['w', 'c'], ['x_t', 'M_t', 'ok'])
 
 
-def _moment(theta, heave, q, w, p: VerticalParams, u, theta_p):
+class _Functions(NamedTuple):
+    """The elementary functions of :func:`_pitch`, :func:`_moment` and
+    :func:`_heave_residual`, for floats or for CasADi expressions."""
+
+    sin: Callable
+    asin: Callable
+    atan2: Callable
+    hypot: Callable
+    fabs: Callable
+    clip: Callable
+
+
+_FLOAT = _Functions(math.sin, math.asin, math.atan2, math.hypot, abs,
+                    lambda x, lo, hi: min(max(x, lo), hi))
+_SYMBOLIC = _Functions(ca.sin, ca.asin, ca.atan2, lambda a, b: ca.sqrt(a ** 2 + b ** 2),
+                       ca.fabs, lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi))
+
+
+def _pitch(heave, w1, u, f: _Functions):
+    """Pitch relative to the leg that holds it with heave velocity ``heave``, rad."""
+    return f.atan2(heave, u) + f.asin(f.clip(w1 / f.hypot(u, heave), -1.0, 1.0))
+
+
+def _moment(theta, heave, q, w, p: VerticalParams, u, theta_p, f: _Functions):
     """Moment that zeroes the pitch equation, N m."""
-    return (-p.munk * u * heave + p.pitch_damping * u * q + p.pitch_damping_quadratic * abs(q)
-            * q + p.restoring * math.sin(theta + theta_p) - p.pitch_inertia * w[3])
+    return (-p.munk * u * heave + p.pitch_damping * u * q + p.pitch_damping_quadratic
+            * f.fabs(q) * q + p.restoring * f.sin(theta + theta_p) - p.pitch_inertia * w[3])
 
 
-def _heave_balance(heave, w, q, p: VerticalParams, u, theta_p):
-    """Residual of the heave equation at ``heave`` (with the moment that balances pitch) and
-    its derivative in ``heave`` (a central difference)."""
-    def residual(h):
-        theta = _pitch(h, w[0], u)
-        M = _moment(theta, h, q, w, p, u, theta_p)
-        return (-p.heave_damping * u * h + p.heave_coupling * u * q
-                - p.heave_damping_quadratic * abs(h) * h + p.net_buoyancy + p.stern_lift * M
-                + p.heave_mass * w[2])
-    step = 1e-6
-    return residual(heave), (residual(heave + step) - residual(heave - step)) / (2 * step)
+def _heave_residual(heave, w, q, p: VerticalParams, u, theta_p, f: _Functions):
+    """Residual of the heave equation at ``heave`` with the moment that balances pitch."""
+    theta = _pitch(heave, w[0], u, f)
+    M = _moment(theta, heave, q, w, p, u, theta_p, f)
+    return (-p.heave_damping * u * heave + p.heave_coupling * u * q
+            - p.heave_damping_quadratic * f.fabs(heave) * heave + p.net_buoyancy
+            + p.stern_lift * M + p.heave_mass * w[2])

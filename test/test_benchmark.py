@@ -45,8 +45,9 @@ def test_bench_quick_json_has_the_fields():
         assert step['native'] and step['limited_ms']['median'] > 0.0
         assert step['max_move']['limited'] <= step['move_limit'] * (1 + 1e-9)
     assert any(s['max_move']['free'] > s['move_limit'] for s in result['rate_limited'])
-    # The 3-D step beside the 2-D one: the vertical solves of a horizontal period added (a
-    # figure, not a target: x3.4 and x8.5 measured, five vertical solves per horizontal one).
+    # The 3-D step beside the 2-D one: the vertical steps of a horizontal period added (a
+    # figure, not a target: x3.5 and x9.4-10.6 measured, five vertical steps per horizontal
+    # one).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0

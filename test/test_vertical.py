@@ -12,7 +12,8 @@ from auv_domp.control.vertical_mpc import PITCH_MARGIN, VerticalMpc
 from auv_domp.docs_figures import survey3d_runs
 from auv_domp.metrics import line_end_samples
 from auv_domp.simulator import simulate
-from auv_domp.vertical_model import discrete_model, dynamics, steady_state
+from auv_domp.vertical_model import (discrete_model, dynamics, steady_state,
+                                     steady_state_function)
 from auv_domp.vertical_route import DepthProfile
 from auv_domp.route import Route
 
@@ -29,6 +30,24 @@ def test_the_steady_state_zeroes_the_model_under_a_disturbance():
         x, M = steady_state(w, VERTICAL, U, theta_p)
         assert np.max(np.abs(dynamics(x, M, w, VERTICAL, U, theta_p))) < 1e-12
         assert x[0] == 0.0 and abs(M) < VERTICAL.n_max_at(U)
+
+
+def test_the_compiled_steady_state_is_the_python_one():
+    # The native step's target (Newton with the exact slope, unrolled) against the Python one
+    # (central differences, stopped at rounding): measured 2e-15 over 500 disturbances.
+    target = steady_state_function(VERTICAL)
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        w = rng.normal(0.0, [0.2, 0.02, 0.3, 0.5])
+        u, theta_p = rng.uniform(0.5, 2.5), rng.uniform(-0.3, 0.3)
+        x_t, M_t, ok = (np.asarray(a).ravel() for a in target(w, [u, theta_p]))
+        x, M = steady_state(w, VERTICAL, u, theta_p)
+        assert ok == 1.0
+        np.testing.assert_allclose(x_t, x, rtol=0, atol=1e-12)
+        assert M_t == pytest.approx(M, rel=1e-12, abs=1e-12)
+    with pytest.raises(ValueError):  # a current across the leg faster than the vehicle
+        steady_state([3.0, 0.0, 0.0, 0.0], VERTICAL, U)
+    assert float(target([3.0, 0.0, 0.0, 0.0], [U, 0.0])[2]) == 0.0
 
 
 def test_numpy_and_casadi_give_the_same_rates():

@@ -39,7 +39,8 @@ import scipy.linalg
 
 from auv_domp.control.condensed import CondensedSolver, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
-from auv_domp.model import discrete_model, linearise, NX, steady_state
+from auv_domp.model import (discrete_model, linearise, NX, steady_state,
+                            steady_state_function)
 from auv_domp.config import MpcParams, VehicleParams
 
 Array = npt.NDArray[np.float64]
@@ -95,8 +96,9 @@ class Mpc:
             # The whole step in one native call (auv_domp/control/native.py); the Python-driven
             # solver where that cannot be built.
             try:
-                self._native = NativeStep(self._F, vehicle, params.Np, params.Nc, params.Q,
-                                          params.R, self._terminal_weight(), params.max_iter,
+                self._native = NativeStep(self._F, steady_state_function(vehicle), params.Np,
+                                          params.Nc, params.Q, params.R,
+                                          self._terminal_weight(), params.max_iter,
                                           params.offset_free, params.time_budget, params.rti)
             except NativeUnavailable:
                 self._native = None

@@ -32,7 +32,7 @@ import numpy.typing as npt
 from auv_domp.control.codegen import (build_library, BuildFailed, cache_dir, compiler,
                                       generate)
 from auv_domp.control.condensed import RateLimit
-from auv_domp.model import NX, steady_state_function
+from auv_domp.model import NX
 
 Array = npt.NDArray[np.float64]
 
@@ -78,19 +78,18 @@ def no_target(n_par: int) -> ca.Function:
 
 
 _LIBRARIES: dict[tuple, Path] = {}
-"""The library of each (model, vehicle) built in this process: a rebuild for a new weight or
+"""The library of each (model, target) built in this process: a rebuild for a new weight or
 horizon (the same model) skips the code generation (20 ms) as the disk cache skips gcc."""
 
 
-def _library(F: ca.Function, vehicle) -> Path:
-    """The step's library for the model ``F`` (and the offset-free target of ``vehicle``;
-    None: targets always given)."""
+def _library(F: ca.Function, target: ca.Function | None) -> Path:
+    """The step's library for the model ``F`` and the offset-free ``target`` (None: targets
+    always given)."""
     if compiler() is None:  # (asked at every build: AUV_DOMP_NO_CODEGEN may be set since)
         raise NativeUnavailable('no C compiler')
-    key = (F, vehicle, cache_dir())
+    key = (F, target, cache_dir())
     if key not in _LIBRARIES or not _LIBRARIES[key].is_file():
-        target = no_target(F.size1_in(3)) if vehicle is None else steady_state_function(vehicle)
-        _LIBRARIES[key] = _build(F, target)
+        _LIBRARIES[key] = _build(F, no_target(F.size1_in(3)) if target is None else target)
     return _LIBRARIES[key]
 
 
@@ -124,8 +123,9 @@ class NativeStep:
     ----------
     F : one control period of the prediction model, ``F(x, N, w, u) -> x+`` (``u`` the
         scheduled inputs: the surge speed, or a vector starting with it).
-    vehicle : the prediction model's vehicle (for the offset-free target); None for a model
-        whose targets are always given (:func:`no_target`).
+    target : the offset-free steady state, ``(w, u) -> (x_t, N_t, ok)`` (``u`` as in ``F``;
+        :func:`auv_domp.model.steady_state_function`); None for a model whose targets are
+        always given (:func:`no_target`).
     Np, Nc, Q, R, P, max_iter, offset_free, time_budget, rti : as in ``MpcParams`` (``P``
         the (4, 4) terminal weight; ``time_budget`` s, 0: none; ``rti``: one Gauss-Newton
         step per warm-started call, used without a convergence test).
@@ -137,12 +137,12 @@ class NativeStep:
         when the library cannot be built.
     """
 
-    def __init__(self, F: ca.Function, vehicle, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
-                 P: Array, max_iter: int, offset_free: bool, time_budget: float,
-                 rti: bool = False, soft: float = 0.0) -> None:
+    def __init__(self, F: ca.Function, target: ca.Function | None, Np: int, Nc: int,
+                 Q: npt.ArrayLike, R: float, P: Array, max_iter: int, offset_free: bool,
+                 time_budget: float, rti: bool = False, soft: float = 0.0) -> None:
         self.Np, self.Nc = Np, Nc
         n_par = F.size1_in(3)
-        lib = ctypes.CDLL(str(_library(F, vehicle)))
+        lib = ctypes.CDLL(str(_library(F, target)))
         self._call = lib.auv_domp_call
         self._call.restype = ctypes.c_int
         self._call.argtypes = [ctypes.c_void_p]

@@ -10,15 +10,15 @@ Problem at each step, with the estimate ``what`` held over the horizon (the twin
          |M_{i+1} - M_i| <= k_s u^2 rate Ts, |M_0 - M_prev| <= k_s u^2 rate Ts  (rate > 0)
 
 ``(x_t, M_t)`` is the steady state that holds the leg under ``what``
-(:func:`auv_domp.vertical_model.steady_state`; zero without ``mpc.offset_free``): offset-free
-in depth. The pitch limit ``|theta| <= theta_max`` and the depth envelope are soft (the weight
-``rho = vertical.envelope_weight``), because a hard state bound can be infeasible after a
-disturbance; ``lo, hi`` bound ``theta_r`` to ``+-theta_max - theta_p`` and ``e_z`` to the
-envelope at the vehicle's position. Solved by the condensed Gauss-Newton SQP in one native
-call (:mod:`auv_domp.control.native`, the horizontal plane's step with the leg's pitch as a
-second scheduled input, the soft bounds and, under ``vertical.stern_rate_limit``, the moves
-as its QP's variables), or by the Python-driven path of :mod:`auv_domp.control.condensed`
-where that cannot be built.
+(:func:`auv_domp.vertical_model.steady_state`, computed inside the native call; zero without
+``mpc.offset_free``): offset-free in depth. The pitch limit ``|theta| <= theta_max`` and the
+depth envelope are soft (the weight ``rho = vertical.envelope_weight``), because a hard state
+bound can be infeasible after a disturbance; ``lo, hi`` bound ``theta_r`` to ``+-theta_max -
+theta_p`` and ``e_z`` to the envelope at the vehicle's position. Solved by the condensed
+Gauss-Newton SQP in one native call (:mod:`auv_domp.control.native`, the horizontal plane's
+step with the leg's pitch as a second scheduled input, the soft bounds and, under
+``vertical.stern_rate_limit``, the moves as its QP's variables), or by the Python-driven path
+of :mod:`auv_domp.control.condensed` where that cannot be built.
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ import numpy.typing as npt
 from auv_domp.config import ConfigError, VerticalParams
 from auv_domp.control.condensed import CondensedSolver, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
-from auv_domp.vertical_model import discrete_model, dynamics, NX, steady_state
+from auv_domp.vertical_model import (discrete_model, dynamics, NX, steady_state,
+                                     steady_state_function)
 
 Array = npt.NDArray[np.float64]
 
@@ -61,7 +62,7 @@ class VerticalStep(NamedTuple):
     M : stern-plane moment to apply, N m, within [-M_max(u), M_max(u)].
     success : the solver converged and its plan was used.
     status : the solver's status text, or the reason for a fallback.
-    solve_time : wall time of the step, s.
+    solve_time : wall time of the step (the target, the bounds and the solve), s.
     iterations : solver iterations.
     x_pred : (Np + 1, 4) predicted [e_z, theta_r, w, q].
     M_pred : (Np,) planned moments, N m.
@@ -105,8 +106,9 @@ class VerticalMpc:
         no_terminal = np.zeros((NX, NX))
         self._native: NativeStep | None = None
         try:
-            self._native = NativeStep(self._F, None, vertical.Np, vertical.Nc, vertical.Q,
-                                      vertical.R, no_terminal, max_iter, False, 0.0,
+            self._native = NativeStep(self._F, steady_state_function(vertical), vertical.Np,
+                                      vertical.Nc, vertical.Q, vertical.R, no_terminal,
+                                      max_iter, offset_free, 0.0,
                                       soft=vertical.envelope_weight)
         except NativeUnavailable:
             self._native = None
@@ -163,23 +165,22 @@ class VerticalMpc:
         ``u`` (m/s) on a leg of pitch ``theta_p`` (rad), with the envelope as the range of
         ``e_z`` (m) the plan must stay within and ``previous`` the moment last commanded
         (N m; the start of the first move under ``vertical.stern_rate_limit``)."""
+        start = time.perf_counter()
         x = np.asarray(x, dtype=float)
         w_hat = np.asarray(w_hat, dtype=float)
         prm = self.params
         M_max = prm.n_max_at(u)
-        x_t, M_t = self.target(w_hat, u, theta_p)
-        targets = np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t)
         bounds = self.bounds(theta_p, e_z_range)
-        start = time.perf_counter()
         rate = self.rate_limit(u, M_max, previous)
-        if self._native is not None:
+        if self._native is not None:  # the target computed inside, as the horizontal one's
             success, status, iterations, X, _ = self._native.solve(
-                x, w_hat, (u, theta_p), M_max, targets, self._U is not None, bounds, rate)
+                x, w_hat, (u, theta_p), M_max, None, self._U is not None, bounds, rate)
             U = self._native.U.copy()
         else:
+            x_t, M_t = self.target(w_hat, u, theta_p)
             U, X, success, iterations, status = self._solver.solve_from(
-                self._U, x, w_hat, *targets, np.array([u, theta_p]), M_max, rate=rate,
-                bounds=bounds)
+                self._U, x, w_hat, np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t),
+                np.array([u, theta_p]), M_max, rate=rate, bounds=bounds)
         solve_time = time.perf_counter() - start
         success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
         if success:
