@@ -39,7 +39,7 @@ def test_bench_quick_json_has_the_fields():
                                                            'max_ms'}
         assert problem['rti_iae'] == pytest.approx(problem['iae'], rel=1e-3)  # 1e-4 measured
     # The step under the fin rate limit, native, beside the step without, from the paper's
-    # start, where the limit binds (a figure, not a target: x1.2-1.6 measured).
+    # start, where the limit binds (a figure, not a target: x1.30-1.40 measured).
     assert [(s['Np'], s['Nc']) for s in result['rate_limited']] == [(10, 10), (50, 50)]
     for step in result['rate_limited']:
         assert step['native'] and step['limited_ms']['median'] > 0.0

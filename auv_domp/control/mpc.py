@@ -153,7 +153,7 @@ class Mpc:
         previous = None
         if self.previous_fin is not None:
             N_prev = self.vehicle.fin_torque(self.previous_fin, u)
-            previous = float(np.clip(N_prev, -N_max, N_max))
+            previous = min(max(N_prev, -N_max), N_max)  # (np.clip: 5 us of a 30 us step)
         return RateLimit(self.vehicle.rudder_gain * u ** 2 * rate * self.params.Ts, previous)
 
     def target(self, w_hat: npt.ArrayLike, u: float | None = None) -> tuple[Array, float]:
