@@ -173,7 +173,9 @@ class VerticalMpc:
         bounds = self.bounds(theta_p, e_z_range)
         rate = self.rate_limit(u, M_max, previous)
         if self._native is not None:  # the target computed inside, as the horizontal one's
-            success, status, iterations, X, _ = self._native.solve(
+            # A finite answer is part of the native step's success (its cost sums every
+            # predicted state), as in Mpc.step.
+            success, status, iterations, X, plan = self._native.solve(
                 x, w_hat, (u, theta_p), M_max, None, self._U is not None, bounds, rate)
             U = self._native.U.copy()
         else:
@@ -181,11 +183,12 @@ class VerticalMpc:
             U, X, success, iterations, status = self._solver.solve_from(
                 self._U, x, w_hat, np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t),
                 np.array([u, theta_p]), M_max, rate=rate, bounds=bounds)
+            success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
+            plan = U[self._index]
         solve_time = time.perf_counter() - start
-        success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
         if success:
-            self._U, self._plan = U, U[self._index]
-            M_pred = self._plan
+            self._U = U
+            M_pred = self._plan = plan
         else:
             self.failures += 1
             self._U = None
