@@ -167,7 +167,7 @@ def vertical_trace_metrics(odometry: npt.ArrayLike, moments: npt.ArrayLike, conf
     figures (``solve_ms``, ``solver_failures``) come from the MPC's diagnostics status."""
     trace = VerticalTrace(config)
     columns = trace.samples(unique_samples(odometry, 8, end), moments)
-    metrics = vertical_metrics(*columns[:2], *columns[2:])
+    metrics = vertical_metrics(*columns)
     return with_vertical_diagnostics(metrics, diagnostics)
 
 
