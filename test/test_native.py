@@ -1,9 +1,13 @@
 """The native control step: the same KKT point as IPOPT, the same target, stage targets, the
 time budget, and the Python path where it is asked for."""
 
+import os
+import shutil
+
 import numpy as np
 import pytest
 
+from auv_domp.control import codegen
 from auv_domp.control.mpc import Mpc
 from auv_domp.config import Config
 
@@ -65,6 +69,23 @@ def test_a_speed_change_needs_no_new_library(tmp_path, monkeypatch):
     assert slow.success and abs(slow.N) <= CONFIG.vehicle.n_max_at(1.5) + 1e-12
     assert slow.N_max == pytest.approx(CONFIG.vehicle.n_max_at(1.5))
     assert slow.N != fast.N  # the speed reached the compiled model
+
+
+def test_the_compiler_runs_at_the_lowest_cpu_priority(tmp_path, monkeypatch):
+    # A new solver is compiled beside the running controller: gcc must not take its CPU.
+    real = codegen.compiler()
+    if real is None or shutil.which('nice') is None:
+        pytest.skip('no C compiler or no nice here')
+    fake = tmp_path / 'bin' / os.path.basename(real)
+    fake.parent.mkdir()
+    fake.write_text(f'#!/bin/sh\nnice > {tmp_path / "niceness"}\nexec {real} "$@"\n')
+    fake.chmod(0o755)
+    monkeypatch.setenv('PATH', f'{fake.parent}{os.pathsep}{os.environ["PATH"]}')
+    monkeypatch.setenv('AUV_DOMP_CACHE', str(tmp_path / 'cache'))
+    library = codegen.build_library('int probe(void) { return 1; }\n', 'probe',
+                                    ('-O0', '-fPIC', '-shared'))
+    assert library.is_file()
+    assert int((tmp_path / 'niceness').read_text()) == codegen.COMPILE_NICENESS == 19
 
 
 def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
