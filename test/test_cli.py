@@ -83,6 +83,14 @@ def test_run_refuses_a_bag_path_it_cannot_use_before_starting_a_node(tmp_path):
     assert sorted(p.name for p in stray.iterdir()) == ['other.mcap']
 
 
+def test_a_set_value_is_read_as_safely_as_a_file():
+    # --set VALUE is YAML: the reader of files, so no alias is followed (a billion laughs
+    # fits on a command line).
+    proc = auv_domp('params', '--set', 'plant.current=&a [0.1, *a]')
+    assert proc.returncode == 2, proc.stderr
+    assert 'aliases are not accepted' in proc.stderr and proc.stderr.count('\n') == 1
+
+
 def test_params_lists_the_schema_and_checks_a_file(tmp_path):
     from auv_domp.config import SPECS
 

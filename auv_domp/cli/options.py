@@ -129,14 +129,17 @@ def emit(args: argparse.Namespace, result: Any, show_text: Callable[[], None]) -
 
 
 def _assignment(item: str) -> tuple[str, Any]:
-    """``NAME=VALUE`` of ``--set``, the value read as YAML (``[0.0, 0.5]``, ``2.0``, ``true``)."""
+    """``NAME=VALUE`` of ``--set``, the value read as YAML (``[0.0, 0.5]``, ``2.0``, ``true``)
+    by the same safe reader as files (no aliases, bounded size and depth)."""
     import yaml
+
+    from auv_domp import safe_yaml
 
     name, sep, text = item.partition('=')
     if not sep or not name:
         raise ConfigError(f'--set {item!r} must be NAME=VALUE, for example '
                           'plant.current=[0.0,0.5]')
     try:
-        return name.strip(), yaml.safe_load(text)
+        return name.strip(), safe_yaml.load(text)
     except yaml.YAMLError as err:
-        raise ConfigError(f'--set {item!r}: the value is not YAML ({err})') from None
+        raise ConfigError(f'--set {item!r}: the value is not read ({err})') from None
