@@ -557,3 +557,47 @@ def test_mpc_node_keeps_its_controller_when_a_new_vertical_horizon_is_refused():
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_mpc_node_guards_the_held_stern_plane_at_the_speed_and_rate_of_each_sample():
+    # The stern planes' command through the rudder's last guard: held between vertical steps
+    # while the vehicle slows from 2.5 to 1.0 m/s, the moment stays within M_max(u) of each
+    # sample and the angle moves no faster than vertical.stern_rate_limit; the moment sent is
+    # the one the vertical observer books.
+    from auv_domp.ros.mpc_node import MpcNode
+    rate = 0.05
+    config = VERTICAL.replace(observer__enabled=False, vertical__controller='pid',
+                              vertical__stern_rate_limit=rate)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = MpcNode(context=context, parameter_overrides=overrides(config))
+    sent, booked = [], []
+    node._send = lambda command, seconds, u, stern=None: sent.append((seconds, u, stern))
+    try:
+        X = 0.0
+        for k in range(80):
+            u = max(1.0, 2.5 - 0.04 * k)
+            X += u * PERIOD
+            s = state(k)
+            s[0] = X
+            node._on_odom(conversions.odometry(s, u, k * PERIOD, 'odom', 'base_link',
+                                               vertical=vertical_state(k)))
+            if sent[-1][2] is not None:  # the interval after it books the moment as sent
+                booked.append((node.vertical._last[1], sent[-1][2].N))
+        sterns = [(t, u, stern) for t, u, stern in sent if stern is not None]
+        assert len(sterns) > 60
+        for t, u, stern in sterns:
+            assert stern.N_max == pytest.approx(config.vertical.n_max_at(u), rel=1e-12)
+            assert abs(stern.N) <= stern.N_max * (1 + 1e-12)
+        angles = np.array([stern.delta for _, _, stern in sterns])
+        times = np.array([t for t, _, _ in sterns])
+        # Each change of the angle at most the rate times the time since the last change (the
+        # bound the plan keeps per vertical period, as the rudder's limiter).
+        changes = np.flatnonzero(np.concatenate(([True], np.diff(angles) != 0.0)))
+        assert np.all(np.abs(np.diff(angles[changes]))
+                      <= rate * np.diff(times[changes]) + 1e-12)
+        assert node.stern_limiter.limited > 0
+        assert all(a == b for a, b in booked) and len(booked) == len(sterns)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

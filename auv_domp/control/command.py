@@ -7,14 +7,15 @@ A command computed at one speed and held while the vehicle slows would otherwise
 torque than the fin can give (a torque-commanded actuator would take it). The rate limit
 bounds the fin set-point: it moves at most ``rate (t - t_set)`` from the set-point last
 changed at ``t_set``, which is the bound the MPC's plan already keeps per period
-(``|N_i+1 - N_i| <= k u^2 rate Ts``), so a planned command passes unchanged.
+(``|N_i+1 - N_i| <= k u^2 rate Ts``), so a planned command passes unchanged. The stern
+planes' moment goes through the same guard (:class:`SternPlane`, ``vertical.stern_rate_limit``).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from auv_domp.config import VehicleParams
+from auv_domp.config import VehicleParams, VerticalParams
 
 TOLERANCE = 1e-9
 """A command beyond its bound by less than this (N m, rad) passes as it is: the solvers keep
@@ -39,8 +40,26 @@ class Command:
     limited: bool
 
 
+@dataclass(frozen=True)
+class SternPlane:
+    """The stern planes as the fin of a :class:`CommandLimiter`: the pitch moment (N m) in
+    the place of the rudder's torque, ``M_max(u)`` and ``stern_max`` as its limits."""
+
+    vertical: VerticalParams
+
+    def n_max_at(self, u: float) -> float:
+        return self.vertical.n_max_at(u)
+
+    def fin_angle(self, M: float, u: float) -> float:
+        return self.vertical.fin_angle(M, u)
+
+    def fin_torque(self, delta: float, u: float) -> float:
+        return self.vertical.stern_moment(delta, u)
+
+
 class CommandLimiter:
-    """Limits each command at ``N_max(u)`` and (``fin_rate_limit`` > 0, rad/s) the fin rate.
+    """Limits each command at ``N_max(u)`` and (``fin_rate_limit`` > 0, rad/s) the fin rate,
+    for the rudder (``vehicle`` a VehicleParams) or the stern planes (a :class:`SternPlane`).
 
     Attributes
     ----------
@@ -69,7 +88,7 @@ class CommandLimiter:
             move = self.rate * (t - t_set)
             if abs(delta - delta_set) > move + TOLERANCE:
                 delta = delta_set + (move if delta > delta_set else -move)
-                sent = min(max(vehicle.rudder_gain * u * u * delta, -N_max), N_max)
+                sent = min(max(vehicle.fin_torque(delta, u), -N_max), N_max)
                 delta = vehicle.fin_angle(sent, u)
         changed = abs(sent - N) > TOLERANCE or N != N
         if self._set is None or abs(delta - self._set[0]) > TOLERANCE:

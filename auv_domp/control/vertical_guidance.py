@@ -11,7 +11,7 @@ of the measurements' time) it steps the controller, which returns the stern-plan
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -115,6 +115,17 @@ class VerticalGuidance(VerticalEstimator):
                 self._next_time = t + self.params.Ts
         self._last, self._last_time = (x, self.command.M, u), t
         return x, command
+
+    def applied(self, M: float, u: float) -> None:
+        """The moment sent for the last sample was ``M`` (N m, at surge speed ``u``, m/s),
+        not the one commanded: a guard after the controller changed it (mpc_node's, at
+        ``M_max(u)`` of a speed that fell or at the stern rate between steps). It is held
+        from now on (as the rudder's sent torque is), the period after that sample books it,
+        and the next step's move starts from it."""
+        if self._last is not None:
+            self._last = (self._last[0], M, self._last[2])
+        if self.command is not None:
+            self.command = replace(self.command, M=M, delta=self.params.fin_angle(M, u))
 
     def books_period(self, t: float) -> bool:
         """Whether a sample at ``t`` (s) books a period in the observer (one came before it,

@@ -20,7 +20,9 @@ Topics (relative names, except ``/diagnostics``):
   stern-plane moment as ``torque.y = M`` of ``rudder_torque`` (N m, positive pitching the
   nose down), the stern-plane angle as ``stern_angle`` (sensor_msgs/JointState, joint
   ``stern_plane``, rad, at the measured speed, within ``+-vertical.stern_max``), both with
-  the rudder's stamps and hold (held moments limited again at the speed of the moment), and
+  the rudder's stamps and hold (every moment sent through the rudder's last guard: at
+  ``M_max(u)`` of the moment's speed and, with ``vertical.stern_rate_limit``, that angle
+  rate), and
   ``mpc/vertical`` (std_msgs/Float64MultiArray, every vertical step: ``[e_z, theta_r, w, q,
   M, M_max, depth, depth_reference, w1, w2, w3, w4]`` in m, rad, m/s, rad/s, N m, N m, m, m,
   and the vertical estimate in the model's units). With ``observer.input: feedback`` also in
@@ -80,7 +82,7 @@ from visualization_msgs.msg import MarkerArray
 
 from auv_domp.control.guidance import Feasibility, Guidance
 from auv_domp.control.vertical_guidance import VerticalCommand, VerticalGuidance
-from auv_domp.control.command import Command, CommandLimiter
+from auv_domp.control.command import Command, CommandLimiter, SternPlane
 from auv_domp.control.health import controller_health, controller_status, ERROR, OK, WARN
 from auv_domp.metrics import percentiles_ms
 from auv_domp.control.mpc import MpcStep
@@ -120,6 +122,12 @@ LEVELS = {OK: DiagnosticStatus.OK, WARN: DiagnosticStatus.WARN, ERROR: Diagnosti
 levels."""
 
 
+def limiters(config: Config) -> tuple[CommandLimiter, CommandLimiter]:
+    """The last guards of the rudder's and the stern planes' commands."""
+    return (CommandLimiter(config.vehicle, config.mpc.fin_rate_limit),
+            CommandLimiter(SternPlane(config.vertical), config.vertical.stern_rate_limit))
+
+
 class MpcNode(Managed, LifecycleNode):
     """The controller, a managed (lifecycle) node: configured, it has built its solver and
     takes odometry and estimates; active, it commands (``ros.autostart`` does both at start).
@@ -134,7 +142,7 @@ class MpcNode(Managed, LifecycleNode):
         self.config = declare_config(self, 'mpc_node')
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
-        self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
+        self.limiter, self.stern_limiter = limiters(self.config)
         self.guidance: Guidance | None = None  # built at configure
         self.vertical: VerticalGuidance | None = None  # with vertical.enabled
         self._vertical_step: VerticalCommand | None = None
@@ -209,7 +217,7 @@ class MpcNode(Managed, LifecycleNode):
         self.last_error = ''
         self.gate = conversions.odometry_gate(self.config)
         self.speed = SurgeSpeed(self.config)
-        self.limiter = CommandLimiter(self.config.vehicle, self.config.mpc.fin_rate_limit)
+        self.limiter, self.stern_limiter = limiters(self.config)
         self._next_time, self._pending, self._parked = None, None, None
         self._sterns, self._reported_stern_fallbacks = None, 0
         if self.vertical is not None and self.config.observer.input == 'feedback':
@@ -280,7 +288,8 @@ class MpcNode(Managed, LifecycleNode):
         """One zero command (the fin centred), then silence; the inputs are still taken."""
         self.active = False
         now = self.get_clock().now().nanoseconds * 1e-9
-        self._send(self.limiter.centred(self.speed.value, now), now, self.speed.value)
+        self._send(self.limiter.centred(self.speed.value, now), now, self.speed.value,
+                   self.stern_limiter.centred(self.speed.value, now))
         if self.guidance.mpc is not None:
             self.guidance.mpc.applied(0.0, self.speed.value)
         self.get_logger().info('inactive: one zero command sent, then silence')
@@ -351,9 +360,11 @@ class MpcNode(Managed, LifecycleNode):
         self.vertical = vertical
         speed = SurgeSpeed(config)
         speed.continue_from(self.speed)
-        limiter = CommandLimiter(config.vehicle, config.mpc.fin_rate_limit)
+        limiter, stern_limiter = limiters(config)
         limiter.continue_from(self.limiter)
+        stern_limiter.continue_from(self.stern_limiter)
         self.config, self.guidance, self.speed, self.limiter = config, guidance, speed, limiter
+        self.stern_limiter = stern_limiter
         if self._sterns is not None:
             self._sterns.tolerance = config.observer.feedback_window
         self.rebuilds += 1
@@ -365,28 +376,35 @@ class MpcNode(Managed, LifecycleNode):
         """Send ``N`` (N m) stamped ``seconds``, limited at ``N_max(u)`` of the speed ``u``
         (m/s) and the fin rate (:class:`~auv_domp.control.command.CommandLimiter`), as torque
         and as the fin angle that gives it, with the held stern-plane moment (``stern``
-        false: zero); the command sent."""
+        false: zero) through the same guard; the rudder command sent."""
         command = self.limiter.limit(N, u, seconds)
-        self._send(command, seconds, u, self._stern_moment(u) if stern else 0.0)
+        self._send(command, seconds, u, self._stern_command(u, seconds, stern))
         return command
 
-    def _stern_moment(self, u: float) -> float:
-        """The stern-plane moment to send now (N m): the last vertical step's, limited at
-        ``M_max(u)`` of the speed ``u`` (m/s) of the moment; zero without the plane."""
+    def _stern_command(self, u: float, seconds: float, hold: bool = True) -> Command | None:
+        """The stern-plane command to send at ``seconds`` (s): the last vertical step's
+        moment (``hold`` false: zero), limited at ``M_max(u)`` of the speed ``u`` (m/s) of
+        the moment and at ``vertical.stern_rate_limit``; None without the plane or before
+        its first step. A moment the guard changed is what the vertical observer books and
+        the next step's move starts from."""
         if self.vertical is None or self.vertical.command is None:
-            return 0.0
-        limit = self.config.vertical.n_max_at(u)
-        return min(max(self.vertical.command.M, -limit), limit)
+            return None
+        held = self.vertical.command.M
+        command = self.stern_limiter.limit(held if hold else 0.0, u, seconds)
+        if command.N != held:
+            self.vertical.applied(command.N, u)
+        return command
 
-    def _send(self, command: Command, seconds: float, u: float, M: float = 0.0) -> None:
-        """Publish the rudder command (and with the vertical plane the stern-plane moment
-        ``M``, N m, and its angle at the speed ``u``, m/s)."""
+    def _send(self, command: Command, seconds: float, u: float,
+              stern: Command | None = None) -> None:
+        """Publish the rudder command (and with the vertical plane the stern-plane
+        ``stern``'s moment and angle; None: zero)."""
         frame = self.config.ros.body_frame
+        M, angle = (0.0, 0.0) if stern is None else (stern.N, stern.delta)
         self.torque_pub.publish(conversions.torque_command(command.N, seconds, frame, M))
         self.fin_pub.publish(conversions.fin_command(command.delta, seconds, frame))
         if self.stern_pub is not None:
-            self.stern_pub.publish(conversions.stern_command(
-                self.config.vertical.fin_angle(M, u), seconds, frame))
+            self.stern_pub.publish(conversions.stern_command(angle, seconds, frame))
         if self.forward_pub is not None:
             self.forward_pub.publish(conversions.forward_command(command.delta, self.fin_joints))
 
@@ -801,15 +819,15 @@ class MpcNode(Managed, LifecycleNode):
         """The vertical plane's diagnostics: depth, pitch, the command and its use of the
         stern planes, the solver's figures and the estimate."""
         step, state, x = self._vertical_step, self._vertical_state, self._vertical_x
-        vertical = self.config.vertical
-        M = None if step is None else self._stern_moment(self.speed.value)
+        sent = self.stern_limiter.last  # the command as sent, and the limit applied to it
+        M = None if step is None or sent is None else sent.N
         return {
             'depth': None if state is None else float(-state[0]),
             'pitch': None if state is None else float(state[1]),
             'e_z': None if x is None else float(x[0]),
-            'stern_moment': M, 'stern_moment_max': None if step is None else step.M_max,
-            'stern_angle': None if M is None else vertical.fin_angle(M, self.speed.value),
-            'stern_saturated': None if M is None else abs(M) >= 0.999 * step.M_max,
+            'stern_moment': M, 'stern_moment_max': None if M is None else sent.N_max,
+            'stern_angle': None if M is None else sent.delta,
+            'stern_saturated': None if M is None else abs(M) >= 0.999 * sent.N_max,
             'vertical_steps': self.vertical_steps,
             'vertical_failures': self.vertical_failures,
             'stern_fallbacks': self.stern_fallbacks,
