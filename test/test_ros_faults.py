@@ -25,6 +25,7 @@ from rosgraph_msgs.msg import Clock
 
 from auv_domp.geometry import quaternion_from_yaw
 from auv_domp.config import Config
+from auv_domp.ros.loop import CALL_TIMEOUT
 
 pytestmark = pytest.mark.ros
 
@@ -122,6 +123,22 @@ class Harness:
             answers.setdefault(round(stamp, 6), arrival)
         return [answers[t] - sent if t in answers else None
                 for t, sent in self.sent.items() if round(since, 6) <= t < round(until, 6)]
+
+    def ask(self, client, request, what, timeout=30.0):
+        """The answer to an idempotent call of ``client``, made again every CALL_TIMEOUT s
+        without one, as ``auv_domp.ros.loop.call_until_success`` does: a service offered
+        moments ago can lose an answer while its response writer has not yet matched this
+        client (Fast DDS gives up after 100 ms, ros2/rmw_fastrtps#467; seen under CI load)."""
+        deadline = time.monotonic() + timeout
+        self.spin_until(client.service_is_ready, timeout, f'{what} to be offered')
+        while True:
+            future = client.call_async(request)
+            end = min(time.monotonic() + CALL_TIMEOUT, deadline)
+            while not future.done() and time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.02)
+            if future.done():
+                return future.result()
+            assert time.monotonic() < deadline, f'timed out waiting for {what}'
 
     def service(self, kind, name):
         """A client of mpc_node's service ``name`` of type ``kind``, once it is ready."""
@@ -286,10 +303,10 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
         client = harness.service(SetParameters, 'set_parameters')
-        future = client.call_async(SetParameters.Request(
-            parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]))
-        harness.spin_until(future.done, 10, 'the parameter change')
-        assert future.result().results[0].successful
+        answer = harness.ask(client, SetParameters.Request(
+            parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]),
+            'the parameter change')
+        assert answer.results[0].successful
         changed = len(harness.torque_arrivals)
         since = 0.05 * 21
         k = 21
@@ -406,10 +423,8 @@ def test_ready_says_what_the_controller_still_lacks(harness, dds_env):
     ready = harness.node.create_client(Trigger, 'mpc_node/ready')
 
     def ask():
-        harness.spin_until(ready.service_is_ready, 60, 'mpc_node/ready')
-        future = ready.call_async(Trigger.Request())
-        harness.spin_until(future.done, 10, 'the answer of mpc_node/ready')
-        return future.result().success, future.result().message
+        answer = harness.ask(ready, Trigger.Request(), 'mpc_node/ready', timeout=60)
+        return answer.success, answer.message
 
     proc = start_mpc(dds_env, 'safety.estimate_timeout:=0.5')
     try:
@@ -570,10 +585,9 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         assert None not in delays and max(delays) < 0.25, delays
         assert_bounded(harness.torques)
         from rcl_interfaces.srv import GetParameters
-        answer = harness.service(GetParameters, 'get_parameters').call_async(
-            GetParameters.Request(names=['mpc.R']))
-        harness.spin_until(answer.done, 10, 'the value')
-        assert answer.result().values[0].double_value == values[answered[-1] % 2]
+        answer = harness.ask(harness.service(GetParameters, 'get_parameters'),
+                             GetParameters.Request(names=['mpc.R']), 'the value')
+        assert answer.values[0].double_value == values[answered[-1] % 2]
         harness.spin_until(lambda: harness.statuses and int(
             harness.statuses[-1][2]['rebuilds']) >= 1, 10, 'a new controller in charge')
         # The changes are built once they pause, or once a second while they go on (a

@@ -32,16 +32,13 @@ def call(harness, service_type, name, request, timeout=30.0):
 
 
 def state(harness):
-    # A query, so asked again when unanswered: a service offered moments ago can lose the
-    # first answer while its response writer has not yet matched the new client (it did once
-    # in CI, under the suite's load); a transition is never repeated.
-    for attempt in range(3):
-        try:
-            return call(harness, GetState, '/mpc_node/get_state', GetState.Request(),
-                        timeout=10.0).current_state.label
-        except AssertionError:
-            if attempt == 2:
-                raise
+    # A query, so asked again when unanswered (Harness.ask: a first answer lost once in CI);
+    # a transition is never repeated.
+    client = harness.node.create_client(GetState, '/mpc_node/get_state')
+    try:
+        return harness.ask(client, GetState.Request(), 'mpc_node/get_state').current_state.label
+    finally:
+        harness.node.destroy_client(client)
 
 
 def transition(harness, transition_id):
