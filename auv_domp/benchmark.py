@@ -206,7 +206,9 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
     horizontal horizon ``Np``, ``Nc`` (the vertical MPC at its own ``vertical.Np``, ``Nc``):
     the paper's line with the vertical plane holding 10 m from 2 m above in a vertical current
     and a pitch moment, simulated for ``duration`` s. A 3-D step is the horizontal solve plus
-    the vertical solves of its control period (ms, median and p99 over the steps)."""
+    the vertical steps of its control period (ms, median and p99 over the steps); counted
+    per step (``step_3d_single_ms``) it is the horizontal solve and the one vertical step at
+    the same instant."""
     from auv_domp.simulator import simulate
 
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
@@ -219,14 +221,18 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
     vertical = spatial.vertical.solve_times
     usable = len(vertical) // per_period * per_period
     steps = min(len(spatial.solve_times), usable // per_period)
-    three = spatial.solve_times[:steps] + vertical[:usable].reshape(-1, per_period)[:steps].sum(1)
+    periods = vertical[:usable].reshape(-1, per_period)[:steps]
+    three = spatial.solve_times[:steps] + periods.sum(1)
     two, three_ms = percentiles_ms(flat.solve_times), percentiles_ms(three)
+    single_ms = percentiles_ms(spatial.solve_times[:steps] + periods[:, 0])
     limited = simulate(spatial_config.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT)
                        ).vertical
     free_ms, limited_ms = percentiles_ms(vertical), percentiles_ms(limited.solve_times)
     return {'Np': Np, 'Nc': Nc, 'vertical_Np': config.vertical.Np,
             'vertical_Nc': config.vertical.Nc, 'step_2d_ms': two, 'step_3d_ms': three_ms,
             'ratio_median': three_ms['median'] / two['median'],
+            'step_3d_single_ms': single_ms,
+            'ratio_per_step_median': single_ms['median'] / two['median'],
             # The vertical solve alone, without and under vertical.stern_rate_limit.
             'vertical_ms': free_ms, 'vertical_rate_limited_ms': limited_ms,
             'vertical_rate_ratio': limited_ms['median'] / free_ms['median'],
@@ -420,10 +426,11 @@ def format_table(result: dict[str, Any]) -> str:
                      f'{step["step_3d_ms"]["median"]:.3f} ms against '
                      f'{step["step_2d_ms"]["median"]:.3f} ms in 2-D '
                      f'(x{step["ratio_median"]:.2f}), p99 {step["step_3d_ms"]["p99"]:.3f} '
-                     f'against {step["step_2d_ms"]["p99"]:.3f} ms; the vertical solve under '
-                     f'the stern rate limit {step["vertical_rate_limited_ms"]["median"]:.3f} ms '
-                     f'against {step["vertical_ms"]["median"]:.3f} '
-                     f'(x{step["vertical_rate_ratio"]:.2f})')
+                     f'against {step["step_2d_ms"]["p99"]:.3f} ms (per step, the horizontal '
+                     f'solve and one vertical step, x{step["ratio_per_step_median"]:.2f}); the '
+                     f'vertical solve under the stern rate limit '
+                     f'{step["vertical_rate_limited_ms"]["median"]:.3f} ms against '
+                     f'{step["vertical_ms"]["median"]:.3f} (x{step["vertical_rate_ratio"]:.2f})')
     for cold in result.get('cold_process', []):
         if 'error' in cold:
             lines.append(f'cold process: {cold["error"]}')

@@ -51,6 +51,7 @@ def test_bench_quick_json_has_the_fields():
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0
+        assert step['step_3d_ms']['median'] > step['step_3d_single_ms']['median'] > 0.0
         assert step['vertical_rate_limited_ms']['median'] > 0.0
         assert step['vertical_max_move'] <= 0.05 * 0.2 * (1 + 1e-9)  # rad per vertical period
 
