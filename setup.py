@@ -37,6 +37,9 @@ setup(
         'quadprog>=0.1.11,<0.2',
         'mcap>=1.2,<2',
         'mcap-ros2-support>=0.5,<1',
+        # Imported by the bag reader, which frames the chunks itself (mcap depends on both).
+        'zstandard>=0.21,<1',
+        'lz4>=4,<5',
     ],
     extras_require={
         'ros': [

@@ -7,6 +7,7 @@ The rules are vendored from ros/rosdistro (test/data/rosdep.yaml says which comm
 import ast
 from pathlib import Path
 import re
+import sys
 import xml.etree.ElementTree as ElementTree
 
 import yaml
@@ -19,8 +20,9 @@ REQUIREMENT_KEYS = {
     'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'pyyaml': 'python3-yaml',
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm', 'quadprog': 'quadprog-pip',
     'casadi': 'casadi-pip', 'mcap-ros2-support': 'mcap-ros2-support',
-    # rosdistro has no rule for mcap alone; mcap-ros2-support's pip install brings it.
-    'mcap': 'mcap-ros2-support',
+    # rosdistro has no rule for mcap alone, nor for its compressors (zstandard, lz4):
+    # mcap-ros2-support's pip install brings them.
+    'mcap': 'mcap-ros2-support', 'zstandard': 'mcap-ros2-support', 'lz4': 'mcap-ros2-support',
 }
 """The key that installs each requirement of setup.py's install_requires."""
 
@@ -66,6 +68,39 @@ def test_every_runtime_requirement_is_covered_by_an_exec_key():
     keys = {key for key, tag in package_keys().items() if tag == 'exec_depend'}
     missing = [name for name in install_requires() if REQUIREMENT_KEYS.get(name) not in keys]
     assert not missing, f'install_requires without a rosdep key: {missing}'
+
+
+DISTRIBUTIONS = {'yaml': 'pyyaml', 'mcap_ros2': 'mcap-ros2-support', 'do_mpc': 'do-mpc',
+                 'foxglove': 'foxglove-sdk'}
+"""The distribution of each imported module whose name differs."""
+
+
+def declared() -> set[str]:
+    """The distribution names of setup.py's install_requires and extras."""
+    tree = ast.parse((REPO / 'setup.py').read_text())
+    call = next(node for node in ast.walk(tree) if isinstance(node, ast.Call)
+                and getattr(node.func, 'id', '') == 'setup')
+    extras = next(k.value for k in call.keywords if k.arg == 'extras_require')
+    items = [item for group in extras.values for item in group.elts]
+    return set(install_requires()) | {re.split(r'[<>=!~ ]', item.value)[0].lower()
+                                      for item in items}
+
+
+def test_every_module_the_code_imports_is_declared():
+    # A module imported directly must not come only as another package's dependency (the
+    # bag reader imported zstandard, which only mcap declared).
+    imported = set()
+    for path in (REPO / 'auv_domp').rglob('*.py'):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and node.module
+                     and node.level == 0 else [])
+            imported |= {name.split('.')[0] for name in names}
+    third_party = {name for name in imported - set(sys.stdlib_module_names) - {'auv_domp'}
+                   if not (name == 'rclpy' or name.endswith(('_msgs', '_srvs', '_interfaces')))}
+    missing = sorted(name for name in third_party
+                     if DISTRIBUTIONS.get(name, name) not in declared())
+    assert third_party and not missing, f'imported but not declared in setup.py: {missing}'
 
 
 def test_every_ros_interface_the_code_imports_is_an_exec_key():
