@@ -33,9 +33,10 @@ ROOT = Path(__file__).resolve().parents[1]
 """The checkout whose pages are generated."""
 
 SURVEY3D_RUNS = (('DO-MPC', {}), ('MPC, no observer', {'observer__enabled': False}),
-                 ('PID depth autopilot', {'vertical__controller': 'pid'}))
+                 ('PID depth autopilot', {'vertical__controller': 'pid'}),
+                 ('DO-MPC, LQR terminal cost', {'vertical__terminal': 'lqr'}))
 """The 3-D survey's rows: the vertical controller and the overrides of config/survey3d.yaml
-(``--no-observer``, ``--set vertical.controller=pid``)."""
+(``--no-observer``, ``--set vertical.controller=pid``, ``--set vertical.terminal=lqr``)."""
 
 
 def paper_table() -> str:
@@ -86,7 +87,7 @@ def survey3d_summary() -> str:
     """The README's sentence on the 3-D survey's line ends."""
     config, results = survey3d_runs()
     (mpc_z, mpc_e), (open_z, open_e), (pid_z, _) = (_line_end_errors(config, r)
-                                                    for r in results)
+                                                    for r in results[:3])
     return (f'both planes end every line within {max(mpc_z, mpc_e):.0e} m (depth and '
             f'cross-track), against {open_z:.2f} m and {open_e:.1f} m without the observer and '
             f'{pid_z:.2f} m in depth for a PID depth autopilot')

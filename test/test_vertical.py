@@ -91,6 +91,8 @@ def ipopt_plan(x0, w, theta_p, e_z_range, params, previous=None):
             opti.subject_to(slack[row, i] >= lower[row] - X[row, i + 1])
             opti.subject_to(slack[row, i] >= 0)
         cost += params.envelope_weight * ca.sumsqr(slack[:, i])
+    dx = X[:, Np] - x_t
+    cost += ca.mtimes([dx.T, mpc.terminal, dx])  # vertical.terminal (zero for none)
     opti.subject_to(opti.bounded(-M_max, M, M_max))
     if params.stern_rate_limit > 0.0:
         move = params.stern_gain * U ** 2 * params.stern_rate_limit * params.Ts
@@ -106,11 +108,31 @@ def ipopt_plan(x0, w, theta_p, e_z_range, params, previous=None):
     ([-0.5, 0.1, 0.02, -0.05], 0.17, (-1e9, 1e9)),     # on a descent leg
     ([3.0, 0.0, 0.0, 0.0], 0.0, (-1e9, 2.0)),          # above the surface envelope
 ])
-def test_the_vertical_mpc_finds_the_plan_ipopt_finds(x0, theta_p, e_z_range):
+@pytest.mark.parametrize('terminal', ['none', 'lqr'])
+def test_the_vertical_mpc_finds_the_plan_ipopt_finds(x0, theta_p, e_z_range, terminal):
     w = np.array([0.1, 0.0, -3.0 / VERTICAL.heave_mass, 1.5 / VERTICAL.pitch_inertia])
-    reference, step = ipopt_plan(np.array(x0), w, theta_p, e_z_range, VERTICAL)
+    params = dataclasses.replace(VERTICAL, terminal=terminal)
+    reference, step = ipopt_plan(np.array(x0), w, theta_p, e_z_range, params)
     assert step.success
     assert np.max(np.abs(step.M_pred[:VERTICAL.Nc] - reference)) < 1e-5 * VERTICAL.n_max_at(U)
+
+
+def test_the_lqr_terminal_weight_is_the_cost_to_go_of_the_linearised_plane():
+    # P = A'PA - A'PB (R + B'PB)^-1 B'PA + Q for the model linearised about level flight at
+    # the nominal speed; the unstable pitch mode makes it large along theta.
+    params = dataclasses.replace(VERTICAL, terminal='lqr')
+    mpc = VerticalMpc(params, speed=U)
+    x, M = ca.SX.sym('x', 4), ca.SX.sym('M')
+    F = discrete_model(params, params.Ts, params.substeps)
+    x_next = F(x, M, np.zeros(4), ca.vertcat(U, 0.0))
+    A = np.array(ca.Function('A', [x, M], [ca.jacobian(x_next, x)])(np.zeros(4), 0.0))
+    B = np.array(ca.Function('B', [x, M], [ca.jacobian(x_next, M)])(np.zeros(4), 0.0))
+    P, R = mpc.terminal, np.array([[params.R]])
+    riccati = (A.T @ P @ A - A.T @ P @ B @ np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
+               + np.diag(params.Q))
+    np.testing.assert_allclose(P, riccati, rtol=1e-9, atol=1e-9 * np.abs(P).max())
+    assert np.all(np.linalg.eigvalsh(P) > 0.0)
+    assert not VerticalMpc(VERTICAL).terminal.any()
 
 
 @pytest.mark.parametrize('rate', [0.0, 0.05])
@@ -229,8 +251,22 @@ def line_ends(result, horizon):
 def survey3d():
     # The runs docs/vertical.md's table is generated from (test_docs_figures.py shares them:
     # both files in one xdist group).
-    config, (do_mpc, _, pid) = survey3d_runs()
+    config, (do_mpc, _, pid, _) = survey3d_runs()
     return config, do_mpc, pid
+
+
+def test_an_lqr_terminal_cost_holds_the_survey_closer_than_the_short_horizon_alone():
+    # vertical.terminal: lqr (the infinite-horizon cost-to-go at the end of the 3 s horizon):
+    # offset-free at every line end as the default, with a smaller IAE of e_z (measured 31.0
+    # against 37.4 m s) within the same limits.
+    config, (short, _, _, lqr) = survey3d_runs()
+    horizon = config.mpc.Np * config.mpc.Ts * config.vehicle.u
+    for k in line_ends(lqr, horizon):
+        assert abs(lqr.vertical.x[k, 0]) < 0.05, k
+    with_lqr, without = (r.metrics()['vertical'] for r in (lqr, short))
+    assert with_lqr['iae_z'] < 0.9 * without['iae_z'], (with_lqr['iae_z'], without['iae_z'])
+    assert with_lqr['max_abs_pitch'] <= config.vertical.theta_max
+    assert with_lqr['max_abs_stern'] <= config.vertical.stern_max
 
 
 def test_the_do_mpc_holds_both_planes_offset_free_on_the_3d_survey(survey3d):

@@ -537,6 +537,10 @@ class VerticalParams:
                  length=4)
     R: float = _p(0.3, 'input weight on the stern-plane moment, 1/(N m)^2', low=0.0,
                   low_open=True)
+    terminal: str = _p('none', 'terminal cost of the vertical MPC: none, or lqr (the discrete '
+                       'LQR cost-to-go of the model linearised about level flight at '
+                       'vehicle.u: the view of an infinite horizon, which single shooting '
+                       'cannot predict over the unstable pitch mode)', choices=('none', 'lqr'))
     envelope_weight: float = _p(1e6, 'weight of the soft pitch and depth-envelope constraints '
                                 'on each planned stage beyond them, 1/rad^2 and 1/m^2', low=0.0,
                                 low_open=True)

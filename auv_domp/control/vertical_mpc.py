@@ -30,6 +30,7 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg
 
 from auv_domp.config import ConfigError, VerticalParams
 from auv_domp.control.condensed import CondensedSolver, RateLimit
@@ -88,7 +89,8 @@ class VerticalMpc:
     offset_free : track the steady state under the estimate (else zero).
     max_iter : SQP iterations per solve.
     speed : the vehicle's nominal surge speed, m/s, at which the horizon is checked
-        (:func:`check_horizon`); None: not checked.
+        (:func:`check_horizon`) and ``vertical.terminal: lqr`` linearised; None: not checked
+        (and the terminal weight linearised at 2.5 m/s, REMUS's).
 
     Raises
     ------
@@ -103,11 +105,12 @@ class VerticalMpc:
         self._F = discrete_model(vertical, vertical.Ts, vertical.substeps)
         if speed is not None:
             check_horizon(vertical, speed)
-        no_terminal = np.zeros((NX, NX))
+        self.terminal = (terminal_weight(self._F, vertical, LQR_SPEED if speed is None else speed)
+                         if vertical.terminal == 'lqr' else np.zeros((NX, NX)))
         self._native: NativeStep | None = None
         try:
             self._native = NativeStep(self._F, steady_state_function(vertical), vertical.Np,
-                                      vertical.Nc, vertical.Q, vertical.R, no_terminal,
+                                      vertical.Nc, vertical.Q, vertical.R, self.terminal,
                                       max_iter, offset_free, 0.0,
                                       soft=vertical.envelope_weight)
         except NativeUnavailable:
@@ -115,7 +118,7 @@ class VerticalMpc:
         self._solver: CondensedSolver | None = None
         if self._native is None:
             self._solver = CondensedSolver(self._F, vertical.Np, vertical.Nc, vertical.Q,
-                                           vertical.R, no_terminal, max_iter,
+                                           vertical.R, self.terminal, max_iter,
                                            soft=vertical.envelope_weight)
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
         self.failures = 0
@@ -199,6 +202,21 @@ class VerticalMpc:
         return VerticalStep(M, success, status, solve_time, iterations, X, M_pred, M_max)
 
 
+LQR_SPEED = 2.5
+"""Surge speed of the LQR terminal weight when no nominal speed is given, m/s (REMUS's)."""
+
+
+def terminal_weight(F: ca.Function, vertical: VerticalParams, u: float) -> Array:
+    """The LQR cost-to-go ``P`` (4, 4) of ``vertical.Q``, ``vertical.R`` for the prediction
+    model ``F`` linearised about level flight at surge speed ``u`` (m/s): the terminal weight
+    of ``vertical.terminal: lqr``."""
+    x, M = ca.SX.sym('x', NX), ca.SX.sym('M')
+    x_next = F(x, M, np.zeros(NX), ca.vertcat(u, 0.0))
+    AB = ca.Function('AB', [x, M], [ca.jacobian(x_next, x), ca.jacobian(x_next, M)])
+    A, B = (np.array(m) for m in AB(np.zeros(NX), 0.0))
+    return scipy.linalg.solve_discrete_are(A, B, np.diag(vertical.Q), np.array([[vertical.R]]))
+
+
 def unstable_rate(vertical: VerticalParams, u: float) -> float:
     """The growth rate of the vertical model linearised about level flight at surge speed
     ``u`` (m/s): the largest real part of its eigenvalues, 1/s (0 when nothing grows)."""
@@ -231,4 +249,5 @@ def check_horizon(vertical: VerticalParams, u: float) -> None:
         f'vertical.Np = {vertical.Np} predicts {vertical.Np * vertical.Ts:g} s of the unstable '
         f'pitch mode (+{rate:.2f} 1/s at vehicle.u = {u:g} m/s), a growth of '
         f'e^{rate * vertical.Ts * vertical.Np:.1f}; the single-shooting solver holds up to '
-        f'e^{MAX_GROWTH:g}: vertical.Np at most {largest} at this speed')
+        f'e^{MAX_GROWTH:g}: vertical.Np at most {largest} at this speed (vertical.terminal: '
+        f'lqr gives a short horizon the view of an infinite one)')
