@@ -228,6 +228,34 @@ def test_an_interval_without_feedback_books_the_command_and_counts_it():
         rclpy.try_shutdown(context=context)
 
 
+def test_a_fin_report_beyond_the_fins_reach_is_refused_and_the_command_booked():
+    # A driver reporting degrees as radians (15 "rad" for 15 deg): the observer's input guard
+    # would book it as the fin at its stop, silently. Refused, counted and warned; the
+    # interval books the command (2.0 N m) as one without a report, and the estimate is the
+    # core observer's with the command there.
+    fins = [0.05, 15.0, -0.03, -0.03]
+    context, node, published = feedback_node()
+    statuses = []
+    node.diag_pub.publish = lambda msg: statuses.extend(msg.status)
+    try:
+        node._on_odom(odom(0))
+        for k, delta in enumerate(fins):
+            node._on_torque(torque(k, 2.0))
+            node._on_fin(conversions.fin_command(delta, (k + 1) * PERIOD, 'base_link'))
+            node._on_odom(odom(k + 1))
+        assert node.refused_reports == 1 and node.feedback_fallbacks == 1
+        torques = [CONFIG.vehicle.fin_torque(d, CONFIG.vehicle.u) for d in fins]
+        torques[1] = 2.0
+        for (_, w), expected in zip(published[1:], reference(torques)):
+            np.testing.assert_allclose(w, expected, rtol=1e-12, atol=1e-15)
+        node._publish_diagnostics()
+        assert statuses[-1].message == "fin report refused: beyond the fin's reach"
+        assert {kv.key: kv.value for kv in statuses[-1].values}['refused_reports'] == '1'
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 def test_a_changed_feedback_tolerance_matches_the_next_reports_with_it():
     # observer.feedback_tolerance set at run time: a report 1 ms off its interval's end is
     # the interval's under the default 0.25 of a period, a fallback to the command under 0.0
@@ -470,6 +498,9 @@ def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
         assert node.stern_fallbacks == 0
         np.testing.assert_allclose(node.vertical.observer.w_hat, reference.observer.w_hat,
                                    rtol=1e-12, atol=1e-15)
+        node._on_joint_states(joint_states(len(sterns), 0.0, 20.0))  # beyond the plane's reach
+        assert node._sterns.refused == 1 and node._sterns.at((len(sterns) + 1) * PERIOD) is None
+        assert 'stern-plane report(s) refused' in node._vertical_warning()
         assert np.any(reference.observer.w_hat != 0.0)
         k = len(sterns) + round(config.safety.odom_timeout / PERIOD) + 1  # reports stopped
         node._on_odom(vertical_odom(k))

@@ -5,12 +5,19 @@ With ``observer.input: feedback`` the observer books over an interval the angle 
 reports for it, stamped with the interval's end, instead of the command. A driver stamps its
 joint_states with its own clock, not the odometry's: a report within ``tolerance`` of the end
 is the interval's (the nearest one), so the tolerance must stay below half a period.
+A report beyond :data:`REPORT_MARGIN` times the fin's command limit is no angle that fin
+takes (a driver that reports degrees as radians): it is refused and counted, and its interval
+books the command as one without a report does.
 """
 
 from __future__ import annotations
 
 HISTORY = 50
 """Reports kept (the newest), enough for the samples an observer keeps waiting."""
+
+REPORT_MARGIN = 2.0
+"""A reported angle beyond this many times the command limit is refused (15 deg reported as
+15 rad would be booked as the fin at its stop, silently)."""
 
 
 def _ns(seconds: float) -> int:
@@ -25,22 +32,32 @@ class ReportedAngles:
     ----------
     tolerance : largest distance of a report's stamp from an interval's end, s (an attribute:
         a parameter change sets it).
+    limit : the fin's command limit, rad (``vehicle.delta_max``, ``vertical.stern_max``; an
+        attribute too): reports beyond :data:`REPORT_MARGIN` times it are refused.
     """
 
-    def __init__(self, tolerance: float) -> None:
-        self.tolerance = tolerance
+    def __init__(self, tolerance: float, limit: float) -> None:
+        self.tolerance, self.limit = tolerance, limit
         self.missing = 0  # intervals booked without a report (:meth:`applied`)
+        self.refused = 0  # reports beyond the fin's reach (:meth:`add`)
+        self.last_refused: float | None = None  # the angle of the last one, rad
         self._angles: dict[int, float] = {}
 
     def __bool__(self) -> bool:
         """Whether any report has come (before one, nothing is waited for)."""
         return bool(self._angles)
 
-    def add(self, stamp: float, angle: float) -> None:
-        """Keep the ``angle`` (rad) reported at ``stamp`` (s)."""
+    def add(self, stamp: float, angle: float) -> bool:
+        """Keep the ``angle`` (rad) reported at ``stamp`` (s); False (and counted in
+        :attr:`refused`) for one beyond the fin's reach."""
+        if abs(angle) > REPORT_MARGIN * self.limit:
+            self.refused += 1
+            self.last_refused = angle
+            return False
         self._angles[_ns(stamp)] = angle
         while len(self._angles) > HISTORY:
             self._angles.pop(next(iter(self._angles)))
+        return True
 
     def at(self, end: float) -> float | None:
         """The angle reported for the interval ending at ``end`` (s), rad: the nearest report
@@ -73,6 +90,13 @@ class ReportedAngles:
     def clear(self) -> None:
         """Forget every report (a source that restarted its clock)."""
         self._angles.clear()
+
+
+def refused_text(joint: str, angle: float, limit: float) -> str:
+    """The warning for a report of ``joint`` at ``angle`` (rad) beyond the fin's reach."""
+    return (f'joint_states {joint} at {angle:.4g} rad refused: beyond {REPORT_MARGIN:g} times '
+            f'its limit {limit:.4g} rad (degrees reported as radians?); the interval books '
+            'the command')
 
 
 def missing_text(joint: str, end: float) -> str:

@@ -96,7 +96,7 @@ from auv_domp.ros.route_input import RouteInput
 from auv_domp.runtime.scheduling import normal_scheduling
 from auv_domp.runtime.throttle import ThrottledLogger
 from auv_domp.view.scene import scene
-from auv_domp.estimation.feedback import missing_text, ReportedAngles
+from auv_domp.estimation.feedback import missing_text, refused_text, ReportedAngles
 from auv_domp.estimation.speed_filter import SurgeSpeed
 
 SOLVE_TIME_WINDOW = 10_000
@@ -153,7 +153,7 @@ class MpcNode(Managed, LifecycleNode):
         self.vertical_failures = 0
         self._sterns: ReportedAngles | None = None  # stern-plane feedback (observer.input)
         self._parked: tuple[Odometry, float, float, float] | None = None  # waits for it
-        self._reported_stern_fallbacks = 0
+        self._reported_stern_fallbacks = self._reported_stern_refusals = 0
         self._init_managed()  # commands go out only in the active state
         # Runtime parameter changes: a new controller is built by a worker thread while the
         # running one keeps commanding, and takes over at the next control step once ready.
@@ -220,8 +220,10 @@ class MpcNode(Managed, LifecycleNode):
         self.limiter, self.stern_limiter = limiters(self.config)
         self._next_time, self._pending, self._parked = None, None, None
         self._sterns, self._reported_stern_fallbacks = None, 0
+        self._reported_stern_refusals = 0
         if self.vertical is not None and self.config.observer.input == 'feedback':
-            self._sterns = ReportedAngles(self.config.observer.feedback_window)
+            self._sterns = ReportedAngles(self.config.observer.feedback_window,
+                                          self.config.vertical.stern_max)
         self.torque_pub = self.create_publisher(WrenchStamped, topics.RUDDER_TORQUE, qos.PUBLISHER)
         self.fin_pub = self.create_publisher(JointState, topics.RUDDER_ANGLE, qos.PUBLISHER)
         self.path_pub = self.create_publisher(Path, topics.PREDICTED_PATH, qos.PUBLISHER)
@@ -367,6 +369,7 @@ class MpcNode(Managed, LifecycleNode):
         self.stern_limiter = stern_limiter
         if self._sterns is not None:
             self._sterns.tolerance = config.observer.feedback_window
+            self._sterns.limit = config.vertical.stern_max
         self.rebuilds += 1
         self.log.info(f'new controller in charge (built in {seconds:.2f} s while the previous '
                       f'one kept commanding; {self.rebuilds} so far)', 1.0, key='rebuilt')
@@ -574,7 +577,10 @@ class MpcNode(Managed, LifecycleNode):
         stern = conversions.stern_angle(msg)
         if stern is None or self._sterns is None:
             return
-        self._sterns.add(conversions.to_seconds(msg.header.stamp), stern)
+        if not self._sterns.add(conversions.to_seconds(msg.header.stamp), stern):
+            self.log.warn(refused_text('stern_plane', stern, self._sterns.limit), 2.0,
+                          key='report refused')
+            return
         if self._parked is not None:
             seconds = self._parked[1]
             if self._sterns.at(seconds) is not None or self._sterns.passed(seconds):
@@ -831,6 +837,7 @@ class MpcNode(Managed, LifecycleNode):
             'vertical_steps': self.vertical_steps,
             'vertical_failures': self.vertical_failures,
             'stern_fallbacks': self.stern_fallbacks,
+            'refused_stern_reports': 0 if self._sterns is None else self._sterns.refused,
             **{f'vertical_solve_ms_{k}': v
                for k, v in percentiles_ms(self._vertical_times).items()},
             **{f'vertical_w{k + 1}': float(v) for k, v in enumerate(self.vertical.w_hat)},
@@ -843,8 +850,14 @@ class MpcNode(Managed, LifecycleNode):
         vertical, state, step = self.config.vertical, self._vertical_state, self._vertical_step
         fallbacks, self._reported_stern_fallbacks = (
             self.stern_fallbacks - self._reported_stern_fallbacks, self.stern_fallbacks)
+        refused = 0 if self._sterns is None else self._sterns.refused
+        refused, self._reported_stern_refusals = (refused - self._reported_stern_refusals,
+                                                  refused)
         if step is not None and not step.success:
             return 'vertical: the stern-plane solver did not converge (previous plan used)'
+        if refused:
+            return (f'vertical: {refused} stern-plane report(s) refused, beyond the plane\'s '
+                    f'reach (last {self._sterns.last_refused:.4g} rad)')
         if fallbacks:
             return (f'vertical: no stern-plane feedback for {fallbacks} interval(s): the '
                     'command was booked')

@@ -54,7 +54,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 
-from auv_domp.estimation.feedback import missing_text, ReportedAngles
+from auv_domp.estimation.feedback import missing_text, refused_text, ReportedAngles
 from auv_domp.estimation.observer import DisturbanceObserver
 from auv_domp.estimation.vertical_estimator import VerticalEstimator
 from auv_domp import topics
@@ -122,12 +122,13 @@ class ObserverNode(Managed, LifecycleNode):
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
-        self._reported_fallbacks = 0
+        self._reported_fallbacks = self._reported_refusals = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self.feedback = self.config.observer.input == 'feedback'
         window = self.config.observer.feedback_window
-        self._fins = ReportedAngles(window)  # reported rudder angles (feedback)
-        self._sterns = ReportedAngles(window)  # reported stern-plane angles (feedback)
+        # Reported rudder and stern-plane angles (feedback).
+        self._fins = ReportedAngles(window, self.config.vehicle.delta_max)
+        self._sterns = ReportedAngles(window, self.config.vertical.stern_max)
         # The estimate already published for the next stamp: (stamp, state before it).
         self._ahead: tuple[float, tuple] | None = None
         self._deferred: tuple[float, object] | None = None  # a sample awaiting its command
@@ -216,8 +217,10 @@ class ObserverNode(Managed, LifecycleNode):
             self.gate = conversions.odometry_gate(config)
         self.speed = SurgeSpeed(config)
         self._u_prev: float | None = None  # surge speed at the last accepted sample, m/s
-        if hasattr(self, '_fins'):  # a parameter change may move the tolerance
+        if hasattr(self, '_fins'):  # a parameter change may move the tolerance, the limits
             self._fins.tolerance = self._sterns.tolerance = config.observer.feedback_window
+            self._fins.limit, self._sterns.limit = config.vehicle.delta_max, \
+                config.vertical.stern_max
 
     def _on_config(self, config: Config) -> None:
         config, dropped = self.routes.apply(config)
@@ -256,10 +259,15 @@ class ObserverNode(Managed, LifecycleNode):
     def _on_fin(self, msg: JointState) -> None:
         seconds = conversions.to_seconds(msg.header.stamp)
         delta, stern = conversions.fin_angle(msg), conversions.stern_angle(msg)
-        if delta is not None:
-            self._fins.add(seconds, delta)
-        if stern is not None and self.vertical is not None:
-            self._sterns.add(seconds, stern)
+        if delta is not None and not self._fins.add(seconds, delta):
+            self.log.warn(refused_text('rudder', delta, self._fins.limit), 2.0,
+                          key='report refused')
+            delta = None
+        if stern is not None and self.vertical is not None and not self._sterns.add(
+                seconds, stern):
+            self.log.warn(refused_text('stern_plane', stern, self._sterns.limit), 2.0,
+                          key='report refused')
+            stern = None
         if delta is None and (stern is None or self.vertical is None):
             return
         if self._deferred is not None and (self._interval_known(self._deferred[0])
@@ -271,6 +279,11 @@ class ObserverNode(Managed, LifecycleNode):
     def stern_fallbacks(self) -> int:
         """Intervals of the vertical plane booked with the command for want of feedback."""
         return self._sterns.missing
+
+    @property
+    def refused_reports(self) -> int:
+        """Fin reports refused as beyond the fin's reach (rudder and stern plane)."""
+        return self._fins.refused + self._sterns.refused
 
     def _skipped(self) -> bool:
         """Whether what the deferred sample waits for will not come: something stamped after
@@ -562,6 +575,9 @@ class ObserverNode(Managed, LifecycleNode):
             status.message = f'odometry rejected: {self.gate.last_rejection}'
         elif self.rejected_commands > self._reported_commands:
             status.level, status.message = DiagnosticStatus.WARN, 'non-finite command rejected'
+        elif self.refused_reports > self._reported_refusals:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'fin report refused: beyond the fin\'s reach'
         elif self.feedback_fallbacks + self.stern_fallbacks > self._reported_fallbacks:
             status.level = DiagnosticStatus.WARN
             status.message = 'no fin feedback for an interval: the command was booked'
@@ -572,10 +588,12 @@ class ObserverNode(Managed, LifecycleNode):
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
         self._reported_commands = self.rejected_commands
+        self._reported_refusals = self.refused_reports
         values = {'rejected_odometry': self.gate.rejected,
                   'rejected_commands': self.rejected_commands,
                   'lifecycle_state': self.lifecycle_state, 'last_error': self.last_error,
                   'feedback_fallbacks': self.feedback_fallbacks,
+                  'refused_reports': self.refused_reports,
                   'stern_fallbacks': self.stern_fallbacks,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,
                   'leg': self.tracker.index,
