@@ -479,7 +479,7 @@ def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
     from auv_domp.route import Route
     context, node, config = stern_feedback_mpc_node()
     sent = []
-    node._send = lambda command, seconds, u, M=0.0: sent.append(round(seconds, 9))
+    node._send = lambda command, seconds, stern=None: sent.append(round(seconds, 9))
     reference = VerticalGuidance(config, Route.from_config(config))
     sterns = [0.0, 0.03, -0.02, 0.05, 0.01]
     try:
@@ -517,7 +517,7 @@ def test_mpc_node_matches_stern_reports_with_a_changed_feedback_tolerance():
     import time
     from rclpy.parameter import Parameter
     context, node, config = stern_feedback_mpc_node()
-    node._send = lambda command, seconds, u, M=0.0: None
+    node._send = lambda command, seconds, stern=None: None
     try:
         def sample(k):
             node._on_odom(conversions.odometry(state(k), 2.5, k * PERIOD, 'odom', 'base_link',
@@ -559,7 +559,7 @@ def test_mpc_node_keeps_its_controller_when_a_new_vertical_horizon_is_refused():
     rclpy.init(context=context)
     node = MpcNode(context=context, parameter_overrides=overrides(config))
     sent = []
-    node._send = lambda command, seconds, u, M=0.0: sent.append(round(seconds, 9))
+    node._send = lambda command, seconds, stern=None: sent.append(round(seconds, 9))
     try:
         k = 0
 
@@ -603,7 +603,8 @@ def test_mpc_node_guards_the_held_stern_plane_at_the_speed_and_rate_of_each_samp
     rclpy.init(context=context)
     node = MpcNode(context=context, parameter_overrides=overrides(config))
     sent, booked = [], []
-    node._send = lambda command, seconds, u, stern=None: sent.append((seconds, u, stern))
+    node._send = lambda command, seconds, stern=None: sent.append(
+        (seconds, node.speed.value, stern))  # at the speed the node holds
     try:
         X = 0.0
         for k in range(80):

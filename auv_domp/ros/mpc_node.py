@@ -290,7 +290,7 @@ class MpcNode(Managed, LifecycleNode):
         """One zero command (the fin centred), then silence; the inputs are still taken."""
         self.active = False
         now = self.get_clock().now().nanoseconds * 1e-9
-        self._send(self.limiter.centred(self.speed.value, now), now, self.speed.value,
+        self._send(self.limiter.centred(self.speed.value, now), now,
                    self.stern_limiter.centred(self.speed.value, now))
         if self.guidance.mpc is not None:
             self.guidance.mpc.applied(0.0, self.speed.value)
@@ -381,7 +381,7 @@ class MpcNode(Managed, LifecycleNode):
         and as the fin angle that gives it, with the held stern-plane moment (``stern``
         false: zero) through the same guard; the rudder command sent."""
         command = self.limiter.limit(N, u, seconds)
-        self._send(command, seconds, u, self._stern_command(u, seconds, stern))
+        self._send(command, seconds, self._stern_command(u, seconds, stern))
         return command
 
     def _stern_command(self, u: float, seconds: float, hold: bool = True) -> Command | None:
@@ -398,8 +398,7 @@ class MpcNode(Managed, LifecycleNode):
             self.vertical.applied(command.N, u)
         return command
 
-    def _send(self, command: Command, seconds: float, u: float,
-              stern: Command | None = None) -> None:
+    def _send(self, command: Command, seconds: float, stern: Command | None = None) -> None:
         """Publish the rudder command (and with the vertical plane the stern-plane
         ``stern``'s moment and angle; None: zero)."""
         frame = self.config.ros.body_frame
