@@ -147,10 +147,7 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
     q = -w[1]
     heave = 0.0
     for _ in range(TARGET_ITERATIONS):
-        step = 1e-6  # the slope by a central difference
-        residual = _heave_residual(heave, w, q, p, u, theta_p, _FLOAT)
-        slope = (_heave_residual(heave + step, w, q, p, u, theta_p, _FLOAT)
-                 - _heave_residual(heave - step, w, q, p, u, theta_p, _FLOAT)) / (2 * step)
+        residual, slope = _heave_balance(heave, w, q, p, u, theta_p)
         step = residual / slope
         heave -= step
         if abs(step) <= 1e-15 * (1.0 + abs(heave)):
@@ -211,6 +208,15 @@ def _moment(theta, heave, q, w, p: VerticalParams, u, theta_p, f: _Functions):
     """Moment that zeroes the pitch equation, N m."""
     return (-p.munk * u * heave + p.pitch_damping * u * q + p.pitch_damping_quadratic
             * f.fabs(q) * q + p.restoring * f.sin(theta + theta_p) - p.pitch_inertia * w[3])
+
+
+def _heave_balance(heave, w, q, p: VerticalParams, u, theta_p) -> tuple[float, float]:
+    """The heave residual at ``heave`` (floats) and its slope in ``heave`` (a central
+    difference)."""
+    h = 1e-6
+    return (_heave_residual(heave, w, q, p, u, theta_p, _FLOAT),
+            (_heave_residual(heave + h, w, q, p, u, theta_p, _FLOAT)
+             - _heave_residual(heave - h, w, q, p, u, theta_p, _FLOAT)) / (2 * h))
 
 
 def _heave_residual(heave, w, q, p: VerticalParams, u, theta_p, f: _Functions):
