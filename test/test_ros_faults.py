@@ -113,6 +113,11 @@ class Harness:
         self.sent[round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)] = \
             time.monotonic()
 
+    @staticmethod
+    def longest(delays):
+        """The largest of ``delays`` (s), infinite when one sample was never answered."""
+        return max(np.inf if d is None else d for d in delays)
+
     def delays(self, since, until):
         """The node's own delay for each sample stamped in [``since``, ``until``) (s): its
         publication here to the arrival of its first command, s (None for a sample never
@@ -318,9 +323,9 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
         gaps = np.diff(harness.torque_arrivals[changed - 1:])
         delays = harness.delays(since, 0.05 * k)
         print(f'new solver: {len(delays)} samples, max delay '
-              f'{max(d or np.inf for d in delays):.3f} s, max gap {gaps.max():.3f} s')
+              f'{harness.longest(delays):.3f} s, max gap {gaps.max():.3f} s')
         # One command per 20 Hz odometry sample throughout the build, each well within the
-        # stale timeout (0.5 s here): 0.012 s at most alone, the build's gcc beside it.
+        # stale timeout (0.5 s here): 0.005-0.010 s at most alone, the build's gcc beside it.
         assert None not in delays and max(delays) < 0.25, delays
         assert_bounded(harness.torques)
     finally:
@@ -572,7 +577,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
                            if round(since, 6) <= stamp < round(0.05 * k, 6))
         answered = [n for n, f in enumerate(futures) if f.done()]
         print(f'storm: {len(futures)} changes ({len(answered)} answered), max gap '
-              f'{gaps.max():.3f} s, max delay {max(d or np.inf for d in delays):.3f} s, '
+              f'{gaps.max():.3f} s, max delay {harness.longest(delays):.3f} s, '
               f'odometry gap {np.diff(published).max():.3f} s, resident {before:.0f} -> '
               f'{after:.0f} MB')
         assert all(futures[n].result().results[0].successful for n in answered)
