@@ -11,13 +11,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Any, Callable, Iterator, TYPE_CHECKING
+from typing import Any, Callable, Iterator, NamedTuple, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 import yaml
 
 from auv_domp import safe_yaml
+from auv_domp import exciting_part
 from auv_domp.geometry import pitch_from_quaternion, yaw_from_quaternion
 from auv_domp.config import Config, config_from_text
 from auv_domp.metrics import array_blocks
@@ -395,22 +396,25 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     ``kind`` picks the command: ``fin`` (``rudder_angle``), ``torque`` (``rudder_torque``) or
     ``auto``: what the simulated plant took (``plant.input``) when the bag stores parameters,
     else the fin angle when the bag has one. ``span``: (start, duration) s from the first
-    odometry stamp, the part kept (default all).
+    odometry stamp, the part kept (default all; a recording of more than
+    :data:`~auv_domp.exciting_part.MAX_ODOMETRY_SAMPLES` odometry samples: its most exciting
+    part of that many, :attr:`Recording.part`).
 
     Raises
     ------
     BagError
-        for a missing or non-MCAP path, or a bag without odometry or the chosen command.
+        for a missing or non-MCAP path, a bag without odometry or the chosen command, or a
+        ``span`` of more than ``MAX_ODOMETRY_SAMPLES`` odometry samples.
     """
     from auv_domp.identification import Recording
 
-    odom, command, kind, config = _samples(
+    odom, command, kind, config, part = _samples(
         bag, config, kind, [1, 2, 4, 6, 7, 10], 6, FIN, RUDDER_JOINT,
         'identification needs odometry and the {kind} commands', TORQUE, progress,
         derived=_horizontal_kinematics, span=span)
     return Recording(t=odom[:, 0], pose=odom[:, 1:4], twist=odom[:, 4:7],
                      command_t=command[:, 0], command=command[:, 1], kind=kind,
-                     horizontal=odom[:, 7], yaw_rate_scale=odom[:, 8]), config
+                     horizontal=odom[:, 7], yaw_rate_scale=odom[:, 8], part=part), config
 
 
 def _horizontal_kinematics(row: tuple[float, ...]) -> tuple[float, float]:
@@ -437,16 +441,17 @@ def read_vertical_recording(bag: str | Path, config: Config | None = None,
     Raises
     ------
     BagError
-        for a missing or non-MCAP path, or a bag without odometry or the chosen command.
+        as :func:`read_recording`.
     """
     from auv_domp.vertical_identification import VerticalRecording
 
-    odom, command, kind, config = _samples(
+    odom, command, kind, config, part = _samples(
         bag, config, kind, [3, 5, 8, 9, 6], 5, STERN, STERN_JOINT,
         'vertical identification needs odometry and the stern-plane commands (a run with '
         'vertical.enabled)', f'{TORQUE} (torque.y)', progress, span=span)
     return VerticalRecording(t=odom[:, 0], state=odom[:, 1:5], u=odom[:, 5],
-                             command_t=command[:, 0], command=command[:, 1], kind=kind), config
+                             command_t=command[:, 0], command=command[:, 1], kind=kind,
+                             part=part), config
 
 
 def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns: list[int],
@@ -460,54 +465,101 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     :func:`auv_domp.recording.cdr.vector_pair_stamped` of ``rudder_torque``, or
     ``fin_joint``'s position on ``fin_topic``) of a bag, the command kind chosen (``auto``:
     what the plant took, ``plant.input``, when the bag stores parameters, else the fin angle
-    when it has one) and the run's parameters. ``span`` (start, duration), s from the first
-    odometry stamp: only the samples within it and the commands in force over it are kept
-    (the memory of that part only).
+    when it has one), the run's parameters, and the part kept. ``span`` (start, duration),
+    s from the first odometry stamp: only the samples within it and the commands in force
+    over it are kept (the memory of that part only). Without ``span``, a recording of more
+    than :data:`~auv_domp.exciting_part.MAX_ODOMETRY_SAMPLES` odometry samples is read again
+    for its most exciting part (:func:`~auv_domp.exciting_part.most_exciting`), returned as
+    the part kept (else None).
 
     Raises
     ------
     BagError
         for a bag without odometry or the chosen command (``need`` says why both are needed;
-        ``{kind}`` in it is filled in).
+        ``{kind}`` in it is filled in), or a ``span`` of more odometry samples than that.
     """
-    bag = Path(bag)
+    read = (Path(bag), fin_topic, fin_joint, torque_field, odometry_columns, progress, derived)
+    limit = exciting_part.MAX_ODOMETRY_SAMPLES
+    gathered = _gather(*read, span, limit)
+    if not gathered.whole and span is not None:
+        raise BagError(f'{bag}: the part asked for holds more than {limit} '
+                       'odometry samples, more than identification keeps in memory; ask for '
+                       'a shorter one (--start, --duration)')
+    custom = custom_data(Path(bag), gathered.reader)
+    stored = 'auv_domp.params' in custom
+    config, _ = _config(Path(bag), custom, config)
+    if kind == 'auto':
+        kind = config.plant.input if stored else ('fin' if gathered.activity.seen['fin']
+                                                  else 'torque')
+    part = None
+    if not gathered.whole:
+        try:
+            part = exciting_part.most_exciting(gathered.activity, kind, limit)
+        except ValueError as err:
+            raise BagError(f'{bag}: {err}, more than identification keeps in memory') \
+                from None
+        gathered = _gather(*read, part, None)
+    odometry, commands = gathered.odometry, gathered.commands[kind]
+    topic = fin_topic if kind == 'fin' else torque_topic
+    if not len(odometry) or not len(commands):
+        missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands)) if not have)
+        raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
+    return odometry.array(), commands.array(gathered.window), kind, config, part
+
+
+class _Gathered(NamedTuple):
+    """What one pass of :func:`_gather` kept."""
+
+    odometry: Rows
+    commands: dict[str, _SpanCommands]  # by kind
+    window: _Span
+    activity: exciting_part.Activity
+    whole: bool  # every sample of the span kept (False: more than the limit)
+    reader: BagReader  # with the metadata records met on the way
+
+
+def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
+            odometry_columns: list[int], progress, derived, span: tuple[float, float] | None,
+            limit: int | None) -> _Gathered:
+    """One pass over the bag for :func:`_samples`, keeping the samples of ``span`` up to
+    ``limit`` odometry samples (None: all); beyond it none are kept and only the recording's
+    :class:`~auv_domp.exciting_part.Activity` is counted on."""
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry = Rows(len(columns) + (2 if derived is not None else 0))
-    commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
     window = _Span(span)
+    commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
+    activity, whole = exciting_part.Activity(), True
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
                 row = _odometry_row(message.data)
-                if window.holds(row[0], first=True):
+                activity.odometry(row[0])
+                if whole and window.holds(row[0], first=True):
                     odometry.append([row[k] for k in columns]
                                     + (list(derived(row)) if derived is not None else []))
-            elif message.topic == TORQUE:
+                    if limit is not None and len(odometry) > limit:
+                        whole, odometry = False, Rows(odometry.width)
+                        commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
+                continue
+            if message.topic == TORQUE:
                 fields = cdr.vector_pair_stamped(message.data)
-                commands['torque'].add(window, fields[0], fields[torque_field])
+                kind, stamp, value = 'torque', fields[0], fields[torque_field]
             else:
-                t, names, positions = cdr.joint_state(message.data)
-                delta = fin_position(names, positions, fin_joint)
-                if delta is not None:
-                    commands['fin'].add(window, t, delta)
+                stamp, names, positions = cdr.joint_state(message.data)
+                kind, value = 'fin', fin_position(names, positions, fin_joint)
+                if value is None:
+                    continue
+            activity.command(kind, stamp, value)
+            if whole:
+                commands[kind].add(window, stamp, value)
     except cdr.CdrError as err:
         raise _damaged(reader, message, err) from None
-    if span is not None and not len(odometry) and window.start is not None:
+    if span is not None and whole and not len(odometry) and window.start is not None:
         part = f'{span[0]:g} s' + (f' for {span[1]:g} s' if math.isfinite(span[1]) else '')
         raise BagError(f'{bag}: no odometry from {part} after the first odometry sample; the '
                        'recording is shorter')
-    custom = custom_data(bag, reader)
-    stored = 'auv_domp.params' in custom
-    config, _ = _config(bag, custom, config)
-    if kind == 'auto':
-        kind = config.plant.input if stored else ('fin' if commands['fin'] else 'torque')
-    topic = fin_topic if kind == 'fin' else torque_topic
-    if not len(odometry) or not len(commands[kind]):
-        missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands[kind]))
-                            if not have)
-        raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
-    return odometry.array(), commands[kind].array(window), kind, config
+    return _Gathered(odometry, commands, window, activity, whole, reader)
 
 
 class _Span:

@@ -134,6 +134,9 @@ class Recording:
         None: ``u`` (level).
     yaw_rate_scale : (n,) ``1 / cos(pitch)``: the heading turns at ``r`` times it; None: 1
         (level).
+    part : (start, duration) s from the first odometry stamp of a bag too long to keep
+        whole: the most exciting part of it, the one read
+        (:func:`auv_domp.analysis.read_recording`); None: all of it, or the part asked for.
     """
 
     t: Array
@@ -144,6 +147,7 @@ class Recording:
     kind: str
     horizontal: Array | None = None
     yaw_rate_scale: Array | None = None
+    part: tuple[float, float] | None = None
 
     @property
     def along(self) -> Array:

@@ -64,6 +64,7 @@ class VerticalRecording:
     command_t : (m,) command stamps, s.
     command : (m,) stern-plane angle (rad) or moment (N m).
     kind : ``fin`` or ``torque``.
+    part : as :attr:`auv_domp.identification.Recording.part`.
     """
 
     t: Array
@@ -72,6 +73,7 @@ class VerticalRecording:
     command_t: Array
     command: Array
     kind: str
+    part: tuple[float, float] | None = None
 
 
 @dataclass

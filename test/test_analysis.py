@@ -387,6 +387,114 @@ def test_identify_reads_only_the_part_of_the_recording_asked_for(tmp_path):
     assert proc.returncode == 2 and "'nan' must be a finite number > 0" in proc.stderr
 
 
+def _stamped(T, seconds: float):
+    nanoseconds = round(seconds * 1e9)
+    return T['std_msgs/msg/Header'](stamp=T['builtin_interfaces/msg/Time'](
+        sec=nanoseconds // 10 ** 9, nanosec=nanoseconds % 10 ** 9), frame_id='odom')
+
+
+def mission_bag(path, run, idle: float, gap: float = 5.0):
+    """A mission's bag: ``idle`` s of a straight run at the recording's speed without a fin
+    command, then (after ``gap`` s without odometry) the simulated excitation ``run``, then
+    the idle run again; odometry and fin commands at the simulation's rate. Returns the
+    excitation's start and end, s after the first odometry stamp."""
+    from test_recording import STORE
+    from auv_domp.recording.metadata import qos_profile
+    from auv_domp.recording.writer import BagWriter
+    T = STORE.types
+    dt, u, drift = run.t[1] - run.t[0], run.u[0], run.pose[0]
+    idle_t = np.arange(0.0, idle, dt)
+    still = np.column_stack((u * idle_t, 0.2 * idle_t, 0 * idle_t))
+    rows = [(idle_t, still - still[-1] + drift, np.tile([u, 0.0, 0.0], (idle_t.size, 1)),
+             0 * idle_t)]
+    start = idle + gap
+    rows.append((start + run.t - run.t[0], run.pose,
+                 np.column_stack((run.u, run.x[:, 2], run.x[:, 3])), run.delta))
+    end = rows[-1][0][-1]
+    rows.append((end + gap + idle_t, still + run.pose[-1], rows[0][2], 0 * idle_t))
+    with BagWriter(path, custom_data={}) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_angle', 'sensor_msgs/msg/JointState', [qos_profile(depth=0)])
+        for t, pose, twist, delta in rows:
+            for k in range(t.size):
+                V = T['geometry_msgs/msg/Vector3']
+                odom = T['nav_msgs/msg/Odometry'](
+                    header=_stamped(T, t[k]), child_frame_id='base_link',
+                    pose=T['geometry_msgs/msg/PoseWithCovariance'](
+                        pose=T['geometry_msgs/msg/Pose'](
+                            position=T['geometry_msgs/msg/Point'](x=pose[k, 0], y=pose[k, 1],
+                                                                  z=0.0),
+                            orientation=T['geometry_msgs/msg/Quaternion'](
+                                x=0.0, y=0.0, z=np.sin(pose[k, 2] / 2),
+                                w=np.cos(pose[k, 2] / 2))),
+                        covariance=np.zeros(36)),
+                    twist=T['geometry_msgs/msg/TwistWithCovariance'](
+                        twist=T['geometry_msgs/msg/Twist'](
+                            linear=V(x=twist[k, 0], y=twist[k, 1], z=0.0),
+                            angular=V(x=0.0, y=0.0, z=twist[k, 2])),
+                        covariance=np.zeros(36)))
+                fin_angle = T['sensor_msgs/msg/JointState'](
+                    header=_stamped(T, t[k]), name=['rudder'], position=np.array([delta[k]]),
+                    velocity=np.zeros(0), effort=np.zeros(0))
+                stamp = round(t[k] * 1e9)
+                writer.write('/odom', bytes(STORE.serialize_cdr(odom, 'nav_msgs/msg/Odometry')),
+                             stamp, stamp)
+                writer.write('/rudder_angle', bytes(STORE.serialize_cdr(
+                    fin_angle, 'sensor_msgs/msg/JointState')), stamp + 1, stamp + 1)
+    return start, end
+
+
+def test_a_recording_too_long_to_keep_is_identified_on_its_most_exciting_part(
+        tmp_path, monkeypatch, capsys):
+    # identify keeps at most exciting_part.MAX_ODOMETRY_SAMPLES odometry samples (here
+    # lowered to 280 s of the 20 Hz recording): a longer bag is read again for the part of
+    # that many over which the commands move most, found in 10 s bins. The PRBS of
+    # config/identification.yaml between two idle stretches gives the coefficients it gives
+    # alone (test_identification.py's tolerances); a part asked for that holds more is
+    # refused in one line.
+    from auv_domp import exciting_part
+    from auv_domp.cli.app import main
+    from auv_domp.config import load_config
+    from auv_domp.simulator import simulate
+    params = Path(__file__).resolve().parents[1] / 'config' / 'identification.yaml'
+    config = load_config(params).replace(sim__duration=250.0)
+    start, end = mission_bag(tmp_path / 'mission', simulate(config), idle=150.0)
+    monkeypatch.setattr(exciting_part, 'MAX_ODOMETRY_SAMPLES', 280 * 20)
+    assert main(['identify', str(tmp_path / 'mission'), '--params', str(params), '--json']) == 0
+    out, err = capsys.readouterr()
+    part = json.loads(out)['part']
+    assert part['duration_s'] == 280.0 and part['start_s'] <= start
+    assert end <= part['start_s'] + part['duration_s']
+    assert f'its most exciting part: 280 s from {part["start_s"]:g} s after the first' in err
+    c, true = json.loads(out)['coefficients'], config.plant_vehicle
+    m33 = c['m33']['value']
+    assert c['k']['value'] / m33 == pytest.approx(true.rudder_gain / true.m33, rel=0.03)
+    assert c['d33']['value'] / m33 == pytest.approx(true.d33 / true.m33, rel=0.05)
+    assert main(['identify', str(tmp_path / 'mission'), '--params', str(params), '--start',
+                 '100']) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'the part asked for holds more than 5600 odometry' in err
+
+
+def test_the_most_exciting_part_is_found_in_sparse_bins():
+    # Bins hold only the 10 s that have samples: a stamp a century ahead (a hostile or
+    # broken clock) is one more bin, not a century of them, and a part never spans more
+    # samples than the limit. Odometry faster than the limit in every bin is refused.
+    from auv_domp.exciting_part import Activity, most_exciting
+    activity = Activity()
+    for k in range(600):  # 60 s at 10 Hz; the command moves from 20 to 40 s
+        activity.odometry(1000.0 + 0.1 * k)
+        activity.command('fin', 1000.0 + 0.1 * k, (-1.0) ** k if 200 <= k < 400 else 0.0)
+    activity.odometry(1000.0 + 3.2e9)
+    activity.command('torque', 1000.0 + 3.2e9, float('nan'))
+    assert len(activity.bins) == 7 and activity.seen == {'fin': 600, 'torque': 1}
+    assert most_exciting(activity, 'fin', limit=200) == (20.0, 20.0)
+    assert most_exciting(activity, 'fin', limit=300) == (20.0, 30.0)  # to 0 at 40 s
+    assert most_exciting(activity, 'torque', limit=250) == (0.0, 20.0)  # the earliest of equals
+    with pytest.raises(ValueError, match='more than 0 samples in 10 s'):
+        most_exciting(activity, 'fin', limit=0)
+
+
 def test_a_loop_topic_of_another_type_is_refused(tmp_path):
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter

@@ -11,7 +11,7 @@ import auv_domp
 
 PACKAGE = Path(auv_domp.__file__).resolve().parent
 
-CORE_MODULES = 87
+CORE_MODULES = 88
 """Modules of the core (packages' ``__init__`` included): a move or a new module changes it,
 and this test with it."""
 

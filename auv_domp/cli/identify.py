@@ -64,8 +64,10 @@ def run(args: argparse.Namespace) -> int:
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
         recording, prior = read_recording(args.bag, options.bag_config(args), args.input,
                                           progress, _span(args))
+    _say_part(recording)
     result, summary = _fitted(args, lambda: identify(recording, prior,
                                                      args.allow_limit_increase))
+    _add_part(recording, summary)
     if args.out:
         summary['params_file'] = str(write_params(result, args.out, args.bag))
     if args.plot:
@@ -93,6 +95,25 @@ def _fitted(args: argparse.Namespace, fit):
     return result, result.summary()
 
 
+def _say_part(recording) -> None:
+    """A warning on stderr when a recording too long to keep whole gave only its most
+    exciting part."""
+    from auv_domp.exciting_part import MAX_ODOMETRY_SAMPLES
+
+    if recording.part is not None:
+        start, duration = recording.part
+        print(f'auv-domp identify: warning: the recording holds more than '
+              f'{MAX_ODOMETRY_SAMPLES} odometry samples, more than identification keeps in '
+              f'memory; identifying its most exciting part: {duration:g} s from {start:g} s '
+              'after the first odometry sample (--start and --duration choose another)',
+              file=sys.stderr)
+
+
+def _add_part(recording, summary: dict) -> None:
+    if recording.part is not None:
+        summary['part'] = {'start_s': recording.part[0], 'duration_s': recording.part[1]}
+
+
 def _plane(args: argparse.Namespace) -> str:
     if args.plane != 'auto':
         return args.plane
@@ -118,7 +139,9 @@ def _run_vertical(args: argparse.Namespace) -> int:
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
         recording, prior = read_vertical_recording(args.bag, options.bag_config(args),
                                                    args.input, progress, _span(args))
+    _say_part(recording)
     result, summary = _fitted(args, lambda: identify_vertical(recording, prior))
+    _add_part(recording, summary)
     if args.out:
         summary['params_file'] = str(write_vertical_params(result, args.out, args.bag))
     if args.plot:
