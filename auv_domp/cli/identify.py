@@ -10,6 +10,7 @@ import sys
 
 from auv_domp.cli import options
 from auv_domp.config import ConfigError
+from auv_domp import exciting_part
 from auv_domp.recording.replay_options import number
 
 
@@ -46,7 +47,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument('--duration', type=number(float, 0.0, True), metavar='S',
                    help='identify from S seconds of the recording (default: to its end); '
                    'only that part is kept in memory, so a part of a long mission\'s bag '
-                   'takes the memory of that part')
+                   'takes the memory of that part. Without --start and --duration, a '
+                   f'recording of more than {exciting_part.MAX_ODOMETRY_SAMPLES} odometry '
+                   'samples is identified on its most exciting part of that many (where the '
+                   'commands move most)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
     p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
     options.add_json(p)
@@ -98,15 +102,13 @@ def _fitted(args: argparse.Namespace, fit):
 def _say_part(recording) -> None:
     """A warning on stderr when a recording too long to keep whole gave only its most
     exciting part."""
-    from auv_domp.exciting_part import MAX_ODOMETRY_SAMPLES
-
     if recording.part is not None:
         start, duration = recording.part
         print(f'auv-domp identify: warning: the recording holds more than '
-              f'{MAX_ODOMETRY_SAMPLES} odometry samples, more than identification keeps in '
-              f'memory; identifying its most exciting part: {duration:g} s from {start:g} s '
-              'after the first odometry sample (--start and --duration choose another)',
-              file=sys.stderr)
+              f'{exciting_part.MAX_ODOMETRY_SAMPLES} odometry samples, more than '
+              'identification keeps in memory; identifying its most exciting part: '
+              f'{duration:g} s from {start:g} s after the first odometry sample (--start and '
+              '--duration choose another)', file=sys.stderr)
 
 
 def _add_part(recording, summary: dict) -> None:
