@@ -16,6 +16,7 @@ bag) cannot be windowed: the stores are then read whole and analysed in memory.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -23,8 +24,8 @@ from typing import Any, Callable, Iterator
 import numpy as np
 import numpy.typing as npt
 
-from auv_domp.analysis import (bag_run, BagNumbers, diagnostics_at, disturbances,
-                               error_figures, ESTIMATE, estimate_differences,
+from auv_domp.analysis import (bag_run, BagNumbers, BagRun, diagnostics_at, disturbances,
+                               error_figures, ESTIMATE, estimate_differences, FIN,
                                HORIZONTAL_COLUMNS, ODOM, read_numbers, run_metrics, TORQUE,
                                TRUTH, VERTICAL_COLUMNS)
 from auv_domp.config import Config
@@ -130,6 +131,32 @@ class _Held:
         return rows
 
 
+@dataclass
+class Series:
+    """What the figures of a run draw, at most :data:`PLOT_POINTS` samples a curve (every
+    k-th of a longer run).
+
+    Attributes
+    ----------
+    t, x, N : the trace (s; [e, psi, v, r]; N m), as in :class:`auv_domp.analysis.BagRun`.
+    fin : the rudder angle sent, held at ``t`` (rad; None: no fin angle in the bag).
+    w_hat, w_true : (stamps (m,), w (m, 4)) estimate and truth.
+    config : the run's parameters.
+    """
+
+    t: Array
+    x: Array
+    N: Array
+    fin: Array | None
+    w_hat: tuple[Array, Array]
+    w_true: tuple[Array, Array]
+    config: Config
+
+
+PLOT_POINTS = 20_000
+"""The most samples a curve of :class:`Series` holds (a figure is some 1000 pixels wide)."""
+
+
 def analyze_streamed(bag: str | Path, config: Config | None = None,
                      progress: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """:func:`auv_domp.analysis.analyze` of ``bag`` in bounded memory (the same figures),
@@ -140,14 +167,31 @@ def analyze_streamed(bag: str | Path, config: Config | None = None,
     BagError
         as :func:`auv_domp.analysis.read_run`.
     """
+    return _analyze(bag, config, progress, None)[0]
+
+
+def analyze_with_series(bag: str | Path, config: Config | None = None,
+                        progress: Callable[[int, int], None] | None = None
+                        ) -> tuple[dict[str, Any], Series]:
+    """:func:`analyze_streamed` and the run's :class:`Series` for its figures, in bounded
+    memory too."""
+    return _analyze(bag, config, progress, PLOT_POINTS)
+
+
+def _analyze(bag: str | Path, config: Config | None,
+             progress: Callable[[int, int], None] | None, points: int | None):
+    """The metrics and, with ``points``, the :class:`Series` thinned to that many."""
     numbers = read_numbers(bag, config, progress, spill=SPILL)
     outputs: dict[str, Rows] = {}
     try:
         try:
             end = _windows(numbers, outputs)
         except Unordered:  # read whole, in memory
-            return run_metrics(bag_run(numbers))
+            run = bag_run(numbers)
+            series = None if points is None else _thinned_run(run, points)
+            return run_metrics(run), series
         metrics = _figures(numbers, outputs, end)
+        series = None if points is None else _series(numbers, outputs, points)
     finally:
         numbers.close()
         for rows in outputs.values():
@@ -155,31 +199,68 @@ def analyze_streamed(bag: str | Path, config: Config | None = None,
     metrics['truncated'] = numbers.reader.truncated
     metrics['message_counts'] = numbers.counts
     metrics['params_source'] = numbers.source
-    return metrics
+    return metrics, series
+
+
+def _every(rows: Rows, points: int) -> Array:
+    """Every k-th row of a store (k the least that leaves at most ``points``), read a block
+    at a time."""
+    stride = max(1, math.ceil(len(rows) / points))
+    kept, offset = [np.empty((0, rows.width))], 0
+    for block in rows.blocks(BLOCK):
+        kept.append(block[(offset + np.arange(len(block))) % stride == 0])
+        offset += len(block)
+    return np.concatenate(kept)
+
+
+def _series(numbers: BagNumbers, outputs: dict[str, Rows], points: int) -> Series:
+    trace = _every(outputs['trace'], points)
+    w_hat, w_true = (_every(outputs[name], points) for name in ('w_hat', 'w_true'))
+    return Series(t=trace[:, 0], x=trace[:, 1:5], N=trace[:, 5],
+                  fin=trace[:, 6] if len(numbers.stores[FIN]) else None,
+                  w_hat=(w_hat[:, 0], w_hat[:, 1:]), w_true=(w_true[:, 0], w_true[:, 1:]),
+                  config=numbers.config)
+
+
+def _thinned_run(run: BagRun, points: int) -> Series:
+    """The :class:`Series` of a run read whole."""
+    def every(*arrays: Array) -> list[Array]:
+        stride = max(1, math.ceil(len(arrays[0]) / points))
+        return [a[::stride] for a in arrays]
+
+    t, x, N = every(run.t, run.x, run.N)
+    return Series(t=t, x=x, N=N, fin=None if run.fin is None else every(run.fin)[0],
+                  w_hat=tuple(every(*run.w_hat)), w_true=tuple(every(*run.w_true)),
+                  config=run.config)
 
 
 def _windows(numbers: BagNumbers, out: dict[str, Rows]) -> float:
-    """Fill ``out`` with the per-sample stores of the trace (t, e, psi, v, r, N), the vertical
-    plane (t, x (4), depth, pitch, stern angle, leg) and the estimate errors (stamp, 4
-    errors), window by window; the trace's last time, s."""
+    """Fill ``out`` with the per-sample stores of the trace (t, e, psi, v, r, N, the fin
+    angle sent or NaN), the vertical plane (t, x (4), depth, pitch, stern angle, leg), the
+    estimate errors (stamp, 4 errors) and the estimate and truth (stamp, w (4)), window by
+    window; the trace's last time, s."""
     config, stores, end = numbers.config, numbers.stores, numbers.end
     odometry = StampWindows(stores[ODOM], 'last')
-    torques = StampWindows(stores[TORQUE], 'first')
+    torques, fins = StampWindows(stores[TORQUE], 'first'), StampWindows(stores[FIN], 'first')
     estimates = {topic: StampWindows(stores[topic], 'last') for topic in (*ESTIMATE, *TRUTH)}
-    out.update(trace=Rows(6, SPILL), errors=Rows(5, SPILL))
+    out.update(trace=Rows(7, SPILL), errors=Rows(5, SPILL), w_hat=Rows(5, SPILL),
+               w_true=Rows(5, SPILL))
     tracker = LegTracker(Route.from_config(config))
     vertical = VerticalTrace(config) if config.vertical.enabled else None
     if vertical is not None:
         out['vertical'] = Rows(9, SPILL)
-    held = _Held()
+    held, held_fin = _Held(), _Held()
     last = math.nan
     while True:
         until = odometry.boundary(WINDOW)
         rows = odometry.take(until)
         commands = held.rows(torques.take(until + STAMP_TOLERANCE))
+        fin = held_fin.rows(fins.take(until + STAMP_TOLERANCE))
         samples = unique_samples(rows[:, HORIZONTAL_COLUMNS], 6, end)
-        out['trace'].extend(np.column_stack((samples[:, 0], path_states(tracker, samples),
-                                             held_values(samples[:, 0], commands[:, :2]))))
+        stamps = samples[:, 0]
+        out['trace'].extend(np.column_stack((
+            stamps, path_states(tracker, samples), held_values(stamps, commands[:, :2]),
+            held_values(stamps, fin) if len(fin) else np.full(len(stamps), np.nan))))
         if len(samples):
             last = float(samples[-1, 0])
         if vertical is not None:
@@ -189,6 +270,8 @@ def _windows(numbers: BagNumbers, out: dict[str, Rows]) -> float:
         w_hat, w_true = (_disturbances([estimates[t].take(until) for t in pair], config)
                          for pair in (ESTIMATE, TRUTH))
         out['errors'].extend(np.column_stack(estimate_differences(w_hat, w_true)))
+        out['w_hat'].extend(np.column_stack(w_hat))
+        out['w_true'].extend(np.column_stack(w_true))
         if until == math.inf:
             return last
 

@@ -10,6 +10,8 @@ import numpy as np
 import pytest
 
 from auv_domp.analysis import analyze
+from auv_domp.recording.reader import BagReader
+from auv_domp.recording.writer import BagWriter
 
 SAMPLES = Path(__file__).resolve().parents[1] / 'bags' / 'samples'
 RUN_KEYS = ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'N_max',
@@ -361,6 +363,49 @@ def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_window
     assert json.dumps(streamed) == json.dumps(analyze(tmp_path / 'twice'))
 
 
+def test_the_figures_draw_the_run_every_kth_sample_beyond_their_points(tmp_path,
+                                                                       small_windows,
+                                                                       monkeypatch):
+    # analyze --plot and compare --plot draw the Series of the streamed analysis: the arrays
+    # of the run read whole (read_run) to the bit, and beyond PLOT_POINTS every k-th of
+    # them; the fin angle sent too, and for a bag that cannot be windowed the same thinning
+    # of the run read whole. So a recording of any length is drawn in bounded memory.
+    import math
+    from auv_domp import streamed_analysis
+    from auv_domp.analysis import read_run
+    angles = [0.1 * (-1) ** (i // 10) for i in range(3000)]
+    fin_bag = loop_bag(tmp_path / 'fin', [1.0] * 3000, fins=angles)
+    reader = BagReader(SAMPLES / 'paper_A_observer')
+    messages = list(reader.messages())
+    with BagWriter(tmp_path / 'twice', custom_data={}) as writer:
+        for topic in sorted(reader.types):
+            writer.add_topic(topic, reader.types[topic], [])
+        for copy in range(2):  # the same stamps twice: read whole
+            for m in messages:
+                writer.write(m.topic, m.data, m.log_time + copy, m.log_time + copy)
+    for bag, whole in ((SAMPLES / 'paper_A_observer', False), (fin_bag, False),
+                       (tmp_path / 'twice', True)):
+        run = read_run(bag)
+        for points in (20_000, 700):
+            small_windows.clear()
+            monkeypatch.setattr(streamed_analysis, 'PLOT_POINTS', points)
+            metrics, series = streamed_analysis.analyze_with_series(bag)
+            assert bool(small_windows) == whole
+            k = math.ceil(run.t.size / points)
+            assert (k == 1) == (points == 20_000)
+            for got, want in ((series.t, run.t), (series.x, run.x), (series.N, run.N)):
+                np.testing.assert_array_equal(got, want[::k])
+            if run.fin is None:
+                assert series.fin is None
+            else:
+                np.testing.assert_array_equal(series.fin, run.fin[::k])
+            for got, want in ((series.w_hat, run.w_hat), (series.w_true, run.w_true)):
+                k = max(1, math.ceil(want[0].size / points))
+                np.testing.assert_array_equal(got[0], want[0][::k])
+                np.testing.assert_array_equal(got[1], want[1][::k])
+        assert json.dumps(metrics) == json.dumps(analyze(bag))
+
+
 def test_identify_reads_only_the_part_of_the_recording_asked_for(tmp_path):
     # identify --start/--duration: the odometry samples within the part (from the first
     # odometry stamp) and the commands over it, the one in force at its start first; the
@@ -465,6 +510,7 @@ def test_a_recording_too_long_to_keep_is_identified_on_its_most_exciting_part(
     part = json.loads(out)['part']
     assert part['duration_s'] == 280.0 and part['start_s'] <= start
     assert end <= part['start_s'] + part['duration_s']
+    assert 'holds more than 5600 odometry samples' in err
     assert f'its most exciting part: 280 s from {part["start_s"]:g} s after the first' in err
     c, true = json.loads(out)['coefficients'], config.plant_vehicle
     m33 = c['m33']['value']

@@ -7,14 +7,16 @@ import argparse
 from pathlib import Path
 
 from auv_domp.cli import options
+from auv_domp.streamed_analysis import PLOT_POINTS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     """The ``analyze`` subcommand."""
     p = sub.add_parser('analyze', help='metrics, estimate errors and figures of a bag',
                        description='Decode a bag without ROS and compute the metrics of '
-                       'simulate, estimate-against-truth errors and solver timing (in bounded '
-                       'memory for a recording of any length; --plot holds the whole run).')
+                       'simulate, estimate-against-truth errors and solver timing, in bounded '
+                       'memory for a recording of any length (the figures of --plot draw at '
+                       f'most {PLOT_POINTS} samples a curve: every k-th of a longer run).')
     p.add_argument('bag', help='bag directory or .mcap file')
     options.add_params(p, 'parameters if the bag has none stored')
     p.add_argument('--plot', metavar='FILE.png',
@@ -25,24 +27,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Analyse, optionally plot, and print."""
-    from auv_domp.analysis import read_run, run_metrics
     from auv_domp.plots import commands_the_fin, plot_estimates, plot_runs
-    from auv_domp.streamed_analysis import analyze_streamed
+    from auv_domp.streamed_analysis import analyze_streamed, analyze_with_series
 
     with options.bag_progress(args, f'reading {Path(args.bag).name}') as progress:
-        if not args.plot:  # the figures alone, in bounded memory
+        if not args.plot:
             metrics = analyze_streamed(args.bag, options.bag_config(args), progress)
             return options.emit(args, metrics, lambda: _show(args, metrics))
-        run = read_run(args.bag, options.bag_config(args), progress)
-    metrics = run_metrics(run)
-    if args.plot:
-        fin = run.fin is not None and commands_the_fin(run.config)
-        plot_runs([(Path(args.bag).name, run.t, run.x, run.N)], args.plot, f'{args.bag}',
-                  N_max=run.config.vehicle.N_max, fins=[run.fin] if fin else None,
-                  delta_max=run.config.vehicle.delta_max)
-        estimates = Path(args.plot).with_name(Path(args.plot).stem + '_estimates.png')
-        plot_estimates(*run.w_hat, *run.w_true, estimates, f'{args.bag}: estimate and truth')
-        metrics['plots'] = [str(args.plot), str(estimates)]
+        metrics, run = analyze_with_series(args.bag, options.bag_config(args), progress)
+    fin = run.fin is not None and commands_the_fin(run.config)
+    plot_runs([(Path(args.bag).name, run.t, run.x, run.N)], args.plot, f'{args.bag}',
+              N_max=run.config.vehicle.N_max, fins=[run.fin] if fin else None,
+              delta_max=run.config.vehicle.delta_max)
+    estimates = Path(args.plot).with_name(Path(args.plot).stem + '_estimates.png')
+    plot_estimates(*run.w_hat, *run.w_true, estimates, f'{args.bag}: estimate and truth')
+    metrics['plots'] = [str(args.plot), str(estimates)]
     return options.emit(args, metrics, lambda: _show(args, metrics))
 
 

@@ -7,6 +7,7 @@ import argparse
 from pathlib import Path
 
 from auv_domp.cli import options
+from auv_domp.streamed_analysis import PLOT_POINTS
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -15,7 +16,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        description='Tabulate the metrics of two bags side by side (with '
                        'units; the vertical plane where both have it; in bounded memory for '
                        'recordings of any length) and, with --plot, overlay them on the paper '
-                       'figure set (the whole runs in memory).')
+                       f'figure set (at most {PLOT_POINTS} samples a curve: every k-th of a '
+                       'longer run).')
     p.add_argument('bag_a')
     p.add_argument('bag_b')
     options.add_params(p, 'parameters if the bags have none')
@@ -28,20 +30,19 @@ def run(args: argparse.Namespace) -> int:
     """Plot both runs and print their metrics."""
     import numpy as np
 
-    from auv_domp.analysis import read_run, run_metrics
     from auv_domp.metrics import compare_table
     from auv_domp.plots import commands_the_fin, plot_runs
-    from auv_domp.streamed_analysis import analyze_streamed
+    from auv_domp.streamed_analysis import analyze_streamed, analyze_with_series
 
     config = options.bag_config(args)
     bags = (args.bag_a, args.bag_b)
     runs, rows = [], {}
     for bag in bags:
         with options.bag_progress(args, f'reading {Path(bag).name}') as progress:
-            if args.plot:  # the figure needs the whole runs
-                runs.append(read_run(bag, config, progress))
-                rows[bag] = run_metrics(runs[-1])
-            else:  # the figures alone, in bounded memory
+            if args.plot:
+                rows[bag], series = analyze_with_series(bag, config, progress)
+                runs.append(series)
+            else:
                 rows[bag] = analyze_streamed(bag, config, progress)
     if args.plot:
         # Beside the torque, the fin angle of a run that steered by it (NaN for the other).
