@@ -507,6 +507,11 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     return odometry.array(), commands.array(gathered.window), kind, config, part
 
 
+SPAN_SETTLE = 60.0
+"""A span's reading stops at the first odometry stamped this long after its end, s (a
+command of the span arrives within a control period or two)."""
+
+
 class _Gathered(NamedTuple):
     """What one pass of :func:`_gather` kept."""
 
@@ -523,7 +528,8 @@ def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
             limit: int | None) -> _Gathered:
     """One pass over the bag for :func:`_samples`, keeping the samples of ``span`` up to
     ``limit`` odometry samples (None: all); beyond it none are kept and only the recording's
-    :class:`~auv_domp.exciting_part.Activity` is counted on."""
+    :class:`~auv_domp.exciting_part.Activity` is counted on. The pass ends
+    :data:`SPAN_SETTLE` after the span."""
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry = Rows(len(columns) + (2 if derived is not None else 0))
@@ -534,6 +540,9 @@ def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
                 row = _odometry_row(message.data)
+                if row[0] > window.end + SPAN_SETTLE:  # the rest is beyond the span
+                    reader.read_metadata()  # (the records at the file's end, by its index)
+                    break
                 activity.odometry(row[0])
                 if whole and window.holds(row[0], first=True):
                     odometry.append([row[k] for k in columns]

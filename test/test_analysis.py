@@ -409,11 +409,15 @@ def test_the_figures_draw_the_run_every_kth_sample_beyond_their_points(tmp_path,
 def test_identify_reads_only_the_part_of_the_recording_asked_for(tmp_path):
     # identify --start/--duration: the odometry samples within the part (from the first
     # odometry stamp) and the commands over it, the one in force at its start first; the
-    # rest of a long mission's bag is streamed past, not kept.
+    # rest of a long mission's bag is streamed past, not kept, and the reading stops a
+    # minute after the part (SPAN_SETTLE), with the bag's stored parameters.
     from auv_domp.analysis import read_recording
     bag = SAMPLES / 'paper_A_observer'
-    whole, _ = read_recording(bag, kind='torque')
-    part, _ = read_recording(bag, kind='torque', span=(50.0, 100.0))
+    whole, stored = read_recording(bag, kind='torque')
+    reports = []
+    part, config = read_recording(bag, kind='torque', span=(50.0, 100.0),
+                                  progress=lambda done, total: reports.append(done / total))
+    assert max(reports) < 0.9 and config == stored
     start = whole.t[0] + 50.0
     inside = (whole.t >= start) & (whole.t <= start + 100.0)
     assert np.array_equal(part.t, whole.t[inside]) and part.t.size == 2001
