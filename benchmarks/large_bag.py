@@ -5,8 +5,8 @@ Usage: ``.venv/bin/python benchmarks/large_bag.py [--hours 24] [--keep DIR] [--j
 loop's messages of the 250 s sample run (bags/samples/paper_A_observer: odometry, torque,
 estimates, truth, diagnostics at their recorded rates) are written again and again, each copy
 stamped 250 s later (the header stamps rewritten in the CDR bytes), into one bag of the
-given length; then ``auv-domp analyze BAG --json`` and identify's reading
-(``read_recording``) each run in a process of their own, and the script prints the file's
+given length; then ``auv-domp analyze BAG --json``, the same with ``--plot`` and identify's
+reading (``read_recording``) each run in a process of their own, and the script prints the file's
 size, each one's wall time and peak resident memory, and the memory beyond that of reading the
 250 s sample per odometry sample. A figure-printing script, not a timed test.
 """
@@ -68,6 +68,11 @@ WORK = {
     'analyze': "import io, contextlib\nfrom auv_domp.cli.app import main\n"
                "with contextlib.redirect_stdout(io.StringIO()):\n"
                "    assert main(['analyze', BAG, '--json']) == 0",
+    'analyze_plot': "import io, contextlib, tempfile, os\nfrom auv_domp.cli.app import main\n"
+                    "with tempfile.TemporaryDirectory() as d, "
+                    "contextlib.redirect_stdout(io.StringIO()):\n"
+                    "    assert main(['analyze', BAG, '--json', '--plot', "
+                    "os.path.join(d, 'run.png')]) == 0",
 }
 """What is measured, each in a fresh interpreter (``BAG`` is the bag's path)."""
 
