@@ -397,14 +397,14 @@ def read_recording(bag: str | Path, config: Config | None = None, kind: str = 'a
     ``auto``: what the simulated plant took (``plant.input``) when the bag stores parameters,
     else the fin angle when the bag has one. ``span``: (start, duration) s from the first
     odometry stamp, the part kept (default all; a recording of more than
-    :data:`~auv_domp.exciting_part.MAX_ODOMETRY_SAMPLES` odometry samples: its most exciting
-    part of that many, :attr:`Recording.part`).
+    :data:`~auv_domp.exciting_part.MAX_SAMPLES` odometry samples and commands: its most
+    exciting part of that many, :attr:`Recording.part`).
 
     Raises
     ------
     BagError
         for a missing or non-MCAP path, a bag without odometry or the chosen command, or a
-        ``span`` of more than ``MAX_ODOMETRY_SAMPLES`` odometry samples.
+        ``span`` of more than ``MAX_SAMPLES`` odometry samples and commands.
     """
     from auv_domp.identification import Recording
 
@@ -468,7 +468,7 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     when it has one), the run's parameters, and the part kept. ``span`` (start, duration),
     s from the first odometry stamp: only the samples within it and the commands in force
     over it are kept (the memory of that part only). Without ``span``, a recording of more
-    than :data:`~auv_domp.exciting_part.MAX_ODOMETRY_SAMPLES` odometry samples is read again
+    than :data:`~auv_domp.exciting_part.MAX_SAMPLES` odometry samples and commands is read again
     for its most exciting part (:func:`~auv_domp.exciting_part.most_exciting`), returned as
     the part kept (else None).
 
@@ -476,15 +476,15 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     ------
     BagError
         for a bag without odometry or the chosen command (``need`` says why both are needed;
-        ``{kind}`` in it is filled in), or a ``span`` of more odometry samples than that.
+        ``{kind}`` in it is filled in), or a ``span`` of more samples than that.
     """
     read = (Path(bag), fin_topic, fin_joint, torque_field, odometry_columns, progress, derived)
-    limit = exciting_part.MAX_ODOMETRY_SAMPLES
+    limit = exciting_part.MAX_SAMPLES
     gathered = _gather(*read, span, limit)
     if not gathered.whole and span is not None:
-        raise BagError(f'{bag}: the part asked for holds more than {limit} '
-                       'odometry samples, more than identification keeps in memory; ask for '
-                       'a shorter one (--start, --duration)')
+        raise BagError(f'{bag}: the part asked for holds more than {limit} odometry samples '
+                       'and commands, more than identification keeps in memory; ask for a '
+                       'shorter one (--start, --duration)')
     custom = custom_data(Path(bag), gathered.reader)
     stored = 'auv_domp.params' in custom
     config, _ = _config(Path(bag), custom, config)
@@ -498,7 +498,12 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
         except ValueError as err:
             raise BagError(f'{bag}: {err}, more than identification keeps in memory') \
                 from None
-        gathered = _gather(*read, part, None)
+        # (twice the limit: the commands before the first odometry sample are not binned)
+        gathered = _gather(*read, part, 2 * limit)
+        if not gathered.whole:
+            raise BagError(f'{bag}: more than {2 * limit} odometry samples and commands fall '
+                           f'in its most exciting part ({part[1]:g} s from {part[0]:g} s), '
+                           'more than identification keeps in memory')
     odometry, commands = gathered.odometry, gathered.commands[kind]
     topic = fin_topic if kind == 'fin' else torque_topic
     if not len(odometry) or not len(commands):
@@ -519,15 +524,15 @@ class _Gathered(NamedTuple):
     commands: dict[str, _SpanCommands]  # by kind
     window: _Span
     activity: exciting_part.Activity
-    whole: bool  # every sample of the span kept (False: more than the limit)
+    whole: bool  # every message of the span kept (False: more than the limit)
     reader: BagReader  # with the metadata records met on the way
 
 
 def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
             odometry_columns: list[int], progress, derived, span: tuple[float, float] | None,
             limit: int | None) -> _Gathered:
-    """One pass over the bag for :func:`_samples`, keeping the samples of ``span`` up to
-    ``limit`` odometry samples (None: all); beyond it none are kept and only the recording's
+    """One pass over the bag for :func:`_samples`, keeping the odometry samples and commands
+    of ``span`` up to ``limit`` of them; beyond it none are kept and only the recording's
     :class:`~auv_domp.exciting_part.Activity` is counted on. The pass ends
     :data:`SPAN_SETTLE` after the span."""
     reader = BagReader(bag)
@@ -535,7 +540,7 @@ def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
     odometry = Rows(len(columns) + (2 if derived is not None else 0))
     window = _Span(span)
     commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
-    activity, whole = exciting_part.Activity(), True
+    activity, whole, kept = exciting_part.Activity(), True, 0
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
@@ -547,21 +552,22 @@ def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
                 if whole and window.holds(row[0], first=True):
                     odometry.append([row[k] for k in columns]
                                     + (list(derived(row)) if derived is not None else []))
-                    if limit is not None and len(odometry) > limit:
-                        whole, odometry = False, Rows(odometry.width)
-                        commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
-                continue
-            if message.topic == TORQUE:
-                fields = cdr.vector_pair_stamped(message.data)
-                kind, stamp, value = 'torque', fields[0], fields[torque_field]
+                    kept += 1
             else:
-                stamp, names, positions = cdr.joint_state(message.data)
-                kind, value = 'fin', fin_position(names, positions, fin_joint)
-                if value is None:
-                    continue
-            activity.command(kind, stamp, value)
-            if whole:
-                commands[kind].add(window, stamp, value)
+                if message.topic == TORQUE:
+                    fields = cdr.vector_pair_stamped(message.data)
+                    kind, stamp, value = 'torque', fields[0], fields[torque_field]
+                else:
+                    stamp, names, positions = cdr.joint_state(message.data)
+                    kind, value = 'fin', fin_position(names, positions, fin_joint)
+                    if value is None:
+                        continue
+                activity.command(kind, stamp, value)
+                if whole and commands[kind].add(window, stamp, value):
+                    kept += 1
+            if whole and kept > limit:  # none kept from here on: the activity alone
+                whole, odometry = False, Rows(odometry.width)
+                commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
     except cdr.CdrError as err:
         raise _damaged(reader, message, err) from None
     if span is not None and whole and not len(odometry) and window.start is not None:
@@ -600,13 +606,18 @@ class _SpanCommands:
         self.early: list[tuple[float, float]] = []  # before the first odometry (a few)
         self.before: tuple[float, float] | None = None  # the newest before the span
 
-    def add(self, window: _Span, stamp: float, value: float) -> None:
+    def add(self, window: _Span, stamp: float, value: float) -> bool:
+        """Take a command; whether it added a row (not one in place of the one before)."""
         if window.start is None:
             self.early.append((stamp, value))
         elif stamp < window.start:
             self.before = (stamp, value)
+            return False
         elif stamp <= window.end:
             self.rows.append((stamp, value))
+        else:
+            return False
+        return True
 
     def __len__(self) -> int:
         return len(self.rows) + len(self.early) + (self.before is not None)

@@ -1,10 +1,11 @@
 """The most exciting part of a recording too long to identify whole.
 
 Identification holds its samples in memory (the fit takes them all at once), so a recording
-of more than :data:`MAX_ODOMETRY_SAMPLES` odometry samples is identified on one part of at
-most that many: the one over which the commands move most (their total variation, the sum
-of ``|change|`` between successive commands), counted in bins of :data:`BIN` s while the bag
-is read. The excitation's own checks then judge that part as they would a whole recording.
+of more than :data:`MAX_SAMPLES` messages (odometry samples and commands) is identified on
+one part of at most that many: the one over which the commands move most (their total
+variation, the sum of ``|change|`` between successive commands), counted in bins of
+:data:`BIN` s while the bag is read. The excitation's own checks then judge that part as
+they would a whole recording.
 """
 
 from __future__ import annotations
@@ -13,23 +14,24 @@ import math
 
 import numpy as np
 
-MAX_ODOMETRY_SAMPLES = 200_000
-"""The most odometry samples identification keeps (2.8 h at 20 Hz; about 50 MB read, 150 MB
-at the fit's peak)."""
+MAX_SAMPLES = 600_000
+"""The most odometry samples and commands identification keeps: 200000 odometry samples with
+a command of each kind (2.8 h at 20 Hz; about 50 MB read, 150 MB at the fit's peak)."""
 
 BIN = 10.0
-"""The bins in which a recording's odometry and command activity are counted, s."""
+"""The bins in which a recording's messages and command activity are counted, s."""
 
 KINDS = ('fin', 'torque')
 
 
 class Activity:
-    """Per bin of :data:`BIN` s from the first odometry stamp: the odometry samples and the
-    total variation of each kind of command (rad, N m), one entry a bin that holds any."""
+    """Per bin of :data:`BIN` s from the first odometry stamp: the messages (odometry samples
+    and commands) and the total variation of each kind of command (rad, N m), one entry a bin
+    that holds any."""
 
     def __init__(self) -> None:
         self.origin: float | None = None
-        self.bins: dict[int, list[float]] = {}  # bin -> [odometry samples, *KINDS' variation]
+        self.bins: dict[int, list[float]] = {}  # bin -> [messages, *KINDS' variation]
         self.seen = dict.fromkeys(KINDS, 0)  # commands of each kind
         self._last: dict[str, float] = {}
 
@@ -42,14 +44,15 @@ class Activity:
             entry[0] += 1.0
 
     def command(self, kind: str, stamp: float, value: float) -> None:
-        """Count the change of a ``kind`` command to ``value`` at ``stamp`` (s)."""
+        """Count a ``kind`` command of ``value`` at ``stamp`` (s), and its change."""
         self.seen[kind] += 1
         last, self._last[kind] = self._last.get(kind), value
-        if last is None:
+        entry = self._entry(stamp)
+        if entry is None:
             return
-        change = abs(value - last)
-        entry = self._entry(stamp) if math.isfinite(change) else None
-        if entry is not None:
+        entry[0] += 1.0
+        change = math.inf if last is None else abs(value - last)
+        if math.isfinite(change):
             entry[1 + KINDS.index(kind)] += change
 
     def _entry(self, stamp: float) -> list[float] | None:
@@ -62,16 +65,16 @@ class Activity:
 
 
 def most_exciting(activity: Activity, kind: str,
-                  limit: int = MAX_ODOMETRY_SAMPLES) -> tuple[float, float]:
+                  limit: int = MAX_SAMPLES) -> tuple[float, float]:
     """The part ``(start, duration)`` (s from the first odometry stamp) of whole bins holding
-    at most ``limit`` odometry samples over which the ``kind`` commands vary most; the
-    earliest of equal ones (the first such part of a recording that never moves them).
+    at most ``limit`` messages over which the ``kind`` commands vary most; the earliest of
+    equal ones (the first such part of a recording that never moves them).
 
     Raises
     ------
     ValueError
-        when no bin holds at most ``limit`` samples (odometry faster than ``limit`` per
-        :data:`BIN` s).
+        when no bin holds at most ``limit`` messages (more than ``limit`` per :data:`BIN`
+        s).
     """
     keys = np.array(sorted(activity.bins), dtype=float)
     table = np.array([activity.bins[k] for k in sorted(activity.bins)]).reshape(-1, 3)
@@ -82,7 +85,7 @@ def most_exciting(activity: Activity, kind: str,
     end = np.searchsorted(held, held[:-1] + limit, side='right') - 1
     gain = np.where(end > first, moved[end] - moved[:-1], -math.inf)
     if not keys.size or not np.isfinite(gain.max()):
-        raise ValueError(f'the odometry comes at more than {limit} samples in {BIN:g} s')
+        raise ValueError(f'more than {limit} messages come in {BIN:g} s')
     best = int(np.argmax(gain))
     start = float(keys[best]) * BIN
     return start, float(keys[end[best] - 1] + 1.0) * BIN - start

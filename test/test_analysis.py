@@ -495,7 +495,7 @@ def mission_bag(path, run, idle: float, gap: float = 5.0):
 
 def test_a_recording_too_long_to_keep_is_identified_on_its_most_exciting_part(
         tmp_path, monkeypatch, capsys):
-    # identify keeps at most exciting_part.MAX_ODOMETRY_SAMPLES odometry samples (here
+    # identify keeps at most exciting_part.MAX_SAMPLES odometry samples and commands (here
     # lowered to 280 s of the 20 Hz recording): a longer bag is read again for the part of
     # that many over which the commands move most, found in 10 s bins. The PRBS of
     # config/identification.yaml between two idle stretches gives the coefficients it gives
@@ -508,13 +508,13 @@ def test_a_recording_too_long_to_keep_is_identified_on_its_most_exciting_part(
     params = Path(__file__).resolve().parents[1] / 'config' / 'identification.yaml'
     config = load_config(params).replace(sim__duration=250.0)
     start, end = mission_bag(tmp_path / 'mission', simulate(config), idle=150.0)
-    monkeypatch.setattr(exciting_part, 'MAX_ODOMETRY_SAMPLES', 280 * 20)
+    monkeypatch.setattr(exciting_part, 'MAX_SAMPLES', 280 * 20 * 2)
     assert main(['identify', str(tmp_path / 'mission'), '--params', str(params), '--json']) == 0
     out, err = capsys.readouterr()
     part = json.loads(out)['part']
     assert part['duration_s'] == 280.0 and part['start_s'] <= start
     assert end <= part['start_s'] + part['duration_s']
-    assert 'holds more than 5600 odometry samples' in err
+    assert 'holds more than 11200 odometry samples and commands' in err
     assert f'its most exciting part: 280 s from {part["start_s"]:g} s after the first' in err
     c, true = json.loads(out)['coefficients'], config.plant_vehicle
     m33 = c['m33']['value']
@@ -523,13 +523,35 @@ def test_a_recording_too_long_to_keep_is_identified_on_its_most_exciting_part(
     assert main(['identify', str(tmp_path / 'mission'), '--params', str(params), '--start',
                  '100']) == 2
     err = capsys.readouterr().err
-    assert err.count('\n') == 1 and 'the part asked for holds more than 5600 odometry' in err
+    assert err.count('\n') == 1 and 'the part asked for holds more than 11200 odometry' in err
+
+
+def test_a_flood_of_commands_is_bounded_like_odometry(tmp_path, monkeypatch):
+    # A driver publishing the command at 100 Hz beside 10 Hz odometry: the limit counts the
+    # commands kept too, so the part read holds at most that many messages in all.
+    from test_recording import odometry
+    from auv_domp import exciting_part
+    from auv_domp.analysis import read_recording
+    from auv_domp.recording.metadata import qos_profile
+    with BagWriter(tmp_path / 'flood', custom_data={}) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        for i in range(1000):  # 100 s
+            writer.write('/odom', odometry(i), i * 10 ** 8, i * 10 ** 8)
+            for k in range(10):
+                writer.write('/rudder_torque', torque(i, 0.1 * k * (-1) ** i),
+                             i * 10 ** 8 + k, i * 10 ** 8 + k)
+    monkeypatch.setattr(exciting_part, 'MAX_SAMPLES', 2000)
+    recording, _ = read_recording(tmp_path / 'flood', kind='torque')
+    assert recording.part[1] == 10.0  # one bin: 1100 messages
+    assert recording.t.size + recording.command.size <= 2000
 
 
 def test_the_most_exciting_part_is_found_in_sparse_bins():
-    # Bins hold only the 10 s that have samples: a stamp a century ahead (a hostile or
+    # Bins hold only the 10 s that have messages: a stamp a century ahead (a hostile or
     # broken clock) is one more bin, not a century of them, and a part never spans more
-    # samples than the limit. Odometry faster than the limit in every bin is refused.
+    # messages (odometry and commands) than the limit; more in every bin is refused.
     from auv_domp.exciting_part import Activity, most_exciting
     activity = Activity()
     for k in range(600):  # 60 s at 10 Hz; the command moves from 20 to 40 s
@@ -538,10 +560,11 @@ def test_the_most_exciting_part_is_found_in_sparse_bins():
     activity.odometry(1000.0 + 3.2e9)
     activity.command('torque', 1000.0 + 3.2e9, float('nan'))
     assert len(activity.bins) == 7 and activity.seen == {'fin': 600, 'torque': 1}
-    assert most_exciting(activity, 'fin', limit=200) == (20.0, 20.0)
-    assert most_exciting(activity, 'fin', limit=300) == (20.0, 30.0)  # to 0 at 40 s
-    assert most_exciting(activity, 'torque', limit=250) == (0.0, 20.0)  # the earliest of equals
-    with pytest.raises(ValueError, match='more than 0 samples in 10 s'):
+    assert [activity.bins[k][0] for k in sorted(activity.bins)] == [200] * 6 + [2]
+    assert most_exciting(activity, 'fin', limit=400) == (20.0, 20.0)
+    assert most_exciting(activity, 'fin', limit=600) == (20.0, 30.0)  # to 0 at 40 s
+    assert most_exciting(activity, 'torque', limit=500) == (0.0, 20.0)  # the earliest of equals
+    with pytest.raises(ValueError, match='more than 0 messages come in 10 s'):
         most_exciting(activity, 'fin', limit=0)
 
 

@@ -48,8 +48,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help='identify from S seconds of the recording (default: to its end); '
                    'only that part is kept in memory, so a part of a long mission\'s bag '
                    'takes the memory of that part. Without --start and --duration, a '
-                   f'recording of more than {exciting_part.MAX_ODOMETRY_SAMPLES} odometry '
-                   'samples is identified on its most exciting part of that many (where the '
+                   f'recording of more than {exciting_part.MAX_SAMPLES} odometry samples and '
+                   'commands is identified on its most exciting part of that many (where the '
                    'commands move most)')
     p.add_argument('--out', metavar='FILE.yaml', help='write the identified params file')
     p.add_argument('--plot', metavar='FILE.png', help='measured against predicted figure')
@@ -105,7 +105,7 @@ def _say_part(recording) -> None:
     if recording.part is not None:
         start, duration = recording.part
         print(f'auv-domp identify: warning: the recording holds more than '
-              f'{exciting_part.MAX_ODOMETRY_SAMPLES} odometry samples, more than '
+              f'{exciting_part.MAX_SAMPLES} odometry samples and commands, more than '
               'identification keeps in memory; identifying its most exciting part: '
               f'{duration:g} s from {start:g} s after the first odometry sample (--start and '
               '--duration choose another)', file=sys.stderr)
