@@ -802,10 +802,11 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
         held_out = part.t[0] + (1.0 - HOLDOUT) * (part.t[-1] - part.t[0])
         start = int(np.searchsorted(part.t, held_out))
         d = np.array([*dist['current'], 0.0, dist['w3'], dist['w4']])
+        fin = lagged(part.command, dt, vehicle.fin_time_constant)  # (causal: at k0 as of k0)
+        measured = np.column_stack((part.X, part.Y, part.yaw))
         for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
-            fin0 = lagged(part.command[:k0 + 1], dt, vehicle.fin_time_constant)[-1]
             s = np.array([part.X[k0], part.Y[k0], part.yaw[k0], part.v[k0], part.r[k0],
-                          _fin(fin0, part.u[k0], kind, vehicle)])
+                          _fin(fin[k0], part.u[k0], kind, vehicle)])
             pred = [s[:3].copy()]
             for k in range(k0, k0 + steps):
                 delta = _fin(part.command[k], part.u[k], kind, vehicle)
@@ -815,9 +816,10 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
             end = k0 + steps
             position.append(math.hypot(pred[-1, 0] - part.X[end], pred[-1, 1] - part.Y[end]))
             heading.append(abs(wrap_angle(pred[-1, 2] - part.yaw[end])))
+            # (views of one array: a window's own copy of the whole part made the traces
+            # grow with the square of the recording's length, 14 GB for 4 h)
             traces['windows'].append({'t': part.t[k0:end + 1], 'pred': pred,
-                                      'meas': np.column_stack((part.X, part.Y,
-                                                               part.yaw))[k0:end + 1]})
+                                      'meas': measured[k0:end + 1]})
     if not position:
         raise IdentificationError(
             f'the held-out part of the recording ({HOLDOUT:.0%}) is shorter than the MPC '

@@ -266,3 +266,20 @@ def test_the_written_file_holds_only_what_is_in_force(prbs, tmp_path):
     assert vehicle['coefficients'] == 'direct' and 'yaw_inertia' in vehicle
     assert not {'m', 'X_udot', 'Y_vdot', 'Z_wdot', 'm33_override', 'Y_v', 'N_r'} & set(vehicle)
     assert load_config(path) == prbs.config  # the omitted ones were not in force
+
+
+def test_identification_takes_memory_in_proportion_to_the_recording():
+    # Twice the recording, twice the memory: each held-out window's trace once kept a copy
+    # of its whole segment (14 GB for 4 h at 20 Hz). Measured: 1.18 and 2.28 MB traced at
+    # the peak for 150 and 300 s (x1.93); with the copies 2.16 and 7.55 (x3.5).
+    import tracemalloc
+    peaks = []
+    for duration in (150.0, 300.0):
+        recording = record(RECORDING.replace(sim__duration=duration))
+        tracemalloc.start()
+        try:
+            identify(recording, RECORDING)
+            peaks.append(tracemalloc.get_traced_memory()[1])
+        finally:
+            tracemalloc.stop()
+    assert peaks[1] < 2.3 * peaks[0]
