@@ -434,9 +434,9 @@ def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[d
                                     * (part.t[-1] - part.t[0])))
         angles = part.command if kind == 'fin' else part.command / (
             vertical.stern_gain * np.maximum(part.u, 1e-6) ** 2)
+        fins = lagged(angles, dt, vertical.stern_time_constant)  # (causal: at k0 as of k0)
         for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
-            fin0 = lagged(angles[:k0 + 1], dt, vertical.stern_time_constant)[-1]
-            s = np.array([part.Z[k0], part.theta[k0], part.w[k0], part.q[k0], fin0])
+            s = np.array([part.Z[k0], part.theta[k0], part.w[k0], part.q[k0], fins[k0]])
             path = [s[:2]]
             for k in range(k0, k0 + steps):
                 s = step(s, angles[k], w, part.u[k]).full().ravel()
