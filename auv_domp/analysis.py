@@ -468,9 +468,9 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
     when it has one), the run's parameters, and the part kept. ``span`` (start, duration),
     s from the first odometry stamp: only the samples within it and the commands in force
     over it are kept (the memory of that part only). Without ``span``, a recording of more
-    than :data:`~auv_domp.exciting_part.MAX_SAMPLES` odometry samples and commands is read again
-    for its most exciting part (:func:`~auv_domp.exciting_part.most_exciting`), returned as
-    the part kept (else None).
+    than :data:`~auv_domp.exciting_part.MAX_SAMPLES` odometry samples and commands is read
+    again for its most exciting part (:func:`~auv_domp.exciting_part.most_exciting`),
+    returned as the part kept (else None).
 
     Raises
     ------
@@ -493,11 +493,7 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
                                                   else 'torque')
     part = None
     if not gathered.whole:
-        try:
-            part = exciting_part.most_exciting(gathered.activity, kind, limit)
-        except ValueError as err:
-            raise BagError(f'{bag}: {err}, more than identification keeps in memory') \
-                from None
+        part = _most_exciting(bag, gathered.activity, kind, limit)
         # (twice the limit: the commands before the first odometry sample are not binned)
         gathered = _gather(*read, part, 2 * limit)
         if not gathered.whole:
@@ -510,6 +506,15 @@ def _samples(bag: str | Path, config: Config | None, kind: str, odometry_columns
         missing = ', '.join(t for t, have in ((ODOM, odometry), (topic, commands)) if not have)
         raise BagError(f'{bag}: no messages on {missing}; {need.format(kind=kind)}')
     return odometry.array(), commands.array(gathered.window), kind, config, part
+
+
+def _most_exciting(bag: str | Path, activity: exciting_part.Activity, kind: str,
+                   limit: int) -> tuple[float, float]:
+    """:func:`~auv_domp.exciting_part.most_exciting`, its refusal a :class:`BagError`."""
+    try:
+        return exciting_part.most_exciting(activity, kind, limit)
+    except ValueError as err:
+        raise BagError(f'{bag}: {err}, more than identification keeps in memory') from None
 
 
 SPAN_SETTLE = 60.0
