@@ -185,7 +185,7 @@ def _analyze(bag: str | Path, config: Config | None,
     outputs: dict[str, Rows] = {}
     try:
         try:
-            end = _windows(numbers, outputs)
+            end = _windows(numbers, outputs, points is not None)
         except Unordered:  # read whole, in memory
             run = bag_run(numbers)
             series = None if points is None else _thinned_run(run, points)
@@ -202,10 +202,14 @@ def _analyze(bag: str | Path, config: Config | None,
     return metrics, series
 
 
+def _stride(count: int, points: int) -> int:
+    """The least k whose every k-th of ``count`` samples are at most ``points``."""
+    return max(1, math.ceil(count / points))
+
+
 def _every(rows: Rows, points: int) -> Array:
-    """Every k-th row of a store (k the least that leaves at most ``points``), read a block
-    at a time."""
-    stride = max(1, math.ceil(len(rows) / points))
+    """Every k-th row of a store (:func:`_stride`), read a block at a time."""
+    stride = _stride(len(rows), points)
     kept, offset = [np.empty((0, rows.width))], 0
     for block in rows.blocks(BLOCK):
         kept.append(block[(offset + np.arange(len(block))) % stride == 0])
@@ -225,7 +229,7 @@ def _series(numbers: BagNumbers, outputs: dict[str, Rows], points: int) -> Serie
 def _thinned_run(run: BagRun, points: int) -> Series:
     """The :class:`Series` of a run read whole."""
     def every(*arrays: Array) -> list[Array]:
-        stride = max(1, math.ceil(len(arrays[0]) / points))
+        stride = _stride(len(arrays[0]), points)
         return [a[::stride] for a in arrays]
 
     t, x, N = every(run.t, run.x, run.N)
@@ -234,17 +238,18 @@ def _thinned_run(run: BagRun, points: int) -> Series:
                   config=run.config)
 
 
-def _windows(numbers: BagNumbers, out: dict[str, Rows]) -> float:
-    """Fill ``out`` with the per-sample stores of the trace (t, e, psi, v, r, N, the fin
-    angle sent or NaN), the vertical plane (t, x (4), depth, pitch, stern angle, leg), the
-    estimate errors (stamp, 4 errors) and the estimate and truth (stamp, w (4)), window by
-    window; the trace's last time, s."""
+def _windows(numbers: BagNumbers, out: dict[str, Rows], series: bool) -> float:
+    """Fill ``out`` with the per-sample stores of the trace (t, e, psi, v, r, N, then with
+    ``series`` the fin angle sent or NaN), the vertical plane (t, x (4), depth, pitch, stern
+    angle, leg), the estimate errors (stamp, 4 errors) and with ``series`` the estimate and
+    truth (stamp, w (4)), window by window; the trace's last time, s."""
     config, stores, end = numbers.config, numbers.stores, numbers.end
     odometry = StampWindows(stores[ODOM], 'last')
     torques, fins = StampWindows(stores[TORQUE], 'first'), StampWindows(stores[FIN], 'first')
     estimates = {topic: StampWindows(stores[topic], 'last') for topic in (*ESTIMATE, *TRUTH)}
-    out.update(trace=Rows(7, SPILL), errors=Rows(5, SPILL), w_hat=Rows(5, SPILL),
-               w_true=Rows(5, SPILL))
+    out.update(trace=Rows(7 if series else 6, SPILL), errors=Rows(5, SPILL))
+    if series:
+        out.update(w_hat=Rows(5, SPILL), w_true=Rows(5, SPILL))
     tracker = LegTracker(Route.from_config(config))
     vertical = VerticalTrace(config) if config.vertical.enabled else None
     if vertical is not None:
@@ -255,12 +260,13 @@ def _windows(numbers: BagNumbers, out: dict[str, Rows]) -> float:
         until = odometry.boundary(WINDOW)
         rows = odometry.take(until)
         commands = held.rows(torques.take(until + STAMP_TOLERANCE))
-        fin = held_fin.rows(fins.take(until + STAMP_TOLERANCE))
         samples = unique_samples(rows[:, HORIZONTAL_COLUMNS], 6, end)
         stamps = samples[:, 0]
-        out['trace'].extend(np.column_stack((
-            stamps, path_states(tracker, samples), held_values(stamps, commands[:, :2]),
-            held_values(stamps, fin) if len(fin) else np.full(len(stamps), np.nan))))
+        columns = [stamps, path_states(tracker, samples), held_values(stamps, commands[:, :2])]
+        if series:
+            fin = held_fin.rows(fins.take(until + STAMP_TOLERANCE))
+            columns.append(held_values(stamps, fin) if len(fin) else np.full(len(stamps), np.nan))
+        out['trace'].extend(np.column_stack(columns))
         if len(samples):
             last = float(samples[-1, 0])
         if vertical is not None:
@@ -270,8 +276,9 @@ def _windows(numbers: BagNumbers, out: dict[str, Rows]) -> float:
         w_hat, w_true = (_disturbances([estimates[t].take(until) for t in pair], config)
                          for pair in (ESTIMATE, TRUTH))
         out['errors'].extend(np.column_stack(estimate_differences(w_hat, w_true)))
-        out['w_hat'].extend(np.column_stack(w_hat))
-        out['w_true'].extend(np.column_stack(w_true))
+        if series:
+            out['w_hat'].extend(np.column_stack(w_hat))
+            out['w_true'].extend(np.column_stack(w_true))
         if until == math.inf:
             return last
 
