@@ -798,27 +798,29 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
     for part, dist in zip(parts, disturbances):
         dt = part.dt
         steps = int(round(horizon / dt))
-        step = plant_step_function(_unlimited(vehicle), dt, 1)
         held_out = part.t[0] + (1.0 - HOLDOUT) * (part.t[-1] - part.t[0])
-        start = int(np.searchsorted(part.t, held_out))
+        starts = np.arange(int(np.searchsorted(part.t, held_out)), part.t.size - steps,
+                           max(1, int(round(stride / dt))))
+        if not starts.size:
+            continue
+        # Every window at once: one call of the plant step per time step, a column a window.
+        step = plant_step_function(_unlimited(vehicle), dt, 1).map(int(starts.size))
         d = np.array([*dist['current'], 0.0, dist['w3'], dist['w4']])
         fin = lagged(part.command, dt, vehicle.fin_time_constant)  # (causal: at k0 as of k0)
+        s = np.vstack((part.X[starts], part.Y[starts], part.yaw[starts], part.v[starts],
+                       part.r[starts], _fins(fin[starts], part.u[starts], kind, vehicle)))
+        pred = [s[:3]]
+        for k in starts[None, :] + np.arange(steps)[:, None]:
+            s = step(s, _fins(part.command[k], part.u[k], kind, vehicle)[None, :], d,
+                     part.u[k][None, :], part.u_h[k][None, :], part.k_psi[k][None, :]).full()
+            pred.append(s[:3])
+        pred = np.stack(pred)  # (steps + 1, 3, windows)
+        ends = starts + steps
+        position.extend(np.hypot(pred[-1, 0] - part.X[ends], pred[-1, 1] - part.Y[ends]))
+        heading.extend(np.abs(wrap_angle(pred[-1, 2] - part.yaw[ends])))
         measured = np.column_stack((part.X, part.Y, part.yaw))
-        for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
-            s = np.array([part.X[k0], part.Y[k0], part.yaw[k0], part.v[k0], part.r[k0],
-                          _fin(fin[k0], part.u[k0], kind, vehicle)])
-            pred = [s[:3].copy()]
-            for k in range(k0, k0 + steps):
-                delta = _fin(part.command[k], part.u[k], kind, vehicle)
-                s = step(s, delta, d, part.u[k], part.u_h[k], part.k_psi[k]).full().ravel()
-                pred.append(s[:3].copy())
-            pred = np.array(pred)
-            end = k0 + steps
-            position.append(math.hypot(pred[-1, 0] - part.X[end], pred[-1, 1] - part.Y[end]))
-            heading.append(abs(wrap_angle(pred[-1, 2] - part.yaw[end])))
-            # (views of one array: a window's own copy of the whole part made the traces
-            # grow with the square of the recording's length, 14 GB for 4 h)
-            traces['windows'].append({'t': part.t[k0:end + 1], 'pred': pred,
+        for i, (k0, end) in enumerate(zip(starts, ends)):
+            traces['windows'].append({'t': part.t[k0:end + 1], 'pred': pred[:, :, i],
                                       'meas': measured[k0:end + 1]})
     if not position:
         raise IdentificationError(
@@ -840,11 +842,12 @@ def _unlimited(vehicle: VehicleParams) -> VehicleParams:
     return dataclasses.replace(vehicle, delta_max=math.pi / 2, torque_limit=0.0)
 
 
-def _fin(command: float, u: float, kind: str, vehicle: VehicleParams) -> float:
-    """The fin angle a command stands for: itself, or ``N / (k u^2)`` for a torque."""
+def _fins(commands: Array, u: Array, kind: str, vehicle: VehicleParams) -> Array:
+    """The fin angles (rad) commands stand for: themselves, or ``N / (k u^2)`` for torques at
+    surge speeds ``u`` (m/s)."""
     if kind == 'fin':
-        return float(command)
-    return float(command) / (vehicle.rudder_gain * max(u, 1e-6) ** 2)
+        return commands
+    return commands / (vehicle.rudder_gain * np.maximum(u, 1e-6) ** 2)
 
 
 def write_params(result: Identification, path: str | Path, source: str) -> Path:

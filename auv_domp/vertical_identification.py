@@ -428,26 +428,32 @@ def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[d
     for part, d in zip(parts, disturbances):
         dt = part.dt
         steps = max(1, int(round(horizon / dt)))
-        step = plant_step_function(free, dt, 1)
+        starts = np.arange(int(np.searchsorted(part.t, part.t[0] + (1.0 - HOLDOUT)
+                                               * (part.t[-1] - part.t[0]))),
+                           part.t.size - steps, max(1, int(round(stride / dt))))
+        if not starts.size:
+            continue
+        # Every window at once: one call of the plant step per time step, a column a window.
+        step = plant_step_function(free, dt, 1).map(int(starts.size))
         w = np.array([d['current'], 0.0, d['w3'], d['w4']])
-        start = int(np.searchsorted(part.t, part.t[0] + (1.0 - HOLDOUT)
-                                    * (part.t[-1] - part.t[0])))
         angles = part.command if kind == 'fin' else part.command / (
             vertical.stern_gain * np.maximum(part.u, 1e-6) ** 2)
         fins = lagged(angles, dt, vertical.stern_time_constant)  # (causal: at k0 as of k0)
-        for k0 in range(start, part.t.size - steps, max(1, int(round(stride / dt)))):
-            s = np.array([part.Z[k0], part.theta[k0], part.w[k0], part.q[k0], fins[k0]])
-            path = [s[:2]]
-            for k in range(k0, k0 + steps):
-                s = step(s, angles[k], w, part.u[k]).full().ravel()
-                path.append(s[:2])
-            window = slice(k0, k0 + steps + 1)
+        s = np.vstack((part.Z[starts], part.theta[starts], part.w[starts], part.q[starts],
+                       fins[starts]))
+        path = [s[:2]]
+        for k in starts[None, :] + np.arange(steps)[:, None]:
+            s = step(s, angles[k][None, :], w, part.u[k][None, :]).full()
+            path.append(s[:2])
+        path = np.stack(path)  # (steps + 1, 2, windows)
+        ends = starts + steps
+        depth.extend(np.abs(s[0] - part.Z[ends]))
+        pitch.extend(np.abs(s[1] - part.theta[ends]))
+        for i, (k0, end) in enumerate(zip(starts, ends)):
+            window = slice(k0, end + 1)
             windows.append({'t': part.t[window],
                             'meas': np.column_stack((-part.Z[window], part.theta[window])),
-                            'pred': np.column_stack((-np.array(path)[:, 0],
-                                                     np.array(path)[:, 1]))})
-            depth.append(abs(s[0] - part.Z[k0 + steps]))
-            pitch.append(abs(s[1] - part.theta[k0 + steps]))
+                            'pred': np.column_stack((-path[:, 0, i], path[:, 1, i]))})
     if not depth:
         raise IdentificationError(
             f'the held-out part of the recording ({HOLDOUT:.0%}) is shorter than the vertical '
