@@ -16,7 +16,7 @@ import numpy as np
 
 MAX_SAMPLES = 600_000
 """The most odometry samples and commands identification keeps: 200000 odometry samples with
-a command of each kind (2.8 h at 20 Hz), 300000 with one kind (4.2 h; measured: 61 s and 312
+a command of each kind (2.8 h at 20 Hz), 300000 with one kind (4.2 h; measured: 29 s and 314
 MB resident at the peak for ``auv-domp identify`` of such a part)."""
 
 BIN = 10.0
