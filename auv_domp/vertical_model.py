@@ -48,13 +48,6 @@ rounding in four from zero)."""
 Array = npt.NDArray[np.float64]
 
 
-def _library(*args):
-    symbolic = any(isinstance(a, (ca.SX, ca.MX, ca.DM)) for a in args)
-    if symbolic:
-        return True, ca.sin, ca.cos, ca.fabs
-    return False, np.sin, np.cos, np.abs
-
-
 def dynamics(x, M, w, p: VerticalParams, u, theta_p=0.0):
     """Continuous-time vertical-plane model ``dx/dt`` (module docstring).
 
@@ -67,19 +60,18 @@ def dynamics(x, M, w, p: VerticalParams, u, theta_p=0.0):
     u : surge speed through the water, m/s.
     theta_p : pitch of the leg, rad (positive descending).
     """
-    symbolic, sin, cos, fabs = _library(x, M, w, u, theta_p)
+    f = _functions(x, M, w, u, theta_p)
     theta, heave, q = x[1], x[2], x[3]
-    rates = [
-        -u * sin(theta) + heave * cos(theta) + w[0],
+    return f.vector([
+        -u * f.sin(theta) + heave * f.cos(theta) + w[0],
         q + w[1],
         (-p.heave_damping * u * heave + p.heave_coupling * u * q
-         - p.heave_damping_quadratic * fabs(heave) * heave + p.net_buoyancy
+         - p.heave_damping_quadratic * f.fabs(heave) * heave + p.net_buoyancy
          + p.stern_lift * M) / p.heave_mass + w[2],
         (p.munk * u * heave - p.pitch_damping * u * q
-         - p.pitch_damping_quadratic * fabs(q) * q - p.restoring * sin(theta + theta_p) + M)
+         - p.pitch_damping_quadratic * f.fabs(q) * q - p.restoring * f.sin(theta + theta_p) + M)
         / p.pitch_inertia + w[3],
-    ]
-    return ca.vertcat(*rates) if symbolic else np.array(rates, dtype=float)
+    ])
 
 
 def plant_dynamics(s, delta, d, p: VerticalParams, u):
@@ -90,16 +82,12 @@ def plant_dynamics(s, delta, d, p: VerticalParams, u):
     stern-plane angle, rad; ``d = [c_z, w2, w3, w4]`` the environment (vertical current m/s,
     then as in :func:`dynamics`); ``u`` the surge speed, m/s.
     """
-    symbolic = any(isinstance(a, (ca.SX, ca.MX)) for a in (s, delta, d, u))
     lag = p.stern_time_constant
     fin = s[4] if lag > 0.0 else delta
     M = p.stern_gain * u ** 2 * fin
-    x = s[0:4]
-    rate = dynamics(x, M, d, p, u)
+    rate = dynamics(s[0:4], M, d, p, u)
     fin_rate = (delta - s[4]) / lag if lag > 0.0 else 0.0 * s[4]
-    if symbolic:
-        return ca.vertcat(rate, fin_rate)
-    return np.append(rate, fin_rate)
+    return _functions(s, delta, d, u).vector([rate[k] for k in range(NX)] + [fin_rate])
 
 
 def plant_step_function(p: VerticalParams, dt: float, substeps: int) -> ca.Function:
@@ -182,21 +170,35 @@ def steady_state_function(p: VerticalParams) -> ca.Function:
 
 
 class _Functions(NamedTuple):
-    """The elementary functions of :func:`_pitch`, :func:`_moment` and
-    :func:`_heave_residual`, for floats or for CasADi expressions."""
+    """The elementary functions of the model's formulas, for floats, NumPy arrays or CasADi
+    expressions, and how a list of its values becomes one vector."""
 
     sin: Callable
+    cos: Callable
     asin: Callable
     atan2: Callable
     hypot: Callable
     fabs: Callable
     clip: Callable
+    vector: Callable
 
 
-_FLOAT = _Functions(math.sin, math.asin, math.atan2, math.hypot, abs,
-                    lambda x, lo, hi: min(max(x, lo), hi))
-_SYMBOLIC = _Functions(ca.sin, ca.asin, ca.atan2, lambda a, b: ca.sqrt(a ** 2 + b ** 2),
-                       ca.fabs, lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi))
+def _array(values) -> Array:
+    return np.array(values, dtype=float)
+
+
+_FLOAT = _Functions(math.sin, math.cos, math.asin, math.atan2, math.hypot, abs,
+                    lambda x, lo, hi: min(max(x, lo), hi), _array)
+_NUMPY = _Functions(np.sin, np.cos, np.arcsin, np.arctan2, np.hypot, np.abs, np.clip, _array)
+_SYMBOLIC = _Functions(ca.sin, ca.cos, ca.asin, ca.atan2, lambda a, b: ca.sqrt(a ** 2 + b ** 2),
+                       ca.fabs, lambda x, lo, hi: ca.fmin(ca.fmax(x, lo), hi),
+                       lambda values: ca.vertcat(*values))
+
+
+def _functions(*args) -> _Functions:
+    """:data:`_SYMBOLIC` when an argument is a CasADi value, else :data:`_NUMPY`."""
+    return (_SYMBOLIC if any(isinstance(a, (ca.SX, ca.MX, ca.DM)) for a in args)
+            else _NUMPY)
 
 
 def _pitch(heave, w1, u, f: _Functions):
