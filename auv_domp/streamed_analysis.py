@@ -17,9 +17,10 @@ bag) cannot be windowed: the stores are then read whole and analysed in memory.
 from __future__ import annotations
 
 from dataclasses import dataclass
+import itertools
 import math
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 import numpy.typing as npt
@@ -133,8 +134,8 @@ class _Held:
 
 @dataclass
 class Series:
-    """What the figures of a run draw, at most :data:`PLOT_POINTS` samples a curve (every
-    k-th of a longer run).
+    """What the figures of a run draw, at most :data:`PLOT_POINTS` samples a curve (of a
+    longer run the first, last, largest and smallest of each channel per stretch).
 
     Attributes
     ----------
@@ -154,7 +155,8 @@ class Series:
 
 
 PLOT_POINTS = 20_000
-"""The most samples a curve of :class:`Series` holds (a figure is some 1000 pixels wide)."""
+"""The most samples a curve of :class:`Series` holds (a figure is some 1000 pixels wide); a
+longer run gives the extremes of each channel per stretch of it (:func:`_extremes`)."""
 
 
 def analyze_streamed(bag: str | Path, config: Config | None = None,
@@ -202,24 +204,33 @@ def _analyze(bag: str | Path, config: Config | None,
     return metrics, series
 
 
-def _stride(count: int, points: int) -> int:
-    """The least k whose every k-th of ``count`` samples are at most ``points``."""
-    return max(1, math.ceil(count / points))
-
-
-def _every(rows: Rows, points: int) -> Array:
-    """Every k-th row of a store (:func:`_stride`), read a block at a time."""
-    stride = _stride(len(rows), points)
-    kept, offset = [np.empty((0, rows.width))], 0
-    for block in rows.blocks(BLOCK):
-        kept.append(block[(offset + np.arange(len(block))) % stride == 0])
-        offset += len(block)
+def _extremes(blocks: Iterable[Array], count: int, width: int, points: int) -> Array:
+    """Of ``count`` rows (stamp, then ``width - 1`` channels) coming in ``blocks``: all of
+    them when they are at most ``points``, else, per bucket of consecutive rows, its first
+    and last and those where a channel is largest or smallest: at most ``points`` rows that
+    still show every excursion."""
+    if count <= points:
+        return np.concatenate([np.empty((0, width)), *blocks])
+    size = math.ceil(count / max(1, points // (2 * width)))  # 2 + 2 (width - 1) a bucket
+    kept, pending = [np.empty((0, width))], np.empty((0, width))
+    for block in itertools.chain(blocks, [None]):
+        rows = pending if block is None else np.concatenate((pending, block))
+        end = len(rows) if block is None else len(rows) // size * size
+        for start in range(0, end, size):
+            bucket = rows[start:start + size]
+            picked = np.concatenate(([0, len(bucket) - 1], np.argmax(bucket[:, 1:], axis=0),
+                                     np.argmin(bucket[:, 1:], axis=0)))
+            kept.append(bucket[np.unique(picked)])
+        pending = rows[end:]
     return np.concatenate(kept)
 
 
 def _series(numbers: BagNumbers, outputs: dict[str, Rows], points: int) -> Series:
-    trace = _every(outputs['trace'], points)
-    w_hat, w_true = (_every(outputs[name], points) for name in ('w_hat', 'w_true'))
+    def extremes(rows: Rows) -> Array:
+        return _extremes(rows.blocks(BLOCK), len(rows), rows.width, points)
+
+    trace = extremes(outputs['trace'])
+    w_hat, w_true = (extremes(outputs[name]) for name in ('w_hat', 'w_true'))
     return Series(t=trace[:, 0], x=trace[:, 1:5], N=trace[:, 5],
                   fin=trace[:, 6] if len(numbers.stores[FIN]) else None,
                   w_hat=(w_hat[:, 0], w_hat[:, 1:]), w_true=(w_true[:, 0], w_true[:, 1:]),
@@ -228,13 +239,16 @@ def _series(numbers: BagNumbers, outputs: dict[str, Rows], points: int) -> Serie
 
 def _thinned_run(run: BagRun, points: int) -> Series:
     """The :class:`Series` of a run read whole."""
-    def every(*arrays: Array) -> list[Array]:
-        stride = _stride(len(arrays[0]), points)
-        return [a[::stride] for a in arrays]
+    def extremes(*columns: Array) -> Array:
+        rows = np.column_stack(columns)
+        return _extremes([rows], len(rows), rows.shape[1], points)
 
-    t, x, N = every(run.t, run.x, run.N)
-    return Series(t=t, x=x, N=N, fin=None if run.fin is None else every(run.fin)[0],
-                  w_hat=tuple(every(*run.w_hat)), w_true=tuple(every(*run.w_true)),
+    fin = () if run.fin is None else (run.fin,)
+    trace = extremes(run.t, run.x, run.N, *fin)
+    w_hat, w_true = extremes(*run.w_hat), extremes(*run.w_true)
+    return Series(t=trace[:, 0], x=trace[:, 1:5], N=trace[:, 5],
+                  fin=None if run.fin is None else trace[:, 6],
+                  w_hat=(w_hat[:, 0], w_hat[:, 1:]), w_true=(w_true[:, 0], w_true[:, 1:]),
                   config=run.config)
 
 

@@ -363,18 +363,43 @@ def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_window
     assert json.dumps(streamed) == json.dumps(analyze(tmp_path / 'twice'))
 
 
-def test_the_figures_draw_the_run_every_kth_sample_beyond_their_points(tmp_path,
-                                                                       small_windows,
-                                                                       monkeypatch):
+def _drawn(t, values, run_t, run_values, points):
+    """A curve of a Series against the run's: the run itself up to ``points`` samples, else
+    at most that many of its samples, in order, with its first and last and every channel's
+    largest and smallest."""
+    if not len(run_t):
+        assert not len(t)
+        return
+    values = np.reshape(values, (len(t), -1))
+    run_values = np.reshape(run_values, (len(run_t), -1))
+    if len(run_t) <= points:
+        np.testing.assert_array_equal(t, run_t)
+        np.testing.assert_array_equal(values, run_values)
+        return
+    index = np.searchsorted(run_t, t)
+    assert len(t) <= points and np.all(np.diff(index) > 0)
+    assert index[0] == 0 and index[-1] == len(run_t) - 1
+    np.testing.assert_array_equal(t, run_t[index])
+    np.testing.assert_array_equal(values, run_values[index])
+    for c in range(run_values.shape[1]):
+        assert values[:, c].max() == run_values[:, c].max()
+        assert values[:, c].min() == run_values[:, c].min()
+
+
+def test_the_figures_draw_the_run_or_its_extremes_beyond_their_points(tmp_path, small_windows,
+                                                                      monkeypatch):
     # analyze --plot and compare --plot draw the Series of the streamed analysis: the arrays
-    # of the run read whole (read_run) to the bit, and beyond PLOT_POINTS every k-th of
-    # them; the fin angle sent too, and for a bag that cannot be windowed the same thinning
-    # of the run read whole. So a recording of any length is drawn in bounded memory.
-    import math
+    # of the run read whole (read_run) to the bit, and beyond PLOT_POINTS per stretch of it
+    # the first, last, largest and smallest of each channel, so that no excursion is lost
+    # (a torque spike of one sample in a day); the fin angle sent too, and for a bag that
+    # cannot be windowed the same of the run read whole. So a recording of any length is
+    # drawn in bounded memory.
     from auv_domp import streamed_analysis
     from auv_domp.analysis import read_run
     angles = [0.1 * (-1) ** (i // 10) for i in range(3000)]
-    fin_bag = loop_bag(tmp_path / 'fin', [1.0] * 3000, fins=angles)
+    torques = [1.0] * 3000
+    torques[1234] = 9.0  # one sample
+    fin_bag = loop_bag(tmp_path / 'fin', torques, fins=angles)
     reader = BagReader(SAMPLES / 'paper_A_observer')
     messages = list(reader.messages())
     with BagWriter(tmp_path / 'twice', custom_data={}) as writer:
@@ -391,18 +416,14 @@ def test_the_figures_draw_the_run_every_kth_sample_beyond_their_points(tmp_path,
             monkeypatch.setattr(streamed_analysis, 'PLOT_POINTS', points)
             metrics, series = streamed_analysis.analyze_with_series(bag)
             assert bool(small_windows) == whole
-            k = math.ceil(run.t.size / points)
-            assert (k == 1) == (points == 20_000)
-            for got, want in ((series.t, run.t), (series.x, run.x), (series.N, run.N)):
-                np.testing.assert_array_equal(got, want[::k])
-            if run.fin is None:
-                assert series.fin is None
-            else:
-                np.testing.assert_array_equal(series.fin, run.fin[::k])
+            assert (run.t.size <= points) == (points == 20_000)
+            fin = () if run.fin is None else (run.fin,)
+            assert (series.fin is None) == (run.fin is None)
+            _drawn(series.t, np.column_stack((series.x, series.N, *(
+                () if series.fin is None else (series.fin,)))),
+                run.t, np.column_stack((run.x, run.N, *fin)), points)
             for got, want in ((series.w_hat, run.w_hat), (series.w_true, run.w_true)):
-                k = max(1, math.ceil(want[0].size / points))
-                np.testing.assert_array_equal(got[0], want[0][::k])
-                np.testing.assert_array_equal(got[1], want[1][::k])
+                _drawn(*got, *want, points)
         assert json.dumps(metrics) == json.dumps(analyze(bag))
 
 

@@ -16,7 +16,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        description='Decode a bag without ROS and compute the metrics of '
                        'simulate, estimate-against-truth errors and solver timing, in bounded '
                        'memory for a recording of any length (the figures of --plot draw at '
-                       f'most {PLOT_POINTS} samples a curve: every k-th of a longer run).')
+                       f'most {PLOT_POINTS} samples a curve: of a longer run the first, last, '
+                       'largest and smallest of each stretch).')
     p.add_argument('bag', help='bag directory or .mcap file')
     options.add_params(p, 'parameters if the bag has none stored')
     p.add_argument('--plot', metavar='FILE.png',

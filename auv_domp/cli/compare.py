@@ -16,8 +16,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        description='Tabulate the metrics of two bags side by side (with '
                        'units; the vertical plane where both have it; in bounded memory for '
                        'recordings of any length) and, with --plot, overlay them on the paper '
-                       f'figure set (at most {PLOT_POINTS} samples a curve: every k-th of a '
-                       'longer run).')
+                       f'figure set (at most {PLOT_POINTS} samples a curve: of a longer run the '
+                       'first, last, largest and smallest of each stretch).')
     p.add_argument('bag_a')
     p.add_argument('bag_b')
     options.add_params(p, 'parameters if the bags have none')
