@@ -518,8 +518,12 @@ def _most_exciting(bag: str | Path, activity: exciting_part.Activity, kind: str,
 
 
 SPAN_SETTLE = 60.0
-"""A span's reading stops at the first odometry stamped this long after its end, s (a
-command of the span arrives within a control period or two)."""
+"""A span's reading stops once :data:`SPAN_BEYOND` odometry samples in a row are stamped this
+long after its end, s (a command of the span arrives within a control period or two)."""
+
+SPAN_BEYOND = 100
+"""Odometry samples in a row beyond the span that end its reading (one junk sample stamped
+ahead, as a faulty driver sends, does not)."""
 
 
 class _Gathered(NamedTuple):
@@ -539,18 +543,19 @@ def _gather(bag: Path, fin_topic: str, fin_joint: str, torque_field: int,
     """One pass over the bag for :func:`_samples`, keeping the odometry samples and commands
     of ``span`` up to ``limit`` of them; beyond it none are kept and only the recording's
     :class:`~auv_domp.exciting_part.Activity` is counted on. The pass ends
-    :data:`SPAN_SETTLE` after the span."""
+    :data:`SPAN_SETTLE` after the span (:data:`SPAN_BEYOND`)."""
     reader = BagReader(bag)
     columns = [0, *odometry_columns]
     odometry = Rows(len(columns) + (2 if derived is not None else 0))
     window = _Span(span)
     commands = {'fin': _SpanCommands(), 'torque': _SpanCommands()}
-    activity, whole, kept = exciting_part.Activity(), True, 0
+    activity, whole, kept, beyond = exciting_part.Activity(), True, 0, 0
     try:
         for message in _loop_messages(reader, {ODOM, TORQUE, fin_topic}, progress):
             if message.topic == ODOM:
                 row = _odometry_row(message.data)
-                if row[0] > window.end + SPAN_SETTLE:  # the rest is beyond the span
+                beyond = beyond + 1 if row[0] > window.end + SPAN_SETTLE else 0
+                if beyond >= SPAN_BEYOND:  # the rest is beyond the span
                     reader.read_metadata()  # (the records at the file's end, by its index)
                     break
                 activity.odometry(row[0])

@@ -589,6 +589,25 @@ def test_the_most_exciting_part_is_found_in_sparse_bins():
         most_exciting(activity, 'fin', limit=0)
 
 
+def test_a_sample_stamped_far_ahead_does_not_end_the_reading_of_a_part(tmp_path):
+    # The reading of a part stops once odometry runs on past it (SPAN_BEYOND samples in a
+    # row); one junk sample stamped 10^6 s ahead in the middle of the part does not stop it.
+    from test_recording import odometry
+    from auv_domp.analysis import read_recording
+    from auv_domp.recording.metadata import qos_profile
+    with BagWriter(tmp_path / 'junk', custom_data={}) as writer:
+        writer.add_topic('/odom', 'nav_msgs/msg/Odometry', [qos_profile(depth=0)])
+        writer.add_topic('/rudder_torque', 'geometry_msgs/msg/WrenchStamped',
+                         [qos_profile(depth=0)])
+        for i in range(3000):
+            writer.write('/odom', odometry(i), i * 10 ** 8, i * 10 ** 8)
+            writer.write('/rudder_torque', torque(i, 1.0), i * 10 ** 8 + 1, i * 10 ** 8 + 1)
+            if i == 500:
+                writer.write('/odom', odometry(10 ** 7), i * 10 ** 8 + 2, i * 10 ** 8 + 2)
+    part, _ = read_recording(tmp_path / 'junk', kind='torque', span=(0.0, 100.0))
+    assert part.t.size == 1001 and part.t[-1] == 100.0
+
+
 def test_a_loop_topic_of_another_type_is_refused(tmp_path):
     from auv_domp.recording.metadata import qos_profile
     from auv_domp.recording.writer import BagWriter
