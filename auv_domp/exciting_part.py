@@ -22,6 +22,10 @@ MB resident at the peak for ``auv-domp identify`` of such a part)."""
 BIN = 10.0
 """The bins in which a recording's messages and command activity are counted, s."""
 
+MAX_BINS = 1_000_000
+"""The most bins counted (116 days of recording): stamps scattered by a faulty clock make no
+more (their messages go uncounted, and a part that then holds too many is refused)."""
+
 KINDS = ('fin', 'torque')
 
 
@@ -62,7 +66,10 @@ class Activity:
         offset = (stamp - self.origin) / BIN
         if not 0.0 <= offset < math.inf:  # (before the first odometry, or not finite)
             return None
-        return self.bins.setdefault(int(offset), [0.0] * (1 + len(KINDS)))
+        key = int(offset)
+        if key not in self.bins and len(self.bins) >= MAX_BINS:
+            return None
+        return self.bins.setdefault(key, [0.0] * (1 + len(KINDS)))
 
 
 def most_exciting(activity: Activity, kind: str,

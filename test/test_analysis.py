@@ -573,6 +573,7 @@ def test_the_most_exciting_part_is_found_in_sparse_bins():
     # Bins hold only the 10 s that have messages: a stamp a century ahead (a hostile or
     # broken clock) is one more bin, not a century of them, and a part never spans more
     # messages (odometry and commands) than the limit; more in every bin is refused.
+    from auv_domp import exciting_part
     from auv_domp.exciting_part import Activity, most_exciting
     activity = Activity()
     for k in range(600):  # 60 s at 10 Hz; the command moves from 20 to 40 s
@@ -587,6 +588,12 @@ def test_the_most_exciting_part_is_found_in_sparse_bins():
     assert most_exciting(activity, 'torque', limit=500) == (0.0, 20.0)  # the earliest of equals
     with pytest.raises(ValueError, match='more than 0 messages come in 10 s'):
         most_exciting(activity, 'fin', limit=0)
+    # Stamps scattered over years make at most MAX_BINS bins.
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(exciting_part, 'MAX_BINS', 8)
+        for k in range(100):
+            activity.odometry(1000.0 + 1e6 * (k + 1))
+    assert len(activity.bins) == 8
 
 
 def test_a_sample_stamped_far_ahead_does_not_end_the_reading_of_a_part(tmp_path):
