@@ -220,8 +220,12 @@ def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
     spin_until(executor, lambda: len(received) >= 21, 60, 'the replayed messages')
     assert replay.wait(timeout=30) == 0
     assert [x for _, x in received] == [float(i) for i in range(21)]
+    # The replay publishes no message before its recorded time over the rate, so the span
+    # of arrivals is at least 2 s / rate; arrivals also carry this process's own scheduling
+    # (0.65 s seen at rate 5 under CI's load, 0.40 due), so the upper bound only tells that
+    # the rate was applied (2.0 s if it were ignored, 0 for no pacing at all).
     span = received[-1][0] - received[0][0]
-    assert span == pytest.approx(2.0 / rate, abs=0.1)
+    assert 2.0 / rate - 0.1 <= span <= 2.0 / rate + 0.5
 
 
 def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, dds_env):
