@@ -798,9 +798,7 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
     for part, dist in zip(parts, disturbances):
         dt = part.dt
         steps = int(round(horizon / dt))
-        held_out = part.t[0] + (1.0 - HOLDOUT) * (part.t[-1] - part.t[0])
-        starts = np.arange(int(np.searchsorted(part.t, held_out)), part.t.size - steps,
-                           max(1, int(round(stride / dt))))
+        starts = held_out_starts(part.t, dt, steps, stride)
         if not starts.size:
             continue
         # Every window at once: one call of the plant step per time step, a column a window.
@@ -834,6 +832,14 @@ def held_out_errors(parts: list[_Segment], vehicle: VehicleParams, disturbances:
 
     return ({'horizon_s': horizon, 'windows': len(position), 'position_m': stats(position),
              'heading_rad': stats(heading)}, traces)
+
+
+def held_out_starts(t: Array, dt: float, steps: int, stride: float) -> Array:
+    """The sample indices, every ``stride`` s from the start of the held-out end
+    (:data:`HOLDOUT`) of a segment stamped ``t`` every ``dt`` s, at which a window of
+    ``steps`` samples starts and ends inside it."""
+    first = int(np.searchsorted(t, t[0] + (1.0 - HOLDOUT) * (t[-1] - t[0])))
+    return np.arange(first, t.size - steps, max(1, int(round(stride / dt))))
 
 
 def _unlimited(vehicle: VehicleParams) -> VehicleParams:

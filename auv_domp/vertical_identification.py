@@ -37,7 +37,8 @@ from auv_domp.config import Config, VerticalParams
 from auv_domp.control.vertical_mpc import largest_horizon, MAX_GROWTH, unstable_rate
 from auv_domp.identification import (_stack_segments, _trapezoids,
                                      _lagged_integrals, _windows, Coefficient, held_command,
-                                     HOLDOUT, IdentificationError, lagged, LAGS, MIN_DURATION,
+                                     held_out_starts, HOLDOUT, IdentificationError, lagged,
+                                     LAGS, MIN_DURATION,
                                      MIN_REVERSALS, no_excitation, segments, WINDOW, Z95)
 from auv_domp.vertical_model import discrete_model, plant_step_function, steady_state
 
@@ -428,9 +429,7 @@ def _held_out(parts: list[_Part], vertical: VerticalParams, disturbances: list[d
     for part, d in zip(parts, disturbances):
         dt = part.dt
         steps = max(1, int(round(horizon / dt)))
-        starts = np.arange(int(np.searchsorted(part.t, part.t[0] + (1.0 - HOLDOUT)
-                                               * (part.t[-1] - part.t[0]))),
-                           part.t.size - steps, max(1, int(round(stride / dt))))
+        starts = held_out_starts(part.t, dt, steps, stride)
         if not starts.size:
             continue
         # Every window at once: one call of the plant step per time step, a column a window.
