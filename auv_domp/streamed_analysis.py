@@ -229,12 +229,8 @@ def _series(numbers: BagNumbers, outputs: dict[str, Rows], points: int) -> Serie
     def extremes(rows: Rows) -> Array:
         return _extremes(rows.blocks(BLOCK), len(rows), rows.width, points)
 
-    trace = extremes(outputs['trace'])
-    w_hat, w_true = (extremes(outputs[name]) for name in ('w_hat', 'w_true'))
-    return Series(t=trace[:, 0], x=trace[:, 1:5], N=trace[:, 5],
-                  fin=trace[:, 6] if len(numbers.stores[FIN]) else None,
-                  w_hat=(w_hat[:, 0], w_hat[:, 1:]), w_true=(w_true[:, 0], w_true[:, 1:]),
-                  config=numbers.config)
+    return _as_series(extremes(outputs['trace']), len(numbers.stores[FIN]) > 0,
+                      extremes(outputs['w_hat']), extremes(outputs['w_true']), numbers.config)
 
 
 def _thinned_run(run: BagRun, points: int) -> Series:
@@ -244,12 +240,18 @@ def _thinned_run(run: BagRun, points: int) -> Series:
         return _extremes([rows], len(rows), rows.shape[1], points)
 
     fin = () if run.fin is None else (run.fin,)
-    trace = extremes(run.t, run.x, run.N, *fin)
-    w_hat, w_true = extremes(*run.w_hat), extremes(*run.w_true)
+    return _as_series(extremes(run.t, run.x, run.N, *fin), run.fin is not None,
+                      extremes(*run.w_hat), extremes(*run.w_true), run.config)
+
+
+def _as_series(trace: Array, fin: bool, w_hat: Array, w_true: Array, config: Config
+               ) -> Series:
+    """The :class:`Series` of the thinned rows: trace (t, e, psi, v, r, N and with ``fin``
+    the fin angle), estimate and truth (stamp, w (4))."""
     return Series(t=trace[:, 0], x=trace[:, 1:5], N=trace[:, 5],
-                  fin=None if run.fin is None else trace[:, 6],
+                  fin=trace[:, 6] if fin else None,
                   w_hat=(w_hat[:, 0], w_hat[:, 1:]), w_true=(w_true[:, 0], w_true[:, 1:]),
-                  config=run.config)
+                  config=config)
 
 
 def _windows(numbers: BagNumbers, out: dict[str, Rows], series: bool) -> float:
