@@ -200,6 +200,16 @@ THREE_D_DURATION = 60.0
 """Simulated seconds of each run of :func:`three_d_step`."""
 
 
+def three_d_config(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION
+                   ) -> Config:
+    """The run of :func:`three_d_step`: ``base`` at the horizontal horizon ``Np``, ``Nc``
+    for ``duration`` s, with the vertical plane holding 10 m from 2 m above in a vertical
+    current of 0.1 m/s and a pitch moment of 1.5 N m."""
+    return base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration, vertical__enabled=True,
+                        vertical__current=0.1, vertical__pitch_moment=1.5,
+                        vertical__initial_state=[8.0, 0.0, 0.0, 0.0])
+
+
 def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION
                  ) -> dict[str, Any]:
     """The control step with the vertical plane against the horizontal one alone, at the
@@ -213,9 +223,7 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
 
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
     flat = simulate(config)
-    spatial_config = config.replace(vertical__enabled=True, vertical__current=0.1,
-                                    vertical__pitch_moment=1.5,
-                                    vertical__initial_state=[8.0, 0.0, 0.0, 0.0])
+    spatial_config = three_d_config(base, Np, Nc, duration)
     spatial = simulate(spatial_config)
     per_period = round(config.mpc.Ts / config.vertical.Ts)
     vertical = spatial.vertical.solve_times

@@ -65,7 +65,7 @@ def dynamics(x, M, w, p: VerticalParams, u, theta_p=0.0):
     sin_theta, cos_theta = f.sin(theta), f.cos(theta)
     # sin(theta_r + theta_p) by the angle sum: theta_p is constant over a prediction, so the
     # compiled stage takes one sine and cosine per evaluation, not two (exact for a level
-    # leg, where cos(theta_p) = 1 and sin(theta_p) = 0; 20 % of the vertical stage's time).
+    # leg, where cos(theta_p) = 1 and sin(theta_p) = 0; 19 % of the vertical stage's time).
     sin_pitch = sin_theta * f.cos(theta_p) + cos_theta * f.sin(theta_p)
     return f.vector([
         -u * sin_theta + heave * cos_theta + w[0],

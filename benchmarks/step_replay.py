@@ -3,7 +3,9 @@
 above) recorded once, then replayed in order on fresh controllers several times; each step's
 time is its fastest replay (the warm starts are the same in every replay: the controllers are
 deterministic). Prints the medians over the steps, us, and the per-step ratio
-``(horizontal + vertical) / horizontal`` of ``bench --json``'s ``ratio_per_step_median``.
+``(horizontal + vertical) / horizontal`` of ``bench --json``'s ``ratio_per_step_median`` (the
+horizontal steps here are those of the same 3-D run; the bench times them in a run of their
+own with the vertical plane off).
 
     .venv/bin/python benchmarks/step_replay.py [--repeats 15] [--json]
 
@@ -18,7 +20,7 @@ import time
 
 import numpy as np
 
-from auv_domp.benchmark import THREE_D_DURATION
+from auv_domp.benchmark import three_d_config
 from auv_domp.config import Config
 from auv_domp.control.mpc import Mpc
 from auv_domp.control.vertical_mpc import VerticalMpc
@@ -26,19 +28,25 @@ from auv_domp.runtime.blas import single_threaded_blas
 from auv_domp.simulator import simulate
 
 
-def recorded_calls(cls, config: Config) -> list[tuple]:
-    """The arguments of every ``cls.step`` call of the simulation of ``config``."""
-    calls, step = [], cls.step
+def recorded_calls(classes: tuple, config: Config) -> list[list[tuple]]:
+    """For each class of ``classes``, the arguments of every ``step`` call of one simulation
+    of ``config``."""
+    calls = [[] for _ in classes]
+    steps = [cls.step for cls in classes]
 
-    def recording(self, *args, **kwargs):
-        calls.append((args, kwargs))
-        return step(self, *args, **kwargs)
+    def recording(step, record):
+        def wrapper(self, *args, **kwargs):
+            record.append((args, kwargs))
+            return step(self, *args, **kwargs)
+        return wrapper
 
-    cls.step = recording
+    for cls, step, record in zip(classes, steps, calls):
+        cls.step = recording(step, record)
     try:
         simulate(config)
     finally:
-        cls.step = step
+        for cls, step in zip(classes, steps):
+            cls.step = step
     return calls
 
 
@@ -65,14 +73,12 @@ def main() -> None:
     single_threaded_blas()
     rows = []
     for horizon in (10, 50):
-        config = Config().replace(mpc__model='nonlinear', mpc__Np=horizon, mpc__Nc=horizon,
-                                  sim__duration=THREE_D_DURATION, vertical__enabled=True,
-                                  vertical__current=0.1, vertical__pitch_moment=1.5,
-                                  vertical__initial_state=[8.0, 0.0, 0.0, 0.0])
+        config = three_d_config(Config().replace(mpc__model='nonlinear'), horizon, horizon)
+        horizontal_calls, vertical_calls = recorded_calls((Mpc, VerticalMpc), config)
         horizontal, vertical = replayed_us(
-            [(lambda: Mpc(config.mpc, config.vehicle), recorded_calls(Mpc, config)),
-             (lambda: VerticalMpc(config.vertical, speed=config.vehicle.u),
-              recorded_calls(VerticalMpc, config))], args.repeats)
+            [(lambda: Mpc(config.mpc, config.vehicle), horizontal_calls),
+             (lambda: VerticalMpc(config.vertical, speed=config.vehicle.u), vertical_calls)],
+            args.repeats)
         rows.append({'Np': horizon, 'Nc': horizon, 'step_2d_us': horizontal,
                      'vertical_us': vertical,
                      'ratio_per_step': (horizontal + vertical) / horizontal})
