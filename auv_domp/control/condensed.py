@@ -216,6 +216,15 @@ class _FusedEvaluation:
         self._call = _Buffered(compile_function(fused), buffers,
                                [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
                                 np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
+        # The exact Hessian of the cost, for the iterations where Gauss-Newton's falls short.
+        exact = ca.Function('auv_domp_condensed_hessian', inputs,
+                            [ca.densify(ca.hessian(0.5 * ca.dot(r, r), U)[0])])
+        self._exact = _Buffered(compile_function(exact), [b.copy() for b in buffers[:6]]
+                                + [b.copy() for b in buffers[7:]], [np.zeros((Nc, Nc))])
+
+    def exact_hessian(self, x0, w, x_t, N_t, U, u, bounds=None) -> Array:
+        """The exact Hessian of the cost at ``U`` (Nc, Nc)."""
+        return self._exact(x0, w, x_t, N_t, U, u, *(bounds or ()))[0]
 
     def __call__(self, x0, w, x_t, N_t, U, u, N_max, bounds=None):
         cost, grad, hess, X, step, kkt = self._call(x0, w, x_t, N_t, U, u, N_max,
@@ -256,6 +265,9 @@ class _RolloutEvaluation:
                                    np.zeros((Np, n_c))],
                                   [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
         self._counts = np.bincount(self.index, minlength=Nc).astype(float)
+
+    exact_hessian = None
+    """Not built for long horizons: their iterations keep the Gauss-Newton Hessian."""
 
     def __call__(self, x0, w, x_t, N_t, U, u, N_max, bounds=None):
         N = U[self.index]
@@ -301,11 +313,14 @@ class CondensedSolver:
     max_iter : SQP iterations per solve.
     soft : weight of soft state bounds (0: none), the squared excess of each predicted state
         over the ``bounds`` given to :meth:`solve` added to the cost with this weight.
+    exact_from : the iteration of a solve from which its QP takes the exact Hessian where
+        it is positive definite (0: Gauss-Newton always; short horizons only, Np * Nc <=
+        :data:`FUSED_LIMIT`), as the native step's.
     """
 
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
-                 P: Array, max_iter: int, soft: float = 0.0) -> None:
-        self.Np, self.Nc, self.max_iter = Np, Nc, max_iter
+                 P: Array, max_iter: int, soft: float = 0.0, exact_from: int = 0) -> None:
+        self.Np, self.Nc, self.max_iter, self.exact_from = Np, Nc, max_iter, exact_from
         kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
         self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, soft)
 
@@ -329,6 +344,9 @@ class CondensedSolver:
             if deadline is not None and time.perf_counter() > deadline:
                 return U, X, False, iteration, 'time budget exceeded', cost
             lower, upper = -N_max - U, N_max - U
+            exact = self._exact_hessian(iteration, x0, w, x_t, N_t, U, u, bounds)
+            if exact is not None:  # the QP again with it (the fused step was Gauss-Newton's)
+                hess, kkt = exact, np.inf
             if rate is not None:
                 d, qp_ok = rate_qp(hess, grad, U, N_max, rate)
                 if not qp_ok:
@@ -353,6 +371,18 @@ class CondensedSolver:
                 return U, X, False, iteration, 'line search failed', cost
             U, (cost, grad, hess, X, d, kkt) = trial, values
         return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded', cost
+
+    def _exact_hessian(self, iteration: int, *point) -> Array | None:
+        """The exact Hessian at ``point`` from iteration :attr:`exact_from` on, where it is
+        positive definite; else None (the Gauss-Newton one stands)."""
+        if not (0 < self.exact_from <= iteration) or self._call.exact_hessian is None:
+            return None
+        hess = self._call.exact_hessian(*point)
+        try:
+            np.linalg.cholesky(hess)
+        except np.linalg.LinAlgError:
+            return None
+        return hess
 
     def solve_from(self, previous: Array | None, x0: Array, w: Array, x_t: Array, N_t: Array,
                    u, N_max: float, deadline: float | None = None,

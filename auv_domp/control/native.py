@@ -16,7 +16,9 @@ stopping rule is the KKT residual of the bound-constrained problem (the projecte
 exact since ``J'r`` is the exact gradient) relative to the cost (under the rate limit the QP
 step alone), or
 the QP step, which is that residual measured in N m (the local model's distance to the KKT
-point).
+point). From ``exact_from`` on, the QP takes the exact Hessian (the model's second derivatives,
+a third generated function) where it is positive definite: the same KKT point, reached where
+a large residual leaves Gauss-Newton converging at a rate near 1.
 """
 
 from __future__ import annotations
@@ -59,15 +61,19 @@ class NativeUnavailable(RuntimeError):
     """No C compiler, or the library failed to build: the Python path is used instead."""
 
 
-def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function]:
-    """The stage with its Jacobians ``(x_next, A, B)``, and the stage alone."""
+def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """The stage with its Jacobians ``(x_next, A, B)``, the stage alone, and the second
+    derivatives of ``adjoint'x_next`` in ``[x; N]`` (5, 5)."""
     x, N, w = ca.SX.sym('x', NX), ca.SX.sym('N'), ca.SX.sym('w', NX)
-    u = ca.SX.sym('u', F.size1_in(3))
+    u, adjoint = ca.SX.sym('u', F.size1_in(3)), ca.SX.sym('adjoint', NX)
     x_next = F(x, N, w, u)
     stage = ca.Function('auv_domp_stage', [x, N, w, u],
                         [x_next, ca.densify(ca.jacobian(x_next, x)),
                          ca.densify(ca.jacobian(x_next, N))])
-    return stage, ca.Function('auv_domp_F', [x, N, w, u], [x_next])
+    hessian = ca.Function('auv_domp_stage_hessian', [x, N, w, u, adjoint],
+                          [ca.densify(ca.hessian(ca.dot(adjoint, x_next),
+                                                 ca.vertcat(x, N))[0])])
+    return stage, ca.Function('auv_domp_F', [x, N, w, u], [x_next]), hessian
 
 
 def no_target(n_par: int) -> ca.Function:
@@ -99,12 +105,13 @@ def _build(F: ca.Function, target: ca.Function) -> Path:
         raise NativeUnavailable('no C compiler')
     if not DRIVER.is_file():
         raise NativeUnavailable(f'{DRIVER} is not installed')
-    stage, alone = _model_functions(F)
-    functions = (stage, target, alone)
+    stage, alone, hessian = _model_functions(F)
+    functions = (stage, target, alone, hessian)
     model = generate(functions, 'auv_domp_model')
     sizes = ''.join(f'#define AUV_DOMP_{name}_WORK {f.sz_w()}\n'
                     f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
-                    for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone)))
+                    for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone),
+                                    ('HESS', hessian)))
     sizes += f'#define AUV_DOMP_NPAR {F.size1_in(3)}\n'
     code = model + '\n' + sizes + DRIVER.read_text()
     # -march=native: a home shared between machines must not hand one machine's library
@@ -130,6 +137,8 @@ class NativeStep:
         the (4, 4) terminal weight; ``time_budget`` s, 0: none; ``rti``: one Gauss-Newton
         step per warm-started call, used without a convergence test).
     soft : weight of the soft state bounds given to :meth:`solve` (0: none).
+    exact_from : the SQP iteration of a solve from which its QP takes the exact Hessian
+        (the model's second derivatives weighted by the adjoints; 0: Gauss-Newton always).
 
     Raises
     ------
@@ -139,7 +148,8 @@ class NativeStep:
 
     def __init__(self, F: ca.Function, target: ca.Function | None, Np: int, Nc: int,
                  Q: npt.ArrayLike, R: float, P: Array, max_iter: int, offset_free: bool,
-                 time_budget: float, rti: bool = False, soft: float = 0.0) -> None:
+                 time_budget: float, rti: bool = False, soft: float = 0.0,
+                 exact_from: int = 0) -> None:
         self.Np, self.Nc = Np, Nc
         n_par = F.size1_in(3)
         lib = ctypes.CDLL(str(_library(F, target)))
@@ -152,7 +162,8 @@ class NativeStep:
         self.cfg = np.concatenate(([Np, Nc, max_iter, R], np.asarray(Q, dtype=float),
                                    np.asarray(P, dtype=float).ravel(order='F'),
                                    [KKT_TOLERANCE, STEP_TOLERANCE, time_budget,
-                                    1.0 if offset_free else 0.0, 1.0 if rti else 0.0, soft]))
+                                    1.0 if offset_free else 0.0, 1.0 if rti else 0.0, soft,
+                                    exact_from]))
         # io = [x0 (4), w (4), N_max, warm, stage targets given, u (n_par), lo (4), hi (4),
         #       largest move (0: no rate limit), last command (nan: unknown)]
         self.io = np.zeros(11 + n_par + 10)

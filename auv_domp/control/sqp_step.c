@@ -6,6 +6,7 @@
  *   auv_domp_stage(x, N, w, c) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
  *   auv_domp_target(w, c)      -> (x_t (4), N_t, ok)   the offset-free steady state
  *   auv_domp_F(x, N, w, c)     -> x_next                the stage alone (RTI's prediction)
+ *   auv_domp_stage_hessian(x, N, w, c, l) -> H (5x5)    d2(l'x_next)/d[x; N]2
  * with c the model's AUV_DOMP_NPAR scheduled inputs (the surge speed u; for the vertical
  * plane also the leg's pitch). Soft state bounds (the vertical plane's pitch limit and depth
  * envelope) add rho |x_i - clip(x_i, lo, hi)|^2 per stage: their gradient joins the state
@@ -15,7 +16,11 @@
  * steps whose Newton directions and Hessian products run by stages (a Riccati recursion,
  * O(Np) per iteration, as HPIPM does; the held tail torque a fifth state), the Armijo line
  * search, a KKT-based convergence test, the time budget, and the cold start from three
- * guesses. With a rate limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are
+ * guesses. From the iteration cfg[C_EXACT_FROM] of a solve on (0: never) the QP takes the
+ * exact Hessian where it is positive definite: each stage's second derivatives of l'F_i
+ * (the adjoint of x_{i+1} from the gradient's backward pass) join its blocks in the same
+ * recursions (stage_back, riccati_quad, riccati_product), as an exact-Hessian Riccati SQP
+ * does; for large residuals, where Gauss-Newton converges at a rate near 1. With a rate limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are
  * the moves, a box again, and the torque bound becomes the general constraint: move_qp
  * keeps it by an augmented Lagrangian whose inner problems run the same projected Newton
  * steps, their directions by a Riccati recursion with the previous torque as a fifth state.
@@ -53,7 +58,7 @@ enum { OK = 0, MAX_ITER = 1, QP_FAILED = 2, LINE_SEARCH_FAILED = 3, BUDGET = 4,
 
 /* cfg layout (doubles). */
 enum { C_NP, C_NC, C_MAX_ITER, C_R, C_Q /* 4 */, C_P = C_Q + 4 /* 16 */, C_KKT_TOL = C_P + 16,
-       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_RTI, C_SOFT, C_SIZE };
+       C_STEP_TOL, C_BUDGET, C_OFFSET_FREE, C_RTI, C_SOFT, C_EXACT_FROM, C_SIZE };
 
 typedef struct {
   int Np, Nc, max_iter, rti;
@@ -69,6 +74,10 @@ typedef struct {
   double *As, *Bs, *DX;  /* per stage: A_i, B_i, x_{i+1} - x_t */
   double *G, *QX;  /* per stage: the stage cost's gradient at x_{i+1}; per state x_i its
                     * Gauss-Newton weight (Q, plus rho beyond a soft bound) */
+  double *LAM, *HS;  /* per stage: the adjoint of x_{i+1} at the last point evaluated, and
+                      * the second derivatives (5 x 5) of l_{i+1}'F_i in [x_i; N_i] */
+  int exact_from, exact;  /* the iteration of a solve from which the QP takes the exact
+                           * Hessian (0: never); whether this one does */
   double M[(NX + 1) * (NX + 1)];  /* the QP's cost-to-go of [dx_Nc; held torque] */
   double *K, *kff, *DXQ;  /* the QP's gains (4 Nc, Nc) and states (4 (Np + 1)) */
   int *free_mask;
@@ -89,8 +98,9 @@ long long auv_domp_work_size(int Np, int Nc) {
    * 24 Np; stage gradients and weights: 4 Np + 4 (Np + 1). */
   /* move_qp: moves, trial, two multipliers, weights, deviations, H d (7 Nc), gains 5 Nc,
    * its penalty's weight. */
+  /* The exact Hessian: adjoints 4 Np, second derivatives 25 Np. */
   return 28LL * Nc + 1 + 2LL * NX * (Np + 1) + 5LL * Np + (NX * NX + 2LL * NX) * Np
-         + NX * Np + NX * (Np + 1LL) + 64;
+         + NX * Np + NX * (Np + 1LL) + 29LL * Np + 64;
 }
 
 /* The adjoint one stage back, l <- gx + A' l: from the gradient of the cost from x_{i+1} on
@@ -158,6 +168,7 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
   /* Backward: at stage i, l belongs to x_{i+1}. */
   for (int i = Np - 1; i >= 0; --i) {
     const double *A = As + NX * NX * i, *B = Bs + NX * i;
+    memcpy(p->LAM + NX * i, l, sizeof(l));
     double gb = 0.0;
     for (int r = 0; r < NX; ++r) gb += B[r] * l[r];
     g[i < Nc ? i : Nc - 1] += gb;
@@ -187,8 +198,8 @@ static void linear_step(const double *A, const double *B, const double *x, doubl
  * z = [x_{i+1}; u] (P with leading dimension ld), with 0.5 x_i'Q x_i added: the blocks of
  * [x_i; u], Q + A'PA (xx, 4 x 4) and A'(PB + m) (xu); returns B'PB + 2 B'm + m_uu. */
 static double stage_back(const double *P, int ld, const double *m, double m_uu,
-                         const double *A, const double *B, const double *Q, double *xx,
-                         double *xu) {
+                         const double *A, const double *B, const double *Q, const double *H,
+                         double *xx, double *xu) {
   double PA[NX * NX], PBm[NX], uu = m_uu;
   for (int c = 0; c < NX; ++c)
     for (int r = 0; r < NX; ++r) {
@@ -212,7 +223,32 @@ static double stage_back(const double *P, int ld, const double *m, double m_uu,
     for (int k = 0; k < NX; ++k) acc += A[k + NX * c] * PBm[k];
     xu[c] = acc;
   }
+  if (H) {  /* the stage's second-order terms (exact Hessian) */
+    for (int c = 0; c < NX; ++c) {
+      for (int r = 0; r < NX; ++r) xx[r + NX * c] += H[r + (NX + 1) * c];
+      xu[c] += H[c + (NX + 1) * NX];
+    }
+    uu += H[NX + (NX + 1) * NX];
+  }
   return uu;
+}
+
+/* The stage's second-order terms, or NULL when the QP takes the Gauss-Newton Hessian. */
+static const double *stage_hessian(const Problem *p, int i) {
+  return p->exact ? p->HS + (NX + 1) * (NX + 1) * i : NULL;
+}
+
+/* The second derivatives of l_{i+1}'F_i at the point last evaluated (states X, torques U). */
+static int stage_hessians(Problem *p, const double *U) {
+  for (int i = 0; i < p->Np; ++i) {
+    const double N = U[i < p->Nc ? i : p->Nc - 1];
+    const double *arg[5] = {p->X + NX * i, &N, p->w, p->par, p->LAM + NX * i};
+    double *res[1] = {p->HS + (NX + 1) * (NX + 1) * i};
+    long long iw[AUV_DOMP_HESS_IW + 1];
+    double wk[AUV_DOMP_HESS_WORK + 1];
+    if (auv_domp_stage_hessian(arg, res, iw, wk, 0)) return NOT_FINITE;
+  }
+  return OK;
 }
 
 /* M of z = [dx_Nc; d_{Nc-1}] (5 x 5, column-major): blockdiag(Q + P, 0) at Np, then
@@ -227,7 +263,7 @@ static void riccati_tail(Problem *p) {
   for (int i = p->Np - 1; i >= p->Nc; --i) {
     double xx[NX * NX], xu[NX];
     const double uu = stage_back(M, NZ, M + NZ * NX, M[NX + NZ * NX], p->As + NX * NX * i,
-                                 p->Bs + NX * i, p->QX + NX * i, xx, xu);
+                                 p->Bs + NX * i, p->QX + NX * i, stage_hessian(p, i), xx, xu);
     for (int c = 0; c < NX; ++c) {
       for (int r = 0; r < NX; ++r) M[r + NZ * c] = xx[r + NX * c];
       M[NX + NZ * c] = M[c + NZ * NX] = xu[c];
@@ -251,7 +287,8 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
   for (int i = Nc - 1; i >= 0; --i) {
     const double *A = p->As + NX * NX * i, *B = p->Bs + NX * i;
     double xx[NX * NX], b[NX];  /* b: the coupling of this torque with dx_i */
-    const double s = p->R + stage_back(next_P, ld, m, m_uu, A, B, p->QX + NX * i, xx, b);
+    const double s = p->R + stage_back(next_P, ld, m, m_uu, A, B, p->QX + NX * i,
+                                       stage_hessian(p, i), xx, b);
     double c = grad[i], pn[NX];
     for (int r = 0; r < NX; ++r) c += B[r] * pl[r];
     for (int col = 0; col < NX; ++col) {
@@ -288,6 +325,23 @@ static int riccati_newton(Problem *p, const double *grad, double *dir) {
   return 1;
 }
 
+/* The stage's second-order term [x; u]'H[x; u] (H 5 x 5); with gx, gu non-NULL also its half
+ * gradient H[x; u] added to them. */
+static double second_order(const double *H, const double *x, double u, double *gx,
+                           double *gu) {
+  enum { NZ = NX + 1 };
+  const double z[NZ] = {x[0], x[1], x[2], x[3], u};
+  double value = 0.0;
+  for (int r = 0; r < NZ; ++r) {
+    double acc = 0.0;
+    for (int c = 0; c < NZ; ++c) acc += H[r + NZ * c] * z[c];
+    value += z[r] * acc;
+    if (gx && r < NX) gx[r] += acc;
+    if (gu && r == NX) *gu += acc;
+  }
+  return value;
+}
+
 /* The deviations of the states under torque deviations v (DXQ), and v'Hv. */
 static double riccati_quad(Problem *p, const double *v) {
   const int Np = p->Np, Nc = p->Nc;
@@ -301,6 +355,8 @@ static double riccati_quad(Problem *p, const double *v) {
     const double *qx = p->QX + NX * (i + 1);
     for (int r = 0; r < NX; ++r) quad += qx[r] * xn[r] * xn[r];
     quad += p->R * v[k] * v[k];
+    const double *H = stage_hessian(p, i);
+    if (H) quad += second_order(H, x, v[k], NULL, NULL);
   }
   const double *xN = dx + NX * Np;
   for (int r = 0; r < NX; ++r)
@@ -327,6 +383,8 @@ static double riccati_product(Problem *p, const double *v, double *Hv) {
     double gx[NX];
     const double *qx = p->QX + NX * i;
     for (int r = 0; r < NX; ++r) gx[r] = qx[r] * x[r];
+    const double *H = stage_hessian(p, i);
+    if (H) second_order(H, x, v[k], gx, Hv + k);
     adjoint_back(A, gx, l);
   }
   return quad;
@@ -415,6 +473,7 @@ static int move_newton(Problem *p, const double *grad, const double *wt, double 
     sl[NX] += grad[i];
     double xx[NX * NX], xu[NX], lx[NX];
     const double uu = stage_back(S, NZ, S + NZ * NX, S[NX + NZ * NX], A, B, p->QX + NX * i,
+                                 stage_hessian(p, i),
                                  xx, xu);
     /* The linear term through Phi: [A' sl_x; B' sl_x + sl_n]. */
     double ln = sl[NX];
@@ -646,6 +705,13 @@ static int rollout(Problem *p, const double *U, double *X) {
   return OK;
 }
 
+/* Whether the QP's Hessian (riccati_tail run) is positive definite over all the torques: the
+ * Riccati recursion with every torque free, its pivots the factor's (the direction unused). */
+static int positive_definite(Problem *p) {
+  for (int i = 0; i < p->Nc; ++i) p->free_mask[i] = 1;
+  return riccati_newton(p, p->g, p->dir);
+}
+
 /* Real-time iteration: one Gauss-Newton step from U, taken whole, its prediction by the stage
  * map; no convergence test (acados' SQP_RTI). */
 static int rti_step(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
@@ -680,7 +746,15 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     *kkt = rated ? INFINITY : kkt_residual(p, U, p->g);
     if (*kkt <= p->kkt_tol * (1.0 + *cost)) return OK;
     if (p->budget > 0.0 && now() - p->start > p->budget) return BUDGET;
+    /* From exact_from on, the exact Hessian (the dynamics' second derivatives weighted by
+     * the adjoints): where a residual is large (a soft bound far beyond reach), Gauss-Newton
+     * alone converges at a rate near 1. Not positive definite: Gauss-Newton for this one. */
+    p->exact = p->exact_from > 0 && it >= p->exact_from && stage_hessians(p, U) == OK;
     riccati_tail(p);  /* at U: the last point evaluated is the accepted one */
+    if (p->exact && !positive_definite(p)) {
+      p->exact = 0;
+      riccati_tail(p);
+    }
     if (!qp_step(p, U, lo, hi)) return QP_FAILED;
     double slope = 0.0, dmax = 0.0;
     for (int i = 0; i < Nc; ++i) { slope += p->g[i] * p->d[i]; dmax = fmax(dmax, fabs(p->d[i])); }
@@ -739,6 +813,8 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
   p.x0 = x0; p.w = w; p.N_max = N_max;
   memcpy(p.par, par, sizeof(p.par));
   p.soft = cfg[C_SOFT];
+  p.exact_from = (int) cfg[C_EXACT_FROM];
+  p.exact = 0;
   memcpy(p.lo, bounds, sizeof(p.lo));
   memcpy(p.hi, bounds + NX, sizeof(p.hi));
   p.move = rate[0] > 0.0 ? rate[0] : 0.0;
@@ -777,6 +853,8 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
   p.hd = cursor; cursor += Nc;
   p.K5 = cursor; cursor += (NX + 1) * Nc;
   p.rho_weight = cursor; cursor += 1;
+  p.LAM = cursor; cursor += NX * Np;
+  p.HS = cursor; cursor += (NX + 1) * (NX + 1) * Np;
   for (int r = 0; r < NX; ++r) p.QX[r] = p.Q[r];  /* x_0: fixed, its weight never used */
 
   if (x_t == NULL) {
