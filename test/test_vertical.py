@@ -139,7 +139,7 @@ def test_the_lqr_terminal_weight_is_the_cost_to_go_of_the_linearised_plane():
 def test_the_native_vertical_step_is_the_python_solvers(monkeypatch, rate):
     # One native call (the horizontal plane's step with [u, theta_p] and the soft bounds; under
     # the stern rate limit the moves as its QP's variables) against the Python-driven condensed
-    # solver: the same plans (measured 6e-14 N m; 5e-10 N m under the rate limit).
+    # solver: the same plans (measured 5e-11 N m; 7e-11 N m under the rate limit).
     from auv_domp.control.codegen import compiler
     params = dataclasses.replace(VERTICAL, stern_rate_limit=rate)
     native = VerticalMpc(params)
@@ -336,14 +336,14 @@ def test_a_pitched_plant_turns_at_r_over_cos_pitch():
 
 def test_a_vertical_horizon_single_shooting_cannot_hold_is_refused_by_name():
     # vertical.Np = 50 at 2.5 m/s: 10 s of the +1.56 1/s pitch mode, e^15.6, which the SQP
-    # fails to solve at 30 to 851 steps in 1000 on the 3-D survey: refused with the largest
+    # fails to solve at 703 steps in 1000 on the 3-D survey: refused with the largest
     # horizon it holds at that speed; at 1 m/s the mode is slow and 50 steps are taken.
     from auv_domp.control.vertical_guidance import VerticalGuidance
     config = Config().replace(vertical__enabled=True, vertical__Np=50, vertical__Nc=10)
     with pytest.raises(ConfigError, match=r'vertical\.Np = 50 predicts 10 s of the unstable '
-                       r'pitch mode \(\+1\.56 1/s at vehicle\.u = 2\.5 m/s\).*at most 41'):
+                       r'pitch mode \(\+1\.56 1/s at vehicle\.u = 2\.5 m/s\).*at most 38'):
         VerticalGuidance(config, Route.from_config(config))
-    VerticalGuidance(config.replace(vertical__Np=41), Route.from_config(config))
+    VerticalGuidance(config.replace(vertical__Np=38), Route.from_config(config))
     slow = config.replace(vehicle__u=1.0)
     VerticalGuidance(slow, Route.from_config(slow))
 
@@ -422,14 +422,14 @@ def test_the_vertical_zigzag_identifies_the_ratios_and_an_mpc_run_is_refused():
     # The prior's weight is an unstable law on the identified model (measured: inf).
     assert result.config.vertical.R < v.R and 'vertical.R' in result.reasons[0]
     assert result.config.vertical.controller == 'mpc'  # the file flies no excitation
-    # A prior horizon of 40 steps holds the prior's model (e^12.5) but not the identified,
+    # A prior horizon of 38 steps holds the prior's model (e^11.8) but not the identified,
     # faster one: the file gets the largest the controller takes for it, and says why.
     from auv_domp.control.vertical_mpc import check_horizon, largest_horizon
     assert result.config.vertical.Np == v.Np  # 15 steps hold both
-    long = identify_vertical(recording, prior.replace(vertical__Np=40))
-    assert long.config.vertical.Np == largest_horizon(long.vertical, prior.vehicle.u) < 40
+    long = identify_vertical(recording, prior.replace(vertical__Np=38))
+    assert long.config.vertical.Np == largest_horizon(long.vertical, prior.vehicle.u) < 38
     check_horizon(long.config.vertical, prior.vehicle.u)
-    assert any(r.startswith(f'vertical.Np = {long.config.vertical.Np} (the prior\'s 40)')
+    assert any(r.startswith(f'vertical.Np = {long.config.vertical.Np} (the prior\'s 38)')
                for r in long.reasons)
     with pytest.raises(IdentificationError, match='reversed .* vertical zig-zag'):
         identify_vertical(_vertical_recording(simulate(plant.replace(sim__duration=60.0))),

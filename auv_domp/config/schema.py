@@ -526,11 +526,11 @@ class VerticalParams:
                    '0.4 s at 2.5 m/s, so it needs a faster loop than the horizontal plane)',
                    low=0.0, low_open=True, high=10.0, read_only=True)
     Np: int = _p(15, 'prediction horizon of the vertical MPC, steps (the controller refuses one '
-                 'over which the unstable pitch mode grows beyond e^13: 41 steps of 0.2 s at '
+                 'over which the unstable pitch mode grows beyond e^12: 38 steps of 0.2 s at '
                  '2.5 m/s for REMUS)', low=1, high=500)
     Nc: int = _p(10, 'control horizon of the vertical MPC, steps (moments held after Nc)',
                  low=1, high=500)
-    substeps: int = _p(2, 'RK4 sub-steps per vertical control period in the prediction',
+    substeps: int = _p(1, 'RK4 sub-steps per vertical control period in the prediction',
                        low=1, high=100)
     Q: list = _p([1.0, 10.0, 0.0, 1.0], 'vertical state weights diag(q_z, q_theta, q_w, q_q) '
                  'on [e_z, theta, w, q], in 1/m^2, 1/rad^2, s^2/m^2, s^2/rad^2', low=0.0,

@@ -43,11 +43,21 @@ Array = npt.NDArray[np.float64]
 UNBOUNDED = 1e9
 """Bound of the states that have none (heave velocity, pitch rate)."""
 
-MAX_GROWTH = 13.0
+MAX_GROWTH = 12.0
 """The largest growth over the horizon of the unstable pitch mode, as a natural log, that
-the single-shooting SQP solves reliably: on the 3-D survey at 2.5 m/s (+1.56 1/s) 40 steps
-of 0.2 s (e^12.5) fail 1 to 18 steps in 1000, 45 (e^14.0) 175 and 50 (e^15.6) 30 to 851,
-by ``vertical.Nc``."""
+the single-shooting SQP solves reliably: on the 3-D survey at 2.5 m/s (+1.56 1/s, Nc = 10,
+one RK4 step per period, 1000 steps) 35 steps of 0.2 s (e^10.9) fail 1, 38 (e^11.8) 16, 40
+(e^12.5) 23 and 41 (e^12.8) 54; 45 (e^14.0) 743 and 50 (e^15.6) 703. (With two RK4 steps a
+period 38 failed 10, 40 18 and 41 26: the bound was e^13 then.)"""
+
+EXACT_FROM = 4
+"""The SQP iteration of a solve from which its QP takes the exact Hessian (the model's second
+derivatives weighted by the adjoints). Where a soft bound is far beyond reach its residual is
+large, and Gauss-Newton alone then converges at a rate near 1: a cold start 1 m past the
+surface envelope was 8 units of cost short of IPOPT's optimum after 6000 iterations with one
+RK4 step per period, 25 iterations with it. From the first iteration it would cost every
+step the stage Hessians (the vertical step 24.2 -> 33.7 us, median of the bench's run); from
+the fourth only the steps that need it."""
 
 PITCH_MARGIN = 0.01
 """The plan keeps the pitch this far inside ``theta_max``, rad: the soft bound lets a stage
@@ -112,14 +122,15 @@ class VerticalMpc:
             self._native = NativeStep(self._F, steady_state_function(vertical), vertical.Np,
                                       vertical.Nc, vertical.Q, vertical.R, self.terminal,
                                       max_iter, offset_free, 0.0,
-                                      soft=vertical.envelope_weight)
+                                      soft=vertical.envelope_weight, exact_from=EXACT_FROM)
         except NativeUnavailable:
             self._native = None
         self._solver: CondensedSolver | None = None
         if self._native is None:
             self._solver = CondensedSolver(self._F, vertical.Np, vertical.Nc, vertical.Q,
                                            vertical.R, self.terminal, max_iter,
-                                           soft=vertical.envelope_weight)
+                                           soft=vertical.envelope_weight,
+                                           exact_from=EXACT_FROM)
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
         self.failures = 0
         self.reset()
