@@ -135,6 +135,23 @@ def test_the_lqr_terminal_weight_is_the_cost_to_go_of_the_linearised_plane():
     assert not VerticalMpc(VERTICAL).terminal.any()
 
 
+def test_a_changed_envelope_reaches_the_next_step():
+    # The step hands its soft bounds over only when the leg's pitch or the envelope change:
+    # a controller that has flown without the envelope, then with it and without it again,
+    # plans as fresh ones do (cold each time, so that only the bounds can differ).
+    w = np.array([0.1, 0.0, -3.0 / VERTICAL.heave_mass, 1.5 / VERTICAL.pitch_inertia])
+    x0, flown, plans = np.array([3.0, 0.0, 0.0, 0.0]), VerticalMpc(VERTICAL), {}
+    for e_z_range in ((-1e9, 1e9), (-1e9, 2.0), (-1e9, 2.0), (-1e9, 1e9)):
+        flown.reset()
+        step = flown.step(x0, w, U, 0.0, e_z_range)
+        fresh = VerticalMpc(VERTICAL).step(x0, w, U, 0.0, e_z_range)
+        np.testing.assert_array_equal(step.M_pred, fresh.M_pred)
+        assert step.success
+        plans[e_z_range] = step.M_pred
+    # The envelope 1 m below the start is a bound the plan feels (10.4 N m at the second moment).
+    assert np.max(np.abs(plans[(-1e9, 2.0)] - plans[(-1e9, 1e9)])) > 1.0
+
+
 @pytest.mark.parametrize('rate', [0.0, 0.05])
 def test_the_native_vertical_step_is_the_python_solvers(monkeypatch, rate):
     # One native call (the horizontal plane's step with [u, theta_p] and the soft bounds; under

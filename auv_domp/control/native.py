@@ -188,7 +188,8 @@ class NativeStep:
         (m/s; or the model's vector of scheduled inputs) within ``|N| <= N_max`` (N m);
         ``targets`` per stage or None (offset-free target or zero, computed inside);
         ``warm``: start from the previous solution shifted; ``bounds``: the soft state
-        bounds (lower, upper), each (4,); ``rate``: the move limit (N m per period) and the
+        bounds (lower, upper), each (4,) (None: those of the last call, none before the
+        first); ``rate``: the move limit (N m per period) and the
         last command it starts from (None: no rate limit).
 
         Returns success, status text, iterations, X (Np + 1, 4), N_pred (Np,).

@@ -132,6 +132,8 @@ class VerticalMpc:
                                            soft=vertical.envelope_weight,
                                            exact_from=EXACT_FROM)
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
+        self._bounds_key: tuple | None = None  # (theta_p, e_z range) of self._bounds
+        self._bounds: tuple[Array, Array] | None = None
         self.failures = 0
         self.reset()
 
@@ -180,23 +182,28 @@ class VerticalMpc:
         ``e_z`` (m) the plan must stay within and ``previous`` the moment last commanded
         (N m; the start of the first move under ``vertical.stern_rate_limit``)."""
         start = time.perf_counter()
-        x = np.asarray(x, dtype=float)
-        w_hat = np.asarray(w_hat, dtype=float)
         prm = self.params
         M_max = prm.n_max_at(u)
-        bounds = self.bounds(theta_p, e_z_range)
+        # The bounds built and handed over only when they change (a level leg keeps them):
+        # that was a twentieth of the step.
+        key = (theta_p, e_z_range[0], e_z_range[1])
+        changed = key != self._bounds_key
+        if changed:
+            self._bounds_key, self._bounds = key, self.bounds(theta_p, e_z_range)
         rate = self.rate_limit(u, M_max, previous)
         if self._native is not None:  # the target computed inside, as the horizontal one's
             # A finite answer is part of the native step's success (its cost sums every
-            # predicted state), as in Mpc.step.
+            # predicted state), as in Mpc.step. The warm start stays in the native buffers.
             success, status, iterations, X, plan = self._native.solve(
-                x, w_hat, (u, theta_p), M_max, None, self._U is not None, bounds, rate)
-            U = self._native.U.copy()
+                x, w_hat, (u, theta_p), M_max, None, self._U is not None,
+                self._bounds if changed else None, rate)
+            U = self._native.U
         else:
+            x, w_hat = np.asarray(x, dtype=float), np.asarray(w_hat, dtype=float)
             x_t, M_t = self.target(w_hat, u, theta_p)
             U, X, success, iterations, status = self._solver.solve_from(
                 self._U, x, w_hat, np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t),
-                np.array([u, theta_p]), M_max, rate=rate, bounds=bounds)
+                np.array([u, theta_p]), M_max, rate=rate, bounds=self._bounds)
             success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
             plan = U[self._index]
         solve_time = time.perf_counter() - start
