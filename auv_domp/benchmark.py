@@ -210,15 +210,93 @@ def three_d_config(base: Config, Np: int, Nc: int, duration: float = THREE_D_DUR
                         vertical__initial_state=[8.0, 0.0, 0.0, 0.0])
 
 
-def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION
-                 ) -> dict[str, Any]:
+REPLAYS = 15
+"""Replays of each solver call in :func:`replayed_three_d` (5 with ``--quick``)."""
+
+
+def recorded_calls(config: Config) -> list[tuple]:
+    """The ``step`` calls of both planes' controllers (:class:`Mpc`, ``VerticalMpc``) in one
+    simulation of ``config``, in their order: ``(plane, args, kwargs)``, plane 0 the
+    horizontal one."""
+    from auv_domp.control.vertical_mpc import VerticalMpc
+    from auv_domp.simulator import simulate
+
+    planes, calls = (Mpc, VerticalMpc), []
+    steps = [cls.step for cls in planes]
+
+    def recording(plane: int, step: Callable) -> Callable:
+        def wrapper(self, *args, **kwargs):
+            calls.append((plane, args, kwargs))
+            return step(self, *args, **kwargs)
+        return wrapper
+
+    for plane, (cls, step) in enumerate(zip(planes, steps)):
+        cls.step = recording(plane, step)
+    try:
+        simulate(config)
+    finally:
+        for cls, step in zip(planes, steps):
+            cls.step = step
+    return calls
+
+
+def fastest_replays(runs: list[tuple[Config, list[tuple]]], repeats: int) -> list[np.ndarray]:
+    """For each ``(config, calls)`` of ``runs`` (:func:`recorded_calls`), each call's fastest
+    time over ``repeats`` replays in order on fresh controllers, s (the controllers are
+    deterministic: every replay has the same warm starts). The runs take turns within each
+    repeat, so that a slow spell of the machine falls on all of them."""
+    from auv_domp.control.vertical_mpc import VerticalMpc
+
+    times = [np.full(len(calls), np.inf) for _, calls in runs]
+    for _ in range(repeats):
+        for (config, calls), best in zip(runs, times):
+            planes = (Mpc(config.mpc, config.vehicle),
+                      VerticalMpc(config.vertical, speed=config.vehicle.u))
+            for k, (plane, args, kwargs) in enumerate(calls):
+                start = time.perf_counter()
+                planes[plane].step(*args, **kwargs)
+                best[k] = min(best[k], time.perf_counter() - start)
+    return times
+
+
+def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS
+                     ) -> dict[str, float]:
+    """:func:`three_d_step`'s figures with the machine's noise taken out: the solver calls of
+    its 2-D, 3-D and stern-rate-limited runs recorded once, then replayed in their order
+    (each plane still finds the other's data in the caches), each call's fastest replay
+    kept; medians over the steps, us, and the per-step ratio as ``ratio_per_step_median``."""
+    flat = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=THREE_D_DURATION)
+    spatial = three_d_config(base, Np, Nc)
+    limited = spatial.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT)
+    runs = [(config, recorded_calls(config)) for config in (flat, spatial, limited)]
+    flat_s, spatial_s, limited_s = fastest_replays(runs, repeats)
+    plane = np.array([c[0] for c in runs[1][1]])
+    horizontal, vertical = spatial_s[plane == 0], spatial_s[plane == 1]
+    limited_vertical = limited_s[np.array([c[0] for c in runs[2][1]]) == 1]
+    # As three_d_step: the first vertical step of each horizontal period is the one at the
+    # horizontal step's instant.
+    per_period = round(spatial.mpc.Ts / spatial.vertical.Ts)
+    steps = min(len(horizontal), len(vertical) // per_period)
+    single = horizontal[:steps] + vertical[:steps * per_period:per_period]
+    return {'repeats': repeats, 'step_2d_us': float(np.median(flat_s) * 1e6),
+            'horizontal_3d_us': float(np.median(horizontal) * 1e6),
+            'vertical_us': float(np.median(vertical) * 1e6),
+            'step_3d_single_us': float(np.median(single) * 1e6),
+            'ratio_per_step': float(np.median(single) / np.median(flat_s)),
+            'vertical_rate_limited_us': float(np.median(limited_vertical) * 1e6),
+            'vertical_rate_ratio': float(np.median(limited_vertical) / np.median(vertical))}
+
+
+def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION,
+                 repeats: int = REPLAYS) -> dict[str, Any]:
     """The control step with the vertical plane against the horizontal one alone, at the
     horizontal horizon ``Np``, ``Nc`` (the vertical MPC at its own ``vertical.Np``, ``Nc``):
     the paper's line with the vertical plane holding 10 m from 2 m above in a vertical current
     and a pitch moment, simulated for ``duration`` s. A 3-D step is the horizontal solve plus
     the vertical steps of its control period (ms, median and p99 over the steps); counted
     per step (``step_3d_single_ms``) it is the horizontal solve and the one vertical step at
-    the same instant."""
+    the same instant. ``replayed``: the same figures replayed without the machine's noise
+    (:func:`replayed_three_d`, ``repeats`` replays)."""
     from auv_domp.simulator import simulate
 
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
@@ -244,7 +322,8 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
             # The vertical solve alone, without and under vertical.stern_rate_limit.
             'vertical_ms': free_ms, 'vertical_rate_limited_ms': limited_ms,
             'vertical_rate_ratio': limited_ms['median'] / free_ms['median'],
-            'vertical_max_move': float(np.max(np.abs(np.diff(limited.delta))))}
+            'vertical_max_move': float(np.max(np.abs(np.diff(limited.delta)))),
+            'replayed': replayed_three_d(base, Np, Nc, repeats)}
 
 
 def realtime_factor(config: Config) -> float:
@@ -377,7 +456,8 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
     for Np, Nc in QUICK_HORIZONS:
         if progress:
             progress(f'3-D step, Np = {Np}, Nc = {Nc}')
-        result.setdefault('three_d', []).append(three_d_step(base, Np, Nc))
+        result.setdefault('three_d', []).append(
+            three_d_step(base, Np, Nc, repeats=5 if quick else REPLAYS))
     if progress:
         progress('cold process, Np = Nc = 10')
     result['cold_process'] = [cold_process(10, 10, cached) for cached in (True, False)]
@@ -439,6 +519,14 @@ def format_table(result: dict[str, Any]) -> str:
                      f'vertical solve under the stern rate limit '
                      f'{step["vertical_rate_limited_ms"]["median"]:.3f} ms against '
                      f'{step["vertical_ms"]["median"]:.3f} (x{step["vertical_rate_ratio"]:.2f})')
+        replayed = step['replayed']
+        lines.append(f'  replayed ({replayed["repeats"]} times, the fastest of each call): '
+                     f'2-D step {replayed["step_2d_us"]:.1f} us, vertical step '
+                     f'{replayed["vertical_us"]:.1f} us, per step '
+                     f'{replayed["step_3d_single_us"]:.1f} us '
+                     f'(x{replayed["ratio_per_step"]:.2f}); '
+                     f'under the stern rate limit {replayed["vertical_rate_limited_us"]:.1f} us '
+                     f'(x{replayed["vertical_rate_ratio"]:.2f})')
     for cold in result.get('cold_process', []):
         if 'error' in cold:
             lines.append(f'cold process: {cold["error"]}')

@@ -46,14 +46,19 @@ def test_bench_quick_json_has_the_fields():
         assert step['max_move']['limited'] <= step['move_limit'] * (1 + 1e-9)
     assert any(s['max_move']['free'] > s['move_limit'] for s in result['rate_limited'])
     # The 3-D step beside the 2-D one: the vertical steps of a horizontal period added (a
-    # figure, not a target: x3.5 and x9.4-10.6 measured, five vertical steps per horizontal
-    # one).
+    # figure, not a target: x2.6-3.2 and x6.1-7.1 measured, five vertical steps per
+    # horizontal one), and the same replayed without the machine's noise (per step x1.24 and
+    # x1.89-1.91 measured).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0
         assert step['step_3d_ms']['median'] > step['step_3d_single_ms']['median'] > 0.0
         assert step['vertical_rate_limited_ms']['median'] > 0.0
         assert step['vertical_max_move'] <= 0.05 * 0.2 * (1 + 1e-9)  # rad per vertical period
+        replayed = step['replayed']
+        assert replayed['repeats'] == 5  # --quick
+        assert replayed['step_3d_single_us'] > replayed['step_2d_us'] > 0.0
+        assert replayed['vertical_us'] > 0.0 and replayed['vertical_rate_limited_us'] > 0.0
 
 
 @pytest.mark.ros  # a ROS loop: with the other ROS tests, one after another, never beside them
