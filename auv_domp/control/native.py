@@ -61,9 +61,11 @@ class NativeUnavailable(RuntimeError):
     """No C compiler, or the library failed to build: the Python path is used instead."""
 
 
-def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function, ca.Function]:
-    """The stage with its Jacobians ``(x_next, A, B)``, the stage alone, and the second
-    derivatives of ``adjoint'x_next`` in ``[x; N]`` (5, 5)."""
+def _model_functions(F: ca.Function, exact: bool
+                     ) -> tuple[ca.Function, ca.Function, ca.Function | None]:
+    """The stage with its Jacobians ``(x_next, A, B)``, the stage alone, and where ``exact``
+    the second derivatives of ``adjoint'x_next`` in ``[x; N]`` (5, 5), the exact Hessian's
+    (None otherwise)."""
     x, N, w = ca.SX.sym('x', NX), ca.SX.sym('N'), ca.SX.sym('w', NX)
     u, adjoint = ca.SX.sym('u', F.size1_in(3)), ca.SX.sym('adjoint', NX)
     x_next = F(x, N, w, u)
@@ -72,7 +74,7 @@ def _model_functions(F: ca.Function) -> tuple[ca.Function, ca.Function, ca.Funct
                          ca.densify(ca.jacobian(x_next, N))])
     hessian = ca.Function('auv_domp_stage_hessian', [x, N, w, u, adjoint],
                           [ca.densify(ca.hessian(ca.dot(adjoint, x_next),
-                                                 ca.vertcat(x, N))[0])])
+                                                 ca.vertcat(x, N))[0])]) if exact else None
     return stage, ca.Function('auv_domp_F', [x, N, w, u], [x_next]), hessian
 
 
@@ -84,34 +86,38 @@ def no_target(n_par: int) -> ca.Function:
 
 
 _LIBRARIES: dict[tuple, Path] = {}
-"""The library of each (model, target) built in this process: a rebuild for a new weight or
-horizon (the same model) skips the code generation (20 ms) as the disk cache skips gcc."""
+"""The library of each (model, target, exact Hessian) built in this process: a rebuild for a
+new weight or horizon (the same model) skips the code generation (20 ms) as the disk cache
+skips gcc."""
 
 
-def _library(F: ca.Function, target: ca.Function | None) -> Path:
+def _library(F: ca.Function, target: ca.Function | None, exact: bool) -> Path:
     """The step's library for the model ``F`` and the offset-free ``target`` (None: targets
-    always given)."""
+    always given), with the stage Hessian where ``exact``."""
     if compiler() is None:  # (asked at every build: AUV_DOMP_NO_CODEGEN may be set since)
         raise NativeUnavailable('no C compiler')
-    key = (F, target, cache_dir())
+    key = (F, target, exact, cache_dir())
     if key not in _LIBRARIES or not _LIBRARIES[key].is_file():
-        _LIBRARIES[key] = _build(F, no_target(F.size1_in(3)) if target is None else target)
+        _LIBRARIES[key] = _build(F, no_target(F.size1_in(3)) if target is None else target,
+                                 exact)
     return _LIBRARIES[key]
 
 
-def _build(F: ca.Function, target: ca.Function) -> Path:
-    """The shared library of the step for this model, compiled once and cached."""
+def _build(F: ca.Function, target: ca.Function, exact: bool) -> Path:
+    """The shared library of the step for this model, compiled once and cached; with the
+    stage Hessian where ``exact`` (left out otherwise: it is the largest of the generated
+    functions, and a rebuild beside the running controller generates it holding the
+    interpreter)."""
     if compiler() is None:
         raise NativeUnavailable('no C compiler')
     if not DRIVER.is_file():
         raise NativeUnavailable(f'{DRIVER} is not installed')
-    stage, alone, hessian = _model_functions(F)
-    functions = (stage, target, alone, hessian)
-    model = generate(functions, 'auv_domp_model')
+    stage, alone, hessian = _model_functions(F, exact)
+    named = (('STAGE', stage), ('TARGET', target), ('F', alone)) + ((('HESS', hessian),)
+                                                                    if exact else ())
+    model = generate([f for _, f in named], 'auv_domp_model')
     sizes = ''.join(f'#define AUV_DOMP_{name}_WORK {f.sz_w()}\n'
-                    f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n'
-                    for name, f in (('STAGE', stage), ('TARGET', target), ('F', alone),
-                                    ('HESS', hessian)))
+                    f'#define AUV_DOMP_{name}_IW {f.sz_iw()}\n' for name, f in named)
     sizes += f'#define AUV_DOMP_NPAR {F.size1_in(3)}\n'
     code = model + '\n' + sizes + DRIVER.read_text()
     # -march=native: a home shared between machines must not hand one machine's library
@@ -152,7 +158,7 @@ class NativeStep:
                  exact_from: int = 0) -> None:
         self.Np, self.Nc = Np, Nc
         n_par = F.size1_in(3)
-        lib = ctypes.CDLL(str(_library(F, target)))
+        lib = ctypes.CDLL(str(_library(F, target, exact_from > 0)))
         self._call = lib.auv_domp_call
         self._call.restype = ctypes.c_int
         self._call.argtypes = [ctypes.c_void_p]

@@ -20,10 +20,11 @@
  * exact Hessian where it is positive definite: each stage's second derivatives of l'F_i
  * (the adjoint of x_{i+1} from the gradient's backward pass) join its blocks in the same
  * recursions (stage_back, riccati_quad, riccati_product), as an exact-Hessian Riccati SQP
- * does; for large residuals, where Gauss-Newton converges at a rate near 1. With a rate limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are
- * the moves, a box again, and the torque bound becomes the general constraint: move_qp
- * keeps it by an augmented Lagrangian whose inner problems run the same projected Newton
- * steps, their directions by a Riccati recursion with the previous torque as a fifth state.
+ * does; for large residuals, where Gauss-Newton converges at a rate near 1. With a rate
+ * limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are the moves, a box
+ * again, and the torque bound becomes the general constraint: move_qp keeps it by an
+ * augmented Lagrangian whose inner problems run the same projected Newton steps, their
+ * directions by a Riccati recursion with the previous torque as a fifth state.
  * No allocation: the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
  *
  * Matrices are column-major, as CasADi writes them.
@@ -238,8 +239,13 @@ static const double *stage_hessian(const Problem *p, int i) {
   return p->exact ? p->HS + (NX + 1) * (NX + 1) * i : NULL;
 }
 
-/* The second derivatives of l_{i+1}'F_i at the point last evaluated (states X, torques U). */
+/* The second derivatives of l_{i+1}'F_i at the point last evaluated (states X, torques U);
+ * NOT_FINITE from a library built without them (AUV_DOMP_HESS_WORK undefined). */
 static int stage_hessians(Problem *p, const double *U) {
+#ifndef AUV_DOMP_HESS_WORK
+  (void) p, (void) U;
+  return NOT_FINITE;
+#else
   for (int i = 0; i < p->Np; ++i) {
     const double N = U[i < p->Nc ? i : p->Nc - 1];
     const double *arg[5] = {p->X + NX * i, &N, p->w, p->par, p->LAM + NX * i};
@@ -249,6 +255,7 @@ static int stage_hessians(Problem *p, const double *U) {
     if (auv_domp_stage_hessian(arg, res, iw, wk, 0)) return NOT_FINITE;
   }
   return OK;
+#endif
 }
 
 /* M of z = [dx_Nc; d_{Nc-1}] (5 x 5, column-major): blockdiag(Q + P, 0) at Np, then
