@@ -182,7 +182,7 @@ class _FusedEvaluation:
     beyond about 20 x 20)."""
 
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
-                 soft: float = 0.0) -> None:
+                 soft: float = 0.0, exact: bool = False) -> None:
         n_c = F.size1_in(3)  # the surge speed, and for the vertical plane the leg's pitch
         x0, w, u = ca.SX.sym('x0', 4), ca.SX.sym('w', 4), ca.SX.sym('u', n_c)
         # One target per stage (a route's next leg may enter the horizon).
@@ -216,14 +216,19 @@ class _FusedEvaluation:
         self._call = _Buffered(compile_function(fused), buffers,
                                [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
                                 np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
-        # The exact Hessian of the cost, for the iterations where Gauss-Newton's falls short.
-        exact = ca.Function('auv_domp_condensed_hessian', inputs,
-                            [ca.densify(ca.hessian(0.5 * ca.dot(r, r), U)[0])])
-        self._exact = _Buffered(compile_function(exact), [b.copy() for b in buffers[:6]]
-                                + [b.copy() for b in buffers[7:]], [np.zeros((Nc, Nc))])
+        # The exact Hessian of the cost, for the iterations where Gauss-Newton's falls short
+        # (built only for a solver that asks for it).
+        self.exact = exact
+        if exact:
+            hessian = ca.Function('auv_domp_condensed_hessian', inputs,
+                                  [ca.densify(ca.hessian(0.5 * ca.dot(r, r), U)[0])])
+            # Not compiled (gcc would add 24 s to the build at Np = 15, Nc = 10): it serves only
+            # the iterations where Gauss-Newton's Hessian falls short.
+            self._exact = _Buffered(hessian, [b.copy() for b in buffers[:6]]
+                                    + [b.copy() for b in buffers[7:]], [np.zeros((Nc, Nc))])
 
     def exact_hessian(self, x0, w, x_t, N_t, U, u, bounds=None) -> Array:
-        """The exact Hessian of the cost at ``U`` (Nc, Nc)."""
+        """The exact Hessian of the cost at ``U`` (Nc, Nc); built with ``exact``."""
         return self._exact(x0, w, x_t, N_t, U, u, *(bounds or ()))[0]
 
     def __call__(self, x0, w, x_t, N_t, U, u, N_max, bounds=None):
@@ -242,7 +247,7 @@ class _RolloutEvaluation:
     longer grows with the horizon."""
 
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: Array, R: float, P: Array,
-                 soft: float = 0.0) -> None:
+                 soft: float = 0.0, exact: bool = False) -> None:
         n_c = F.size1_in(3)
         x, S, N, e, w, u = (ca.SX.sym('x', 4), ca.SX.sym('S', 4, Nc), ca.SX.sym('N'),
                             ca.SX.sym('e', 1, Nc), ca.SX.sym('w', 4), ca.SX.sym('u', n_c))
@@ -265,9 +270,38 @@ class _RolloutEvaluation:
                                    np.zeros((Np, n_c))],
                                   [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
         self._counts = np.bincount(self.index, minlength=Nc).astype(float)
+        self.exact = exact
+        if exact:
+            self._exact = self._hessian_function(F, soft, n_c)
 
-    exact_hessian = None
-    """Not built for long horizons: their iterations keep the Gauss-Newton Hessian."""
+    def _hessian_function(self, F: ca.Function, soft: float, n_c: int) -> _Buffered:
+        """The exact Hessian of the cost in the torques, by CasADi's MX over the stage map
+        called once per stage (its code grows with the stage, not with Np * Nc)."""
+        Np, Nc = self.Np, self.Nc
+        x0, w, u = ca.MX.sym('x0', 4), ca.MX.sym('w', 4), ca.MX.sym('u', n_c)
+        x_t, N_t, U = ca.MX.sym('x_t', 4, Np), ca.MX.sym('N_t', Np), ca.MX.sym('U', Nc)
+        lower, upper = ca.MX.sym('lower', 4), ca.MX.sym('upper', 4)
+        x, cost = x0, 0.0
+        for i in range(Np):
+            N_i = U[int(self.index[i])]
+            x = F(x, N_i, w, u)
+            cost += (ca.sumsqr(self.sqrt_Q * (x - x_t[:, i])) + self.R * (N_i - N_t[i]) ** 2
+                     + soft * ca.sumsqr(x - ca.fmin(ca.fmax(x, lower), upper)))
+        cost += ca.sumsqr(ca.mtimes(ca.DM(self.L.T), x - x_t[:, Np - 1]))
+        hessian = ca.Function('auv_domp_rollout_hessian', [x0, w, x_t, N_t, U, u, lower, upper],
+                              [ca.densify(ca.hessian(0.5 * cost, U)[0])])
+        # Not compiled: gcc takes most of a minute over its code (49 s at Np = 30, Nc = 14),
+        # and it serves only the iterations where Gauss-Newton's Hessian falls short.
+        return _Buffered(hessian,
+                         [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np),
+                          np.zeros(Nc), np.zeros(n_c), np.zeros(4), np.zeros(4)],
+                         [np.zeros((Nc, Nc))])
+
+    def exact_hessian(self, x0, w, x_t, N_t, U, u, bounds=None) -> Array:
+        """The exact Hessian of the cost at ``U`` (Nc, Nc); built with ``exact``."""
+        lower, upper = bounds if bounds is not None else (np.full(4, -np.inf),
+                                                          np.full(4, np.inf))
+        return self._exact(x0, w, x_t, N_t, U, u, lower, upper)[0]
 
     def __call__(self, x0, w, x_t, N_t, U, u, N_max, bounds=None):
         N = U[self.index]
@@ -314,15 +348,15 @@ class CondensedSolver:
     soft : weight of soft state bounds (0: none), the squared excess of each predicted state
         over the ``bounds`` given to :meth:`solve` added to the cost with this weight.
     exact_from : the iteration of a solve from which its QP takes the exact Hessian where
-        it is positive definite (0: Gauss-Newton always; short horizons only, Np * Nc <=
-        :data:`FUSED_LIMIT`), as the native step's.
+        it is positive definite (0: Gauss-Newton always), as the native step's.
     """
 
     def __init__(self, F: ca.Function, Np: int, Nc: int, Q: npt.ArrayLike, R: float,
                  P: Array, max_iter: int, soft: float = 0.0, exact_from: int = 0) -> None:
         self.Np, self.Nc, self.max_iter, self.exact_from = Np, Nc, max_iter, exact_from
         kind = _FusedEvaluation if Np * Nc <= FUSED_LIMIT else _RolloutEvaluation
-        self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, soft)
+        self._call = kind(F, Np, Nc, np.asarray(Q, dtype=float), R, P, soft,
+                          exact=exact_from > 0)
 
     def solve(self, x0: Array, w: Array, x_t: Array, N_t: Array, U0: Array, u,
               N_max: float, deadline: float | None = None, rate: RateLimit | None = None,
@@ -375,7 +409,7 @@ class CondensedSolver:
     def _exact_hessian(self, iteration: int, *point) -> Array | None:
         """The exact Hessian at ``point`` from iteration :attr:`exact_from` on, where it is
         positive definite; else None (the Gauss-Newton one stands)."""
-        if not (0 < self.exact_from <= iteration) or self._call.exact_hessian is None:
+        if not (0 < self.exact_from <= iteration and self._call.exact):
             return None
         hess = self._call.exact_hessian(*point)
         try:

@@ -55,9 +55,9 @@ EXACT_FROM = 4
 derivatives weighted by the adjoints). Where a soft bound is far beyond reach its residual is
 large, and Gauss-Newton alone then converges at a rate near 1: a cold start 1 m past the
 surface envelope was 8 units of cost short of IPOPT's optimum after 6000 iterations with one
-RK4 step per period, 25 iterations with it. From the first iteration it would cost every
-step the stage Hessians (the vertical step 24.2 -> 33.7 us, median of the bench's run); from
-the fourth only the steps that need it."""
+RK4 step per period; with it, IPOPT's plan in 71 over the three cold guesses. From the first
+iteration it would cost every step the stage Hessians (the vertical step 24.2 -> 33.7 us,
+median of the bench's run); from the fourth only the steps that need it."""
 
 PITCH_MARGIN = 0.01
 """The plan keeps the pitch this far inside ``theta_max``, rad: the soft bound lets a stage
