@@ -214,10 +214,10 @@ REPLAYS = 15
 """Replays of each solver call in :func:`replayed_three_d` (5 with ``--quick``)."""
 
 
-def recorded_calls(config: Config) -> list[tuple]:
-    """The ``step`` calls of both planes' controllers (:class:`Mpc`, ``VerticalMpc``) in one
-    simulation of ``config``, in their order: ``(plane, args, kwargs)``, plane 0 the
-    horizontal one."""
+def recorded_run(config: Config) -> tuple[Any, list[tuple]]:
+    """The simulation of ``config`` and the ``step`` calls of both planes' controllers
+    (:class:`Mpc`, ``VerticalMpc``) in it, in their order: ``(plane, args, kwargs)``, plane 0
+    the horizontal one."""
     from auv_domp.control.vertical_mpc import VerticalMpc
     from auv_domp.simulator import simulate
 
@@ -233,48 +233,56 @@ def recorded_calls(config: Config) -> list[tuple]:
     for plane, (cls, step) in enumerate(zip(planes, steps)):
         cls.step = recording(plane, step)
     try:
-        simulate(config)
+        result = simulate(config)
     finally:
         for cls, step in zip(planes, steps):
             cls.step = step
-    return calls
+    return result, calls
 
 
 def fastest_replays(runs: list[tuple[Config, list[tuple]]], repeats: int) -> list[np.ndarray]:
-    """For each ``(config, calls)`` of ``runs`` (:func:`recorded_calls`), each call's fastest
+    """For each ``(config, calls)`` of ``runs`` (:func:`recorded_run`), each call's fastest
     time over ``repeats`` replays in order on fresh controllers, s (the controllers are
     deterministic: every replay has the same warm starts). The runs take turns within each
     repeat, so that a slow spell of the machine falls on all of them."""
     from auv_domp.control.vertical_mpc import VerticalMpc
 
+    builders = (lambda c: Mpc(c.mpc, c.vehicle),
+                lambda c: VerticalMpc(c.vertical, speed=c.vehicle.u))
     times = [np.full(len(calls), np.inf) for _, calls in runs]
     for _ in range(repeats):
         for (config, calls), best in zip(runs, times):
-            planes = (Mpc(config.mpc, config.vehicle),
-                      VerticalMpc(config.vertical, speed=config.vehicle.u))
+            planes: dict[int, Any] = {}  # built when first called: a 2-D run has no vertical
             for k, (plane, args, kwargs) in enumerate(calls):
+                if plane not in planes:
+                    planes[plane] = builders[plane](config)
                 start = time.perf_counter()
                 planes[plane].step(*args, **kwargs)
                 best[k] = min(best[k], time.perf_counter() - start)
     return times
 
 
-def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS
-                     ) -> dict[str, float]:
-    """:func:`three_d_step`'s figures with the machine's noise taken out: the solver calls of
-    its 2-D, 3-D and stern-rate-limited runs recorded once, then replayed in their order
-    (each plane still finds the other's data in the caches), each call's fastest replay
-    kept; medians over the steps, us, and the per-step ratio as ``ratio_per_step_median``."""
-    flat = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=THREE_D_DURATION)
-    spatial = three_d_config(base, Np, Nc)
-    limited = spatial.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT)
-    runs = [(config, recorded_calls(config)) for config in (flat, spatial, limited)]
+def three_d_configs(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION
+                    ) -> tuple[Config, Config, Config]:
+    """The runs of :func:`three_d_step`: 2-D (``base`` at ``Np``, ``Nc`` for ``duration``
+    s), 3-D (:func:`three_d_config`) and 3-D under the stern rate limit."""
+    spatial = three_d_config(base, Np, Nc, duration)
+    return (base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration), spatial,
+            spatial.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT))
+
+
+def replayed_figures(runs: list[tuple[Config, list[tuple]]], repeats: int) -> dict[str, float]:
+    """:func:`three_d_step`'s figures with the machine's noise taken out, from the recorded
+    calls of its three runs (:func:`three_d_configs` order): replayed in their order (each
+    plane still finds the other's data in the caches), each call's fastest replay kept;
+    medians over the steps, us, and the per-step ratio as ``ratio_per_step_median``."""
     flat_s, spatial_s, limited_s = fastest_replays(runs, repeats)
     plane = np.array([c[0] for c in runs[1][1]])
     horizontal, vertical = spatial_s[plane == 0], spatial_s[plane == 1]
     limited_vertical = limited_s[np.array([c[0] for c in runs[2][1]]) == 1]
     # As three_d_step: the first vertical step of each horizontal period is the one at the
     # horizontal step's instant.
+    spatial = runs[1][0]
     per_period = round(spatial.mpc.Ts / spatial.vertical.Ts)
     steps = min(len(horizontal), len(vertical) // per_period)
     single = horizontal[:steps] + vertical[:steps * per_period:per_period]
@@ -287,6 +295,14 @@ def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS
             'vertical_rate_ratio': float(np.median(limited_vertical) / np.median(vertical))}
 
 
+def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS,
+                     duration: float = THREE_D_DURATION) -> dict[str, float]:
+    """:func:`replayed_figures` of :func:`three_d_step`'s runs alone (without the live
+    timings): ``benchmarks/step_replay.py``."""
+    configs = three_d_configs(base, Np, Nc, duration)
+    return replayed_figures([(c, recorded_run(c)[1]) for c in configs], repeats)
+
+
 def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION,
                  repeats: int = REPLAYS) -> dict[str, Any]:
     """The control step with the vertical plane against the horizontal one alone, at the
@@ -296,13 +312,11 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
     the vertical steps of its control period (ms, median and p99 over the steps); counted
     per step (``step_3d_single_ms``) it is the horizontal solve and the one vertical step at
     the same instant. ``replayed``: the same figures replayed without the machine's noise
-    (:func:`replayed_three_d`, ``repeats`` replays)."""
-    from auv_domp.simulator import simulate
-
-    config = base.replace(mpc__Np=Np, mpc__Nc=Nc, sim__duration=duration)
-    flat = simulate(config)
-    spatial_config = three_d_config(base, Np, Nc, duration)
-    spatial = simulate(spatial_config)
+    (:func:`replayed_figures` of the same runs' calls, ``repeats`` replays)."""
+    configs = three_d_configs(base, Np, Nc, duration)
+    (flat, flat_calls), (spatial, spatial_calls), (limited_run, limited_calls) = (
+        recorded_run(c) for c in configs)
+    config = configs[0]
     per_period = round(config.mpc.Ts / config.vertical.Ts)
     vertical = spatial.vertical.solve_times
     usable = len(vertical) // per_period * per_period
@@ -311,9 +325,10 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
     three = spatial.solve_times[:steps] + periods.sum(1)
     two, three_ms = percentiles_ms(flat.solve_times), percentiles_ms(three)
     single_ms = percentiles_ms(spatial.solve_times[:steps] + periods[:, 0])
-    limited = simulate(spatial_config.replace(vertical__stern_rate_limit=STERN_RATE_LIMIT)
-                       ).vertical
+    limited = limited_run.vertical
     free_ms, limited_ms = percentiles_ms(vertical), percentiles_ms(limited.solve_times)
+    replayed = replayed_figures(list(zip(configs, (flat_calls, spatial_calls, limited_calls))),
+                                repeats)
     return {'Np': Np, 'Nc': Nc, 'vertical_Np': config.vertical.Np,
             'vertical_Nc': config.vertical.Nc, 'step_2d_ms': two, 'step_3d_ms': three_ms,
             'ratio_median': three_ms['median'] / two['median'],
@@ -323,7 +338,7 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
             'vertical_ms': free_ms, 'vertical_rate_limited_ms': limited_ms,
             'vertical_rate_ratio': limited_ms['median'] / free_ms['median'],
             'vertical_max_move': float(np.max(np.abs(np.diff(limited.delta)))),
-            'replayed': replayed_three_d(base, Np, Nc, repeats)}
+            'replayed': replayed}
 
 
 def realtime_factor(config: Config) -> float:
