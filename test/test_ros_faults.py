@@ -17,7 +17,7 @@ from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 import rclpy
-from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -68,20 +68,32 @@ class Harness:
         self.node = Node('fault_injector', context=self.context)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.matched = 0
-        events = PublisherEventCallbacks(matched=lambda s: setattr(self, 'matched',
+        self._odom_matched = self._torque_matched = 0
+        events = PublisherEventCallbacks(matched=lambda s: setattr(self, '_odom_matched',
                                                                    s.current_count))
         self.odom = self.node.create_publisher(Odometry, 'odom', RELIABLE,
                                                event_callbacks=events)
         self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
         self.torques, self.torque_arrivals, self.torque_stamps, self.statuses = [], [], [], []
+        self.torque_sources = []  # when mpc_node published each command (system clock, s)
         self.sent = {}  # odometry stamp (s, rounded) -> when it was published (monotonic s)
-        self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE)
+        self.sent_wall = {}  # the same, system clock (s), as the DDS source timestamps
+        events = SubscriptionEventCallbacks(matched=lambda s: setattr(self, '_torque_matched',
+                                                                      s.current_count))
+        self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE,
+                                      event_callbacks=events)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, RELIABLE)
 
-    def _on_torque(self, msg):
+    @property
+    def matched(self):
+        """Nodes matched both ways: taking this odometry and sending commands here (the
+        odometry's match alone let the first commands of a run go nowhere, under CI load)."""
+        return min(self._odom_matched, self._torque_matched)
+
+    def _on_torque(self, msg, info):
         self.torques.append(msg.wrench.torque.z)
         self.torque_arrivals.append(time.monotonic())
+        self.torque_sources.append(info['source_timestamp'] * 1e-9)
         self.torque_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
 
     def _on_diag(self, msg):
@@ -110,8 +122,8 @@ class Harness:
     def send(self, msg):
         """Publish one odometry sample and note when."""
         self.odom.publish(msg)
-        self.sent[round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)] = \
-            time.monotonic()
+        stamp = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)
+        self.sent[stamp], self.sent_wall[stamp] = time.monotonic(), time.time()
 
     @staticmethod
     def longest(delays):
@@ -120,27 +132,33 @@ class Harness:
 
     def delays(self, since, until):
         """The node's own delay for each sample stamped in [``since``, ``until``) (s): its
-        publication here to the arrival of its first command, s (None for a sample never
-        answered). A gap between the commands' arrivals can also be this process starved,
-        publishing late."""
+        publication here to the publication of its first command (the DDS source timestamp,
+        both on the system clock), s; None for a sample never answered. Not to the command's
+        arrival here: in CI this process, starved beside the other worker, took a command
+        0.3 s late where the node had not been late. A gap between the commands' arrivals
+        can also be this process starved, publishing late."""
         answers = {}
-        for stamp, arrival in zip(self.torque_stamps, self.torque_arrivals):
-            answers.setdefault(round(stamp, 6), arrival)
+        for stamp, source in zip(self.torque_stamps, self.torque_sources):
+            answers.setdefault(round(stamp, 6), source)
         return [answers[t] - sent if t in answers else None
-                for t, sent in self.sent.items() if round(since, 6) <= t < round(until, 6)]
+                for t, sent in self.sent_wall.items() if round(since, 6) <= t < round(until, 6)]
 
-    def ask(self, client, request, what, timeout=30.0):
+    def ask(self, client, request, what, timeout=30.0, meanwhile=None):
         """The answer to an idempotent call of ``client``, made again every CALL_TIMEOUT s
         without one, as ``auv_domp.ros.loop.call_until_success`` does: a service offered
         moments ago can lose an answer while its response writer has not yet matched this
-        client (Fast DDS gives up after 100 ms, ros2/rmw_fastrtps#467; seen under CI load)."""
+        client (Fast DDS gives up after 100 ms, ros2/rmw_fastrtps#467; seen under CI load).
+        ``meanwhile``: called between the spins while the answer is awaited (to go on
+        publishing odometry)."""
         deadline = time.monotonic() + timeout
         self.spin_until(client.service_is_ready, timeout, f'{what} to be offered')
         while True:
             future = client.call_async(request)
             end = min(time.monotonic() + CALL_TIMEOUT, deadline)
             while not future.done() and time.monotonic() < end:
-                self.executor.spin_once(timeout_sec=0.02)
+                if meanwhile is not None:
+                    meanwhile()
+                self.executor.spin_once(timeout_sec=0.02 if meanwhile is None else 0.002)
             if future.done():
                 return future.result()
             assert time.monotonic() < deadline, f'timed out waiting for {what}'
@@ -155,6 +173,20 @@ class Harness:
         self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
+
+
+class OdometryPace:
+    """Called in a spinning loop, sends ``harness`` the odometry samples from ``k`` on at
+    20 Hz of wall time; ``k``: the next one."""
+
+    def __init__(self, harness, k):
+        self.harness, self.k, self.due = harness, k, time.monotonic()
+
+    def __call__(self):
+        if time.monotonic() >= self.due:
+            self.harness.send(odometry(self.k))
+            self.k += 1
+            self.due += 0.05
 
 
 def start_mpc(env, *params, config=CONFIG):
@@ -308,19 +340,24 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
         client = harness.service(SetParameters, 'set_parameters')
-        answer = harness.ask(client, SetParameters.Request(
-            parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]),
-            'the parameter change')
-        assert answer.results[0].successful
         changed = len(harness.torque_arrivals)
         since = 0.05 * 21
-        k = 21
+        paced = OdometryPace(harness, 21)
+        # The odometry goes on while the change is asked for: a build in the node's
+        # executor would hold the answer back, and odometry sent only after it would be
+        # answered in time.
+        answer = harness.ask(client, SetParameters.Request(
+            parameters=[Parameter('mpc.substeps', value=3).to_parameter_msg()]),
+            'the parameter change', meanwhile=paced)
+        assert answer.results[0].successful
+        deadline = time.monotonic() + 60
         while not (harness.statuses and int(harness.statuses[-1][2]['rebuilds']) >= 1):
-            assert k < 1200, 'the new controller never took over'
-            harness.publish([odometry(k)])
-            k += 1
+            assert time.monotonic() < deadline, 'the new controller never took over'
+            paced()
+            harness.executor.spin_once(timeout_sec=0.002)
+        k = paced.k
         harness.publish([odometry(j) for j in range(k, k + 10)])
-        gaps = np.diff(harness.torque_arrivals[changed - 1:])
+        gaps = np.diff(harness.torque_sources[changed - 1:])
         delays = harness.delays(since, 0.05 * k)
         print(f'new solver: {len(delays)} samples, max delay '
               f'{harness.longest(delays):.3f} s, max gap {gaps.max():.3f} s')
@@ -552,10 +589,10 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         harness.publish([odometry(k) for k in range(1, 21)])
         client = harness.service(SetParameters, 'set_parameters')
         before, first = resident_mb(proc.pid), len(harness.torque_arrivals)
-        values, futures, k = (0.0015, 0.0025), [], 21
-        since = 0.05 * k
+        values, futures, paced = (0.0015, 0.0025), [], OdometryPace(harness, 21)
+        since = 0.05 * paced.k
         start = time.monotonic()
-        next_set = next_odom = start
+        next_set = start
         while time.monotonic() - start < STORM:
             now = time.monotonic()
             # Every 10 ms, while fewer than 10 requests wait (the service's queue).
@@ -563,15 +600,13 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
                 futures.append(client.call_async(SetParameters.Request(parameters=[
                     Parameter('mpc.R', value=values[len(futures) % 2]).to_parameter_msg()])))
                 next_set = max(next_set + 0.01, now - 0.01)
-            if now >= next_odom:
-                harness.send(odometry(k))
-                k += 1
-                next_odom += 0.05
+            paced()
             harness.executor.spin_once(timeout_sec=0.001)
+        k = paced.k
         harness.spin_until(lambda: all(f.done() for f in futures), 30, 'the answers')
         harness.publish([odometry(j) for j in range(k, k + 40)])
         after = resident_mb(proc.pid)
-        gaps = np.diff(harness.torque_arrivals[first:])
+        gaps = np.diff(harness.torque_sources[first:])
         delays = harness.delays(since, 0.05 * k)
         published = sorted(t for stamp, t in harness.sent.items()
                            if round(since, 6) <= stamp < round(0.05 * k, 6))

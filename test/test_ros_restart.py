@@ -201,9 +201,12 @@ def _plant(tmp_path, domain):
 
 def test_plant_killed_and_restarted_mid_run(restarts):
     torques, odometry, before, codes = restarts[1]
-    # The new plant's clock started again (its first samples may reach this test node a
-    # discovery announcement later, 3 s of wall time).
-    assert odometry[before][0] < odometry[before - 1][0]
+    # The new plant's clock started again, once (its first samples may reach this test node
+    # a discovery announcement later, 3 s of wall time). Not at index ``before`` itself: the
+    # dead plant's last samples can be taken here after the MPC's stale status (in CI,
+    # 5.05 s then 5.1 s).
+    backs = [k for k in range(1, len(odometry)) if odometry[k][0] < odometry[k - 1][0]]
+    assert len(backs) == 1 and backs[0] >= before, (backs, before)
     assert all(abs(y) < 0.5 for _, y in odometry[-40:])  # brought back to the line
     assert all(math.isfinite(n) and abs(n) <= N_MAX + 1e-12 for n in torques)
     assert codes == {name: 0 for name in NODES}
