@@ -134,9 +134,8 @@ class Harness:
         """The node's own delay for each sample stamped in [``since``, ``until``) (s): its
         publication here to the publication of its first command (the DDS source timestamp,
         both on the system clock), s; None for a sample never answered. Not to the command's
-        arrival here: in CI this process, starved beside the other worker, took a command
-        0.3 s late where the node had not been late. A gap between the commands' arrivals
-        can also be this process starved, publishing late."""
+        arrival here, which adds this process's own scheduling: in CI a command arrived
+        0.335 s after its sample, the node's share of it unknown."""
         answers = {}
         for stamp, source in zip(self.torque_stamps, self.torque_sources):
             answers.setdefault(round(stamp, 6), source)
