@@ -185,7 +185,7 @@ def test_the_vertical_plane_is_identified_and_holds_the_depth_better(identified,
                        env=env)['vertical']
     assert abs(ours['e_z_ss']) < 0.05 and abs(ours['final']['e_z']) < 0.05
     assert ours['depth']['max'] < 10.5 and ours['max_abs_pitch'] <= PRIOR.theta_max + 0.01
-    # Measured IAE 7.41 against 12.0 m s.
+    # Measured IAE 7.40 against 12.0 m s (7.41 with two RK4 steps a period).
     assert ours['iae_z'] < 0.8 * theirs['iae_z']
 
 
