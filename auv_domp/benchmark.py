@@ -275,15 +275,26 @@ def replayed_figures(runs: list[tuple[Config, list[tuple]]], repeats: int) -> di
     """:func:`three_d_step`'s figures with the machine's noise taken out, from the recorded
     calls of its three runs (:func:`three_d_configs` order): replayed in their order (each
     plane still finds the other's data in the caches), each call's fastest replay kept;
-    medians over the steps, us, and the per-step ratio as ``ratio_per_step_median``."""
-    flat_s, spatial_s, limited_s = fastest_replays(runs, repeats)
-    plane = np.array([c[0] for c in runs[1][1]])
+    medians over the steps, us, and the per-step ratio as ``ratio_per_step_median``.
+
+    The stern rate limit's cost twice: ``vertical_rate_ratio`` as the live figure (each
+    controller on its own closed loop), and on the same states, each run's vertical calls
+    replayed on the other plane's controller too (``..._on_limited_states``: the limited
+    run's states, ``..._on_free_states``: the free run's). The limited loop flies harder
+    states (measured at Np = Nc = 10: the free controller 31 us on them, 22 us on its own)."""
+    (_, spatial_calls), (limited_config, limited_calls) = runs[1], runs[2]
+    spatial_config = runs[1][0]
+    vertical_calls = [[c for c in calls if c[0] == 1]
+                      for calls in (spatial_calls, limited_calls)]
+    crossed = [(spatial_config, vertical_calls[1]), (limited_config, vertical_calls[0])]
+    flat_s, spatial_s, limited_s, free_on_limited, limited_on_free = fastest_replays(
+        [*runs, *crossed], repeats)
+    plane = np.array([c[0] for c in spatial_calls])
     horizontal, vertical = spatial_s[plane == 0], spatial_s[plane == 1]
-    limited_vertical = limited_s[np.array([c[0] for c in runs[2][1]]) == 1]
+    limited_vertical = limited_s[np.array([c[0] for c in limited_calls]) == 1]
     # As three_d_step: the first vertical step of each horizontal period is the one at the
     # horizontal step's instant.
-    spatial = runs[1][0]
-    per_period = round(spatial.mpc.Ts / spatial.vertical.Ts)
+    per_period = round(spatial_config.mpc.Ts / spatial_config.vertical.Ts)
     steps = min(len(horizontal), len(vertical) // per_period)
     single = horizontal[:steps] + vertical[:steps * per_period:per_period]
     return {'repeats': repeats, 'step_2d_us': float(np.median(flat_s) * 1e6),
@@ -292,7 +303,11 @@ def replayed_figures(runs: list[tuple[Config, list[tuple]]], repeats: int) -> di
             'step_3d_single_us': float(np.median(single) * 1e6),
             'ratio_per_step': float(np.median(single) / np.median(flat_s)),
             'vertical_rate_limited_us': float(np.median(limited_vertical) * 1e6),
-            'vertical_rate_ratio': float(np.median(limited_vertical) / np.median(vertical))}
+            'vertical_rate_ratio': float(np.median(limited_vertical) / np.median(vertical)),
+            'vertical_rate_ratio_on_limited_states': float(
+                np.median(limited_vertical) / np.median(free_on_limited)),
+            'vertical_rate_ratio_on_free_states': float(
+                np.median(limited_on_free) / np.median(vertical))}
 
 
 def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS,
@@ -541,7 +556,10 @@ def format_table(result: dict[str, Any]) -> str:
                      f'{replayed["step_3d_single_us"]:.1f} us '
                      f'(x{replayed["ratio_per_step"]:.2f}); '
                      f'under the stern rate limit {replayed["vertical_rate_limited_us"]:.1f} us '
-                     f'(x{replayed["vertical_rate_ratio"]:.2f})')
+                     f'(x{replayed["vertical_rate_ratio"]:.2f}; on the same states '
+                     f'x{replayed["vertical_rate_ratio_on_limited_states"]:.2f} on the limited '
+                     f'run\'s, x{replayed["vertical_rate_ratio_on_free_states"]:.2f} on the '
+                     'free run\'s)')
     for cold in result.get('cold_process', []):
         if 'error' in cold:
             lines.append(f'cold process: {cold["error"]}')

@@ -34,7 +34,9 @@ def main() -> None:
               f'horizontal step {r["horizontal_3d_us"]:.1f} us, the vertical '
               f'{r["vertical_us"]:.1f} us; per step {r["step_3d_single_us"]:.1f} us, '
               f'x{r["ratio_per_step"]:.2f}; the vertical step under the stern rate limit '
-              f'{r["vertical_rate_limited_us"]:.1f} us (x{r["vertical_rate_ratio"]:.2f})')
+              f'{r["vertical_rate_limited_us"]:.1f} us (x{r["vertical_rate_ratio"]:.2f}; on the '
+              f'same states x{r["vertical_rate_ratio_on_limited_states"]:.2f} on the limited '
+              f'run\'s, x{r["vertical_rate_ratio_on_free_states"]:.2f} on the free run\'s)')
 
 
 if __name__ == '__main__':

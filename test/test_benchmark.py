@@ -59,6 +59,8 @@ def test_bench_quick_json_has_the_fields():
         assert replayed['repeats'] == 5  # --quick
         assert replayed['step_3d_single_us'] > replayed['step_2d_us'] > 0.0
         assert replayed['vertical_us'] > 0.0 and replayed['vertical_rate_limited_us'] > 0.0
+        assert replayed['vertical_rate_ratio_on_limited_states'] > 0.0
+        assert replayed['vertical_rate_ratio_on_free_states'] > 0.0
 
 
 @pytest.mark.ros  # a ROS loop: with the other ROS tests, one after another, never beside them
