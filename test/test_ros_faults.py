@@ -88,8 +88,8 @@ class Harness:
 
     @property
     def matched(self):
-        """Nodes matched both ways: taking this odometry and sending commands here (the
-        odometry's match alone let the first commands of a run go nowhere, under CI load)."""
+        """Nodes matched both ways: taking this odometry and sending commands here (with
+        the odometry's match alone, a CI run once received none of a run's first commands)."""
         return min(self._odom_matched, self._torque_matched)
 
     def _on_torque(self, msg, info):
@@ -225,8 +225,8 @@ def assert_answered_in_time(delays, period=0.05):
     """Every sample of odometry every ``period`` s answered (``Harness.delays``): each
     before a consumer with the node's own stale timeout would see the commands stop, and
     95 % of them within 0.05 s. Not the maximum within 0.05 s: in five CI runs here one
-    command came 0.30-0.38 s after its sample during a rebuild (the test's odometry on time
-    where that was measured), never seen alone or under the loads made here (four busy
+    command came 0.30-0.38 s late during a rebuild (the test's odometry on time where that
+    was measured), never seen alone or under the loads made here (four busy
     processes, disk writes, cold file caches); cause unknown."""
     assert None not in delays, delays
     assert max(delays) < ODOM_TIMEOUT - period, delays
@@ -633,8 +633,8 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         # idle (max gap 0.068 s, 112 -> 116 MB); in CI beside the suite's other worker a 5 s
         # storm sent 333 of 500 (each change builds a controller).
         assert len(answered) == len(futures) > 0.5 * STORM * 100
-        # Every sample answered in time: 0.006-0.008 s at most alone, 0.036 s beside four busy
-        # processes.
+        # Every sample answered in time: 0.006-0.008 s at most alone, 0.036 s beside two
+        # loops of `auv-domp run` or beside busy processes and disk writes at nice 10.
         assert_answered_in_time(delays)
         assert_bounded(harness.torques)
         from rcl_interfaces.srv import GetParameters

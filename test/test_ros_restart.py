@@ -203,8 +203,8 @@ def test_plant_killed_and_restarted_mid_run(restarts):
     torques, odometry, before, codes = restarts[1]
     # The new plant's clock started again, once (its first samples may reach this test node
     # a discovery announcement later, 3 s of wall time). Not at index ``before`` itself: the
-    # dead plant's last samples can be taken here after the MPC's stale status (in CI,
-    # 5.05 s then 5.1 s).
+    # dead plant's last samples can be taken here after the MPC's stale status (seen with
+    # two ROS tests at once: 5.05 s, then 5.1 s from the dead plant).
     backs = [k for k in range(1, len(odometry)) if odometry[k][0] < odometry[k - 1][0]]
     assert len(backs) == 1 and backs[0] >= before, (backs, before)
     assert all(abs(y) < 0.5 for _, y in odometry[-40:])  # brought back to the line
