@@ -279,11 +279,10 @@ def replayed_figures(runs: list[tuple[Config, list[tuple]]], repeats: int) -> di
 
     The stern rate limit's cost twice: ``vertical_rate_ratio`` as the live figure (each
     controller on its own closed loop), and on the same states, each run's vertical calls
-    replayed on the other plane's controller too (``..._on_limited_states``: the limited
+    replayed on the other run's controller too (``..._on_limited_states``: the limited
     run's states, ``..._on_free_states``: the free run's). The limited loop flies harder
     states (measured at Np = Nc = 10: the free controller 31 us on them, 22 us on its own)."""
-    (_, spatial_calls), (limited_config, limited_calls) = runs[1], runs[2]
-    spatial_config = runs[1][0]
+    (spatial_config, spatial_calls), (limited_config, limited_calls) = runs[1:]
     vertical_calls = [[c for c in calls if c[0] == 1]
                       for calls in (spatial_calls, limited_calls)]
     crossed = [(spatial_config, vertical_calls[1]), (limited_config, vertical_calls[0])]
