@@ -12,6 +12,7 @@ import tempfile
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray
+from lifecycle_msgs.srv import GetState
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -92,6 +93,20 @@ class Harness:
         the odometry's match alone, a CI run once received none of a run's first commands)."""
         return min(self._odom_matched, self._torque_matched)
 
+    def state(self):
+        """mpc_node's lifecycle state, its label (a query: asked again when unanswered)."""
+        client = self.node.create_client(GetState, '/mpc_node/get_state')
+        try:
+            return self.ask(client, GetState.Request(), 'mpc_node/get_state').current_state.label
+        finally:
+            self.node.destroy_client(client)
+
+    def wait_for_node(self, timeout=60.0):
+        """Until mpc_node is matched both ways, active and spinning (its get_state answered):
+        its subscriptions match during its start, before its executor spins."""
+        self.spin_until(lambda: self.matched >= 1, timeout, 'mpc_node to subscribe')
+        assert self.state() == 'active'
+
     def _on_torque(self, msg, info):
         self.torques.append(msg.wrench.torque.z)
         self.torque_arrivals.append(time.monotonic())
@@ -107,9 +122,12 @@ class Harness:
                                       {kv.key: kv.value for kv in status.values}))
 
     def spin_until(self, condition, timeout, what):
+        """Spin until ``condition()``; ``what`` names it in the failure (a callable: called
+        then, to say what there was)."""
         deadline = time.monotonic() + timeout
         while not condition():
-            assert time.monotonic() < deadline, f'timed out waiting for {what}'
+            assert time.monotonic() < deadline, \
+                f'timed out waiting for {what() if callable(what) else what}'
             self.executor.spin_once(timeout_sec=0.02)
 
     def publish(self, messages, period=0.05, clock=False):
@@ -241,7 +259,7 @@ def assert_bounded(torques):
 def test_bad_odometry_is_rejected_and_stale_inputs_fail_safe(harness, dds_env):
     proc = start_mpc(dds_env)
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.wait_for_node()
         kinds = ['nan', 'inf', 'zero_quaternion', 'unnormalised', 'absurd', 'wrong_frame',
                  'backwards']
         stream = []
@@ -293,7 +311,7 @@ def test_every_command_is_limited_at_the_speed_of_the_moment(harness, dds_env):
     vehicle = Config().vehicle
     slow = vehicle.n_max_at(0.5)
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.wait_for_node()
         stream, x = [], 0.0
         for k in range(1, 41):
             u = 2.5 if k < 10 else 0.5
@@ -322,7 +340,7 @@ def test_every_command_is_limited_at_the_speed_of_the_moment(harness, dds_env):
 def test_impossible_time_budget_falls_back_and_is_reported(harness, dds_env):
     proc = start_mpc(dds_env, 'mpc.time_budget:=0.000001')
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.wait_for_node()
         harness.publish([odometry(k) for k in range(1, 21)])
         harness.spin_until(lambda: harness.statuses and int(
             harness.statuses[-1][2]['solver_failures']) >= 3, 10, 'solver failures')
@@ -348,7 +366,7 @@ def test_a_parameter_change_that_needs_a_new_solver_never_stops_the_commands(
     env = {**dds_env, 'AUV_DOMP_CACHE': str(tmp_path / 'cache')}
     proc = start_mpc(env)
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 120, 'mpc_node to subscribe')
+        harness.wait_for_node(120)
         harness.publish([odometry(k) for k in range(1, 21)])
         from rcl_interfaces.srv import SetParameters
         from rclpy.parameter import Parameter
@@ -390,10 +408,11 @@ def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
     drive every control step, the junk none (docs/faults.md)."""
     proc = start_mpc(dds_env, 'use_sim_time:=true')
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.wait_for_node()
         harness.publish([odometry(k) for k in range(1, 21)], clock=True)
         harness.spin_until(lambda: harness.statuses and int(
-            harness.statuses[-1][2]['steps']) >= 4, 10, 'the first steps')
+            harness.statuses[-1][2]['steps']) >= 4, 10, lambda: 'the first steps (statuses: '
+            f'{len(harness.statuses)}, the last {harness.statuses[-1:]})')
         before = len(harness.torques)
         sent = 0
         for k in range(21, 81):
@@ -449,7 +468,8 @@ def test_an_estimate_beyond_the_physical_bound_is_clamped(harness, dds_env):
     wrench = harness.node.create_publisher(WrenchStamped, 'disturbance/wrench', RELIABLE)
     proc = start_mpc(dds_env)
     try:
-        harness.spin_until(lambda: harness.matched >= 1 and current.get_subscription_count()
+        harness.wait_for_node()
+        harness.spin_until(lambda: current.get_subscription_count()
                            >= 1 and wrench.get_subscription_count() >= 1, 60, 'mpc_node')
         for k in range(1, 41):
             # A 50 m/s current across the line, with every sample's stamp.
@@ -483,7 +503,8 @@ def test_ready_says_what_the_controller_still_lacks(harness, dds_env):
 
     proc = start_mpc(dds_env, 'safety.estimate_timeout:=0.5')
     try:
-        harness.spin_until(lambda: harness.matched >= 1 and current.get_subscription_count()
+        harness.wait_for_node()
+        harness.spin_until(lambda: current.get_subscription_count()
                            >= 1 and wrench.get_subscription_count() >= 1, 60, 'mpc_node')
         assert ask() == (False, 'no odometry received yet; no disturbance estimate received '
                                 'yet')
@@ -540,7 +561,8 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         return int(harness.statuses[-1][2]['rejected_routes']) if harness.statuses else 0
 
     try:
-        harness.spin_until(lambda: harness.matched >= 1 and route_pub.get_subscription_count(),
+        harness.wait_for_node()
+        harness.spin_until(lambda: route_pub.get_subscription_count(),
                            60, 'mpc_node to subscribe')
         harness.publish([deep(k) for k in range(1, 21)])
         assert tracking and tracking[-1][1] == pytest.approx(5.0, abs=1e-9)
@@ -598,7 +620,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
     from rclpy.parameter import Parameter
     proc = start_mpc(dds_env)
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 120, 'mpc_node to subscribe')
+        harness.wait_for_node(120)
         harness.publish([odometry(k) for k in range(1, 21)])
         client = harness.service(SetParameters, 'set_parameters')
         before, first = resident_mb(proc.pid), len(harness.torque_arrivals)

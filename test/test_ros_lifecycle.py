@@ -4,7 +4,7 @@ deactivate sends one zero command, then silence; a later activation commands aga
 takes it back to unconfigured. Commands are counted in every state."""
 
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState, GetState
+from lifecycle_msgs.srv import ChangeState
 import pytest
 
 from test_ros_faults import Harness, odometry, start_mpc, stop
@@ -34,11 +34,7 @@ def call(harness, service_type, name, request, timeout=30.0):
 def state(harness):
     # A query, so asked again when unanswered (Harness.ask: a first answer lost once in CI);
     # a transition is never repeated.
-    client = harness.node.create_client(GetState, '/mpc_node/get_state')
-    try:
-        return harness.ask(client, GetState.Request(), 'mpc_node/get_state').current_state.label
-    finally:
-        harness.node.destroy_client(client)
+    return harness.state()
 
 
 def transition(harness, transition_id):
@@ -108,7 +104,7 @@ def test_the_fin_angle_for_a_ros2_control_forward_command_controller(manager, dd
     proc = start_mpc(dds_env, 'observer.enabled:=false',
                      'ros.fin_command_joints:=rudder_upper,rudder_lower')
     try:
-        harness.spin_until(lambda: harness.matched >= 1, 60, 'mpc_node to subscribe')
+        harness.wait_for_node()
         harness.publish([odometry(i) for i in range(1, 21)])
         harness.spin_until(lambda: len(forward) >= 15 and len(joint) >= len(forward), 10,
                            'the forward commands')
