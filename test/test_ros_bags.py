@@ -262,7 +262,7 @@ def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, d
 # feedback; the pure simulation books the same means).
 VERTICAL = ['vertical.enabled=true', 'vertical.initial_state=[8.0,0.0,0.0,0.0]',
             'vertical.current=0.1', 'vertical.pitch_moment=1.5', 'plant.input=fin',
-            'ros.command_wait=1000', 'observer.input=feedback',
+            'observer.input=feedback',
             'vertical.stern_time_constant=0.2', 'plant.own_vehicle=true',
             'plant_vehicle.delta_max=0.2345']
 
@@ -287,7 +287,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     # 1e-13 m; a plant that stepped before the stern_angle answering its odometry had come
     # was off by 1.3e-3 m in e_z_ss and 1.2e-3 rad in pitch; under the full suite's load a
     # step slower than the plant's 4 ticks of wait moved max |stern| by 1.4e-4 rad, hence the
-    # longer ros.command_wait of VERTICAL).
+    # run's lockstep wait, loop.LOCKSTEP_WAIT).
     sim = json.loads(subprocess.run([exe, 'simulate', '--duration', '40', '--json',
                                      *overrides], capture_output=True, text=True,
                                     timeout=300).stdout)

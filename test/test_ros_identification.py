@@ -47,12 +47,13 @@ def identified(tmp_path_factory):
     folder = tmp_path_factory.mktemp('identification')
     bag, params = folder / 'prbs', folder / 'identified.yaml'
     both = [item for name, value in VERTICAL.items() for item in ('--set', f'{name}={value}')]
-    # In lockstep (ros.command_wait 100 ticks): at x20 on a loaded machine (the suite's other
-    # worker) a late command let the plant go on with the held one, so the bag's commands were
-    # not what the plant applied; the identified pitch damping came out 11 % low once.
+    # In lockstep (the run's plant waits a second for each answer, loop.LOCKSTEP_WAIT): with
+    # 4 ticks at x20 on a loaded machine a late command let the plant go on with the held one,
+    # so the bag's commands were not what the plant applied; the identified pitch damping
+    # came out 11 % low once.
     proc = auv_domp('run', '--params', str(CONFIG_DIR / 'identification.yaml'), '--duration',
                     '200', '--speed', '20', '--bag', str(bag), '--json', *both,
-                    '--set', 'ros.command_wait=100', '--plot', str(folder / 'run.png'))
+                    '--plot', str(folder / 'run.png'))
     assert proc.returncode == 0, proc.stderr[-3000:]
     proc = auv_domp('identify', str(bag), '--out', str(params), '--plot',
                     str(folder / 'fit.png'), '--json')

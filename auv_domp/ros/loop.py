@@ -37,7 +37,7 @@ from rclpy.signals import SignalHandlerOptions
 from std_srvs.srv import Trigger
 
 from auv_domp import topics
-from auv_domp.config import Config, dump_config
+from auv_domp.config import Config, dump_config, SPECS
 from auv_domp.ros import conversions
 from auv_domp.route import Route
 from auv_domp.estimation.gate import fin_position
@@ -58,6 +58,12 @@ CALL_TIMEOUT = 2.0
 
 STOP_GRACE = (5.0, 3.0)
 """Wall seconds to wait after SIGINT, then after SIGTERM, before the next escalation."""
+
+LOCKSTEP_WAIT = 1.0
+"""Wall seconds the plant of a run waits at least for each answer (``ros.command_wait``
+raised to as many ticks, within its range): a run is the pure simulation through the nodes only
+if the plant never goes on with a held command. With the default 4 ticks (10 ms at x20) the
+suite's loaded runs lost step: tests set 100 or 1000 ticks each to keep it."""
 
 
 class LoopError(RuntimeError):
@@ -156,6 +162,14 @@ class LoopTrace:
         return metrics
 
 
+def lockstep_ticks(config: Config, speed: float) -> int:
+    """``ros.command_wait`` of a run at ``speed`` times real time: the configured ticks, or
+    :data:`LOCKSTEP_WAIT` s of them at the plant's tick (``1 / observer.rate`` s of sim
+    time), whichever is more, within the parameter's range."""
+    ticks = math.ceil(LOCKSTEP_WAIT * speed * config.observer.rate)
+    return min(max(config.ros.command_wait, ticks), int(SPECS['ros.command_wait'].high))
+
+
 def node_command(name: str, params_file: Path, *extra: str) -> list[str]:
     """Command line that starts one node of this package with a params file."""
     return [sys.executable, '-m', f'auv_domp.ros.{name}', '--ros-args', '--params-file',
@@ -184,7 +198,7 @@ def run_loop(config: Config, duration: float, speed: float,
     # The run manages its nodes itself: observer and MPC configure and activate at start
     # (ros.autostart), whatever the file says for a vehicle's lifecycle manager.
     config = config.replace(ros__speed=speed, ros__start_paused=True, ros__pause_at=duration,
-                            ros__autostart=True)
+                            ros__autostart=True, ros__command_wait=lockstep_ticks(config, speed))
     with _signals_as_stop_request(), \
             tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
