@@ -24,7 +24,7 @@ from rosbags.typesys import get_typestore, Stores
 import numpy as np
 import yaml
 
-from auv_domp.config import Config
+from auv_domp.config import Config, config_from_text
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
 from auv_domp.ros.loop import call_until_success
@@ -277,6 +277,11 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     assert proc.returncode == 0, proc.stderr[-3000:]
     printed = json.loads(proc.stdout)
     assert printed['exit_codes']['recorder_node'] == 0
+    # The run's parameters stored in the bag are the ones it ran with: its plant in lockstep
+    # (loop.lockstep_ticks: a second of 2.5 ms ticks at x20, not the file's 4).
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    stored = config_from_text(info['custom_data']['auv_domp.params'], 'the bag')
+    assert stored.ros.command_wait == 400
     analyzed = json.loads(subprocess.run([exe, 'analyze', str(bag), '--json'],
                                          capture_output=True, text=True, timeout=300).stdout)
     for key in ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'solve_ms',
