@@ -63,6 +63,31 @@ def test_bench_quick_json_has_the_fields():
         assert replayed['vertical_rate_ratio_on_free_states'] > 0.0
 
 
+def test_the_stern_rate_limit_is_also_compared_on_the_same_states(monkeypatch):
+    # replayed_figures pairs each controller with each run's vertical calls: with replay
+    # times that encode both (x2 for the limited controller, x3 for the limited run's
+    # states), the three ratios decode to their own pairs.
+    import numpy as np
+    from auv_domp import benchmark
+    from auv_domp.config import Config
+    configs = benchmark.three_d_configs(Config(), 10, 10)
+
+    def calls(run):
+        return [(0, (run,), {}), *[(1, (run,), {}) for _ in range(5)]] * 2
+
+    def fastest_replays(runs, repeats):
+        return [np.array([(2.0 if config.vertical.stern_rate_limit > 0.0 else 1.0)
+                          * (3.0 if args[0] == 'limited' else 1.0) for _, args, _ in run])
+                for config, run in runs]
+
+    monkeypatch.setattr(benchmark, 'fastest_replays', fastest_replays)
+    figures = benchmark.replayed_figures(
+        list(zip(configs, (calls('flat'), calls('spatial'), calls('limited')))), 1)
+    assert figures['vertical_rate_ratio'] == 6.0  # each on its own run
+    assert figures['vertical_rate_ratio_on_limited_states'] == 2.0
+    assert figures['vertical_rate_ratio_on_free_states'] == 2.0
+
+
 @pytest.mark.ros  # a ROS loop: with the other ROS tests, one after another, never beside them
 def test_ros_latency_pairs_each_control_odometry_with_its_torque():
     from auv_domp.benchmark import ros_latency
