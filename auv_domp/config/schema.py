@@ -616,7 +616,8 @@ class RosParams:
     command_wait: int = _p(4, 'ticks the plant waits for the command answering its last '
                            'odometry before integrating with the held one (keeps a loop run '
                            'faster than real time in step with the controller; 0: never '
-                           'waits)', low=0, high=1000, read_only=True)
+                           'waits; auv-domp run raises it to a second of ticks)', low=0,
+                           high=1000, read_only=True)
     diagnostics_period: float = _p(1.0, 'period of /diagnostics messages (steady clock), s',
                                    low=0.01, high=60.0, read_only=True)
     thread_priority: int = _p(0, 'SCHED_FIFO priority of the threads of mpc_node and '
