@@ -79,8 +79,9 @@ class Harness:
         self.clock = self.node.create_publisher(Clock, '/clock', RELIABLE)
         self.torques, self.torque_arrivals, self.torque_stamps, self.statuses = [], [], [], []
         self.torque_sources = []  # when mpc_node published each command (system clock, s)
-        self.sent = {}  # odometry stamp (s, rounded) -> when it was published (monotonic s)
-        self.sent_wall = {}  # the same, system clock (s), as the DDS source timestamps
+        # odometry stamp (s, rounded) -> when it was published: system clock (s), as the DDS
+        # source timestamps of the commands
+        self.sent = {}
         events = SubscriptionEventCallbacks(matched=lambda s: setattr(self, '_torque_matched',
                                                                       s.current_count))
         self.node.create_subscription(WrenchStamped, 'rudder_torque', self._on_torque, RELIABLE,
@@ -143,7 +144,7 @@ class Harness:
         """Publish one odometry sample and note when."""
         self.odom.publish(msg)
         stamp = round(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, 6)
-        self.sent[stamp], self.sent_wall[stamp] = time.monotonic(), time.time()
+        self.sent[stamp] = time.time()
 
     @staticmethod
     def longest(delays):
@@ -160,7 +161,7 @@ class Harness:
         for stamp, source in zip(self.torque_stamps, self.torque_sources):
             answers.setdefault(round(stamp, 6), source)
         return [answers[t] - sent if t in answers else None
-                for t, sent in self.sent_wall.items() if round(since, 6) <= t < round(until, 6)]
+                for t, sent in self.sent.items() if round(since, 6) <= t < round(until, 6)]
 
     def ask(self, client, request, what, timeout=30.0, meanwhile=None):
         """The answer to an idempotent call of ``client``, made again every CALL_TIMEOUT s

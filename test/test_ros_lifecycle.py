@@ -31,12 +31,6 @@ def call(harness, service_type, name, request, timeout=30.0):
         harness.node.destroy_client(client)
 
 
-def state(harness):
-    # A query, so asked again when unanswered (Harness.ask: a first answer lost once in CI);
-    # a transition is never repeated.
-    return harness.state()
-
-
 def transition(harness, transition_id):
     request = ChangeState.Request()
     request.transition.id = transition_id
@@ -62,10 +56,10 @@ def test_commands_only_in_the_active_state(manager, dds_env):
         return len(harness.torques)
 
     try:
-        assert state(harness) == 'unconfigured'
+        assert harness.state() == 'unconfigured'
         assert publish(20) == 0  # nobody is subscribed yet: nothing to command from
         transition(harness, Transition.TRANSITION_CONFIGURE)
-        assert state(harness) == 'inactive'
+        assert harness.state() == 'inactive'
         harness.spin_until(lambda: harness.matched >= 1, 30, 'the configured node to subscribe')
         assert publish(20) == 0  # configured, taking odometry, silent
         transition(harness, Transition.TRANSITION_ACTIVATE)
@@ -80,7 +74,7 @@ def test_commands_only_in_the_active_state(manager, dds_env):
         assert again >= active + 1 + 15 and any(n != 0.0 for n in harness.torques[active + 1:])
         transition(harness, Transition.TRANSITION_DEACTIVATE)
         transition(harness, Transition.TRANSITION_CLEANUP)
-        assert state(harness) == 'unconfigured'
+        assert harness.state() == 'unconfigured'
         count = publish(20)
         assert count == again + 1
         harness.spin_until(lambda: harness.statuses and 'unconfigured' in
