@@ -277,6 +277,7 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     assert proc.returncode == 0, proc.stderr[-3000:]
     printed = json.loads(proc.stdout)
     assert printed['exit_codes']['recorder_node'] == 0
+    assert printed['unanswered_ticks'] == 0  # in lockstep: the simulation's run
     # The run's parameters stored in the bag are the ones it ran with: its plant in lockstep
     # (loop.lockstep_ticks: a second of 2.5 ms ticks at x20, not the file's 4).
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']

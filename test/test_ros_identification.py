@@ -55,6 +55,7 @@ def identified(tmp_path_factory):
                     '200', '--speed', '20', '--bag', str(bag), '--json', *both,
                     '--plot', str(folder / 'run.png'))
     assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout)['unanswered_ticks'] == 0
     proc = auv_domp('identify', str(bag), '--out', str(params), '--plot',
                     str(folder / 'fit.png'), '--json')
     assert proc.returncode == 0, proc.stderr[-3000:]

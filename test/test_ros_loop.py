@@ -51,6 +51,8 @@ def test_ros_loop_agrees_with_the_pure_simulation(paper_and_line):
     assert proc.returncode == 0, proc.stderr[-3000:]
     ros = json.loads(proc.stdout)
     assert ros['exit_codes'] == {'plant_node': 0, 'observer_node': 0, 'mpc_node': 0}
+    # The plant never went on with a held command: the run is the simulation step for step.
+    assert ros['unanswered_ticks'] == 0
     sim = simulate(Config()).metrics()
     assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.05)
     for key in ('psi', 'v', 'N'):
@@ -64,6 +66,7 @@ def test_mpc_follows_a_line_that_is_not_the_x_axis(paper_and_line):
     proc = paper_and_line[1]
     assert proc.returncode == 0, proc.stderr[-3000:]
     ros = json.loads(proc.stdout)
+    assert ros['unanswered_ticks'] == 0
     sim = simulate(LINE).metrics()
     assert ros['final']['e'] == pytest.approx(sim['final']['e'], abs=0.05)
     # From 20 m to the left it crossed the line and is turning back, 3.68 m to the right

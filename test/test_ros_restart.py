@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
@@ -161,6 +162,16 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(restarts):
         assert gaps.size >= 1, (topic, times.size, times[:3], times[-3:],
                                 np.max(np.diff(times)) if times.size > 1 else None)
         assert times[-1] > times[gaps[-1]] + 10.0, topic   # ... and recording went on
+    # The plant's account says so too: while the MPC was dead, ticks went on with the held
+    # command (after ros.command_wait ticks of waiting each), reported as they happened.
+    lockstep = [(status.level, {kv.key: kv.value for kv in status.values})
+                for message in reader.messages({'/diagnostics'})
+                for status in reader.decode(message).status
+                if status.name == 'plant_node: lockstep']
+    counts = [int(values['unanswered_ticks']) for _, values in lockstep]
+    assert counts and counts[-1] > counts[0], counts
+    # (The level is a byte field: the bag's reader decodes it as an int.)
+    assert DiagnosticStatus.WARN[0] in {level for level, _ in lockstep}, lockstep[-3:]
 
 
 def _plant(tmp_path, domain):

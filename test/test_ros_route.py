@@ -35,6 +35,8 @@ def run(config, tmp_path, *args):
     assert proc.returncode == 0, proc.stderr[-3000:]
     result = json.loads(proc.stdout)
     assert set(result['exit_codes'].values()) == {0}
+    # In lockstep throughout, or the run is not the simulation it is compared with.
+    assert result['unanswered_ticks'] == 0
     return result
 
 

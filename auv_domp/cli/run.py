@@ -77,6 +77,10 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
     wall = time.monotonic() - started
     metrics = trace.metrics()
+    if trace.unanswered_ticks:
+        print(f'auv-domp run: warning: the plant went on {trace.unanswered_ticks} ticks with a '
+              'held command (the controller\'s answer came too late): this run is not the '
+              'pure simulation', file=sys.stderr)
     metrics['exit_codes'] = trace.exit_codes
     metrics['domain_id'] = int(os.environ['ROS_DOMAIN_ID'])
     if trace.interrupted_at is not None:

@@ -140,6 +140,9 @@ class LoopTrace:
         :func:`auv_domp.trace.vertical_trace_metrics`), else None.
     fin : (n,) the rudder angle sent on ``rudder_angle`` held at each stamp, rad (None: a
         torque-commanded run, no fin angle sent).
+    unanswered_ticks : the plant's ticks that went on with a held command because the
+        controller's answer did not come in time (its last ``plant_node: lockstep`` status;
+        None: no status seen). Above 0 the run left the pure simulation.
     """
 
     t: np.ndarray
@@ -152,11 +155,13 @@ class LoopTrace:
     interrupted_at: float | None = None
     vertical: dict[str, Any] | None = None
     fin: np.ndarray | None = None
+    unanswered_ticks: int | None = None
 
     def metrics(self) -> dict[str, Any]:
         """The metrics of ``auv-domp simulate``, with solver figures from the diagnostics
-        (and ``vertical`` with the vertical plane)."""
+        (and ``vertical`` with the vertical plane), and ``unanswered_ticks``."""
         metrics = trace_metrics(self.t, self.x, self.N, self.N_max, self.diagnostics)
+        metrics['unanswered_ticks'] = self.unanswered_ticks
         if self.vertical is not None:
             metrics['vertical'] = self.vertical
         return metrics
@@ -252,6 +257,7 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     vertical = Rows(8)  # (stamp, X, Y, Z, pitch, w, q, u)
     fins = Rows(2)  # (stamp, rudder angle)
     statuses = StatusWindow()
+    plant: dict[str, str] = {}  # the plant's newest lockstep status
     newest = {'odometry': 0.0, 'torque': -math.inf}  # stamps, s
 
     def on_odom(msg: Odometry) -> None:
@@ -281,6 +287,9 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                 statuses.add(values)
                 if on_diagnostics is not None:
                     on_diagnostics(values)
+            elif status.name.startswith('plant_node'):
+                plant.clear()
+                plant.update((kv.key, kv.value) for kv in status.values)
 
     context = rclpy.context.Context()
     # rclpy's own handlers would take SIGINT and SIGTERM from _signals_as_stop_request.
@@ -350,10 +359,12 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             if not odometry:
                 raise
             interrupted_at = duration = newest['odometry']
-        # The command answering the last odometry (the MPC answers each one), and one more
-        # diagnostics message, so that torque and solver figures cover the whole run.
+        # The command answering the last odometry (the MPC answers each one), one more
+        # diagnostics message, so that torque and solver figures cover the whole run, and the
+        # plant's account of the run (sent when it pauses at the end).
         _spin_until(executor, lambda: newest['torque'] >= duration - 1e-9 and any(
-            covers_end(s, duration, config.mpc.Ts) for s in statuses.statuses),
+            covers_end(s, duration, config.mpc.Ts) for s in statuses.statuses)
+            and float(plant.get('sim_time', -math.inf)) >= duration - 1e-9,
             # After Ctrl-C from a terminal the nodes got it too and may be gone already.
             1.0 if interrupted_at is not None else 10.0,
             {} if interrupted_at is not None else procs, logs,
@@ -374,7 +385,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
                      vertical=vertical_trace_metrics(vertical.array(), moments.array(), config,
                                                      diagnostics, end=duration)
                      if vertical else None,
-                     fin=held_values(t, fins.array()) if fins else None)
+                     fin=held_values(t, fins.array()) if fins else None,
+                     unanswered_ticks=int(plant['unanswered_ticks']) if plant else None)
 
 
 def call_until_success(node: Node, executor, service: str,

@@ -21,6 +21,11 @@ Topics (names relative, so namespaces and remapping work):
   ``rudder_torque`` (N m, turned into the plant's own stern-plane angle), or with
   ``plant.input: fin`` ``stern_angle`` (sensor_msgs/JointState, joint ``stern_plane``, rad).
 - out ``/clock`` (rosgraph_msgs/Clock) when ``ros.publish_clock``.
+- out ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): status ``plant_node: lockstep``
+  every ``ros.diagnostics_period`` s of steady time and when the plant pauses at
+  ``ros.pause_at``: ``sim_time`` (s), ``ticks``, ``waited_ticks`` (ticks spent waiting for an
+  answer), ``unanswered_ticks`` (ticks that went on with the held command, since the start),
+  ``command_wait``; WARN when a tick went on unanswered since the last report.
 - in ``rudder_torque`` (geometry_msgs/WrenchStamped): ``torque.z = N`` (N m), held; or, with
   ``plant.input: fin``, ``rudder_angle`` (sensor_msgs/JointState, joint ``rudder``, rad).
   Either drives the simulated vehicle's fin (``plant.own_vehicle``: the ``plant_vehicle``
@@ -44,6 +49,7 @@ from __future__ import annotations
 import math
 import sys
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -84,6 +90,10 @@ class PlantNode(Node):
         self._N_stamp = -1.0  # stamp of the odometry the newest command answers, s
         self._waited = 0
         self.waits = 0
+        # Running ticks that went on with the held command (the answer did not come within
+        # ros.command_wait ticks): a run with any is not the pure simulation.
+        self.unanswered = 0
+        self._reported_unanswered = 0
         self.ticks = 0
         self.commanded = False
         self.running = not config.ros.start_paused
@@ -106,6 +116,10 @@ class PlantNode(Node):
             self.create_subscription(WrenchStamped, topics.RUDDER_TORQUE, self._on_torque,
                                      qos.COMMAND)
         self.create_service(Trigger, '~/start', self._on_start)
+        # On the steady clock, as the other nodes' diagnostics: they go on while paused.
+        self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.PUBLISHER)
+        self.create_timer(config.ros.diagnostics_period, self._publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         # The plant is the clock source: its timer runs on the steady wall clock.
         self.timer = self.create_timer(self.period / config.ros.speed, self._on_timer,
                                        clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -167,6 +181,7 @@ class PlantNode(Node):
         if self.running and pause_at > 0.0 and self.sim_time >= pause_at - 1e-9:
             self.running = False
             self.get_logger().info(f'paused at t = {self.sim_time:g} s (ros.pause_at)')
+            self._publish_diagnostics()  # the run's account, at once
         if self.running:
             # Faster than real time a tick can come before the controller has answered the
             # last odometry: wait up to ros.command_wait ticks for it, then go on with the
@@ -177,6 +192,7 @@ class PlantNode(Node):
                 self.waits += 1
                 return
             self._waited = 0
+            self.unanswered += not answered
             if self.vertical is not None:
                 # The horizontal plane moves at the pitch and heave velocity of the period's
                 # start (the 3-D kinematics), as in simulate.
@@ -227,6 +243,24 @@ class PlantNode(Node):
                 truth, self.config.simulated_vehicle, seconds, ros.path_frame,
                 ros.body_frame, vertical)):
             pub.publish(msg)
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(name=f'{self.get_name()}: lockstep', hardware_id='auv_domp')
+        status.level, status.message = DiagnosticStatus.OK, 'in step with the controller'
+        if not self.running:
+            status.message = 'paused'
+        # WARN for what happened since the last report, not for the life of the process.
+        new = self.unanswered - self._reported_unanswered
+        if new:
+            status.level = DiagnosticStatus.WARN
+            status.message = (f'{new} ticks went on with the held command: no answer within '
+                              f'ros.command_wait = {self.config.ros.command_wait} ticks')
+        self._reported_unanswered = self.unanswered
+        values = {'sim_time': self.sim_time, 'ticks': self.ticks, 'waited_ticks': self.waits,
+                  'unanswered_ticks': self.unanswered,
+                  'command_wait': self.config.ros.command_wait, 'running': self.running}
+        self.diag_pub.publish(conversions.diagnostics(status, values,
+                                                      self.get_clock().now().to_msg()))
 
 
 def main(args=None) -> int:
