@@ -371,18 +371,30 @@ def check_prior(vehicle: VehicleParams, kind: str) -> None:
                 'and added) in --params')
 
 
-def check_plausible(vehicle: VehicleParams, odom_period: float) -> None:
+def yaw_time_constant(vehicle: VehicleParams, turn_rate: float) -> float:
+    """The effective yaw time constant at the turn rate ``turn_rate`` (rad/s), s:
+    ``m33 / (d33 + d33q |r|)``, the quadratic damping included."""
+    return vehicle.m33 / (vehicle.d33 + vehicle.yaw_damping_quadratic * abs(turn_rate))
+
+
+def check_plausible(vehicle: VehicleParams, odom_period: float, turn_rate: float = 0.0
+                    ) -> None:
     """Refuse an identified vehicle no controller should be given: time constants the
     sampling cannot show or longer than any vehicle's, masses or a torque limit out of range.
+    The yaw time constant is the effective one at the recording's turn rate ``turn_rate``
+    (rad/s; :func:`yaw_time_constant`): a yaw damping that is all quadratic (the linear term
+    fitted at or below zero, kept at a millionth of m33) is a vehicle's, and
+    ``m33 / d33`` alone then reads 1e6 s.
 
     Raises
     ------
     IdentificationError
         naming the quantity, its value and the range.
     """
-    T_r, T_v = vehicle.m33 / vehicle.d33, vehicle.m22 / vehicle.d22
+    T_r, T_v = yaw_time_constant(vehicle, turn_rate), vehicle.m22 / vehicle.d22
     shortest = 2.0 * odom_period
-    checks = [('yaw time constant m33/d33', T_r, shortest, TIME_CONSTANT_MAX, 's'),
+    checks = [('yaw time constant m33/(d33 + d33q |r|)', T_r, shortest, TIME_CONSTANT_MAX,
+               's'),
               ('sway time constant m22/d22', T_v, shortest, TIME_CONSTANT_MAX, 's'),
               ('yaw inertia m33', vehicle.m33, *INERTIA_RANGE, 'kg m^2'),
               ('torque limit N_max', vehicle.N_max, *TORQUE_RANGE, 'N m')]
@@ -588,9 +600,9 @@ def identify(recording: Recording, prior: Config,
     u_nominal = float(np.median(np.concatenate([p.u for p in parts])))
     vehicle = _vehicle(prior.vehicle, coefficients, tau, u_nominal, actuator,
                        allow_limit_increase, warnings)
-    check_plausible(vehicle, parts[0].dt)
     turn_rate = float(np.sqrt(np.mean(np.concatenate(
         [p.r[mask] for p, mask in zip(parts, train)]) ** 2)))
+    check_plausible(vehicle, parts[0].dt, turn_rate)
     config, reasons = choose_settings(prior, vehicle, parts[0].dt, turn_rate)
     # Validated over the MPC horizon where the held-out data hold it: at most half the
     # longest held-out part, so that several windows start in it.
@@ -731,7 +743,7 @@ def choose_settings(prior: Config, vehicle: VehicleParams, odom_period: float,
     other between recordings), their sum at the recorded turn rate is what they agree on.
     """
     linear = vehicle.m33 / vehicle.d33
-    T_r = vehicle.m33 / (vehicle.d33 + vehicle.yaw_damping_quadratic * abs(turn_rate))
+    T_r = yaw_time_constant(vehicle, turn_rate)
     T_v = vehicle.m22 / vehicle.d22
     fastest = min(T_r, T_v)
     rate = float(min(100.0, max(1.0, round(1.0 / odom_period))))

@@ -239,6 +239,28 @@ def test_an_implausible_identified_vehicle_is_refused():
             check_plausible(vehicle, 0.05)
 
 
+def test_a_yaw_damping_that_is_all_quadratic_is_plausible_at_the_recorded_turn_rate():
+    # On a 6-DOF REMUS (Prestero's coefficients: linear yaw damping small against N_rr) with
+    # the depth held, the linear term was fitted at -5.8 and kept at a millionth of m33:
+    # m33/d33 read 1e6 s and the file was refused, though the turns showed 0.55 s at their
+    # 0.19 rad/s (the held-out heading then 0.018 rad off).
+    from auv_domp.identification import check_plausible, yaw_time_constant
+    vehicle = Config().replace(vehicle__coefficients='direct', vehicle__yaw_inertia=66.0,
+                               vehicle__yaw_damping=6.6e-5,
+                               vehicle__yaw_damping_quadratic=631.0).vehicle
+    assert yaw_time_constant(vehicle, 0.19) == pytest.approx(0.55, abs=0.01)
+    check_plausible(vehicle, 0.05, turn_rate=0.19)
+    with pytest.raises(IdentificationError, match=r'yaw time constant .* = 1e\+06 s'):
+        check_plausible(vehicle, 0.05)  # no turns recorded: the linear term alone
+    # The same through identify, on a plant of this package with the linear yaw damping
+    # 1e-3 and the quadratic 40: the linear term is fitted at -5.5 and the file written
+    # (held-out heading 0.022 rad); refused before the turn rate was taken.
+    plant = RECORDING.replace(plant_vehicle__yaw_damping=1e-3,
+                              plant_vehicle__yaw_damping_quadratic=40.0, sim__duration=150.0)
+    result = identify(record(plant), RECORDING)
+    assert result.coefficients['d33'].value < 0.0 and result.refusal() is None
+
+
 def test_a_model_far_off_on_held_out_data_is_not_written_without_force(prbs):
     import dataclasses
     assert prbs.refusal() is None  # 0.00017 rad median
