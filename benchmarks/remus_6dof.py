@@ -33,9 +33,10 @@ the vertical defaults are Prestero's). A figure-printing script, not a timed tes
 
 Why one plane at a time: with the PRBS and the zig-zag recorded at once (pitch swinging to
 0.43 rad, roll to 0.16) identify refused the horizontal fit, its held-out heading 0.10 rad
-off (median). The likely cause, not shown: the heading then also turns at
-``q sin(roll) / cos(pitch)``, which the horizontal model does not have. The vertical fit of
-that recording was taken (held-out pitch 0.017 rad).
+off (median). The heading then also turns at ``q sin(roll) / cos(pitch)``, which the
+horizontal model does not have: 0.03 rad of it over the 10 s windows; the rest is the fit's
+(sway R^2 0.71 against 0.92), the zig-zag's heave and pitch entering sway and yaw. The
+vertical fit of that recording was taken (held-out pitch 0.017 rad).
 """
 
 from __future__ import annotations
