@@ -136,10 +136,11 @@ def rk4(s: np.ndarray, dt: float, *inputs) -> np.ndarray:
 
 # -- The plant node ----------------------------------------------------------------------------
 
-def remus_plant(context, duration: float, speed: float, offset: float, depth: float,
-                current: tuple[float, float, float]):
+def remus_plant(context, duration: float, speed: float, start: tuple[float, float],
+                depth: float, current: tuple[float, float, float]):
     """The REMUS as ``plant_node`` for ``duration`` s of sim time at ``speed`` m/s, starting
-    ``offset`` m left of the x axis at ``depth`` m, in ``current`` (odom x, y, z up; m/s):
+    at ``start`` (odom x, y; m) heading along x at ``depth`` m, in ``current`` (odom x, y,
+    z up; m/s):
     odometry in REP-103/105 (odom z up, base_link forward-left-up, twist relative to the
     water), ``/clock``, ``joint_states``; fin angles from ``rudder_angle`` and
     ``stern_angle`` (the package's signs are Prestero's: positive rudder turns to port,
@@ -159,7 +160,7 @@ def remus_plant(context, duration: float, speed: float, offset: float, depth: fl
         def __init__(self) -> None:
             super().__init__('plant_node', context=context)
             self.s = np.zeros(12)
-            self.s[1], self.s[2], self.s[6] = -offset, depth, speed
+            self.s[0], self.s[1], self.s[2], self.s[6] = start[0], -start[1], depth, speed
             self.thrust = -X_UU * speed * speed  # holds the speed in level flight
             self.current = np.array([current[0], -current[1], -current[2]])
             self.t, self.fins, self.fin_mean = 0.0, np.zeros(2), np.zeros(2)
@@ -250,7 +251,7 @@ def quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, flo
 # -- The loop ----------------------------------------------------------------------------------
 
 def fly(params: Path, settings: list[str], duration: float, folder: Path,
-        offset: float = 0.0, depth: float = 10.0,
+        start: tuple[float, float] = (0.0, 0.0), depth: float = 10.0,
         current: tuple[float, float, float] = (0.0, 0.2, 0.0), bag: Path | None = None
         ) -> np.ndarray:
     """``observer_node`` and ``mpc_node`` on the params file ``params`` with the ``--set``
@@ -273,7 +274,7 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
     rclpy.init(context=context)
     try:
         from rclpy.executors import SingleThreadedExecutor
-        plant = remus_plant(context, duration, config.vehicle.u, offset, depth, current)
+        plant = remus_plant(context, duration, config.vehicle.u, start, depth, current)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(plant)
         stalled = time.monotonic()
@@ -353,7 +354,7 @@ def main() -> None:
     if 'refused' in vertical:
         _finish(args, result)
         return
-    hold = dict(offset=10.0, depth=8.0, current=(0.0, 0.3, 0.1))
+    hold = dict(start=(0.0, 10.0), depth=8.0, current=(0.0, 0.3, 0.1))
     for step, (name, params, settings) in enumerate((
             ('identified', out / 'identified.yaml', ['vertical.depth=10.0']),
             ('defaults', CONFIG, held_depth + ['guidance.controller=mpc'])), start=3):
