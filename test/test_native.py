@@ -115,3 +115,24 @@ def test_without_a_compiler_the_python_path_finds_the_ipopt_optimum(monkeypatch)
         assert a.success and b.success
         np.testing.assert_allclose(a.N_pred, b.N_pred, atol=1e-4)
         x = a.x_pred[1]
+
+
+def test_the_turns_of_an_identified_file_converge_with_the_exact_hessian():
+    # The file identify wrote for a 6-DOF REMUS (benchmarks/remus_6dof.py: Ts 0.1 s, Np 100,
+    # Nc 10, the yaw damping mostly quadratic) in a U-turn of the 3-D survey's route: with
+    # Gauss-Newton alone 48 of its 1500 steps fell back at the 50 iterations (a large
+    # residual: the turn); with the exact Hessian from the fourth iteration (EXACT_FROM), 1.
+    from auv_domp.simulator import simulate
+    config = Config().replace(
+        vehicle__coefficients='direct', vehicle__sway_mass=66.0, vehicle__yaw_inertia=66.0,
+        vehicle__sway_damping=425.4, vehicle__yaw_damping=19.5, vehicle__sway_coupling=87.2,
+        vehicle__munk=-160.9, vehicle__yaw_damping_quadratic=667.1, vehicle__u=1.825,
+        vehicle__rudder_gain=43.92, vehicle__fin_time_constant=0.089, mpc__Ts=0.1,
+        mpc__Np=100, mpc__Nc=10, mpc__Q=[1.0, 100.0, 0.0, 10.0], mpc__R=0.01704,
+        mpc__substeps=2, guidance__waypoints=[0.0, 0.0, 500.0, 0.0, 500.0, 150.0, 0.0, 150.0],
+        guidance__acceptance_radius=50.0, guidance__switch='progress',
+        plant__initial_pose=[450.0, 0.0, 0.0], plant__current=[0.0, 0.3],
+        plant__sway_force=0.0, sim__duration=150.0)
+    run = simulate(config)
+    assert np.count_nonzero(run.fallbacks) <= 5, np.flatnonzero(run.fallbacks)
+    assert abs(run.metrics()['final']['e']) < 1e-3

@@ -45,6 +45,19 @@ STEP_TOLERANCE = 1e-6
 """Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
 the 1e-2 N m agreement asked of the solvers)."""
 
+EXACT_FROM = 4
+"""The SQP iteration of a solve from which its QP takes the exact Hessian (the model's second
+derivatives weighted by the adjoints), in both planes' MPCs. Where the residual is large,
+Gauss-Newton alone converges at a rate near 1. In the vertical plane, a soft bound far beyond
+reach: a cold start 1 m past the surface envelope was 8 units of cost short of IPOPT's
+optimum after 6000 iterations with one RK4 step per period; with it, IPOPT's plan in 71 over
+the three cold guesses. In the horizontal plane, the turns of a route flown with an
+identified file (Ts 0.1 s, Np 100, Nc 10, a yaw damping all quadratic): on the 3-D survey's
+route in simulation 88 steps of 11500 fell back at the 50 iterations, 7 with it (those at a
+leg switch, the QP's). From the first iteration it would cost every step the stage Hessians
+(the vertical step 24.2 -> 33.7 us, median of the bench's run); from the fourth only the
+steps that need it."""
+
 
 def projected_gradient(gradient: Array, d: Array, lower: Array, upper: Array) -> Array:
     """The gradient with the components that push out of the box at an active bound zeroed."""

@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from auv_domp.control.condensed import CondensedSolver, RateLimit
+from auv_domp.control.condensed import CondensedSolver, EXACT_FROM, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
 from auv_domp.model import (discrete_model, linearise, NX, steady_state,
                             steady_state_function)
@@ -99,13 +99,14 @@ class Mpc:
                 self._native = NativeStep(self._F, steady_state_function(vehicle), params.Np,
                                           params.Nc, params.Q, params.R,
                                           self._terminal_weight(), params.max_iter,
-                                          params.offset_free, params.time_budget, params.rti)
+                                          params.offset_free, params.time_budget, params.rti,
+                                          exact_from=EXACT_FROM)
             except NativeUnavailable:
                 self._native = None
             if self._native is None:
                 self._condensed = CondensedSolver(self._F, params.Np, params.Nc, params.Q,
                                                   params.R, self._terminal_weight(),
-                                                  params.max_iter)
+                                                  params.max_iter, exact_from=EXACT_FROM)
         else:
             self._solver, self._lbg, self._ubg = self._build()
         self.failures = 0

@@ -33,7 +33,7 @@ import numpy.typing as npt
 import scipy.linalg
 
 from auv_domp.config import ConfigError, VerticalParams
-from auv_domp.control.condensed import CondensedSolver, RateLimit
+from auv_domp.control.condensed import CondensedSolver, EXACT_FROM, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
 from auv_domp.vertical_model import (discrete_model, dynamics, NX, steady_state,
                                      steady_state_function)
@@ -49,15 +49,6 @@ the single-shooting SQP solves reliably: on the 3-D survey at 2.5 m/s (+1.56 1/s
 one RK4 step per period, 1000 steps) 35 steps of 0.2 s (e^10.9) fail 1, 38 (e^11.8) 16, 40
 (e^12.5) 23 and 41 (e^12.8) 54; 45 (e^14.0) 743 and 50 (e^15.6) 703. (With two RK4 steps a
 period 38 failed 10, 40 18 and 41 26: the bound was e^13 then.)"""
-
-EXACT_FROM = 4
-"""The SQP iteration of a solve from which its QP takes the exact Hessian (the model's second
-derivatives weighted by the adjoints). Where a soft bound is far beyond reach its residual is
-large, and Gauss-Newton alone then converges at a rate near 1: a cold start 1 m past the
-surface envelope was 8 units of cost short of IPOPT's optimum after 6000 iterations with one
-RK4 step per period; with it, IPOPT's plan in 71 over the three cold guesses. From the first
-iteration it would cost every step the stage Hessians (the vertical step 24.2 -> 33.7 us,
-median of the bench's run); from the fourth only the steps that need it."""
 
 PITCH_MARGIN = 0.01
 """The plan keeps the pitch this far inside ``theta_max``, rad: the soft bound lets a stage
