@@ -1,17 +1,18 @@
 #!/usr/bin/env python3
 """The 3-D DO-MPC on a vehicle it was not written for: a 6-DOF REMUS 100, through the nodes.
 
-Usage: ``.venv/bin/python benchmarks/remus_6dof.py [--duration 200] [--out DIR] [--json]``
-(about 100 s on 2 cores). The vehicle is Prestero's six-degree-of-freedom REMUS model
-(T. Prestero, "Verification of a six-degree of freedom simulation model for the REMUS
-autonomous underwater vehicle", MIT/WHOI, 2001: the body origin at the centre of buoyancy,
-NED axes, the coefficients of his Table 4.2 with the propeller's thrust set to hold the
-surge speed and his propeller roll moment), integrated here with RK4 at 0.01 s and driven
-by its fin angles, 15 deg at most behind a 0.1 s lag. It rolls, its heave and pitch enter
-sway and yaw, and the cross added masses couple the planes: what the package's model
-neglects (docs/vertical.md). It runs in this process as ``plant_node`` in lockstep with
-``observer_node`` and ``mpc_node``, which run as processes of their own with a
-``recorder_node``, in a DDS domain of their own, as ``auv-domp run`` runs them.
+Usage: ``.venv/bin/python benchmarks/remus_6dof.py [--duration 200] [--survey] [--out DIR]
+[--json]`` (about 100 s on 2 cores; 5 minutes with ``--survey``). The vehicle is Prestero's
+six-degree-of-freedom REMUS model (T. Prestero, "Verification of a six-degree of freedom
+simulation model for the REMUS autonomous underwater vehicle", MIT/WHOI, 2001: the body
+origin at the centre of buoyancy, NED axes, the coefficients of his Table 4.2 with the
+propeller's thrust set to hold the surge speed and his propeller roll moment), integrated
+here with RK4 at 0.01 s and driven by its fin angles, 15 deg at most behind a 0.1 s lag. It
+rolls, its heave and pitch enter sway and yaw, and the cross added masses couple the planes:
+what the package's model neglects (docs/vertical.md). It runs in this process as
+``plant_node`` in lockstep with ``observer_node`` and ``mpc_node``, which run as processes
+of their own with a ``recorder_node``, in a DDS domain of their own, as ``auv-domp run``
+runs them.
 
 The README's three commands, one plane at a time:
 
@@ -29,7 +30,9 @@ stern-plane gain 3 % low, the restoring moment 7 % high, the pitch damping 66 % 
 Prestero's, as ratios to the pitch inertia); the identified file ends the hold under 1e-7 m
 off the line and 4e-7 m off the depth, pitch within 0.34 rad, roll up to 0.16 rad; the
 defaults, whose horizontal model is another vehicle's, 51 m off the line (the depth 0.004 m:
-the vertical defaults are Prestero's). A figure-printing script, not a timed test.
+the vertical defaults are Prestero's). ``--survey`` also flies ``config/survey3d.yaml``'s route
+with the identified file: every line ends within 3e-7 m in both planes, pitch within 0.343
+rad, 4 horizontal steps of 11600 fell back. A figure-printing script, not a timed test.
 
 Why one plane at a time: with the PRBS and the zig-zag recorded at once (pitch swinging to
 0.43 rad, roll to 0.16) identify refused the horizontal fit, its held-out heading 0.10 rad
@@ -256,7 +259,7 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
         ) -> np.ndarray:
     """``observer_node`` and ``mpc_node`` on the params file ``params`` with the ``--set``
     ``settings`` (and a recorder of the loop's topics into ``bag``) against the REMUS; the
-    plant's log ``[t, NED state (12)]`` per period."""
+    plant's log ``[t, NED state (12)]`` per period (also written to ``folder/remus.npy``)."""
     import rclpy
 
     config = options.config_from_args(argparse.Namespace(params=str(params), set=settings))
@@ -285,7 +288,9 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
                 stalled = time.monotonic()
             if time.monotonic() - stalled > 60.0:
                 raise RuntimeError(f'no answer for 60 s at t = {plant.t:g} s; logs in {folder}')
-        return np.array(plant.log)
+        log = np.array(plant.log)
+        np.save(folder / 'remus.npy', log)
+        return log
     finally:
         for proc in reversed(procs):  # the recorder last
             proc.send_signal(signal.SIGINT)
@@ -323,12 +328,55 @@ def hold_errors(log: np.ndarray, depth: float, window: float = 50.0) -> dict:
             'max_abs_roll': float(np.max(np.abs(log[:, 4])))}
 
 
+SURVEY = ROOT / 'config' / 'survey3d.yaml'
+
+
+def survey_settings() -> tuple[list[str], np.ndarray, np.ndarray]:
+    """``--set`` items of ``config/survey3d.yaml``'s route (waypoints, depths, envelope,
+    acceptance), its waypoints (n, 2) and depths (n,), m."""
+    from auv_domp.config import load_config
+    config = load_config(SURVEY)
+    g, v = config.guidance, config.vertical
+    settings = [f'guidance.waypoints={json.dumps(list(g.waypoints))}',
+                f'guidance.acceptance_radius={g.acceptance_radius}',
+                f'guidance.switch={g.switch}', f'vertical.depths={json.dumps(list(v.depths))}',
+                f'vertical.min_depth={v.min_depth}', f'vertical.max_depth={v.max_depth}']
+    return settings, np.reshape(g.waypoints, (-1, 2)), np.asarray(v.depths, dtype=float)
+
+
+def line_end_errors(log: np.ndarray, waypoints: np.ndarray, depths: np.ndarray,
+                    before: float) -> list[dict]:
+    """Cross-track and depth errors (m) at the end of each survey line (the even legs) that
+    the run reached: ``before`` m before the line's end waypoint (where the route switches
+    legs or the next leg enters the MPC's horizon, whichever comes first, as the package's
+    ``metrics.line_end_samples`` takes them)."""
+    x, y, depth = log[:, 1], -log[:, 2], log[:, 3]
+    rows = []
+    for leg in range(0, len(waypoints) - 1, 2):
+        a, b = waypoints[leg], waypoints[leg + 1]
+        length = float(np.linalg.norm(b - a))
+        d = (b - a) / length
+        along = (x - a[0]) * d[0] + (y - a[1]) * d[1]
+        across = -(x - a[0]) * d[1] + (y - a[1]) * d[0]
+        end = length - before
+        on = np.flatnonzero((np.abs(across) < 20.0) & (along <= end) & (along >= 0.0))
+        if on.size == 0 or along[on].max() < end - 1.0:  # the run ended before it
+            break
+        k = on[np.argmax(along[on])]
+        rows.append({'leg': leg, 't': float(log[k, 0]), 'e': float(across[k]),
+                     'e_z': float(depths[leg] + (depths[leg + 1] - depths[leg])
+                                  * along[k] / length - depth[k])})
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     parser.add_argument('--duration', type=float, default=200.0,
                         help='sim seconds of each recording and each hold')
     parser.add_argument('--out', type=Path, help='folder of the bags, files and node logs '
                         '(default: a temporary one)')
+    parser.add_argument('--survey', action='store_true', help='also fly config/survey3d.yaml\'s '
+                        'route with the identified file (about 3 minutes more)')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     args = parser.parse_args()
     out = args.out or Path(tempfile.mkdtemp(prefix='remus_6dof_'))
@@ -362,7 +410,36 @@ def main() -> None:
         result[f'hold_{name}'] = hold_errors(
             fly(params, settings, args.duration, out / f'hold_{name}', **hold), 10.0)
         say(f'  {result[f"hold_{name}"]}')
+    if args.survey:
+        result['survey'] = survey(out)
+        say(f'  {result["survey"]}')
     _finish(args, result)
+
+
+def survey(out: Path) -> dict:
+    """The identified file on the 3-D survey's route from its start (30 m before the first
+    waypoint, 5 m above the depth) in 0.3 m/s across and 0.1 m/s up, through the last line's
+    end: line-end errors, the largest pitch, roll and depth, the solver fallbacks."""
+    settings, waypoints, depths = survey_settings()
+    config = options.config_from_args(argparse.Namespace(params=str(out / 'identified.yaml'),
+                                                         set=settings))
+    u = config.vehicle.u
+    length = float(np.sum(np.linalg.norm(np.diff(waypoints, axis=0), axis=1)))
+    log = fly(out / 'identified.yaml', settings, math.ceil(1.15 * length / u) + 30.0,
+              out / 'survey', start=(-30.0, 0.0), depth=5.0, current=(0.0, 0.3, 0.1),
+              bag=out / 'survey' / 'bag')
+    proc = subprocess.run([sys.executable, '-m', 'auv_domp.cli', 'analyze',
+                           str(out / 'survey' / 'bag'), '--json'], capture_output=True,
+                          text=True)
+    analyzed = json.loads(proc.stdout) if proc.returncode == 0 else {}
+    before = max(config.mpc.Np * config.mpc.Ts * u, config.guidance.acceptance_radius)
+    return {'line_ends': line_end_errors(log, waypoints, depths, before),
+            'max_abs_pitch': float(np.max(np.abs(log[:, 5]))),
+            'max_abs_roll': float(np.max(np.abs(log[:, 4]))),
+            'depth': [float(log[:, 3].min()), float(log[:, 3].max())],
+            'fallbacks': analyzed.get('solver_failures'),
+            'vertical_fallbacks': (analyzed.get('vertical') or {}).get('solver_failures'),
+            'max_abs_stern': (analyzed.get('vertical') or {}).get('max_abs_stern')}
 
 
 def _summary(identified: dict) -> dict:
