@@ -5,7 +5,7 @@ Usage: ``.venv/bin/python benchmarks/remus_6dof.py [--duration 200] [--survey] [
 [--json]`` (about 100 s on 2 cores; 5 minutes with ``--survey``). The vehicle is Prestero's
 six-degree-of-freedom REMUS model (T. Prestero, "Verification of a six-degree of freedom
 simulation model for the REMUS autonomous underwater vehicle", MIT/WHOI, 2001: the body
-origin at the centre of buoyancy, NED axes, the coefficients of his Table 4.2 with the
+origin at the centre of buoyancy, NED axes, the coefficients of his tables with the
 propeller's thrust set to hold the surge speed and his propeller roll moment), integrated
 here with RK4 at 0.01 s and driven by its fin angles, 15 deg at most behind a 0.1 s lag. It
 rolls, its heave and pitch enter sway and yaw, and the cross added masses couple the planes:
@@ -64,7 +64,6 @@ from auv_domp.cli import options  # noqa: E402
 from auv_domp.config import dump_config  # noqa: E402
 from auv_domp.runtime.dds import isolated_dds_environment  # noqa: E402
 
-os.environ.update(isolated_dds_environment(os.environ))  # before rclpy is imported
 
 CONFIG = ROOT / 'config' / 'identification.yaml'
 
@@ -379,6 +378,7 @@ def main() -> None:
                         'route with the identified file (about 3 minutes more)')
     parser.add_argument('--json', action='store_true', help='print one JSON object')
     args = parser.parse_args()
+    os.environ.update(isolated_dds_environment(os.environ))  # before rclpy is imported
     out = args.out or Path(tempfile.mkdtemp(prefix='remus_6dof_'))
     say = (lambda text: None) if args.json else (lambda text: print(text, flush=True))
     held_depth = ['vertical.enabled=true', 'vertical.controller=mpc', 'vertical.depth=10.0']
