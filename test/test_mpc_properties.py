@@ -61,3 +61,16 @@ def test_parameters_are_valid_or_refused_by_name(m, eps, Np):
     assert config.vehicle.m > 0 and config.mpc.Np >= 1
     with pytest.raises(ConfigError, match='mpc.Nc'):
         config.replace(mpc__Nc=config.mpc.Np + 1)
+
+
+def test_an_overflowing_prediction_is_a_failed_step_on_the_python_path(monkeypatch):
+    # Without a C compiler: a finite but absurd pitch-moment estimate (found by the test
+    # above run with AUV_DOMP_NO_CODEGEN) overflowed the prediction, and CasADi's QP raised
+    # a RuntimeError on its NaN bounds out of Mpc.step; now a failed step, as natively.
+    monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
+    config = Config().replace(mpc__Np=10, mpc__Nc=10, mpc__R=1.0)
+    mpc = Mpc(config.mpc, config.vehicle)
+    assert not mpc.uses_native
+    step = mpc.step(np.zeros(4), np.array([0.0, 0.0, 0.0, 1.5284983738634847e+80]))
+    assert not step.success and step.status == 'non-finite prediction'
+    assert np.isfinite(step.N) and abs(step.N) <= mpc.N_max

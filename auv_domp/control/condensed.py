@@ -41,6 +41,9 @@ ARMIJO = 1e-4
 QP_TOLERANCE = 1e-8
 """Largest relative KKT residual of a QP step taken from the compiled solver."""
 
+NOT_FINITE = 'non-finite prediction'
+"""Status of a solve whose prediction overflowed (the native step's text for it)."""
+
 STEP_TOLERANCE = 1e-6
 """Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
 the 1e-2 N m agreement asked of the solvers)."""
@@ -386,7 +389,10 @@ class CondensedSolver:
         U (Nc,), X (Np + 1, 4) predicted states, success, iterations, status text, cost.
         """
         U = np.clip(U0, -N_max, N_max) if rate is None else rate_project(U0, N_max, rate)
-        cost, grad, hess, X, d, kkt = self._call(x0, w, x_t, N_t, U, u, N_max, bounds)
+        values = self._evaluate(x0, w, x_t, N_t, U, u, N_max, bounds)
+        if values is None:
+            return U, np.full((self.Np + 1, 4), np.nan), False, 0, NOT_FINITE, np.inf
+        cost, grad, hess, X, d, kkt = values
         for iteration in range(1, self.max_iter + 1):
             if deadline is not None and time.perf_counter() > deadline:
                 return U, X, False, iteration, 'time budget exceeded', cost
@@ -410,7 +416,9 @@ class CondensedSolver:
                 return U, X, True, iteration, 'Solve_Succeeded', cost
             while True:
                 trial = np.clip(U + alpha * d, -N_max, N_max)
-                values = self._call(x0, w, x_t, N_t, trial, u, N_max, bounds)
+                values = self._evaluate(x0, w, x_t, N_t, trial, u, N_max, bounds)
+                if values is None:
+                    return U, X, False, iteration, NOT_FINITE, cost
                 if values[0] <= cost + ARMIJO * alpha * slope or alpha < 1e-6:
                     break
                 alpha *= 0.5
@@ -418,6 +426,17 @@ class CondensedSolver:
                 return U, X, False, iteration, 'line search failed', cost
             U, (cost, grad, hess, X, d, kkt) = trial, values
         return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded', cost
+
+    def _evaluate(self, *point) -> list[Array] | None:
+        """The cost, gradient, Hessian, prediction and QP step at ``point``; None where the
+        prediction overflows: CasADi's QP then refuses its NaN bounds with a RuntimeError
+        (a finite disturbance of 1.5e80 did), which the native step reports as a status."""
+        try:
+            return self._call(*point)
+        except RuntimeError as err:
+            if 'Ill-posed problem' not in str(err):
+                raise
+            return None
 
     def _exact_hessian(self, iteration: int, *point) -> Array | None:
         """The exact Hessian at ``point`` from iteration :attr:`exact_from` on, where it is
