@@ -1,4 +1,5 @@
-"""Test-wide settings: DDS isolation for every process the tests start, and markers.
+"""Test-wide settings: DDS isolation for every process the tests start, markers, and two shared
+fixtures (a node alone in a context of its own, a benchmark script as a module).
 
 DDS stays on this machine: localhost discovery range, shared memory, a Fast DDS profile that
 keeps UDP on 127.0.0.1 (auv_domp/runtime/dds.py says what each does), and a ROS domain of its own
@@ -17,7 +18,9 @@ the priority back needs privileges, so a worker stays lowered; the ROS group, th
 handed out first and runs before anything else on its worker.
 """
 
+import importlib.util
 import os
+from pathlib import Path
 
 import pytest
 
@@ -51,3 +54,38 @@ def pytest_collection_modifyitems(config, items):
             continue
         group = 'ros' if item.get_closest_marker('ros') else item.path.name
         item.add_marker(pytest.mark.xdist_group(group))
+
+
+@pytest.fixture
+def node_alone():
+    """A factory of this package's nodes, each in an rclpy context of its own, never spun:
+    ``node_alone(NodeClass, config)``; destroyed after the test. Its callbacks are called
+    directly (one process, no message exchange)."""
+    import rclpy
+    from auv_domp.ros.parameters import overrides
+
+    made = []
+
+    def make(cls, config):
+        context = rclpy.context.Context()
+        rclpy.init(context=context)
+        node = cls(context=context, parameter_overrides=overrides(config))
+        made.append((node, context))
+        return node
+
+    yield make
+    for node, context in made:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
+@pytest.fixture(scope='session')
+def benchmark_script():
+    """A loader of ``benchmarks/NAME.py`` as a module (the scripts are not a package)."""
+    def load(name: str):
+        path = Path(__file__).resolve().parents[1] / 'benchmarks' / f'{name}.py'
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    return load

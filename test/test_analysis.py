@@ -242,16 +242,6 @@ def test_reading_a_bag_keeps_numbers_not_messages():
     assert [done for done, _ in reports] == sorted(done for done, _ in reports)
 
 
-def _large_bag():
-    """benchmarks/large_bag.py (its writer repeats the 250 s sample, stamped later)."""
-    import importlib.util
-    path = Path(__file__).resolve().parents[1] / 'benchmarks' / 'large_bag.py'
-    spec = importlib.util.spec_from_file_location('large_bag', path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture
 def small_windows(monkeypatch):
     """The streamed analysis with windows, stores and blocks of a few thousand rows, so that
@@ -279,13 +269,14 @@ def test_the_streamed_analysis_gives_the_figures_of_the_whole_run(name, small_wi
     assert json.dumps(streamed) == json.dumps(analyze(SAMPLES / name))
 
 
-def test_the_streamed_analysis_takes_the_same_memory_for_a_longer_recording(tmp_path):
+def test_the_streamed_analysis_takes_the_same_memory_for_a_longer_recording(
+        tmp_path, benchmark_script):
     # The sample repeated 1 and 3 times (6025 and 18075 odometry samples): the streamed
     # analysis peaks at the same traced memory (4.0 MB both, measured: the reader's chunks;
     # in memory 4.0 and 7.4 MB). The figures are the same as in memory.
     import tracemalloc
     from auv_domp import metrics, streamed_analysis
-    large_bag = _large_bag()
+    large_bag = benchmark_script('large_bag')  # its writer repeats the sample, later
     peaks = {}
     with pytest.MonkeyPatch.context() as patch:
         for name, value in (('WINDOW', 2048), ('SPILL', 2048), ('BLOCK', 4096)):
@@ -341,14 +332,15 @@ def test_stamp_windows_take_every_row_once_in_bounded_windows(monkeypatch):
             assert windows.take(float('inf'))[:, 1].tolist() == [2.0, 3.0]
 
 
-def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_windows):
+def test_a_bag_whose_odometry_goes_back_is_analysed_whole(tmp_path, small_windows,
+                                                          benchmark_script):
     # The sample's messages written twice with the same stamps (a plant restarted inside
     # one recording): no window can take them in stamp order, so the stores are read whole
     # and the figures are those of the analysis in memory.
     from auv_domp.recording.reader import BagReader
     from auv_domp.recording.writer import BagWriter
     from auv_domp.streamed_analysis import analyze_streamed
-    large_bag = _large_bag()
+    large_bag = benchmark_script('large_bag')  # its writer repeats the sample, later
     reader = BagReader(large_bag.SAMPLE)
     messages = [m for m in reader.messages(large_bag.TOPICS)]
     with BagWriter(tmp_path / 'twice', custom_data={}) as writer:

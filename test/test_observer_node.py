@@ -21,16 +21,12 @@ PERIOD = 1.0 / CONFIG.observer.rate
 
 
 @pytest.fixture
-def node():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = ObserverNode(context=context, parameter_overrides=overrides(CONFIG))
+def node(node_alone):
+    node = node_alone(ObserverNode, CONFIG)
     published = []
     node._publish = lambda seconds: published.append((round(seconds, 9),
                                                       node.observer.w_hat.copy()))
-    yield node, published
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
+    return node, published
 
 
 def state(k):

@@ -4,11 +4,9 @@ odometry, then goes on with the held command, and the diagnostics count those ti
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
-import rclpy
 
 from auv_domp.config import Config
 from auv_domp.ros import conversions
-from auv_domp.ros.parameters import overrides
 from auv_domp.ros.plant_node import PlantNode
 
 pytestmark = pytest.mark.ros
@@ -17,17 +15,13 @@ CONFIG = Config().replace(ros__start_paused=False, ros__command_wait=2)
 
 
 @pytest.fixture
-def plant():
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = PlantNode(context=context, parameter_overrides=overrides(CONFIG))
+def plant(node_alone):
+    node = node_alone(PlantNode, CONFIG)
     statuses = []
     node.diag_pub.publish = lambda msg: statuses.append(
         (msg.status[0].level, msg.status[0].message,
          {kv.key: kv.value for kv in msg.status[0].values}))
-    yield node, statuses
-    node.destroy_node()
-    rclpy.try_shutdown(context=context)
+    return node, statuses
 
 
 def answer(node):

@@ -1,21 +1,15 @@
 """benchmarks/remus_6dof.py's vehicle and figures, without ROS: the signs its plant node
 relies on (the package's fin signs are Prestero's) and the line ends it reports."""
 
-import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 
 @pytest.fixture(scope='module')
-def remus():
-    path = Path(__file__).resolve().parents[1] / 'benchmarks' / 'remus_6dof.py'
-    spec = importlib.util.spec_from_file_location('remus_6dof', path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+def remus(benchmark_script):
+    return benchmark_script('remus_6dof')
 
 
 def fly(remus, rudder, stern, seconds):
