@@ -361,10 +361,11 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
             interrupted_at = duration = newest['odometry']
         # The command answering the last odometry (the MPC answers each one), one more
         # diagnostics message, so that torque and solver figures cover the whole run, and the
-        # plant's account of the run (sent when it pauses at the end).
+        # plant's account of the run (sent when it pauses at the end: paused after ticks; its
+        # sim_time has six digits only).
         _spin_until(executor, lambda: newest['torque'] >= duration - 1e-9 and any(
             covers_end(s, duration, config.mpc.Ts) for s in statuses.statuses)
-            and float(plant.get('sim_time', -math.inf)) >= duration - 1e-9,
+            and plant.get('running') == 'False' and int(plant.get('ticks', 0)) > 0,
             # After Ctrl-C from a terminal the nodes got it too and may be gone already.
             1.0 if interrupted_at is not None else 10.0,
             {} if interrupted_at is not None else procs, logs,
