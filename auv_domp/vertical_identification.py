@@ -188,8 +188,15 @@ def _drive(part: _Part, kind: str, tau: float) -> Array:
     return drive
 
 
-def _fit(parts, masks, kind: str, tau: float, equation: str, quadratic: bool):
-    """The pitch or heave equation's regression (see the module docstring)."""
+LINEAR_DAMPING = {'pitch': 1, 'heave': 0}
+"""Index of each equation's linear damping among its coefficients (pitch: the Munk term
+first; heave: the damping first)."""
+
+
+def _fit(parts, masks, kind: str, tau: float, equation: str, quadratic: bool,
+         linear: bool = True):
+    """The pitch or heave equation's regression (see the module docstring); without its
+    linear damping term where ``linear`` is false."""
     cols, rises = [], []
     for part, mask in zip(parts, masks):
         L, dt = max(1, int(round(WINDOW / part.dt))), part.dt
@@ -201,6 +208,8 @@ def _fit(parts, masks, kind: str, tau: float, equation: str, quadratic: bool):
             terms = [-part.u * part.w, part.u * part.q] \
                 + ([-np.abs(part.w) * part.w] if quadratic else [])
             rate = part.w
+        if not linear:
+            del terms[LINEAR_DAMPING[equation]]
         columns = [_windows(_trapezoids(term, dt), L) for term in terms]
         columns.append(_windows(_drive(part, kind, tau), L))
         columns.append(np.full(part.t.size - L, L * dt))
@@ -211,14 +220,27 @@ def _fit(parts, masks, kind: str, tau: float, equation: str, quadratic: bool):
 
 def _equation(parts, masks, kind: str, tau: float, equation: str):
     """The fit with its quadratic damping when the data show it (significant and positive),
-    else without (its coefficient zero): (theta, cov, sigma, cond, quadratic kept)."""
+    else without (its coefficient zero): (theta, cov, sigma, cond, quadratic kept, linear
+    kept). Beside a quadratic damping kept, a linear one fitted below zero is a damping that
+    is all quadratic (the data cannot split the two where the linear one is small: Prestero's
+    REMUS, M_uq = -2 against M_qq = -188): refitted without it (its coefficient zero)."""
     theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, True)
     if theta[2] > Z95 * math.sqrt(max(cov[2, 2], 0.0)):
-        return theta, cov, sigma, cond, True
+        k = LINEAR_DAMPING[equation]
+        if theta[k] >= 0.0:
+            return theta, cov, sigma, cond, True, True
+        theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, True,
+                                             linear=False)
+        return (*_with_zero(theta, cov, k), sigma, cond, True, False)
     theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, False)
-    theta = np.insert(theta, 2, 0.0)
-    cov = np.insert(np.insert(cov, 2, 0.0, axis=0), 2, 0.0, axis=1)
-    return theta, cov, sigma, cond, False
+    return (*_with_zero(theta, cov, 2), sigma, cond, False, True)
+
+
+def _with_zero(theta: np.ndarray, cov: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficients and their covariance with a coefficient fixed at zero put back at
+    index ``k``."""
+    return (np.insert(theta, k, 0.0),
+            np.insert(np.insert(cov, k, 0.0, axis=0), k, 0.0, axis=1))
 
 
 def _current(part: _Part) -> float:
@@ -256,8 +278,12 @@ def identify_vertical(recording: VerticalRecording, prior: Config) -> VerticalId
     train = [p.t < p.t[0] + (1.0 - HOLDOUT) * (p.t[-1] - p.t[0]) for p in parts]
     sigmas = [_fit(parts, train, kind, tau, 'pitch', True)[2] for tau in LAGS]
     tau = float(LAGS[int(np.argmin(sigmas))])
-    a, cov_a, sigma_q, cond_q, quad_q = _equation(parts, train, kind, tau, 'pitch')
-    b, cov_b, sigma_w, cond_w, quad_w = _equation(parts, train, kind, tau, 'heave')
+    a, cov_a, sigma_q, cond_q, quad_q, linear_q = _equation(parts, train, kind, tau, 'pitch')
+    b, cov_b, sigma_w, cond_w, quad_w, linear_w = _equation(parts, train, kind, tau, 'heave')
+    for name, kept in (('pitch_damping', linear_q), ('heave_damping', linear_w)):
+        if not kept:
+            warnings.append(f'{name} came out negative beside a significant quadratic '
+                            'damping: the damping is taken as all quadratic (0 written)')
     if not a[4] > Z95 * math.sqrt(cov_a[4, 4]):
         raise IdentificationError(
             f'the stern planes have no measurable effect on the pitch rate (gain {a[4]:.3g} '
@@ -313,7 +339,8 @@ def identify_vertical(recording: VerticalRecording, prior: Config) -> VerticalId
     config, reason = choose_weight(config, u)
     fit = {'pitch_residual_std': sigma_q, 'heave_residual_std': sigma_w,
            'pitch_condition': cond_q, 'heave_condition': cond_w,
-           'quadratic_pitch_damping': quad_q, 'quadratic_heave_damping': quad_w}
+           'quadratic_pitch_damping': quad_q, 'quadratic_heave_damping': quad_w,
+           'linear_pitch_damping': linear_q, 'linear_heave_damping': linear_w}
     return VerticalIdentification(config.vertical, coefficients, tau, disturbances, fit,
                                   validation, config, warnings, [reason, *reasons], windows)
 

@@ -420,6 +420,23 @@ def _vertical_recording(result):
                              command=v.delta, kind='fin')
 
 
+def test_a_pitch_damping_that_is_all_quadratic_is_identified():
+    # A plant without linear pitch damping (Prestero's REMUS has little: M_uq = -2 against
+    # M_qq = -188; on the 6-DOF REMUS of benchmarks/remus_6dof.py the fit gave -0.61): the
+    # linear term came out -0.06 and the recording was refused. Now refitted without it.
+    from auv_domp.vertical_identification import identify_vertical
+    prior = Config().replace(vertical__enabled=True, plant__input='fin', vertical__current=0.1,
+                             vertical__pitch_moment=1.5)
+    plant = prior.replace(plant__own_vertical=True, plant_vertical__pitch_damping=0.0,
+                          sim__duration=200.0, vertical__controller='zigzag')
+    result = identify_vertical(_vertical_recording(simulate(plant)), prior)
+    assert result.vertical.pitch_damping == 0.0 and not result.fit['linear_pitch_damping']
+    assert any(w.startswith('pitch_damping came out negative') for w in result.warnings)
+    assert result.refusal() is None
+    assert result.validation['pitch_rad']['median'] < 0.005  # measured 0.0005 rad
+    assert result.vertical.restoring == pytest.approx(prior.vertical.restoring, rel=0.05)
+
+
 def test_the_vertical_zigzag_identifies_the_ratios_and_an_mpc_run_is_refused():
     # The vertical identification without ROS (the bag path: test_ros_identification): a
     # vehicle with half the pitch inertia and damping, 0.7 of the stern gain and 1.5 of the
