@@ -25,21 +25,23 @@ The README's three commands, one plane at a time:
    with the vertical plane on).
 
 It prints the identified figures and the errors at the end of each hold. Measured (200 s
-each, two runs): held-out heading 0.016-0.018 rad and pitch 0.004 rad off (median); the
-stern-plane gain 3 % low, the restoring moment 7 % high, the pitch damping 66 % high (of
-Prestero's, as ratios to the pitch inertia); the identified file ends the hold under 1e-7 m
-off the line and 4e-7 m off the depth, pitch within 0.34 rad, roll up to 0.16 rad; the
-defaults, whose horizontal model is another vehicle's, 51 m off the line (the depth 0.004 m:
-the vertical defaults are Prestero's). ``--survey`` also flies ``config/survey3d.yaml``'s route
-with the identified file: every line ends within 3e-7 m in both planes, pitch within 0.343
-rad, 4 horizontal steps of 11600 fell back. A figure-printing script, not a timed test.
+each, two runs equal to the bit): held-out heading 0.011 rad and pitch 0.005 rad off
+(median); the stern-plane gain 6 % low, the restoring moment 3 % high, the pitch damping
+55 % high (of Prestero's, as ratios to the pitch inertia); the identified file ends the hold
+under 1e-9 m off the line and 2e-7 m off the depth, pitch within 0.341 rad, roll up to 0.17
+rad; the defaults, whose horizontal model is another vehicle's, 50 m off the line (the depth
+0.003 m: the vertical defaults are Prestero's). ``--survey`` also flies
+``config/survey3d.yaml``'s route with the identified file: every line ends within 3e-7 m in
+both planes, pitch within 0.343 rad, 5 horizontal steps of 11600 fell back. A
+figure-printing script, not a timed test.
 
 Why one plane at a time: with the PRBS and the zig-zag recorded at once (pitch swinging to
 0.43 rad, roll to 0.16) identify refused the horizontal fit, its held-out heading 0.10 rad
 off (median). The heading then also turns at ``q sin(roll) / cos(pitch)``, which the
 horizontal model does not have: 0.03 rad of it over the 10 s windows; the rest is the fit's
 (sway R^2 0.71 against 0.92), the zig-zag's heave and pitch entering sway and yaw. The
-vertical fit of that recording was taken (held-out pitch 0.017 rad).
+vertical fit of that recording was taken (held-out pitch 0.017 rad). (Measured with the
+roll added mass mistyped, -0.0141 for -0.0704 kg m^2; not repeated since.)
 """
 
 from __future__ import annotations
@@ -75,7 +77,7 @@ Y_VV, Y_RR, Y_UV, Y_VDOT, Y_RDOT, Y_UR, Y_WP, Y_PQ, Y_UUDR = (
     -1310.0, 0.632, -28.6, -35.5, 1.93, 5.22, 35.5, 1.93, 9.64)
 Z_WW, Z_QQ, Z_UW, Z_WDOT, Z_QDOT, Z_UQ, Z_VP, Z_RP, Z_UUDS = (
     -131.0, -0.632, -28.6, -35.5, -1.93, -5.22, -35.5, 1.93, -9.64)
-K_PP, K_PDOT, K_PROP = -0.130, -0.0141, -0.543
+K_PP, K_PDOT, K_PROP = -0.130, -0.0704, -0.543
 M_WW, M_QQ, M_UW, M_WDOT, M_QDOT, M_UQ, M_VP, M_RP, M_UUDS = (
     3.18, -188.0, 24.0, -1.93, -4.88, -2.0, -1.93, 4.86, -6.15)
 N_VV, N_RR, N_UV, N_VDOT, N_RDOT, N_UR, N_WP, N_PQ, N_UUDR = (
