@@ -577,8 +577,7 @@ def identify(recording: Recording, prior: Config,
     if not quadratic:  # not there, or not physical (negative damping): leave it out
         fit = _yaw_fit(parts, train, recording.kind, tau, False)
         theta, cov, sigma_r, cond_r, A_r, b_r = fit
-        theta = np.insert(theta, 2, 0.0)
-        cov = np.insert(np.insert(cov, 2, 0.0, axis=0), 2, 0.0, axis=1)
+        theta, cov = _with_zero(theta, cov, 2)
     phi, cov_s, sigma_v, cond_v, A_v, b_v = _sway_fit(parts, train)
     if max(cond_r, cond_v) > MAX_CONDITION:
         raise IdentificationError(
@@ -625,6 +624,13 @@ def identify(recording: Recording, prior: Config,
              'damping_correlation': _correlation(cov, 1, 2), 'turn_rate_rms': turn_rate},
         validation=validation, config=config, reasons=reasons, traces=traces,
         warnings=warnings)
+
+
+def _with_zero(theta: np.ndarray, cov: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The coefficients and their covariance with a coefficient fixed at zero put back at
+    index ``k``."""
+    return (np.insert(theta, k, 0.0),
+            np.insert(np.insert(cov, k, 0.0, axis=0), k, 0.0, axis=1))
 
 
 def _best_lag(parts: list[_Segment], masks, kind: str) -> float:

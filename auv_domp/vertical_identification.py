@@ -35,7 +35,7 @@ import numpy.typing as npt
 
 from auv_domp.config import Config, VerticalParams
 from auv_domp.control.vertical_mpc import largest_horizon, MAX_GROWTH, unstable_rate
-from auv_domp.identification import (_stack_segments, _trapezoids,
+from auv_domp.identification import (_stack_segments, _trapezoids, _with_zero,
                                      _lagged_integrals, _windows, Coefficient, held_command,
                                      held_out_starts, HOLDOUT, IdentificationError, lagged,
                                      LAGS, MIN_DURATION,
@@ -234,13 +234,6 @@ def _equation(parts, masks, kind: str, tau: float, equation: str):
         return (*_with_zero(theta, cov, k), sigma, cond, True, False)
     theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, False)
     return (*_with_zero(theta, cov, 2), sigma, cond, False, True)
-
-
-def _with_zero(theta: np.ndarray, cov: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """The coefficients and their covariance with a coefficient fixed at zero put back at
-    index ``k``."""
-    return (np.insert(theta, k, 0.0),
-            np.insert(np.insert(cov, k, 0.0, axis=0), k, 0.0, axis=1))
 
 
 def _current(part: _Part) -> float:
