@@ -79,6 +79,16 @@ def node_alone():
         rclpy.try_shutdown(context=context)
 
 
+@pytest.fixture
+def needs_compiler():
+    """Skips a test of the native step where it cannot be built (no C compiler, or
+    AUV_DOMP_NO_CODEGEN set): the Python path has tests of its own. With a compiler such a test
+    still asserts that the native step is the one used."""
+    from auv_domp.control.codegen import compiler
+    if compiler() is None:
+        pytest.skip('no C compiler: the native step is not built')
+
+
 @pytest.fixture(scope='session')
 def benchmark_script():
     """A loader of ``benchmarks/NAME.py`` as a module (the scripts are not a package)."""

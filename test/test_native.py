@@ -24,6 +24,7 @@ def pair(**changes):
     return native, ipopt
 
 
+@pytest.mark.usefixtures('needs_compiler')
 @pytest.mark.parametrize('Np, Nc, terminal', [
     (10, 10, 'none'), (20, 10, 'none'), (50, 50, 'none'), (15, 5, 'lqr')])
 def test_native_step_finds_the_ipopt_optimum_along_a_closed_loop(Np, Nc, terminal):
@@ -56,6 +57,7 @@ def test_an_impossible_budget_fails_and_falls_back():
     assert step.N == 0.0
 
 
+@pytest.mark.usefixtures('needs_compiler')
 def test_a_speed_change_needs_no_new_library(tmp_path, monkeypatch):
     monkeypatch.setenv('AUV_DOMP_CACHE', str(tmp_path))
     native = Mpc(CONFIG.mpc, CONFIG.vehicle)
@@ -88,6 +90,7 @@ def test_the_compiler_runs_at_the_lowest_cpu_priority(tmp_path, monkeypatch):
     assert int((tmp_path / 'niceness').read_text()) == codegen.COMPILE_NICENESS == 19
 
 
+@pytest.mark.usefixtures('needs_compiler')
 def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
     config = CONFIG.replace(mpc__rti=True)
     rti, converged = Mpc(config.mpc, config.vehicle), Mpc(CONFIG.mpc, CONFIG.vehicle)

@@ -40,6 +40,7 @@ def test_condensed_solver_finds_the_nlp_optimum_under_the_rate_limit(solver):
     assert steps[0] == pytest.approx(rate.step)
 
 
+@pytest.mark.usefixtures('needs_compiler')
 @pytest.mark.parametrize('Np, Nc, known', [
     (10, 10, True), (50, 10, True), (50, 50, True), (50, 50, False)])
 def test_the_native_step_under_the_rate_limit_is_ipopts_along_a_closed_loop(Np, Nc, known):

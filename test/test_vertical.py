@@ -152,16 +152,14 @@ def test_a_changed_envelope_reaches_the_next_step():
     assert np.max(np.abs(plans[(-1e9, 2.0)] - plans[(-1e9, 1e9)])) > 1.0
 
 
+@pytest.mark.usefixtures('needs_compiler')
 @pytest.mark.parametrize('rate', [0.0, 0.05])
 def test_the_native_vertical_step_is_the_python_solvers(monkeypatch, rate):
     # One native call (the horizontal plane's step with [u, theta_p] and the soft bounds; under
     # the stern rate limit the moves as its QP's variables) against the Python-driven condensed
     # solver: the same plans (measured 5e-11 N m; 7e-11 N m under the rate limit).
-    from auv_domp.control.codegen import compiler
     params = dataclasses.replace(VERTICAL, stern_rate_limit=rate)
     native = VerticalMpc(params)
-    if compiler() is None:
-        pytest.skip('no C compiler: the Python path only')
     monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
     python = VerticalMpc(params)
     assert native.uses_native and not python.uses_native
