@@ -31,7 +31,7 @@ import dataclasses
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -471,14 +471,15 @@ def _least_squares(A: Array, b: Array, overlap: int = 1
     return theta, cov, math.sqrt(sigma2), float(np.linalg.cond(As))
 
 
-def _yaw_fit(parts, masks, kind: str, tau: float, quadratic: bool):
+def _yaw_fit(parts, masks, kind: str, tau: float, quadratic: bool, linear: bool = True):
     cols, rises = [], []
     for part, mask in zip(parts, masks):
         L, dt = _window_length(part), part.dt
         drive = _lagged_integrals(part.command, dt, tau)
         if kind == 'fin':
             drive = drive * (0.5 * (part.u[1:] + part.u[:-1])) ** 2
-        terms = [part.u * part.v, -part.r] + ([-np.abs(part.r) * part.r] if quadratic else [])
+        terms = [part.u * part.v] + ([-part.r] if linear else []) \
+            + ([-np.abs(part.r) * part.r] if quadratic else [])
         columns = [_windows(_trapezoids(term, dt), L) for term in terms]
         columns.append(_windows(drive, L))
         columns.append(np.full(part.t.size - L, L * dt))
@@ -572,12 +573,13 @@ def identify(recording: Recording, prior: Config,
     if actuator['reached']:
         parts = _clipped(parts, actuator['value'])
         tau = _best_lag(parts, train, recording.kind)
-    theta, cov, sigma_r, cond_r, A_r, b_r = _yaw_fit(parts, train, recording.kind, tau, True)
-    quadratic = theta[2] > Z95 * math.sqrt(cov[2, 2])
-    if not quadratic:  # not there, or not physical (negative damping): leave it out
-        fit = _yaw_fit(parts, train, recording.kind, tau, False)
-        theta, cov, sigma_r, cond_r, A_r, b_r = fit
-        theta, cov = _with_zero(theta, cov, 2)
+    (theta, cov, sigma_r, cond_r, A_r, b_r), quadratic, linear = damping_fit(
+        lambda quadratic, linear: _yaw_fit(parts, train, recording.kind, tau, quadratic,
+                                           linear), linear=1)
+    if not linear:
+        warnings.append('yaw_damping came out negative beside a significant quadratic '
+                        'damping: the damping is taken as all quadratic (its floor written, '
+                        '1e-6 of the yaw inertia)')
     phi, cov_s, sigma_v, cond_v, A_v, b_v = _sway_fit(parts, train)
     if max(cond_r, cond_v) > MAX_CONDITION:
         raise IdentificationError(
@@ -620,10 +622,30 @@ def identify(recording: Recording, prior: Config,
         fit={'sway_residual_std': sigma_v, 'yaw_residual_std': sigma_r,
              'sway_r2': _r2(b_v, sigma_v, A_v.shape[1]),
              'yaw_r2': _r2(b_r, sigma_r, A_r.shape[1]),
-             'quadratic_yaw_damping': bool(quadratic),
+             'quadratic_yaw_damping': bool(quadratic), 'linear_yaw_damping': bool(linear),
              'damping_correlation': _correlation(cov, 1, 2), 'turn_rate_rms': turn_rate},
         validation=validation, config=config, reasons=reasons, traces=traces,
         warnings=warnings)
+
+
+def damping_fit(fit: Callable[[bool, bool], tuple], linear: int, quadratic: int = 2
+                ) -> tuple[tuple, bool, bool]:
+    """An equation's regression ``fit(quadratic, linear) -> (theta, cov, ...)`` (each flag:
+    with that damping term) with its quadratic damping where the data show it (significant
+    and positive), else without; beside a quadratic damping kept, a linear one fitted below
+    zero is a damping that is all quadratic (the data cannot split the two where the linear
+    one is small: Prestero's REMUS, N_r = -3.5 against N_rr = -94 fitted with the depth held,
+    M_uq = -2 against M_qq = -188), refitted without it. A term left out is put back as zero
+    at its index (``linear``, ``quadratic``) of theta. Returns the fit, whether the quadratic
+    and the linear damping are kept."""
+    theta, cov, *rest = fit(True, True)
+    if theta[quadratic] > Z95 * math.sqrt(max(cov[quadratic, quadratic], 0.0)):
+        if theta[linear] >= 0.0:
+            return (theta, cov, *rest), True, True
+        theta, cov, *rest = fit(True, False)
+        return (*_with_zero(theta, cov, linear), *rest), True, False
+    theta, cov, *rest = fit(False, True)
+    return (*_with_zero(theta, cov, quadratic), *rest), False, True
 
 
 def _with_zero(theta: np.ndarray, cov: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -697,8 +719,9 @@ def _coefficients(theta, cov, phi, cov_s, kind: str, pv: VehicleParams):
     for name, index, unit in (('c_v', 0, 'kg'), ('d33', 1, 'kg m^2/s'),
                               ('d33q', 2, 'kg m^2/rad')):
         out[name] = Coefficient(theta[index] * m33, ci(cov[index, index], m33), unit)
-    out['yaw_time_constant'] = Coefficient(1.0 / theta[1], ci(cov[1, 1], 1.0 / theta[1] ** 2),
-                                           's')
+    if theta[1] > 0.0:  # (none where the damping is all quadratic: it depends on the rate)
+        out['yaw_time_constant'] = Coefficient(1.0 / theta[1],
+                                               ci(cov[1, 1], 1.0 / theta[1] ** 2), 's')
     out['sway_time_constant'] = Coefficient(1.0 / phi[0], ci(cov_s[0, 0], 1.0 / phi[0] ** 2),
                                             's')
     return out, m33

@@ -35,7 +35,7 @@ import numpy.typing as npt
 
 from auv_domp.config import Config, VerticalParams
 from auv_domp.control.vertical_mpc import largest_horizon, MAX_GROWTH, unstable_rate
-from auv_domp.identification import (_stack_segments, _trapezoids, _with_zero,
+from auv_domp.identification import (_stack_segments, _trapezoids, damping_fit,
                                      _lagged_integrals, _windows, Coefficient, held_command,
                                      held_out_starts, HOLDOUT, IdentificationError, lagged,
                                      LAGS, MIN_DURATION,
@@ -219,21 +219,13 @@ def _fit(parts, masks, kind: str, tau: float, equation: str, quadratic: bool,
 
 
 def _equation(parts, masks, kind: str, tau: float, equation: str):
-    """The fit with its quadratic damping when the data show it (significant and positive),
-    else without (its coefficient zero): (theta, cov, sigma, cond, quadratic kept, linear
-    kept). Beside a quadratic damping kept, a linear one fitted below zero is a damping that
-    is all quadratic (the data cannot split the two where the linear one is small: Prestero's
-    REMUS, M_uq = -2 against M_qq = -188): refitted without it (its coefficient zero)."""
-    theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, True)
-    if theta[2] > Z95 * math.sqrt(max(cov[2, 2], 0.0)):
-        k = LINEAR_DAMPING[equation]
-        if theta[k] >= 0.0:
-            return theta, cov, sigma, cond, True, True
-        theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, True,
-                                             linear=False)
-        return (*_with_zero(theta, cov, k), sigma, cond, True, False)
-    theta, cov, sigma, cond, _, _ = _fit(parts, masks, kind, tau, equation, False)
-    return (*_with_zero(theta, cov, 2), sigma, cond, False, True)
+    """The pitch or heave equation's fit, its dampings chosen by
+    :func:`auv_domp.identification.damping_fit`: (theta, cov, sigma, cond, quadratic kept,
+    linear kept)."""
+    (theta, cov, sigma, cond, _, _), quadratic, linear = damping_fit(
+        lambda quadratic, linear: _fit(parts, masks, kind, tau, equation, quadratic, linear),
+        LINEAR_DAMPING[equation])
+    return theta, cov, sigma, cond, quadratic, linear
 
 
 def _current(part: _Part) -> float:

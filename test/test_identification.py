@@ -253,12 +253,17 @@ def test_a_yaw_damping_that_is_all_quadratic_is_plausible_at_the_recorded_turn_r
     with pytest.raises(IdentificationError, match=r'yaw time constant .* = 1e\+06 s'):
         check_plausible(vehicle, 0.05)  # no turns recorded: the linear term alone
     # The same through identify, on a plant of this package with the linear yaw damping
-    # 1e-3 and the quadratic 40: the linear term is fitted at -5.5 and the file written
-    # (held-out heading 0.022 rad); refused before the turn rate was taken.
+    # 1e-3 and the quadratic 40: refused before the turn rate was taken. The linear term,
+    # fitted at -5.5 beside the quadratic, is left out and the rest refitted, as the
+    # vertical fit does (damping_fit): held-out heading 0.0012 rad; 0.022 rad with it kept
+    # at the floor after the fit (the Munk ratio 0.087 for 0, now 0.011).
     plant = RECORDING.replace(plant_vehicle__yaw_damping=1e-3,
                               plant_vehicle__yaw_damping_quadratic=40.0, sim__duration=150.0)
     result = identify(record(plant), RECORDING)
-    assert result.coefficients['d33'].value < 0.0 and result.refusal() is None
+    assert result.refusal() is None
+    assert result.coefficients['d33'].value == 0.0 and not result.fit['linear_yaw_damping']
+    assert result.validation['heading_rad']['median'] < 0.004
+    assert any('yaw_damping came out negative' in w for w in result.warnings)
 
 
 def test_a_model_far_off_on_held_out_data_is_not_written_without_force(prbs):
