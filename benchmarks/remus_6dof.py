@@ -141,7 +141,7 @@ def rk4(s: np.ndarray, dt: float, *inputs) -> np.ndarray:
 # -- The plant node ----------------------------------------------------------------------------
 
 def remus_plant(context, duration: float, speed: float, start: tuple[float, float],
-                depth: float, current: tuple[float, float, float]):
+                depth: float, current: tuple[float, float, float], recorded: bool = False):
     """The REMUS as ``plant_node`` for ``duration`` s of sim time at ``speed`` m/s, starting
     at ``start`` (odom x, y; m) heading along x at ``depth`` m, in ``current`` (odom x, y,
     z up; m/s):
@@ -149,8 +149,11 @@ def remus_plant(context, duration: float, speed: float, start: tuple[float, floa
     water), ``/clock``, ``joint_states``; fin angles from ``rudder_angle`` and
     ``stern_angle`` (the package's signs are Prestero's: positive rudder turns to port,
     positive stern plane pitches the nose down); in the rclpy ``context``. Paused at t = 0
-    until ``mpc_node/ready``; then each period waits for both commands answering the last
-    odometry."""
+    until ``mpc_node/ready`` (and where ``recorded``, ``recorder_node/ready``, as ``auv-domp
+    run --bag`` waits: without it a recorder that matched the odometry late missed the
+    recording's first 29 s, and identify fitted another model; the recorder is ready once it
+    has the odometry and both commands of t = 0); then each period waits for both commands
+    answering the last odometry."""
     from builtin_interfaces.msg import Time
     from nav_msgs.msg import Odometry
     from rclpy.node import Node
@@ -179,8 +182,9 @@ def remus_plant(context, duration: float, speed: float, start: tuple[float, floa
                 self.create_subscription(JointState, topic,
                                          lambda msg, k=k, j=joint: self.on_fin(msg, k, j),
                                          qos.COMMAND)
-            self.ready = self.create_client(Trigger, 'mpc_node/ready')
-            self.last_publish = 0.0
+            self.gates = [self.create_client(Trigger, f'{name}/ready') for name in
+                          ('mpc_node', 'recorder_node')[:2 if recorded else 1]]
+            self.last_publish = self.last_asked = 0.0
 
         def on_fin(self, msg, k: int, joint: str) -> None:
             if joint in msg.name:
@@ -200,10 +204,14 @@ def remus_plant(context, duration: float, speed: float, start: tuple[float, floa
         def wait_for_the_controller(self) -> None:
             if min(self.answered) < 0.0:
                 return
-            if self.asked is None and self.ready.service_is_ready():
-                self.asked = self.ready.call_async(Trigger.Request())
+            gate = self.gates[0]  # each in turn, until every one has said ready
+            if (self.asked is None and gate.service_is_ready()
+                    and time.monotonic() - self.last_asked > 0.1):
+                self.asked, self.last_asked = gate.call_async(Trigger.Request()), time.monotonic()
             elif self.asked is not None and self.asked.done():
-                self.running, self.asked = self.asked.result().success, None
+                if self.asked.result().success:
+                    self.gates.pop(0)
+                self.running, self.asked = not self.gates, None
 
         def advance(self) -> None:
             command = np.clip(self.command, -FIN_MAX, FIN_MAX)
@@ -269,8 +277,9 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
     procs = []
     if bag is not None:
         procs.append(_node(folder, 'recorder_node', '--output', str(bag), '--params-text',
-                           str(params_file), '--topics', *topics.loop_topics(config),
-                           '--ready-after', topics.ODOM, '--ros-args', '-p',
+                           str(params_file), '--topics', *recorded(config),
+                           '--ready-after', topics.ODOM, topics.RUDDER_ANGLE,
+                           topics.STERN_ANGLE, '--ros-args', '-p',
                            'use_sim_time:=true'))
     procs += [_node(folder, name, '--ros-args', '--params-file', str(params_file), '-p',
                     'use_sim_time:=true') for name in ('observer_node', 'mpc_node')]
@@ -278,7 +287,8 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
     rclpy.init(context=context)
     try:
         from rclpy.executors import SingleThreadedExecutor
-        plant = remus_plant(context, duration, config.vehicle.u, start, depth, current)
+        plant = remus_plant(context, duration, config.vehicle.u, start, depth, current,
+                            recorded=bag is not None)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(plant)
         stalled = time.monotonic()
@@ -300,6 +310,13 @@ def fly(params: Path, settings: list[str], duration: float, folder: Path,
             except subprocess.TimeoutExpired:
                 proc.kill()
         rclpy.try_shutdown(context=context)
+
+
+def recorded(config) -> list[str]:
+    """The loop's topics that this loop has: not the plant's truth (the REMUS has no
+    disturbance of the package's model), which the recorder would wait for."""
+    return [name for name in topics.loop_topics(config)
+            if name not in (topics.TRUTH_CURRENT, topics.TRUTH_WRENCH)]
 
 
 def _node(folder: Path, name: str, *args: str) -> subprocess.Popen:
