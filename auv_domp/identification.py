@@ -634,8 +634,9 @@ def damping_fit(fit: Callable[[bool, bool], tuple], linear: int, quadratic: int 
     with that damping term) with its quadratic damping where the data show it (significant
     and positive), else without; beside a quadratic damping kept, a linear one fitted below
     zero is a damping that is all quadratic (the data cannot split the two where the linear
-    one is small: Prestero's REMUS, N_r = -3.5 against N_rr = -94 fitted with the depth held,
-    M_uq = -2 against M_qq = -188), refitted without it. A term left out is put back as zero
+    one is small at the recorded rates: Prestero's REMUS, in yaw -N_ur u = 3.7 against
+    |N_rr r| = 18 at a PRBS's 0.19 rad/s, in pitch M_uq = -2 against M_qq = -188), refitted
+    without it. A term left out is put back as zero
     at its index (``linear``, ``quadratic``) of theta. Returns the fit, whether the quadratic
     and the linear damping are kept."""
     theta, cov, *rest = fit(True, True)
