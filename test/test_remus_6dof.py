@@ -1,5 +1,6 @@
-"""benchmarks/remus_6dof.py's vehicle and figures, without ROS: the signs its plant node
-relies on (the package's fin signs are Prestero's) and the line ends it reports."""
+"""benchmarks/remus_6dof.py's vehicle and figures: the signs its plant node relies on (the
+package's fin signs are Prestero's) and the line ends it reports, without ROS; and, in one
+rclpy process, that its plant waits for the recorder."""
 
 import math
 
@@ -49,3 +50,49 @@ def test_a_line_end_is_taken_before_the_switch(remus):
                                  np.array([10.0, 10.0, 10.0]), 50.0)
     assert rows == [{'leg': 0, 't': 450.0, 'e': pytest.approx(0.2),
                      'e_z': pytest.approx(0.1)}]
+
+
+@pytest.mark.ros
+def test_the_plant_waits_for_the_recorder_before_it_moves(remus):
+    # A recorder that matched the odometry late missed a recording's first 29 s, and identify
+    # fitted what was left: with a bag, the plant starts only once recorder_node/ready (as
+    # mpc_node/ready) has said so, as auv-domp run --bag does.
+    import time
+
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from std_srvs.srv import Trigger
+
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    ready = {'mpc_node': True, 'recorder_node': False}
+    nodes = []
+    try:
+        plant = remus.remus_plant(context, 10.0, 2.0, (0.0, 0.0), 10.0, (0.0, 0.0, 0.0),
+                                  recorded=True)
+        services = rclpy.create_node('services', context=context)
+        nodes += [plant, services]
+        for name in ready:
+            services.create_service(
+                Trigger, f'{name}/ready',
+                lambda request, response, name=name: Trigger.Response(success=ready[name]))
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(plant)
+        executor.add_node(services)
+        plant.answered = [0.0, 0.0]  # both commands of t = 0 received
+
+        def spin(seconds):
+            end = time.monotonic() + seconds
+            while time.monotonic() < end and not plant.running:
+                executor.spin_once(timeout_sec=0.01)
+                plant.tick()
+
+        spin(2.0)
+        assert not plant.running and plant.t == 0.0
+        ready['recorder_node'] = True
+        spin(10.0)
+        assert plant.running
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
