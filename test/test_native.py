@@ -120,11 +120,37 @@ def test_without_a_compiler_the_python_path_finds_the_ipopt_optimum(monkeypatch)
         x = a.x_pred[1]
 
 
+@pytest.mark.parametrize('status, retried', [('Maximum_Iterations_Exceeded', True),
+                                             ('time budget exceeded', False)])
+def test_a_failed_warm_start_is_followed_by_the_cold_ones(monkeypatch, status, retried):
+    # At a leg switch the warm start's QP failed where a cold one converges (the test below:
+    # 1 fallback with the warm start alone, in the native step): a step whose warm start
+    # fails, other than at the time budget, tries the cold ones. The Python path's policy,
+    # its warm solve made to fail.
+    monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
+    mpc = Mpc(CONFIG.mpc, CONFIG.vehicle)
+    first = mpc.step(X0, W)
+    solver, starts = mpc._condensed, []
+    real = solver.solve
+
+    def warm_fails(x0, w, x_t, N_t, U0, *args):
+        starts.append(U0)
+        if len(starts) == 1:
+            return U0, np.zeros((solver.Np + 1, 4)), False, 50, status, np.inf
+        return real(x0, w, x_t, N_t, U0, *args)
+
+    monkeypatch.setattr(solver, 'solve', warm_fails)
+    step = mpc.step(first.x_pred[1], W)
+    assert step.success == retried and len(starts) == (4 if retried else 1)
+
+
 def test_the_turns_of_an_identified_file_converge_with_the_exact_hessian():
     # The file identify wrote for a 6-DOF REMUS (benchmarks/remus_6dof.py: Ts 0.1 s, Np 100,
     # Nc 10, the yaw damping mostly quadratic) in a U-turn of the 3-D survey's route: with
     # Gauss-Newton alone 48 of its 1500 steps fell back at the 50 iterations (a large
-    # residual: the turn); with the exact Hessian from the fourth iteration (EXACT_FROM), 1.
+    # residual: the turn); with the exact Hessian from the fourth iteration (EXACT_FROM), 1,
+    # the leg switch's QP from the warm start; with the cold starts tried where the warm one
+    # fails, none.
     from auv_domp.simulator import simulate
     config = Config().replace(
         vehicle__coefficients='direct', vehicle__sway_mass=66.0, vehicle__yaw_inertia=66.0,
@@ -137,5 +163,5 @@ def test_the_turns_of_an_identified_file_converge_with_the_exact_hessian():
         plant__initial_pose=[450.0, 0.0, 0.0], plant__current=[0.0, 0.3],
         plant__sway_force=0.0, sim__duration=150.0)
     run = simulate(config)
-    assert np.count_nonzero(run.fallbacks) <= 5, np.flatnonzero(run.fallbacks)
+    assert np.count_nonzero(run.fallbacks) == 0, np.flatnonzero(run.fallbacks)
     assert abs(run.metrics()['final']['e']) < 1e-3

@@ -455,17 +455,25 @@ class CondensedSolver:
                    rate: RateLimit | None = None, bounds: tuple[Array, Array] | None = None
                    ) -> tuple[Array, Array, bool, int, str]:
         """:meth:`solve` warm from the ``previous`` solution (Nc,) shifted by one period, the
-        last input held; or, without one, cold from zero and from both saturations, keeping
-        the cheapest converged solution: over long horizons the problem is not convex, and
-        from a zero guess alone the paper's first step (Np = 50, Nc = 10) ended in a local
-        minimum twice as costly as IPOPT's.
+        last input held; or, without one or where the warm start fails (other than at the
+        time budget), cold from zero and from both saturations, keeping the cheapest
+        converged solution: over long horizons the problem is not convex, and from a zero
+        guess alone the paper's first step (Np = 50, Nc = 10) ended in a local minimum twice
+        as costly as IPOPT's. (A warm start fails at a leg switch 50 m off the new leg with
+        the last torque held for 90 stages; the cold one converges there, as the next step's
+        would.) The native step does the same (``sqp_step.c``).
 
         Returns U (Nc,), X (Np + 1, 4), success, iterations (of every start), status text.
         """
-        guesses = ([np.concatenate((previous[1:], previous[-1:]))] if previous is not None
-                   else [np.zeros(self.Nc), np.full(self.Nc, -N_max), np.full(self.Nc, N_max)])
+        cold = [np.zeros(self.Nc), np.full(self.Nc, -N_max), np.full(self.Nc, N_max)]
+        guesses = [np.concatenate((previous[1:], previous[-1:]))] if previous is not None \
+            else cold
         results = [self.solve(x0, w, x_t, N_t, U0, u, N_max, deadline, rate, bounds)
                    for U0 in guesses]
+        if previous is not None and not results[0][2] and not results[0][4].startswith(
+                'time budget'):
+            results += [self.solve(x0, w, x_t, N_t, U0, u, N_max, deadline, rate, bounds)
+                        for U0 in cold]
         converged = [r for r in results if r[2]] or results
         U, X, success, _, status, _ = min(converged, key=lambda r: r[5])
         return U, X, success, sum(r[3] for r in results), status

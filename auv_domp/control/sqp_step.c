@@ -885,6 +885,7 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
 
   double cost = 0.0, kkt = 0.0, best_cost = INFINITY, best_kkt = 0.0;
   int iterations = 0, total = 0, status = MAX_ITER, best_status = -1;
+  double best_X[NX * (Np + 1)];
   if (warm) {
     /* The previous inputs shifted by one period, the last one held. */
     memmove(U, U + 1, sizeof(double) * (Nc - 1));
@@ -897,11 +898,13 @@ int auv_domp_step(const double *cfg, const double *x0, const double *w, const do
     total = iterations;
     best_status = status; best_cost = cost; best_kkt = kkt;
     memcpy(best_U, U, sizeof(double) * Nc);
-  } else {
+    memcpy(best_X, X, sizeof(best_X));
+  }
+  if (!warm || (best_status != OK && best_status != BUDGET && !p.rti)) {
     /* Cold start: zero and both saturations, the cheapest converged one kept (the problem
-     * is not convex over long horizons). */
+     * is not convex over long horizons); also where the warm start failed (a leg switch 50
+     * m off the new leg, its last torque held for 90 stages), as the next step would. */
     const double starts[3] = {0.0, -N_max, N_max};
-    double best_X[NX * (Np + 1)];
     for (int s = 0; s < 3; ++s) {
       for (int i = 0; i < Nc; ++i) guess[i] = starts[s];
       memset(p.lam_hi, 0, sizeof(double) * Nc);
