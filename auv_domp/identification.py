@@ -636,9 +636,8 @@ def damping_fit(fit: Callable[[bool, bool], tuple], linear: int, quadratic: int 
     zero is a damping that is all quadratic (the data cannot split the two where the linear
     one is small at the recorded rates: Prestero's REMUS, in yaw -N_ur u = 3.7 against
     |N_rr r| = 18 at a PRBS's 0.19 rad/s, in pitch M_uq = -2 against M_qq = -188), refitted
-    without it. A term left out is put back as zero
-    at its index (``linear``, ``quadratic``) of theta. Returns the fit, whether the quadratic
-    and the linear damping are kept."""
+    without it. A term left out is put back as zero at its index (``linear``, ``quadratic``)
+    of theta. Returns the fit, whether the quadratic and the linear damping are kept."""
     theta, cov, *rest = fit(True, True)
     if theta[quadratic] > Z95 * math.sqrt(max(cov[quadratic, quadratic], 0.0)):
         if theta[linear] >= 0.0:

@@ -44,6 +44,10 @@ QP_TOLERANCE = 1e-8
 NOT_FINITE = 'non-finite prediction'
 """Status of a solve whose prediction overflowed (the native step's text for it)."""
 
+BUDGET_EXCEEDED = 'time budget exceeded'
+"""Status of a solve stopped at ``mpc.time_budget`` (the native step's text for it); such a
+step tries no cold start after its warm one."""
+
 STEP_TOLERANCE = 1e-6
 """Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
 the 1e-2 N m agreement asked of the solvers)."""
@@ -395,7 +399,7 @@ class CondensedSolver:
         cost, grad, hess, X, d, kkt = values
         for iteration in range(1, self.max_iter + 1):
             if deadline is not None and time.perf_counter() > deadline:
-                return U, X, False, iteration, 'time budget exceeded', cost
+                return U, X, False, iteration, BUDGET_EXCEEDED, cost
             lower, upper = -N_max - U, N_max - U
             exact = self._exact_hessian(iteration, x0, w, x_t, N_t, U, u, bounds)
             if exact is not None:  # the QP again with it (the fused step was Gauss-Newton's)
@@ -470,8 +474,7 @@ class CondensedSolver:
             else cold
         results = [self.solve(x0, w, x_t, N_t, U0, u, N_max, deadline, rate, bounds)
                    for U0 in guesses]
-        if previous is not None and not results[0][2] and not results[0][4].startswith(
-                'time budget'):
+        if previous is not None and not results[0][2] and results[0][4] != BUDGET_EXCEEDED:
             results += [self.solve(x0, w, x_t, N_t, U0, u, N_max, deadline, rate, bounds)
                         for U0 in cold]
         converged = [r for r in results if r[2]] or results

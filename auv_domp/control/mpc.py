@@ -37,7 +37,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.linalg
 
-from auv_domp.control.condensed import CondensedSolver, EXACT_FROM, RateLimit
+from auv_domp.control.condensed import BUDGET_EXCEEDED, CondensedSolver, EXACT_FROM, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
 from auv_domp.model import (discrete_model, linearise, NX, steady_state,
                             steady_state_function)
@@ -205,7 +205,7 @@ class Mpc:
         budget = self.params.time_budget
         if success and budget > 0 and solve_time > budget:
             # The solvers stop at the budget where they can; a late answer counts as failed.
-            success, status = False, f'time budget exceeded ({solve_time * 1e3:.3f} ms)'
+            success, status = False, f'{BUDGET_EXCEEDED} ({solve_time * 1e3:.3f} ms)'
             self._U, self._warm = None, False
         if success:
             self._plan = N_pred

@@ -33,7 +33,7 @@ import numpy.typing as npt
 
 from auv_domp.control.codegen import (build_library, BuildFailed, cache_dir, compiler,
                                       generate)
-from auv_domp.control.condensed import NOT_FINITE, RateLimit
+from auv_domp.control.condensed import BUDGET_EXCEEDED, NOT_FINITE, RateLimit
 from auv_domp.model import NX
 
 Array = npt.NDArray[np.float64]
@@ -47,7 +47,7 @@ this in every torque, N m (a ten-thousandth of the 1e-2 N m agreement asked of t
 solvers; against IPOPT the answers agree to about 1e-6 N m)."""
 
 STATUS = {0: 'Solve_Succeeded', 1: 'Maximum_Iterations_Exceeded', 2: 'QP did not converge',
-          3: 'line search failed', 4: 'time budget exceeded', 5: NOT_FINITE}
+          3: 'line search failed', 4: BUDGET_EXCEEDED, 5: NOT_FINITE}
 """Status texts of the native step, as the other solvers report them."""
 
 DRIVER = Path(__file__).with_name('sqp_step.c')
