@@ -77,6 +77,14 @@ def subscriptions(config: Any) -> dict[str, tuple[str, ...]]:
     }
 
 
+def recording_starts_after(config: Any) -> tuple[str, ...]:
+    """The topics a recorder of the loop under ``config`` must have had a message on before the
+    paused plant starts (``recorder_node --ready-after``): its odometry and the commands
+    answering it, the torque and what the plant takes (the fin angles identify reads: one of
+    t = 0 missing from the bag, the fit would differ from run to run)."""
+    return tuple(dict.fromkeys((ODOM, RUDDER_TORQUE, *subscriptions(config)['plant_node'])))
+
+
 def expected_subscribers(config: Any, own: tuple[str, ...] = (),
                          listeners: int = 0) -> dict[str, int]:
     """How many subscribers each topic has once the loop is up: the nodes'

@@ -14,3 +14,15 @@ def test_the_plant_of_a_run_waits_a_second_for_each_answer():
     # A longer wait configured is kept; the parameter's range bounds it.
     assert lockstep_ticks(config.replace(ros__command_wait=900), 1.0) == 900
     assert lockstep_ticks(config, 100.0) == 1000
+
+
+def test_the_recording_starts_once_it_has_the_commands_the_plant_takes():
+    # The recorder is ready (and the paused plant of auv-domp run --bag starts) after a message
+    # on each of these: with the fin angle as the plant's input, the angle identify reads,
+    # whose command of t = 0 could otherwise be missing from the bag (a late match; seen in
+    # benchmarks/remus_6dof.py, whose fits then differed from run to run).
+    from auv_domp import topics
+    assert topics.recording_starts_after(Config()) == (topics.ODOM, topics.RUDDER_TORQUE)
+    fin = Config().replace(plant__input='fin', vertical__enabled=True)
+    assert topics.recording_starts_after(fin) == (
+        topics.ODOM, topics.RUDDER_TORQUE, topics.RUDDER_ANGLE, topics.STERN_ANGLE)

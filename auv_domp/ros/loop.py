@@ -218,9 +218,8 @@ def run_loop(config: Config, duration: float, speed: float,
                      '--params-text', str(params_file),
                      '--topics', *topics.loop_topics(config), '--custom',
                      f'auv_domp.run_duration={duration!r}',
-                     # The paused plant's odometry and the commands answering it.
-                     '--ready-after', topics.ODOM, topics.RUDDER_TORQUE, '--ros-args', '-p',
-                     'use_sim_time:=true'], logs[RECORDER])
+                     '--ready-after', *topics.recording_starts_after(config),
+                     '--ros-args', '-p', 'use_sim_time:=true'], logs[RECORDER])
             if foxglove is not None:
                 procs[VIEWER] = _popen([sys.executable, '-m', f'auv_domp.ros.{VIEWER}',
                                         '--port', str(foxglove),
