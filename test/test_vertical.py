@@ -364,17 +364,16 @@ def test_a_vertical_horizon_single_shooting_cannot_hold_is_refused_by_name():
 
 
 @pytest.mark.parametrize('native', [True, False])
-def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does(monkeypatch, native):
+def test_the_long_horizon_path_bounds_the_plan_as_ipopt_does(monkeypatch, request, native):
     # Np * Nc = 420 > FUSED_LIMIT: without a C compiler the rollout evaluation, its soft
     # bounds in NumPy and its exact Hessian (MX, from the fourth iteration: Gauss-Newton alone
     # does not converge here with one RK4 step a period); the native step beside it. (Np = 50
     # at 0.2 s fails: 10 s of the unstable pitch mode, e^15, is beyond single shooting.)
-    if not native:
+    if native:
+        request.getfixturevalue('needs_compiler')
+    else:
         monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
     params = Config().replace(vertical__Np=30, vertical__Nc=14).vertical
-    from auv_domp.control.codegen import compiler
-    if native and compiler() is None:
-        pytest.skip('no C compiler: the Python path only')
     assert VerticalMpc(params).uses_native == native
     w = np.array([0.0, 0.0, 0.0, 0.5 / VERTICAL.pitch_inertia])
     reference, step = ipopt_plan(np.array([1.0, 0.0, 0.0, 0.0]), w, 0.0, (-1e9, 0.5), params)
