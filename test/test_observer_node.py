@@ -144,6 +144,47 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     assert published[-1][0] == round(2 * PERIOD, 9) and node._deferred is None
 
 
+def test_samples_that_go_on_from_the_last_after_a_stall_are_booked_in_order(node):
+    # The node stalled (or the samples' delivery did) for longer than the odometry timeout,
+    # and the samples then come on from the last stamp: late, not a silent source. They are
+    # booked in order with the commands that came meanwhile, not taken for a new start
+    # (which threw those commands away: 70 intervals of a stalled node booked the newest).
+    import time
+    node, published = node
+    node.config = node.config.replace(safety__odom_timeout=0.07)  # over a period (0.05 s)
+    node._on_odom(odom(0))
+    for k, N in enumerate([1.0, 2.0, 3.0]):
+        node._on_torque(torque(k, N))
+        if k == 2:
+            time.sleep(0.15)               # no odometry for twice the timeout
+        node._on_odom(odom(k + 1))
+    assert node.observer.resets == 0
+    np.testing.assert_allclose(published[-1][1], reference([1.0, 2.0, 3.0])[-1], rtol=1e-12)
+
+
+@pytest.mark.parametrize('source', ['command', 'feedback'])
+def test_inputs_taken_long_before_their_odometry_are_all_booked(source):
+    # A node that fell behind can take one topic's queue ahead of the odometry's (up to
+    # qos.OBSERVER_QUEUE samples): each interval still finds its own command or report.
+    # Keeping 50, 9 (commands) and 10 (reports) of 60 booked another input.
+    context, node, published = feedback_node()
+    node.feedback = source == 'feedback'
+    try:
+        node._on_odom(odom(0))
+        inputs = [0.01 * (k % 7) for k in range(60)]
+        for k, delta in enumerate(inputs):
+            node._on_torque(torque(k, CONFIG.vehicle.fin_torque(delta, CONFIG.vehicle.u)))
+            node._on_fin(conversions.fin_command(delta, (k + 1) * PERIOD, 'base_link'))
+        for k in range(60):
+            node._on_odom(odom(k + 1))
+        assert (node.feedback_fallbacks, node.newest_commands) == (0, 0)
+        torques = [CONFIG.vehicle.fin_torque(d, CONFIG.vehicle.u) for d in inputs]
+        np.testing.assert_allclose(published[-1][1], reference(torques)[-1], rtol=1e-9)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)
+
+
 def test_diagnostics_warn_for_what_happened_since_the_last_report(node):
     node, _ = node
     levels = []

@@ -677,3 +677,85 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
         assert after - before < 30
     finally:
         stop(proc)
+
+
+@pytest.mark.parametrize('source, count', [('feedback', 'feedback_fallbacks'),
+                                           ('command', 'newest_commands')])
+def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
+        harness, source, count):
+    # observer_node books each interval with the command stamped with its start, or with
+    # observer.input: feedback the rudder angle joint_states reports at its end. Its executor
+    # held while 60 samples come (a node starved under load; its DDS threads go on
+    # receiving), it must take each of them when it goes on, as it takes every odometry
+    # sample, and book no interval with another input for want of its own (``count``). With
+    # the reports queued 5 deep (qos.ESTIMATE) 54 of the 60 intervals booked the command
+    # (CI: 5 stern-plane fallbacks in a 40 s run); with the commands queued 50 deep, 10 booked
+    # the newest command. The node runs in this process, in a context of its own, so that
+    # only its executor stops: a process stopped by SIGSTOP stops its DDS threads too, and
+    # its samples came up to 2.6 s late, redelivered.
+    from geometry_msgs.msg import TwistStamped
+    from sensor_msgs.msg import JointState
+
+    from auv_domp.config import load_config
+    from auv_domp.ros.conversions import fin_command, to_seconds, torque_command
+    from auv_domp.ros.observer_node import ObserverNode
+    from auv_domp.ros.parameters import overrides
+
+    torque = harness.node.create_publisher(WrenchStamped, 'rudder_torque', RELIABLE)
+    fins = harness.node.create_publisher(JointState, 'joint_states', RELIABLE)
+    estimated = set()
+    harness.node.create_subscription(
+        TwistStamped, 'disturbance/current',
+        lambda m: estimated.add(round(to_seconds(m.header.stamp), 6)),
+        QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    config = load_config(CONFIG, 'observer_node').replace(observer__input=source,
+                                                          ros__autostart=True)
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = ObserverNode(context=context, parameter_overrides=overrides(config))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    sent = [0]  # the last sample sent
+
+    def send(k):
+        # The plant's order: the angle over the interval ending at k and the odometry of k,
+        # then the controller's command answering it.
+        fins.publish(fin_command(0.05 * math.sin(0.3 * k), 0.05 * k, 'base_link'))
+        harness.send(odometry(k))
+        torque.publish(torque_command(5.0 * math.cos(0.3 * k), 0.05 * k, 'base_link'))
+        sent[0] = k
+
+    def paced_until(condition, what):
+        """Samples at 20 Hz, both executors spinning, until ``condition()``."""
+        due, deadline = time.monotonic(), time.monotonic() + 30
+        while not condition():
+            assert time.monotonic() < deadline, f'timed out waiting for {what}'
+            if time.monotonic() >= due:
+                send(sent[0] + 1)
+                due += 0.05
+            harness.executor.spin_once(timeout_sec=0.002)
+            executor.spin_once(timeout_sec=0.002)
+
+    def booked(k):
+        """Until the estimate of sample ``k`` has come back: the intervals booked with
+        another input than their own by then."""
+        paced_until(lambda: round(0.05 * k, 6) in estimated, f'the estimate of {k}')
+        return getattr(node, count)
+
+    try:
+        harness.spin_until(lambda: min(p.get_subscription_count() for p in (
+            harness.odom, torque, fins if source == 'feedback' else torque)) >= 1
+            and harness.node.count_publishers('disturbance/current') >= 1, 60,
+            'observer_node to subscribe')
+        before = booked(10)  # the first intervals may come before a subscription matched
+        stopped = sent[0]
+        for k in range(stopped + 1, stopped + 61):
+            send(k)
+        time.sleep(0.3)  # delivered meanwhile (its DDS threads run), not taken
+        after = booked(stopped + 60)
+        assert {round(0.05 * k, 6) for k in range(stopped + 1, stopped + 61)} <= estimated
+        assert after - before == 0, f'{after - before} of 60 intervals booked another input'
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=context)

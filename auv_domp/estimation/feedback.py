@@ -12,8 +12,9 @@ books the command as one without a report does.
 
 from __future__ import annotations
 
-HISTORY = 50
-"""Reports kept (the newest), enough for the samples an observer keeps waiting."""
+HISTORY = 100
+"""Reports kept (the newest): as many as the samples an observer node queues behind a stall
+(``auv_domp.ros.qos.OBSERVER_QUEUE``), whatever order it takes them in."""
 
 REPORT_MARGIN = 2.0
 """A reported angle beyond this many times the command limit is refused (15 deg reported as

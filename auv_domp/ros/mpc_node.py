@@ -249,7 +249,7 @@ class MpcNode(Managed, LifecycleNode):
         # that came after it (the estimate waited for the same joint_states).
         subscriptions = [] if self._sterns is None else [
             self.create_subscription(JointState, topics.JOINT_STATES, self._on_joint_states,
-                                     qos.ESTIMATE)]
+                                     qos.FEEDBACK)]
         subscriptions += [
             self.create_subscription(TwistStamped, topics.CURRENT,
                                      lambda m: self._on_estimate_part('current', m),

@@ -81,8 +81,9 @@ interval), and booking the newest then put the previous moment into the vertical
 0.06 N m off mpc_node's own. A later-stamped command ends the wait at once (the one awaited
 was never sent), and so does a new start after a silence."""
 
-TORQUE_HISTORY = 50
-"""Commands kept by stamp, to find the one applied over an interval."""
+TORQUE_HISTORY = qos.OBSERVER_QUEUE
+"""Commands kept by stamp, to find the one applied over an interval: as many as the samples
+queued behind a stall, whatever order the executor takes them in."""
 
 
 def _remember(table: dict[int, float], stamp: int, value: float) -> None:
@@ -122,6 +123,7 @@ class ObserverNode(Managed, LifecycleNode):
         self.rejected_commands = 0  # non-finite rudder_torque samples dropped at input
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
+        self.newest_commands = 0  # intervals booked with the newest command for want of theirs
         self._reported_fallbacks = self._reported_refusals = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self.feedback = self.config.observer.input == 'feedback'
@@ -136,7 +138,8 @@ class ObserverNode(Managed, LifecycleNode):
         self.predictions = 0
         self._reported_rejections = 0
         self._reported_resets = 0
-        self._arrival: float | None = None
+        # Steady time and stamp of the last odometry accepted, s.
+        self._arrival: tuple[float, float] | None = None
         self._previous: tuple[float, object] | None = None
         self._rebuild: Config | None = None
         self.routes = RouteInput()
@@ -171,7 +174,7 @@ class ObserverNode(Managed, LifecycleNode):
             self.create_subscription(Path, topics.ROUTE, self._on_route, qos.ROUTE)]
         if self.feedback:
             subscriptions.append(self.create_subscription(JointState, topics.JOINT_STATES,
-                                                          self._on_fin, qos.ESTIMATE))
+                                                          self._on_fin, qos.FEEDBACK))
         self._entities = ([(self.destroy_publisher, e) for e in (self.current_pub,
                                                                  self.wrench_pub)]
                           + [(self.destroy_subscription, e) for e in subscriptions])
@@ -349,17 +352,22 @@ class ObserverNode(Managed, LifecycleNode):
         """Gate the sample as it arrives, then take it in order (:meth:`_drain`)."""
         # After a silence longer than the odometry timeout the source may have restarted with
         # its clock: then a stamp before the last one starts a new estimate instead of being
-        # refused.
-        now = time.monotonic()
-        silent = (self._arrival is not None
-                  and now - self._arrival > self.config.safety.odom_timeout)
+        # refused. Samples that go on from the last one's stamp were late, not silent (this
+        # node stalled, or their delivery did): they are booked in order. A new estimate for
+        # them threw away the commands that had come for them meanwhile: an observer stopped
+        # while 60 samples came, whose odometry arrived 2.6 s late, booked 70 intervals with
+        # the newest command.
+        now, seconds = time.monotonic(), conversions.to_seconds(msg.header.stamp)
+        timeout = self.config.safety.odom_timeout
+        silent = (self._arrival is not None and now - self._arrival[0] > timeout
+                  and not 0.0 < seconds - self._arrival[1] <= timeout)
         # The same gate as the MPC's (docs/faults.md): a restarted source is followed once
         # confirmed, a sample ahead of the clock or off the track never.
         reason, restarted = conversions.gate_odometry(msg, self.gate, self.get_clock())
         if reason is not None:
             self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
-        self._arrival = now
+        self._arrival = (now, seconds)
         self._backlog.append((msg, silent or restarted))
         self._drain()
 
@@ -462,6 +470,8 @@ class ObserverNode(Managed, LifecycleNode):
             self.log.warn('no joint_states for the interval ending at '
                           f'{seconds:.3f} s: booking the command instead', 5.0,
                           key='feedback fallback')
+        elif N is None:
+            self.newest_commands += 1
         self.observer.update(x_prev, self.N if N is None else N, seconds - t_prev,
                              u=self._u_prev)
         self._observe_vertical(seconds - t_prev, seconds)
@@ -593,6 +603,7 @@ class ObserverNode(Managed, LifecycleNode):
                   'rejected_commands': self.rejected_commands,
                   'lifecycle_state': self.lifecycle_state, 'last_error': self.last_error,
                   'feedback_fallbacks': self.feedback_fallbacks,
+                  'newest_commands': self.newest_commands,
                   'refused_reports': self.refused_reports,
                   'stern_fallbacks': self.stern_fallbacks,
                   'last_rejection': self.gate.last_rejection, 'resets': self.observer.resets,

@@ -16,12 +16,20 @@ Subscribers choose how much they keep:
   gate throws the junk away, and the node keeps up with the genuine rate, so nothing old
   piles up. A reliable publisher serves it.
 - ``COMMAND``: reliable, keep last 1. The rudder torque must arrive, and only the newest counts.
-- ``COMMAND_OBSERVER``: reliable, keep last 50. The observer books each interval with the
-  command stamped with its start, so it keeps them all: with keep-last 1 a command that came
-  while the node was busy was replaced by the next one before it was taken, and the interval
-  was booked with the newer command (the vertical estimate 8.6e-4 off mpc_node's own).
+- ``COMMAND_OBSERVER``: reliable, keep last 100, as ``ODOMETRY_OBSERVER``. The observer books
+  each interval with the command stamped with its start, so it keeps them all, as deep as the
+  odometry it books them for: with keep-last 1 a command that came while the node was busy
+  was replaced by the next one before it was taken, and the interval was booked with the
+  newer command (the vertical estimate 8.6e-4 off mpc_node's own); with 50, an observer
+  stopped while 60 samples came booked 10 intervals so.
 - ``ESTIMATE``: reliable, keep last 5. The controller pairs an estimate with the odometry of
   the same stamp, so a few stay queued.
+- ``FEEDBACK``: reliable, keep last 100, as ``ODOMETRY_OBSERVER``: both observers book each
+  interval with the fin angles ``joint_states`` reports at its end, so the reports queue as
+  deep as the odometry. With keep-last 5 an observer that fell behind (starved under the
+  suite's load in CI: 5 stern-plane fallbacks in a 40 s run) kept its odometry and lost the
+  reports of the same ticks, and booked those intervals with the command (stopped while 60
+  samples came: 54 of them).
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
 - ``DIAGNOSTICS``: reliable, keep last 10, as diagnostic_updater publishes.
 - ``ROUTE``: reliable, keep last 1, volatile: a planner's route must arrive, only the newest
@@ -40,12 +48,16 @@ def _keep_last(depth: int, reliability: ReliabilityPolicy = ReliabilityPolicy.RE
     return QoSProfile(depth=depth, reliability=reliability, history=HistoryPolicy.KEEP_LAST)
 
 
+OBSERVER_QUEUE = 100
+"""Samples an observer queues of each input it books an interval with, when it falls behind."""
+
 PUBLISHER = _keep_last(1000)
-ODOMETRY_OBSERVER = _keep_last(100)
+ODOMETRY_OBSERVER = _keep_last(OBSERVER_QUEUE)
 ODOMETRY_CONTROL = _keep_last(50, ReliabilityPolicy.BEST_EFFORT)
 COMMAND = _keep_last(1)
-COMMAND_OBSERVER = _keep_last(50)
+COMMAND_OBSERVER = _keep_last(OBSERVER_QUEUE)
 ESTIMATE = _keep_last(5)
+FEEDBACK = _keep_last(OBSERVER_QUEUE)
 CLOCK = _keep_last(1, ReliabilityPolicy.BEST_EFFORT)
 DIAGNOSTICS = _keep_last(10)
 ROUTE = _keep_last(1)
