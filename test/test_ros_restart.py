@@ -127,6 +127,18 @@ def _observer_and_mpc(tmp_path, domain):
         # A restarted plant is not covered: in some runs its new participant was not matched
         # by all running ones (no odometry at the test node, or no commands at the plant).
         harness.spin_until(flowing(300), 120, 'tracking after the restarts')
+
+        def recovered():
+            after = [abs(y) for _, y in odometry[restarted:]]
+            return after[-1] < 1.0 and after[-1] < 0.9 * max(after)
+
+        # Under load a restart takes longer, the plant goes on longer with the held command,
+        # and the vehicle drifts further before it turns back (alone: back from the first
+        # second on; beside two busy processes: 0.54 to 0.62 m in 8 s before turning; in a
+        # suite run 6.5 % back from its farthest after 300 commands, where 10 % is asserted):
+        # on until then.
+        harness.spin_until(recovered, 60, lambda: 'the vehicle to turn back towards the line '
+                           f'({[round(abs(y), 3) for _, y in odometry[restarted::20]]})')
     finally:
         codes = loop.stop()
         harness.close()
