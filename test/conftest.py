@@ -15,7 +15,9 @@ starts no ROS node. The ROS tests check that the nodes answer each sample in tim
 cores the core's simulations beside them took the CPU a node needed at that moment (in CI a
 0.36 s gap of mpc_node's commands while it built a new solver; 0.06 s at most alone). Raising
 the priority back needs privileges, so a worker stays lowered; the ROS group, the largest, is
-handed out first and runs before anything else on its worker.
+handed out first and runs before anything else on its worker. ROS tests that run no loop and
+time nothing (test_observer_node, test_colcon_layout, test_dds_isolation) name a group of their
+own, and run beside that group: the ROS group is the suite's longest path (450 of its 460 s).
 """
 
 import importlib.util

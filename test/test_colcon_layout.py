@@ -9,7 +9,8 @@ import time
 
 import pytest
 
-pytestmark = pytest.mark.ros
+# ROS, but beside the ROS group (conftest.py): one node started and stopped, nothing timed.
+pytestmark = [pytest.mark.ros, pytest.mark.xdist_group('test_colcon_layout.py')]
 
 REPO = Path(__file__).resolve().parents[1]
 NODES = ('plant_node', 'observer_node', 'mpc_node')
