@@ -194,17 +194,20 @@ def remus_plant(context, duration: float, speed: float, start: tuple[float, floa
 
         def tick(self) -> None:
             if not self.running:
-                self.wait_for_the_controller()
+                self.wait_for_the_gates()
             elif min(self.answered) >= self.t - 1e-6 and self.t < duration - 1e-9:
                 self.advance()
                 return
             if time.monotonic() - self.last_publish > PERIOD:
                 self.publish()  # paused: the state again, for late joiners
 
-        def wait_for_the_controller(self) -> None:
+        def wait_for_the_gates(self) -> None:
+            """Ask each gate in turn (mpc_node/ready, then recorder_node/ready when recording)
+            until every one has said ready, once the controller has answered the paused state;
+            then the plant runs."""
             if min(self.answered) < 0.0:
                 return
-            gate = self.gates[0]  # each in turn, until every one has said ready
+            gate = self.gates[0]
             if (self.asked is None and gate.service_is_ready()
                     and time.monotonic() - self.last_asked > 0.1):
                 self.asked, self.last_asked = gate.call_async(Trigger.Request()), time.monotonic()

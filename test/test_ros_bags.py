@@ -24,6 +24,7 @@ from rosbags.typesys import get_typestore, Stores
 import numpy as np
 import yaml
 
+from auv_domp import topics
 from auv_domp.config import Config, config_from_text
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
@@ -283,6 +284,11 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     stored = config_from_text(info['custom_data']['auv_domp.params'], 'the bag')
     assert stored.ros.command_wait == 400
+    # The recording started after the first odometry, torque and fin angles of the plant
+    # (the fin angles it takes: the run passes topics.recording_starts_after to the recorder).
+    assert info['custom_data']['auv_domp.ready_after'].split() == [
+        '/' + name for name in topics.recording_starts_after(stored)] == [
+        '/odom', '/rudder_torque', '/rudder_angle', '/stern_angle']
     analyzed = json.loads(subprocess.run([exe, 'analyze', str(bag), '--json'],
                                          capture_output=True, text=True, timeout=300).stdout)
     for key in ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'solve_ms',

@@ -18,7 +18,8 @@ has arrived on each ``--ready-after`` topic; ``auv-domp run --bag`` starts the p
 with ``--ready-after odom rudder_torque`` (and the fin angles the plant takes:
 :func:`auv_domp.topics.recording_starts_after`): a match seen by this reader does not mean
 the writer has matched it yet, and the first samples written in between were missing from
-the bag (its metrics then differed from the run's).
+the bag (its metrics then differed from the run's). The ``--ready-after`` topics are kept in
+the bag's ``custom_data`` (``auv_domp.ready_after``).
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ DEFAULT_TOPICS = LOOP_TOPICS
 """The loop's topics and their types, recorded by default (:mod:`auv_domp.topics`)."""
 
 QUEUE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+READY_AFTER_KEY = 'auv_domp.ready_after'
+"""``custom_data`` entry naming the ``--ready-after`` topics (space-separated, resolved)."""
 
 
 def message_class(type_name: str) -> type:
@@ -74,8 +78,13 @@ class RecorderNode(Node):
                  custom_data: dict[str, str] | None = None, ready_after: tuple[str, ...] = (),
                  **kwargs) -> None:
         super().__init__('recorder_node', **kwargs)
-        self.writer = BagWriter(output, custom_data)
         self._ready_after = [self.resolve_topic_name(name) for name in ready_after]
+        if self._ready_after:
+            # What the recording's start waited for, in the bag: a reader can tell a bag that
+            # may lack the first samples of a topic from one that cannot.
+            custom_data = {**(custom_data or {}),
+                           READY_AFTER_KEY: ' '.join(self._ready_after)}
+        self.writer = BagWriter(output, custom_data)
         self.received: dict[str, int] = {}
         self.matched: dict[str, int] = {}
         self._types: dict[str, str] = {}
