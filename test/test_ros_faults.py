@@ -688,8 +688,8 @@ def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
     # held while 60 samples come (a node starved under load; its DDS threads go on
     # receiving), it must take each of them when it goes on, as it takes every odometry
     # sample, and book no interval with another input for want of its own (``count``). With
-    # the reports queued 5 deep (qos.ESTIMATE) 54 of the 60 intervals booked the command
-    # (CI: 5 stern-plane fallbacks in a 40 s run); with the commands queued 50 deep, 10 booked
+    # the reports queued 5 deep (qos.ESTIMATE) 56 of the 60 intervals booked the command
+    # (CI: 5 stern-plane fallbacks in a 40 s run); with the commands queued 50 deep, 11 booked
     # the newest command. The node runs in this process, in a context of its own, so that
     # only its executor stops: a process stopped by SIGSTOP stops its DDS threads too, and
     # its samples came up to 2.6 s late, redelivered.

@@ -354,9 +354,9 @@ class ObserverNode(Managed, LifecycleNode):
         # its clock: then a stamp before the last one starts a new estimate instead of being
         # refused. Samples that go on from the last one's stamp were late, not silent (this
         # node stalled, or their delivery did): they are booked in order. A new estimate for
-        # them threw away the commands that had come for them meanwhile: an observer stopped
-        # while 60 samples came, whose odometry arrived 2.6 s late, booked 70 intervals with
-        # the newest command.
+        # them threw away the commands that had come for them meanwhile: an observer process
+        # stopped (SIGSTOP) while 60 samples came, whose odometry then arrived 2.6 s late
+        # (redelivered), booked 70 intervals with the newest command.
         now, seconds = time.monotonic(), conversions.to_seconds(msg.header.stamp)
         timeout = self.config.safety.odom_timeout
         silent = (self._arrival is not None and now - self._arrival[0] > timeout

@@ -21,15 +21,15 @@ Subscribers choose how much they keep:
   odometry it books them for: with keep-last 1 a command that came while the node was busy
   was replaced by the next one before it was taken, and the interval was booked with the
   newer command (the vertical estimate 8.6e-4 off mpc_node's own); with 50, an observer
-  stopped while 60 samples came booked 10 intervals so.
+  whose executor was held while 60 samples came booked 11 of them so.
 - ``ESTIMATE``: reliable, keep last 5. The controller pairs an estimate with the odometry of
   the same stamp, so a few stay queued.
 - ``FEEDBACK``: reliable, keep last 100, as ``ODOMETRY_OBSERVER``: both observers book each
   interval with the fin angles ``joint_states`` reports at its end, so the reports queue as
   deep as the odometry. With keep-last 5 an observer that fell behind (starved under the
   suite's load in CI: 5 stern-plane fallbacks in a 40 s run) kept its odometry and lost the
-  reports of the same ticks, and booked those intervals with the command (stopped while 60
-  samples came: 54 of them).
+  reports of the same ticks, and booked those intervals with the command (its executor held
+  while 60 samples came: 56 of them).
 - ``CLOCK``: best effort, keep last 1, as rclpy's own ``/clock`` subscription.
 - ``DIAGNOSTICS``: reliable, keep last 10, as diagnostic_updater publishes.
 - ``ROUTE``: reliable, keep last 1, volatile: a planner's route must arrive, only the newest
