@@ -94,6 +94,13 @@ def test_a_command_that_never_comes_is_replaced_by_the_newest_after_the_backlog(
     node._on_odom(odom(3 + BACKLOG))       # ... until one more came: the newest command
     assert [t for t, _ in published][:3] == [0.0, round(PERIOD, 9), round(2 * PERIOD, 9)]
     np.testing.assert_allclose(published[2][1], reference([2.0, 2.0])[-1], rtol=1e-12)
+    # Counted and said on the next report.
+    statuses = []
+    node.diag_pub.publish = lambda msg: statuses.append(msg.status[0])
+    node._publish_diagnostics()
+    values = {kv.key: kv.value for kv in statuses[-1].values}
+    assert (statuses[-1].level, statuses[-1].message, values['newest_commands']) == (
+        b'\x01', 'no command for an interval: the newest was booked', '1')
 
 
 def test_a_command_overtaken_by_the_next_samples_is_booked_when_it_comes(node):

@@ -124,7 +124,7 @@ class ObserverNode(Managed, LifecycleNode):
         self._reported_commands = 0
         self.feedback_fallbacks = 0  # intervals booked with the command for want of feedback
         self.newest_commands = 0  # intervals booked with the newest command for want of theirs
-        self._reported_fallbacks = self._reported_refusals = 0
+        self._reported_fallbacks = self._reported_refusals = self._reported_newest = 0
         self._torques: dict[int, float] = {}  # recent commands by the stamp they answer, ns
         self.feedback = self.config.observer.input == 'feedback'
         window = self.config.observer.feedback_window
@@ -591,10 +591,14 @@ class ObserverNode(Managed, LifecycleNode):
         elif self.feedback_fallbacks + self.stern_fallbacks > self._reported_fallbacks:
             status.level = DiagnosticStatus.WARN
             status.message = 'no fin feedback for an interval: the command was booked'
+        elif self.newest_commands > self._reported_newest:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'no command for an interval: the newest was booked'
         refused = self.routes.refused_since_report()
         if refused and status.level == DiagnosticStatus.OK:
             status.level, status.message = DiagnosticStatus.WARN, f'route refused: {refused}'
         self._reported_fallbacks = self.feedback_fallbacks + self.stern_fallbacks
+        self._reported_newest = self.newest_commands
         self._reported_resets = self.observer.resets
         self._reported_rejections = self.gate.rejected
         self._reported_commands = self.rejected_commands
