@@ -28,7 +28,7 @@ from auv_domp import topics
 from auv_domp.config import Config, config_from_text
 from auv_domp.recording.metadata import qos_profile
 from auv_domp.recording.writer import BagWriter
-from auv_domp.ros.loop import call_until_success
+from auv_domp.ros.loop import call_until_success, STALL_TIMEOUT
 
 pytestmark = pytest.mark.ros
 
@@ -284,6 +284,9 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     stored = config_from_text(info['custom_data']['auv_domp.params'], 'the bag')
     assert stored.ros.command_wait == 400
+    # ... and odometry stale only after the run's own stall timeout (its plant's stall is no
+    # vehicle's: the MPC's safe command had been the plant's answer, loop.run_loop).
+    assert stored.safety.odom_timeout == STALL_TIMEOUT
     # The recording started after the first odometry, torque and fin angles of the plant
     # (the fin angles it takes: the run passes topics.recording_starts_after to the recorder).
     assert info['custom_data']['auv_domp.ready_after'].split() == [

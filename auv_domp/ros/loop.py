@@ -201,9 +201,15 @@ def run_loop(config: Config, duration: float, speed: float,
         carries the end of that node's stderr.
     """
     # The run manages its nodes itself: observer and MPC configure and activate at start
-    # (ros.autostart), whatever the file says for a vehicle's lifecycle manager.
+    # (ros.autostart), whatever the file says for a vehicle's lifecycle manager. In lockstep
+    # a silence of the odometry is the simulated plant's own stall (sim time stops with it),
+    # never the vehicle's, and the run gives up after STALL_TIMEOUT of it: below that, the
+    # MPC's safe command for stale odometry (stamped with the stopped sim time) was taken
+    # by the plant as its answer, and a run whose plant stalled 1.5 s ended 0.27 m off the
+    # simulation with no tick unanswered.
     config = config.replace(ros__speed=speed, ros__start_paused=True, ros__pause_at=duration,
-                            ros__autostart=True, ros__command_wait=lockstep_ticks(config, speed))
+                            ros__autostart=True, ros__command_wait=lockstep_ticks(config, speed),
+                            safety__odom_timeout=max(config.safety.odom_timeout, STALL_TIMEOUT))
     with _signals_as_stop_request(), \
             tempfile.TemporaryDirectory(prefix='auv_domp_run_') as workdir:
         params_file = dump_config(config, Path(workdir) / 'params.yaml')
