@@ -18,8 +18,9 @@ the priority back needs privileges, so a worker stays lowered; the ROS group, th
 handed out first and runs before anything else on its worker. ROS tests that run no loop and
 time nothing (test_observer_node, test_colcon_layout, test_dds_isolation) name a group of their
 own, and run beside that group, lowered too: the ROS group is the suite's longest path (450 of
-its 460 s). At full priority beside it (a colcon build beside two ROS loops) a lockstep run
-once ended 0.25 m off the simulation.
+its 460 s). In the first suite run with them at full priority, a lockstep run ended 0.25 m
+off the simulation, the signature of a plant stalled for over a second (auv_domp/ros/loop.py,
+run_loop).
 """
 
 import importlib.util
