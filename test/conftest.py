@@ -10,17 +10,12 @@ environment set here.
 process with a domain of its own: the ROS tests (marker ``ros``) in one group, so that one
 worker runs them one after the other (two ROS loops at once on two cores would slow both),
 while the other worker takes the core's files, each file whole (its module fixtures once).
-An xdist worker lowers its CPU priority (``nice`` +10) when it starts its first test outside
-the ROS group. The ROS tests check that the nodes answer each sample in time, and on two
+An xdist worker lowers its CPU priority (``nice`` +10) when it starts its first test that
+starts no ROS node. The ROS tests check that the nodes answer each sample in time, and on two
 cores the core's simulations beside them took the CPU a node needed at that moment (in CI a
 0.36 s gap of mpc_node's commands while it built a new solver; 0.06 s at most alone). Raising
 the priority back needs privileges, so a worker stays lowered; the ROS group, the largest, is
-handed out first and runs before anything else on its worker. ROS tests that run no loop and
-time nothing (test_observer_node, test_colcon_layout, test_dds_isolation) name a group of their
-own, and run beside that group, lowered too: the ROS group is the suite's longest path (450 of
-its 460 s). In the first suite run with them at full priority, a lockstep run ended 0.25 m
-off the simulation, the signature of a plant stalled for over a second (auv_domp/ros/loop.py,
-run_loop).
+handed out first and runs before anything else on its worker.
 """
 
 import importlib.util
@@ -46,17 +41,9 @@ when both want the CPU)."""
 
 
 def pytest_runtest_setup(item):
-    if (os.environ.get('PYTEST_XDIST_WORKER') and _group(item) != 'ros'
+    if (os.environ.get('PYTEST_XDIST_WORKER') and item.get_closest_marker('ros') is None
             and os.nice(0) < CORE_NICENESS):
         os.nice(CORE_NICENESS - os.nice(0))
-
-
-def _group(item) -> str | None:
-    """The xdist group of a collected test (:func:`pytest_collection_modifyitems`)."""
-    marker = item.get_closest_marker('xdist_group')
-    if marker is None:
-        return None
-    return marker.args[0] if marker.args else marker.kwargs.get('name')
 
 
 def pytest_collection_modifyitems(config, items):

@@ -9,8 +9,7 @@ import time
 
 import pytest
 
-# ROS, but beside the ROS group (conftest.py): one node started and stopped, nothing timed.
-pytestmark = [pytest.mark.ros, pytest.mark.xdist_group('test_colcon_layout.py')]
+pytestmark = pytest.mark.ros
 
 REPO = Path(__file__).resolve().parents[1]
 NODES = ('plant_node', 'observer_node', 'mpc_node')

@@ -17,8 +17,7 @@ import pytest
 from auv_domp.config import Config, dump_config
 from auv_domp.ros.loop import node_command
 
-# ROS, but beside the ROS group (conftest.py): one node at a time, nothing timed.
-pytestmark = [pytest.mark.ros, pytest.mark.xdist_group('test_dds_isolation.py')]
+pytestmark = pytest.mark.ros
 
 RTPS_PORT_BASE, RTPS_DOMAIN_GAIN = 7400, 250
 """The RTPS well-known ports of domain d lie in [7400 + 250 d, 7400 + 250 (d + 1))."""

@@ -14,9 +14,7 @@ from auv_domp.ros import conversions
 from auv_domp.ros.observer_node import ObserverNode
 from auv_domp.ros.parameters import overrides
 
-# ROS, but beside the ROS group (conftest.py): the node's callbacks called directly, no
-# loop, nothing timed.
-pytestmark = [pytest.mark.ros, pytest.mark.xdist_group('test_observer_node.py')]
+pytestmark = pytest.mark.ros
 
 CONFIG = Config()
 PERIOD = 1.0 / CONFIG.observer.rate
