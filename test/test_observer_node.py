@@ -677,3 +677,33 @@ def test_mpc_node_guards_the_held_stern_plane_at_the_speed_and_rate_of_each_samp
     finally:
         node.destroy_node()
         rclpy.try_shutdown(context=context)
+
+
+def test_ready_waits_for_the_fin_reports_both_observers_book():
+    # With observer.input: feedback, observer_node/ready and (vertical plane) mpc_node/ready
+    # succeed only once a fin report has reached them, as auv-domp run asks before it starts
+    # the plant: mpc_node's reader once matched late and booked the command for 627 of a
+    # run's 800 intervals.
+    from std_srvs.srv import Trigger
+    context, observer, _ = feedback_node()
+    mpc_context, mpc, _ = stern_feedback_mpc_node()
+
+    def ready(node):
+        answer = node._on_ready(Trigger.Request(), Trigger.Response())
+        return answer.success, answer.message
+
+    try:
+        observer._on_odom(odom(0))
+        mpc._on_odom(conversions.odometry(state(0), 2.5, 0.0, 'odom', 'base_link',
+                                          vertical=vertical_state(0)))
+        assert ready(observer) == (False, 'no fin report on joint_states yet (observer.input: '
+                                          'feedback)')
+        assert ready(mpc) == (False, 'no stern-plane report on joint_states yet '
+                                     '(observer.input: feedback)')
+        observer._on_fin(joint_states(-1, 0.0, 0.0))
+        mpc._on_joint_states(joint_states(-1, 0.0, 0.0))
+        assert ready(observer)[0] and ready(mpc)[0]
+    finally:
+        for node, ctx in ((observer, context), (mpc, mpc_context)):
+            node.destroy_node()
+            rclpy.try_shutdown(context=ctx)

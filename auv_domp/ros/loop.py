@@ -334,7 +334,8 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
         _spin_until(executor, lambda: bool(torques) and bool(odometry), READY_TIMEOUT, procs,
                     logs, "the controller's first command and the plant's odometry")
         # Likewise the observer's estimates must have reached the controller, or its first
-        # seconds are planned without them.
+        # seconds are planned without them, and the fin reports both observers book.
+        call_until_success(node, executor, 'observer_node/ready', procs, logs)
         call_until_success(node, executor, 'mpc_node/ready', procs, logs)
         if recorder:
             call_until_success(node, executor, f'{RECORDER}/ready', procs, logs)

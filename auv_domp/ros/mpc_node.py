@@ -46,8 +46,8 @@ Topics (relative names, except ``/diagnostics``):
   or more than ``guidance.max_route_poses`` poses, a non-finite coordinate, a repeated
   waypoint or (``vertical.enabled``) a depth outside the envelope (auv_domp/ros/route_input.py).
 - service ``~/ready`` (std_srvs/Trigger): success once odometry and, with the observer
-  enabled, a current disturbance estimate have arrived (``auv-domp run`` starts the plant
-  only then).
+  enabled, a current disturbance estimate have arrived, and with ``observer.input: feedback``
+  and the vertical plane a stern-plane report (``auv-domp run`` starts the plant only then).
 
 The controller is the DO-MPC or the ILOS baseline (``guidance.controller``); the
 feasibility monitor reports on ``/diagnostics`` (WARN, and a log line) when the estimated
@@ -474,6 +474,11 @@ class MpcNode(Managed, LifecycleNode):
             missing.append('no disturbance estimate received yet' if self._estimate is None
                            else 'disturbance estimate stale (older than '
                            f'safety.estimate_timeout = {self.config.safety.estimate_timeout:g} s)')
+        if self._sterns is not None and not self._sterns:
+            # Its reader may match the vehicle's writer after the others: a run started before
+            # booked the commanded moment for 627 of its 800 intervals (CI).
+            missing.append('no stern-plane report on joint_states yet (observer.input: '
+                           'feedback)')
         response.success = not missing
         response.message = '; '.join(missing) or (
             'odometry and a current estimate received' if self.config.observer.enabled

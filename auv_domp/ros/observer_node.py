@@ -19,6 +19,8 @@ Topics (relative names):
   and does not wait for these; with ``observer.input: feedback`` both take the moment of the
   stern-plane angle that ``joint_states`` reports (joint ``stern_plane``), as for the
   rudder.
+- service ``~/ready`` (std_srvs/Trigger): success once odometry and, with ``observer.input:
+  feedback``, a fin report have arrived (``auv-domp run`` starts the plant only then).
 - in ``route`` (nav_msgs/Path): a route sent at run time, checked and taken as mpc_node takes
   it (auv_domp/ros/route_input.py), at the next odometry: the estimate moves to the new
   route's first leg as at a leg switch.
@@ -53,6 +55,7 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.clock import Clock, ClockType
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
 
 from auv_domp.estimation.feedback import missing_text, refused_text, ReportedAngles
 from auv_domp.estimation.observer import DisturbanceObserver
@@ -148,9 +151,26 @@ class ObserverNode(Managed, LifecycleNode):
         # Diagnostics on the steady clock: they must go on when sim time stops (dead plant).
         self.create_timer(self.config.ros.diagnostics_period, self._publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_service(Trigger, '~/ready', self._on_ready)
         add_validation(self, self._on_config)
         if self.config.ros.autostart:
             start_managed(self)
+
+    def _on_ready(self, request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        """``~/ready``: success once odometry and, with ``observer.input: feedback``, a fin
+        report on ``joint_states`` have reached this node (its readers match the writers one
+        by one: a run started before booked its first intervals with the command)."""
+        missing = []
+        if not self.active:
+            missing.append(f'not active (lifecycle state {self.lifecycle_state})')
+        if self._arrival is None:
+            missing.append('no odometry received yet')
+        if self.feedback and not self._fins:
+            missing.append('no fin report on joint_states yet (observer.input: feedback)')
+        response.success = not missing
+        response.message = '; '.join(missing) or 'odometry (and fin reports) received'
+        return response
 
     # -- Lifecycle (a managed node: ros2 lifecycle set /observer_node configure | ...) --------
 
