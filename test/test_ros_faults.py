@@ -682,7 +682,7 @@ def test_a_storm_of_parameter_changes_never_stops_the_commands(harness, dds_env)
 @pytest.mark.parametrize('source, count', [('feedback', 'feedback_fallbacks'),
                                            ('command', 'newest_commands')])
 def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
-        harness, source, count):
+        harness, node_alone, source, count):
     # observer_node books each interval with the command stamped with its start, or with
     # observer.input: feedback the rudder angle joint_states reports at its end. Its executor
     # held while 60 samples come (a node starved under load; its DDS threads go on
@@ -699,7 +699,6 @@ def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
     from auv_domp.config import load_config
     from auv_domp.ros.conversions import fin_command, to_seconds, torque_command
     from auv_domp.ros.observer_node import ObserverNode
-    from auv_domp.ros.parameters import overrides
 
     torque = harness.node.create_publisher(WrenchStamped, 'rudder_torque', RELIABLE)
     fins = harness.node.create_publisher(JointState, 'joint_states', RELIABLE)
@@ -710,10 +709,8 @@ def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
         QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
     config = load_config(CONFIG, 'observer_node').replace(observer__input=source,
                                                           ros__autostart=True)
-    context = rclpy.context.Context()
-    rclpy.init(context=context)
-    node = ObserverNode(context=context, parameter_overrides=overrides(config))
-    executor = SingleThreadedExecutor(context=context)
+    node = node_alone(ObserverNode, config)  # spun here, by an executor of its own
+    executor = SingleThreadedExecutor(context=node.context)
     executor.add_node(node)
     sent = [0]  # the last sample sent
 
@@ -757,5 +754,3 @@ def test_an_observer_that_falls_behind_books_every_interval_with_its_own_input(
         assert after - before == 0, f'{after - before} of 60 intervals booked another input'
     finally:
         executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
