@@ -206,13 +206,18 @@ def odometry_bag(bag):
     return bag
 
 
+LATENESS = 0.02
+"""Largest delay of a replayed message past its recorded time over the rate, s (measured:
+0.2-2.4 ms idle and beside two busy processes; a few scheduler periods allowed)."""
+
+
 @pytest.mark.parametrize('rate', [1.0, 5.0])
 def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
     node, executor = ros
     bag = odometry_bag(tmp_path / 'bag')
-    received = []
-    node.create_subscription(Odometry, 'odom', lambda m: received.append(
-        (time.monotonic(), m.pose.pose.position.x)), RELIABLE)
+    received = []  # (when the replay published it: the DDS source timestamp, s; x)
+    node.create_subscription(Odometry, 'odom', lambda m, info: received.append(
+        (info['source_timestamp'] * 1e-9, m.pose.pose.position.x)), RELIABLE)
     replay = subprocess.Popen([sys.executable, '-m', 'auv_domp.ros.replay_node', str(bag),
                                '--rate', str(rate), '--wait-for-subscribers', '1'],
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
@@ -221,12 +226,14 @@ def test_replay_in_order_with_the_recorded_timing(tmp_path, ros, dds_env, rate):
     spin_until(executor, lambda: len(received) >= 21, 60, 'the replayed messages')
     assert replay.wait(timeout=30) == 0
     assert [x for _, x in received] == [float(i) for i in range(21)]
-    # The replay publishes no message before its recorded time over the rate, so the span
-    # of arrivals is at least 2 s / rate; arrivals also carry this process's own scheduling
-    # (0.65 s seen at rate 5 under CI's load, 0.40 due), so the upper bound only tells that
-    # the rate was applied (2.0 s if it were ignored, 0 for no pacing at all).
-    span = received[-1][0] - received[0][0]
-    assert 2.0 / rate - 0.1 <= span <= 2.0 / rate + 0.5
+    # The replay publishes no message before its recorded time over the rate, counted from
+    # its first (within the first's own delay), and each soon after it. Timed by the
+    # publications (the DDS source timestamps), not by their arrivals here: those also carry
+    # this process's own scheduling (a CI run took them in a burst, 0.066 s apart where 0.4
+    # s was due at rate 5).
+    lateness = [sent - received[0][0] - 0.1 * i / rate for i, (sent, _) in enumerate(received)]
+    assert min(lateness) >= -0.005
+    assert max(lateness) <= LATENESS
 
 
 def test_replay_from_a_start_with_its_clock_and_again_in_a_loop(tmp_path, ros, dds_env):

@@ -414,6 +414,9 @@ def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
         harness.spin_until(lambda: harness.statuses and int(
             harness.statuses[-1][2]['steps']) >= 4, 10, lambda: 'the first steps (statuses: '
             f'{len(harness.statuses)}, the last {harness.statuses[-1:]})')
+        # The steps are counted from here: the first samples may be lost to discovery (its
+        # /clock subscription matched late), which moves the count's start, not its rate.
+        first = harness.statuses[-1][2]
         before = len(harness.torques)
         sent = 0
         for k in range(21, 81):
@@ -442,10 +445,15 @@ def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
         after = harness.torques[-1]
         harness.spin_until(lambda: len(harness.statuses) > 3, 1, 'one more status')
         level, message, values = harness.statuses[-1]
-        # Ts = 0.2 s: a step every fourth genuine sample, 85 samples -> 22 steps (21 when the
-        # very first sample is lost to discovery); none lost, none added by the junk. With
-        # keep-last 1, or rclpy's throttled logging on the rejection path, it was 11 to 19.
-        assert int(values['steps']) in (21, 22)
+        # Ts = 0.2 s: a step every fourth genuine sample, the last within a period of the
+        # last sample, and one per period between the two statuses' steps: none lost, none
+        # added by the junk. With keep-last 1, or rclpy's throttled logging on the rejection
+        # path, there were 11 to 19 of the 22 steps of the 85 samples.
+        last_step = float(values['step_stamp'])
+        assert 4.25 - 0.2 < last_step <= 4.25
+        periods = (last_step - float(first['step_stamp'])) / 0.2
+        assert int(values['steps']) - int(first['steps']) == round(periods)
+        assert periods == pytest.approx(round(periods), abs=1e-6)
         # Every junk sample that reached the node (the one 1000 s ahead of the clock and the
         # one 50 m off too) refused, none taken (the steps above, no restart). All 3002 reach
         # it on an idle machine; beside the suite's other worker the best-effort queue (keep
