@@ -555,10 +555,10 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
     from nav_msgs.msg import Path as PathMsg
     proc = start_mpc(dds_env, 'observer.enabled:=false', 'vertical.enabled:=true',
                      'guidance.max_route_poses:=5')
-    tracking = []  # (arrival, e)
+    tracking = []  # (when mpc_node published it: the DDS source timestamp, s; e)
     harness.node.create_subscription(
         Float64MultiArray, 'mpc/tracking',
-        lambda m: tracking.append((time.monotonic(), m.data[0])), RELIABLE)
+        lambda m, info: tracking.append((info['source_timestamp'] * 1e-9, m.data[0])), RELIABLE)
     route_pub = harness.node.create_publisher(PathMsg, 'route', RELIABLE)
 
     def deep(k):
@@ -576,9 +576,9 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         harness.publish([deep(k) for k in range(1, 21)])
         assert tracking and tracking[-1][1] == pytest.approx(5.0, abs=1e-9)
         route_pub.publish(route_message([(0.0, 5.0, -10.0), (1000.0, 5.0, -10.0)]))
-        sent = time.monotonic()
+        sent = time.time()  # the system clock, as the source timestamps
         harness.publish([deep(k) for k in range(21, 41)])
-        after = [e for arrival, e in tracking if arrival > sent]
+        after = [e for published, e in tracking if published > sent]
         # At most a step under way when the route came is on the old line, every later one on
         # the new (measured: the first after sending, five runs of five, two with the cores
         # loaded; when the route waited for a rebuilt controller, two steps under load).
