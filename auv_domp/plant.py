@@ -17,6 +17,7 @@ import math
 import numpy as np
 import numpy.typing as npt
 
+from auv_domp.control.codegen import Buffered
 from auv_domp.currents import CurrentModel
 from auv_domp.geometry import Line
 from auv_domp.model import plant_step_function
@@ -145,13 +146,17 @@ class Plant:
         self._d[:2] = self.current
         step = self._steps.get(periods)
         if step is None:
-            step = self._steps[periods] = self._step.mapaccum(periods)
+            # Evaluated in place: CasADi's own call, converting the arrays, took most of the
+            # simulation's time (70-90 us a period against 15).
+            step = self._steps[periods] = Buffered(
+                self._step.mapaccum(periods),
+                [np.zeros(6), np.zeros(periods), np.zeros((periods, 5)), np.zeros(periods),
+                 np.zeros(periods), np.zeros(periods)], [np.zeros((periods, 6))])
         s = np.append(self.s, self.fin)
         pitch, heave = self.attitude
         u_h = self.u * math.cos(pitch) + heave * math.sin(pitch)
-        states = step(s, np.full((1, periods), delta), np.tile(self._d[:, None], periods),
-                      self.u, u_h, 1.0 / math.cos(pitch))
-        states = states.full().T
+        states = step(s, delta, np.tile(self._d, periods), self.u, u_h,
+                      1.0 / math.cos(pitch))[0]
         self.s = states[-1, :5].copy()
         # Without a lag the fin is the command itself (plant_dynamics); with one, its mean
         # over each period is exact for the held command.

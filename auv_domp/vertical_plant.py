@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from auv_domp.config import Config
+from auv_domp.control.codegen import Buffered
 from auv_domp.plant import lagged_mean
 from auv_domp.vertical_model import plant_step_function
 
@@ -44,7 +45,7 @@ class VerticalPlant:
         vertical, vehicle = config.vertical, config.simulated_vertical
         substeps = max(1, round(period / config.plant.dt))
         self.vehicle = vehicle
-        self._step = plant_step_function(vehicle, period / substeps, substeps)
+        self._step = Buffered.of(plant_step_function(vehicle, period / substeps, substeps))
         self._d = np.array([vertical.current, 0.0, vertical.heave_force / vehicle.heave_mass,
                             vertical.pitch_moment / vehicle.pitch_inertia])
         depth, pitch, heave, q = vertical.initial_state
@@ -64,7 +65,7 @@ class VerticalPlant:
         if not math.isfinite(delta):
             delta = self.fin
         delta = min(max(float(delta), -limit), limit)
-        state = self._step(np.append(self.s, self.fin), delta, self._d, u).full().ravel()
+        state = self._step(np.append(self.s, self.fin), delta, self._d, u)[0]
         self.s = state[:4]
         tau = self.vehicle.stern_time_constant
         if tau > 0.0:

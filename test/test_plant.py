@@ -35,6 +35,33 @@ def test_positive_torque_turns_left():
     assert plant.s[4] > 0 and plant.s[2] > 0
 
 
+def test_the_plant_integrates_its_model_as_casadi_does():
+    # The plant evaluates its CasADi step in place on NumPy buffers (column-major: a mixed-up
+    # layout would still run); k periods at once, and the vertical plane's step, equal to the
+    # bit the model's functions called directly, period by period.
+    from auv_domp.model import plant_step_function
+    from auv_domp.vertical_model import plant_step_function as vertical_step
+    from auv_domp.vertical_plant import VerticalPlant
+    config = Config().replace(plant__current=[0.1, -0.3], plant__yaw_rate_disturbance=0.01,
+                              vehicle__fin_time_constant=0.4, vertical__enabled=True,
+                              vertical__current=0.1, vertical__pitch_moment=1.5)
+    plant, period = Plant(config, period=0.1), 0.1
+    vehicle = plant.vehicle
+    step = plant_step_function(vehicle, config.plant.dt, round(period / config.plant.dt))
+    s = np.array([*plant.s, plant.fin])
+    states = plant.advance_fin(0.2, 7)
+    for k in range(7):
+        s = np.asarray(step(s, 0.2, plant._d, vehicle.u, vehicle.u, 1.0)).ravel()
+        assert np.array_equal(states[k], s[:5]), k
+    vertical = VerticalPlant(config, period)
+    G = vertical_step(config.simulated_vertical, config.plant.dt,
+                      round(period / config.plant.dt))
+    s = np.array([*vertical.s, vertical.fin])
+    for k in range(3):
+        s = np.asarray(G(s, 0.1, vertical._d, 2.5)).ravel()
+        assert np.array_equal(vertical.advance(0.1, 2.5), s[:4]), k
+
+
 def test_lumped_disturbance_of_the_paper():
     config = Config()
     w = lumped_disturbance(config, Line((0.0, 0.0), (1.0, 0.0)))

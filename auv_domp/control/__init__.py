@@ -8,7 +8,7 @@ _NAMES = {
     'Mpc': 'mpc', 'MpcStep': 'mpc',
     'CondensedSolver': 'condensed', 'RateLimit': 'condensed',
     'NativeStep': 'native', 'NativeUnavailable': 'native',
-    'compile_function': 'codegen', 'build_library': 'codegen',
+    'compile_function': 'codegen', 'build_library': 'codegen', 'Buffered': 'codegen',
     'Guidance': 'guidance', 'Feasibility': 'guidance', 'feasibility': 'guidance',
     'controller_label': 'guidance',
     'Ilos': 'ilos', 'Excitation': 'excitation',

@@ -1,5 +1,6 @@
 """CasADi functions compiled to C once and cached: the one compile-and-cache routine of the
-solvers (the condensed SQP's function, the native step's library).
+solvers (the condensed SQP's function, the native step's library); and :class:`Buffered`, a
+CasADi function (compiled or not) evaluated in place on NumPy arrays.
 
 The C code is generated into a temporary directory of its own (never through the working
 directory: a controller is rebuilt in a thread beside the running one, and chdir is
@@ -21,6 +22,8 @@ import tempfile
 from typing import Iterable
 
 import casadi as ca
+import numpy as np
+import numpy.typing as npt
 
 
 COMPILE_NICENESS = 19
@@ -106,3 +109,39 @@ def compile_function(function: ca.Function) -> ca.Function:
     except BuildFailed:
         return function
     return ca.external(function.name(), str(library))
+
+
+class Buffered:
+    """``function`` evaluated in place on NumPy arrays allocated once: ``inputs`` and
+    ``outputs``, one array per argument and result, each holding its nonzeros in CasADi's
+    column-major order (so a (rows, cols) argument is a (cols, rows) array here). A call
+    copies the values into the inputs, runs, and returns copies of the outputs.
+
+    The same arithmetic as calling ``function`` (the results equal to the bit), without the
+    conversions of NumPy arrays to CasADi matrices and back, which cost several times the
+    evaluation itself: a step of the simulated plant takes about 15 us so, against 70-90 us
+    called as ``function(...)``. Not reentrant: one caller at a time.
+    """
+
+    def __init__(self, function: ca.Function, inputs: list[npt.NDArray[np.float64]],
+                 outputs: list[npt.NDArray[np.float64]]) -> None:
+        self.function = function
+        self.inputs, self.outputs = inputs, outputs
+        self._buffer, self._run = function.buffer()
+        for k, array in enumerate(inputs):
+            self._buffer.set_arg(k, memoryview(array.reshape(-1)))
+        for k, array in enumerate(outputs):
+            self._buffer.set_res(k, memoryview(array.reshape(-1)))
+
+    def __call__(self, *values) -> list[npt.NDArray[np.float64]]:
+        for array, value in zip(self.inputs, values):
+            array.reshape(-1)[:] = np.ravel(value)
+        self._run()
+        return [array.copy() for array in self.outputs]
+
+    @classmethod
+    def of(cls, function: ca.Function) -> Buffered:
+        """``function`` with an array of the size of each argument and result (the
+        arguments and results flat: vectors, or a matrix's column-major nonzeros)."""
+        return cls(function, [np.zeros(function.nnz_in(k)) for k in range(function.n_in())],
+                   [np.zeros(function.nnz_out(k)) for k in range(function.n_out())])

@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 import quadprog
 
-from auv_domp.control.codegen import compile_function
+from auv_domp.control.codegen import Buffered, compile_function
 
 Array = npt.NDArray[np.float64]
 
@@ -176,26 +176,6 @@ def qp_step_function(Nc: int) -> ca.Function:
                        ['hess', 'grad', 'U', 'N_max'], ['step', 'kkt'])
 
 
-class _Buffered:
-    """A compiled function evaluated in place on NumPy arrays (converting arrays to CasADi
-    matrices would cost three times the evaluation itself)."""
-
-    def __init__(self, function: ca.Function, inputs: list[Array], outputs: list[Array]):
-        self.function = function
-        self.inputs, self.outputs = inputs, outputs
-        self._buffer, self._run = function.buffer()
-        for k, array in enumerate(inputs):
-            self._buffer.set_arg(k, memoryview(array.reshape(-1)))
-        for k, array in enumerate(outputs):
-            self._buffer.set_res(k, memoryview(array.reshape(-1)))
-
-    def __call__(self, *values) -> list[Array]:
-        for array, value in zip(self.inputs, values):
-            array.reshape(-1)[:] = np.ravel(value)
-        self._run()
-        return [array.copy() for array in self.outputs]
-
-
 class _FusedEvaluation:
     """Short horizons: the whole condensed problem expanded symbolically, with the QP, in one
     compiled function (a few microseconds; its code grows with Np * Nc, so gcc needs minutes
@@ -233,9 +213,9 @@ class _FusedEvaluation:
                             [cost, grad, hess, X, step, kkt])
         buffers = [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np), np.zeros(Nc),
                    np.zeros(n_c), np.zeros(1)] + ([np.zeros(4), np.zeros(4)] if soft else [])
-        self._call = _Buffered(compile_function(fused), buffers,
-                               [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
-                                np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
+        self._call = Buffered(compile_function(fused), buffers,
+                              [np.zeros(1), np.zeros(Nc), np.zeros((Nc, Nc)),
+                               np.zeros((Np + 1, 4)), np.zeros(Nc), np.zeros(1)])
         # The exact Hessian of the cost, for the iterations where Gauss-Newton's falls short
         # (built only for a solver that asks for it).
         self.exact = exact
@@ -244,8 +224,8 @@ class _FusedEvaluation:
                                   [ca.densify(ca.hessian(0.5 * ca.dot(r, r), U)[0])])
             # Not compiled (gcc would add 24 s to the build at Np = 15, Nc = 10): it serves only
             # the iterations where Gauss-Newton's Hessian falls short.
-            self._exact = _Buffered(hessian, [b.copy() for b in buffers[:6]]
-                                    + [b.copy() for b in buffers[7:]], [np.zeros((Nc, Nc))])
+            self._exact = Buffered(hessian, [b.copy() for b in buffers[:6]]
+                                   + [b.copy() for b in buffers[7:]], [np.zeros((Nc, Nc))])
 
     def exact_hessian(self, x0, w, x_t, N_t, U, u, bounds=None) -> Array:
         """The exact Hessian of the cost at ``U`` (Nc, Nc); built with ``exact``."""
@@ -284,17 +264,17 @@ class _RolloutEvaluation:
         # One-hot rows e_i (column-major (1, Nc Np)): stage i moves input index[i].
         self._selection = np.zeros((Np, Nc))
         self._selection[np.arange(Np), self.index] = 1.0
-        self._rollout = _Buffered(compile_function(rollout),
-                                  [np.zeros(4), np.zeros((Nc, 4)), np.zeros(Np),
-                                   np.zeros((Np, Nc)), np.zeros((Np, 4)),
-                                   np.zeros((Np, n_c))],
-                                  [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
+        self._rollout = Buffered(compile_function(rollout),
+                                 [np.zeros(4), np.zeros((Nc, 4)), np.zeros(Np),
+                                  np.zeros((Np, Nc)), np.zeros((Np, 4)),
+                                  np.zeros((Np, n_c))],
+                                 [np.zeros((Np, 4)), np.zeros((Np, Nc, 4))])
         self._counts = np.bincount(self.index, minlength=Nc).astype(float)
         self.exact = exact
         if exact:
             self._exact = self._hessian_function(F, soft, n_c)
 
-    def _hessian_function(self, F: ca.Function, soft: float, n_c: int) -> _Buffered:
+    def _hessian_function(self, F: ca.Function, soft: float, n_c: int) -> Buffered:
         """The exact Hessian of the cost in the torques, by CasADi's MX over the stage map
         called once per stage (its code grows with the stage, not with Np * Nc)."""
         Np, Nc = self.Np, self.Nc
@@ -312,10 +292,10 @@ class _RolloutEvaluation:
                               [ca.densify(ca.hessian(0.5 * cost, U)[0])])
         # Not compiled: gcc takes most of a minute over its code (49 s at Np = 30, Nc = 14),
         # and it serves only the iterations where Gauss-Newton's Hessian falls short.
-        return _Buffered(hessian,
-                         [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np),
-                          np.zeros(Nc), np.zeros(n_c), np.zeros(4), np.zeros(4)],
-                         [np.zeros((Nc, Nc))])
+        return Buffered(hessian,
+                        [np.zeros(4), np.zeros(4), np.zeros((Np, 4)), np.zeros(Np),
+                         np.zeros(Nc), np.zeros(n_c), np.zeros(4), np.zeros(4)],
+                        [np.zeros((Nc, Nc))])
 
     def exact_hessian(self, x0, w, x_t, N_t, U, u, bounds=None) -> Array:
         """The exact Hessian of the cost at ``U`` (Nc, Nc); built with ``exact``."""
