@@ -128,14 +128,18 @@ class Buffered:
         self.function = function
         self.inputs, self.outputs = inputs, outputs
         self._buffer, self._run = function.buffer()
-        for k, array in enumerate(inputs):
-            self._buffer.set_arg(k, memoryview(array.reshape(-1)))
+        self._flat = [array.reshape(-1) for array in inputs]
+        for k, flat in enumerate(self._flat):
+            self._buffer.set_arg(k, memoryview(flat))
         for k, array in enumerate(outputs):
             self._buffer.set_res(k, memoryview(array.reshape(-1)))
 
     def __call__(self, *values) -> list[npt.NDArray[np.float64]]:
-        for array, value in zip(self.inputs, values):
-            array.reshape(-1)[:] = np.ravel(value)
+        for flat, value in zip(self._flat, values):
+            # A number or a vector goes in as it is (a number fills its array); anything
+            # else by np.ravel (a microsecond an argument: a third of a plant step's time).
+            flat[:] = (value if isinstance(value, (float, int)) or getattr(value, 'ndim', 2) < 2
+                       else np.ravel(value))
         self._run()
         return [array.copy() for array in self.outputs]
 
