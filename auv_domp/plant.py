@@ -147,7 +147,7 @@ class Plant:
         step = self._steps.get(periods)
         if step is None:
             # Evaluated in place: CasADi's own call, converting the arrays, took most of the
-            # simulation's time (70-90 us a period against 15).
+            # simulation's time (70-90 us a call against 15).
             step = self._steps[periods] = Buffered(
                 self._step.mapaccum(periods),
                 [np.zeros(6), np.zeros(periods), np.zeros((periods, 5)), np.zeros(periods),

@@ -414,8 +414,8 @@ def test_flood_future_stamp_and_jump_never_drive_a_step(harness, dds_env):
         harness.spin_until(lambda: harness.statuses and int(
             harness.statuses[-1][2]['steps']) >= 4, 10, lambda: 'the first steps (statuses: '
             f'{len(harness.statuses)}, the last {harness.statuses[-1:]})')
-        # The steps are counted from here: the first samples may be lost to discovery (its
-        # /clock subscription matched late), which moves the count's start, not its rate.
+        # The steps are counted from here: the first samples may be lost to discovery (one of
+        # the node's subscriptions matched late), which moves the count's start, not its rate.
         first = harness.statuses[-1][2]
         before = len(harness.torques)
         sent = 0

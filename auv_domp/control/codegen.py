@@ -125,8 +125,7 @@ class Buffered:
 
     def __init__(self, function: ca.Function, inputs: list[npt.NDArray[np.float64]],
                  outputs: list[npt.NDArray[np.float64]]) -> None:
-        self.function = function
-        self.inputs, self.outputs = inputs, outputs
+        self.function, self.outputs = function, outputs
         self._buffer, self._run = function.buffer()
         self._flat = [array.reshape(-1) for array in inputs]
         for k, flat in enumerate(self._flat):
