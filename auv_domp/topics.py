@@ -79,10 +79,13 @@ def subscriptions(config: Any) -> dict[str, tuple[str, ...]]:
 
 def recording_starts_after(config: Any) -> tuple[str, ...]:
     """The topics a recorder of the loop under ``config`` must have had a message on before the
-    paused plant starts (``recorder_node --ready-after``): its odometry and the commands
+    paused plant starts (``recorder_node --ready-after``): its odometry, the commands
     answering it, the torque and what the plant takes (the fin angles identify reads: one of
-    t = 0 missing from the bag, the fit would differ from run to run)."""
-    return tuple(dict.fromkeys((ODOM, RUDDER_TORQUE, *subscriptions(config)['plant_node'])))
+    t = 0 missing from the bag, the fit would differ from run to run), and the estimates they
+    are planned with (a CI run's bag began at the third, 0.1 s, while the controller's plan
+    at t = 0 was recorded)."""
+    return tuple(dict.fromkeys((ODOM, RUDDER_TORQUE, *subscriptions(config)['plant_node'],
+                                CURRENT, WRENCH)))
 
 
 def expected_subscribers(config: Any, own: tuple[str, ...] = (),

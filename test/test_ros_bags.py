@@ -297,10 +297,12 @@ def test_run_bag_is_read_by_both_readers_and_analyze_reproduces_the_run(tmp_path
     # vehicle's: the MPC's safe command had been the plant's answer, loop.run_loop).
     assert stored.safety.odom_timeout == STALL_TIMEOUT
     # The recording started after the first odometry, torque and fin angles of the plant
-    # (the fin angles it takes: the run passes topics.recording_starts_after to the recorder).
+    # (the fin angles it takes: the run passes topics.recording_starts_after to the recorder)
+    # and the first estimates (the plan below is checked against them from t = 0 on).
     assert info['custom_data']['auv_domp.ready_after'].split() == [
         '/' + name for name in topics.recording_starts_after(stored)] == [
-        '/odom', '/rudder_torque', '/rudder_angle', '/stern_angle']
+        '/odom', '/rudder_torque', '/rudder_angle', '/stern_angle', '/disturbance/current',
+        '/disturbance/wrench']
     analyzed = json.loads(subprocess.run([exe, 'analyze', str(bag), '--json'],
                                          capture_output=True, text=True, timeout=300).stdout)
     for key in ('final', 'e_ss', 'max_abs_e', 'iae', 'settling_time', 'max_abs_N', 'solve_ms',

@@ -20,9 +20,12 @@ def test_the_recording_starts_once_it_has_the_commands_the_plant_takes():
     # The recorder is ready (and the paused plant of auv-domp run --bag starts) after a message
     # on each of these: with the fin angle as the plant's input, the angle identify reads,
     # whose command of t = 0 could otherwise be missing from the bag (a late match; seen in
-    # benchmarks/remus_6dof.py, whose fits then differed from run to run).
+    # benchmarks/remus_6dof.py, whose fits then differed from run to run); and the estimates
+    # (a CI run's bag lacked those of t = 0 and 0.05 s).
     from auv_domp import topics
-    assert topics.recording_starts_after(Config()) == (topics.ODOM, topics.RUDDER_TORQUE)
+    estimates = (topics.CURRENT, topics.WRENCH)
+    assert topics.recording_starts_after(Config()) == (
+        topics.ODOM, topics.RUDDER_TORQUE, *estimates)
     fin = Config().replace(plant__input='fin', vertical__enabled=True)
     assert topics.recording_starts_after(fin) == (
-        topics.ODOM, topics.RUDDER_TORQUE, topics.RUDDER_ANGLE, topics.STERN_ANGLE)
+        topics.ODOM, topics.RUDDER_TORQUE, topics.RUDDER_ANGLE, topics.STERN_ANGLE, *estimates)

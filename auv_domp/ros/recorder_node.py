@@ -15,9 +15,9 @@ Subscriptions are reliable with a deep queue (every publisher of the loop is rel
 keeps 1000 samples), so nothing is dropped at the loop's rates. The service ``~/ready``
 (std_srvs/Trigger) succeeds once every recorded topic has a matched publisher and a message
 has arrived on each ``--ready-after`` topic; ``auv-domp run --bag`` starts the plant only then,
-with ``--ready-after odom rudder_torque`` (and the fin angles the plant takes:
-:func:`auv_domp.topics.recording_starts_after`): a match seen by this reader does not mean
-the writer has matched it yet, and the first samples written in between were missing from
+with ``--ready-after odom rudder_torque`` (the fin angles the plant takes, and the
+estimates: :func:`auv_domp.topics.recording_starts_after`): a match seen by this reader does
+not mean the writer has matched it yet, and the first samples written in between were missing from
 the bag (its metrics then differed from the run's). The ``--ready-after`` topics are kept in
 the bag's ``custom_data`` (``auv_domp.ready_after``).
 """
