@@ -31,6 +31,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 import numpy as np
 import rclpy
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -300,7 +301,10 @@ def _follow(config: Config, duration: float, procs: dict[str, subprocess.Popen],
     # rclpy's own handlers would take SIGINT and SIGTERM from _signals_as_stop_request.
     rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
     node = Node('auv_domp_run', context=context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    # The EventsExecutor, as the nodes': with the SingleThreadedExecutor this process took
+    # 11 s of CPU over a 300 s paper run at x100 (the nodes 9-10 s each, on two cores), 6 s
+    # with it, and the run went from x13-14 to x16.
+    executor = EventsExecutor(context=context)
     executor.add_node(node)
     every = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
     interrupted_at = None
