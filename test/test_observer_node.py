@@ -554,6 +554,46 @@ def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
         rclpy.try_shutdown(context=context)
 
 
+def test_mpc_node_waits_for_the_estimate_of_a_sample_its_repeats_do_not_hurry(node_alone):
+    # A sample at a control instant waits for the estimate stamped with it. A later sample
+    # proves that estimate late (the step goes on with the newest one, counted); a repeat of
+    # the same sample (a paused plant's) does not: a 300 s run's last command was planned with
+    # the estimate before its own when the paused plant's repeat beat it (final N -8.0516525
+    # where the run gives -8.0516536 when the estimate comes first).
+    from auv_domp.ros.mpc_node import MpcNode
+    node = node_alone(MpcNode, CONFIG)
+    sent = []
+    node._send = lambda command, seconds, stern=None: sent.append(round(seconds, 9))
+    Ts = CONFIG.mpc.Ts
+    samples = round(Ts / PERIOD)  # odometry samples per control period
+
+    def estimate(k, w1=0.1):
+        for part, msg in zip(('current', 'wrench'), conversions.disturbance_messages(
+                [w1, 0.0, 0.0, 0.0], CONFIG.vehicle, k * PERIOD, 'path', 'base_link')):
+            node._on_estimate_part(part, msg)
+
+    estimate(0)
+    node._on_odom(odom(0))                 # its estimate is there: the first step
+    assert node.steps == 1
+    for k in range(1, samples):
+        estimate(k)
+        node._on_odom(odom(k))
+    node._on_odom(odom(samples))           # a control instant, before its estimate ...
+    node._on_odom(odom(samples))           # ... and its repeats do not hurry the step
+    node._on_odom(odom(samples))
+    assert (node.steps, node.late_estimates) == (1, 0)
+    estimate(samples, w1=0.2)              # the estimate comes: the step, planned with it
+    assert (node.steps, node.late_estimates) == (2, 0)
+    assert node._estimate[0] == pytest.approx(samples * PERIOD) and sent[-1] == round(
+        samples * PERIOD, 9)
+    for k in range(samples + 1, 2 * samples):
+        estimate(k)
+        node._on_odom(odom(k))
+    node._on_odom(odom(2 * samples))       # the next instant, its estimate never sent ...
+    node._on_odom(odom(2 * samples + 1))   # ... a later sample: late, counted
+    assert (node.steps, node.late_estimates) == (3, 1)
+
+
 def test_mpc_node_matches_stern_reports_with_a_changed_feedback_tolerance():
     # observer.feedback_tolerance set at run time on mpc_node: a stern report 1 ms after its
     # interval's end releases the parked sample as the interval's under the default 0.25 of

@@ -546,10 +546,13 @@ class MpcNode(Managed, LifecycleNode):
         if not self.active:
             return  # inactive: the inputs are taken, nothing is commanded
         self._release_parked()  # its stern-plane feedback did not come before this sample
-        if self._pending is not None:
+        if (self._pending is not None and seconds
+                > conversions.to_seconds(self._pending.header.stamp) + STAMP_TOLERANCE):
             # The estimate for the pending instant never came: act on what there is (before
             # the vertical plane takes this sample, so that the late command carries the
-            # stern-plane moment of its own instant).
+            # stern-plane moment of its own instant). Not on a repeat of the pending sample
+            # (a paused plant's): its estimate may still come. A 300 s run's last command was
+            # planned with the estimate before its own when the paused plant's repeat beat it.
             self.late_estimates += 1
             self.log.warn('no disturbance estimate for the control instant; using the latest '
                           'one', 5.0)
