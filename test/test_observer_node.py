@@ -516,9 +516,10 @@ def stern_feedback_mpc_node():
 
 def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
     # mpc_node with stern feedback: a sample whose joint_states has not come is parked (no
-    # command answers it yet); the report releases it, and the vertical estimator books the
-    # reported angle as the core's VerticalGuidance does. Reports that stop for longer than
-    # safety.odom_timeout are no longer waited for: the command then books, counted.
+    # command answers it yet, nor a repeat of it); the report releases it, and the vertical
+    # estimator books the reported angle as the core's VerticalGuidance does. Reports that
+    # stop for longer than safety.odom_timeout are no longer waited for: the command then
+    # books, counted.
     from auv_domp.control.vertical_guidance import VerticalGuidance
     from auv_domp.route import Route
     context, node, config = stern_feedback_mpc_node()
@@ -533,6 +534,8 @@ def test_mpc_node_steps_the_vertical_plane_on_the_reported_stern_angle():
 
         for k, stern in enumerate(sterns):
             node._on_odom(vertical_odom(k))
+            if k:  # a repeat of a parked sample (a paused plant's) waits with it
+                node._on_odom(vertical_odom(k))
             assert (round(k * PERIOD, 9) in sent) == (k == 0)  # parked from the second on
             node._on_joint_states(joint_states(k - 1, 0.0, stern))
             assert round(k * PERIOD, 9) in sent

@@ -545,7 +545,10 @@ class MpcNode(Managed, LifecycleNode):
                                    f'{len(self.guidance.route.legs)} from ({X:.1f}, {Y:.1f})')
         if not self.active:
             return  # inactive: the inputs are taken, nothing is commanded
-        self._release_parked()  # its stern-plane feedback did not come before this sample
+        if self._parked is not None:
+            if seconds <= self._parked[1] + STAMP_TOLERANCE and self._awaits_stern(seconds):
+                return  # a repeat of the sample that waits for its stern-plane feedback
+            self._release_parked()  # its feedback did not come before this sample
         if (self._pending is not None and seconds
                 > conversions.to_seconds(self._pending.header.stamp) + STAMP_TOLERANCE):
             # The estimate for the pending instant never came: act on what there is (before
