@@ -101,6 +101,23 @@ def test_a_command_that_never_comes_is_replaced_by_the_newest_after_the_backlog(
         b'\x01', 'no command for an interval: the newest was booked', '1')
 
 
+def test_repeats_of_a_waiting_sample_do_not_make_it_book_the_newest_command(node):
+    # A paused plant repeats its last sample every tick of wall time: those are not samples
+    # behind the waiting one, and however many come, it waits for its own command.
+    from auv_domp.ros.observer_node import BACKLOG
+    node, published = node
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 2.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # waits for the answer to sample 1 ...
+    for _ in range(2 * BACKLOG):           # ... however often it is repeated
+        node._on_odom(odom(2))
+    assert [t for t, _ in published][-1] == round(PERIOD, 9)
+    node._on_torque(torque(1, -4.0))
+    assert published[-1][0] == round(2 * PERIOD, 9) and node.newest_commands == 0
+    np.testing.assert_allclose(published[-1][1], reference([2.0, -4.0])[-1], rtol=1e-12)
+
+
 def test_a_command_overtaken_by_the_next_samples_is_booked_when_it_comes(node):
     # Under load the plant's next samples can arrive before the command answering the last
     # one (its writer preempted between its readers): they wait in order, and each interval

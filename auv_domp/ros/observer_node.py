@@ -388,6 +388,12 @@ class ObserverNode(Managed, LifecycleNode):
             self.log.warn(f'odometry rejected: {reason}', 2.0, key='odometry rejected')
             return
         self._arrival = (now, seconds)
+        if (self._backlog and not (silent or restarted) and seconds <= conversions.to_seconds(
+                self._backlog[-1][0].header.stamp) + STAMP_TOLERANCE):
+            # A repeat of a sample that waits (a paused plant's, every tick of wall time): it
+            # books nothing, and counted in the backlog it made the waiting sample book the
+            # newest command after BACKLOG repeats.
+            return
         self._backlog.append((msg, silent or restarted))
         self._drain()
 
