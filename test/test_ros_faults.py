@@ -242,14 +242,18 @@ def stop(proc):
 
 def assert_answered_in_time(delays, period=0.05):
     """Every sample of odometry every ``period`` s answered (``Harness.delays``): each
-    before a consumer with the node's own stale timeout would see the commands stop, and
-    95 % of them within 0.05 s. Not the maximum within 0.05 s: in five CI runs here one
-    command came 0.30-0.38 s late during a rebuild (the test's odometry on time where that
-    was measured), never seen alone or under the loads made here (four busy
-    processes, disk writes, cold file caches); cause unknown."""
+    before a consumer with the node's own stale timeout would see the commands stop, and all
+    within 0.05 s but those of one stall (the late ones consecutive). Not all within 0.05 s:
+    in CI runs here the node stalled once for 0.30-0.38 s during a rebuild (the test's
+    odometry on time where that was measured), never seen alone or under the loads made here
+    (four busy processes, disk writes, cold file caches); cause unknown. That stall's samples
+    are late together: 6 of 50 in a run whose build took 2.5 s, where 95 % within 0.05 s was
+    asked, so the share of late samples said how long the build took, not how the node kept
+    up; samples late at two separate times still fail."""
     assert None not in delays, delays
     assert max(delays) < ODOM_TIMEOUT - period, delays
-    assert np.percentile(delays, 95) < 0.05, delays
+    late = np.flatnonzero(np.asarray(delays) >= 0.05)
+    assert late.size == 0 or late[-1] - late[0] + 1 == late.size, (late, delays)
 
 
 def assert_bounded(torques):
