@@ -168,8 +168,10 @@ def test_observer_and_mpc_killed_and_restarted_mid_run(restarts):
     for topic in ('/disturbance/current', '/rudder_torque'):
         times = np.array(sorted(stamps[topic]))
         # The plant slows down while nobody answers (ros.command_wait): a gap of a few
-        # samples of sim time, where the topic otherwise has one per odometry sample.
-        gaps = np.flatnonzero(np.diff(times) > 0.3)
+        # samples of sim time, where the topic otherwise has one per odometry sample (two or
+        # more missing: a CI run's observer kill left 0.3 s, five samples, which the bound of
+        # 0.3 s missed by rounding; the MPC's 0.95 s).
+        gaps = np.flatnonzero(np.diff(times) > 0.15)
         # ... the kill shows as a gap (what was recorded, should it not):
         assert gaps.size >= 1, (topic, times.size, times[:3], times[-3:],
                                 np.max(np.diff(times)) if times.size > 1 else None)
