@@ -52,9 +52,13 @@ STATUS = {0: 'Solve_Succeeded', 1: 'Maximum_Iterations_Exceeded', 2: 'QP did not
 
 DRIVER = Path(__file__).with_name('sqp_step.c')
 
-FLAGS = ('-O3', '-march=native', '-fno-math-errno', '-fPIC', '-shared')
+FLAGS = ('-O3', '-march=native', '-fno-math-errno', '-fno-semantic-interposition', '-fPIC',
+         '-shared')
 """Compiler flags: the library is built on the machine that runs it (the cache is per user),
-so it may use that machine's instruction set."""
+so it may use that machine's instruction set. ``-fno-semantic-interposition``: the generated
+model's helpers (``casadi_sign``, ``casadi_fabs``, exported by CasADi's code) are inlined
+instead of called through the PLT: 22 calls per stage of the vertical plane (its quadratic
+damping with its Jacobians), whose step became 6 % faster."""
 
 
 class NativeUnavailable(RuntimeError):
