@@ -181,6 +181,8 @@ class NativeStep:
         self.bounds = self.io[11 + n_par:19 + n_par]
         self.bounds[4:] = 1e300  # none until given
         self.rate = self.io[19 + n_par:]
+        self.rate[:] = 0.0, np.nan  # no rate limit until given
+        self._limit: tuple | None = None  # (step, previous) of self.rate
         self.x_t, self.N_t = np.zeros((Np, NX)), np.zeros(Np)
         self.U, self.X, self.out = np.zeros(Nc), np.zeros((Np + 1, NX)), np.zeros(6)
         self._work = np.zeros(int(work_size(Np, Nc)))
@@ -208,11 +210,15 @@ class NativeStep:
         self.x0[:] = x0
         self.w[:] = w
         self.par[:] = u
-        io[8], io[9] = N_max, warm
-        if rate is None:
-            self.rate[:] = 0.0, np.nan
-        else:
-            self.rate[:] = rate.step, np.nan if rate.previous is None else rate.previous
+        io[8] = N_max
+        io[9] = warm
+        # The rate limit written only when it changes: the assignment of a pair was a
+        # twentieth of the vertical step's Python.
+        limit = None if rate is None else (rate.step, rate.previous)
+        if limit != self._limit:
+            self._limit = limit
+            self.rate[:] = ((0.0, np.nan) if rate is None else
+                            (rate.step, np.nan if rate.previous is None else rate.previous))
         if bounds is not None:
             self.bounds[:4], self.bounds[4:] = bounds
         if targets is None:

@@ -176,6 +176,7 @@ class VerticalMpc:
         prm = self.params
         M_max = prm.n_max_at(u)
         # The bounds built and handed over only when they change (a level leg keeps them):
+        u = float(u)  # a NumPy scalar makes every product below a NumPy call
         # that was a twentieth of the step.
         key = (theta_p, e_z_range[0], e_z_range[1])
         changed = key != self._bounds_key
