@@ -61,12 +61,18 @@ def dynamics(x, M, w, p: VerticalParams, u, theta_p=0.0):
     theta_p : pitch of the leg, rad (positive descending).
     """
     f = _functions(x, M, w, u, theta_p)
+    return _rates(x, M, w, p, u, f.sin(theta_p), f.cos(theta_p), f)
+
+
+def _rates(x, M, w, p: VerticalParams, u, sin_p, cos_p, f: _Functions):
+    """:func:`dynamics` with the leg's pitch given as its sine ``sin_p`` and cosine
+    ``cos_p``."""
     theta, heave, q = x[1], x[2], x[3]
     sin_theta, cos_theta = f.sin(theta), f.cos(theta)
     # sin(theta_r + theta_p) by the angle sum: theta_p is constant over a prediction, so the
     # compiled stage takes one sine and cosine per evaluation, not two (exact for a level
     # leg, where cos(theta_p) = 1 and sin(theta_p) = 0; 19 % of the vertical stage's time).
-    sin_pitch = sin_theta * f.cos(theta_p) + cos_theta * f.sin(theta_p)
+    sin_pitch = sin_theta * cos_p + cos_theta * sin_p
     return f.vector([
         -u * sin_theta + heave * cos_theta + w[0],
         q + w[1],
@@ -114,6 +120,32 @@ def discrete_model(p: VerticalParams, Ts: float, substeps: int) -> ca.Function:
                        ['x_next'])
 
 
+PREDICTION_INPUTS = 4
+"""Size of the scheduled inputs ``c = [u, theta_p, sin(theta_p), cos(theta_p)]`` of
+:func:`prediction_model` (and of :func:`steady_state_function` for it)."""
+
+
+def prediction_model(p: VerticalParams, Ts: float, substeps: int) -> ca.Function:
+    """:func:`discrete_model` with the scheduled inputs ``c = [u, theta_p, sin(theta_p),
+    cos(theta_p)]``: the prediction model of
+    :class:`~auv_domp.control.vertical_mpc.VerticalMpc`. The leg's pitch is constant over a
+    prediction, so its sine and cosine are taken once a step rather than in every stage
+    (a fifth of the compiled stage's sines and cosines, 4 % of the vertical step); ``theta_p``
+    itself is there for the target, which the native step hands the same inputs."""
+    x, M, w = ca.SX.sym('x', NX), ca.SX.sym('M'), ca.SX.sym('w', NX)
+    c = ca.SX.sym('c', PREDICTION_INPUTS)
+    h = Ts / substeps
+    x_next = rk4(lambda xi: _rates(xi, M, w, p, c[0], c[2], c[3], _SYMBOLIC), x, h, substeps)
+    return ca.Function('F_vertical', [x, M, w, c], [x_next], ['x', 'M', 'w', 'c'],
+                       ['x_next'])
+
+
+def prediction_inputs(u: float, theta_p: float) -> tuple[float, float, float, float]:
+    """The scheduled inputs of :func:`prediction_model` at surge speed ``u`` (m/s) on a leg of
+    pitch ``theta_p`` (rad)."""
+    return u, theta_p, math.sin(theta_p), math.cos(theta_p)
+
+
 def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float = 0.0
                  ) -> tuple[Array, float]:
     """State and moment that hold the leg (``e_z = 0``) under a constant disturbance ``w``
@@ -154,12 +186,13 @@ def steady_state(w: npt.ArrayLike, p: VerticalParams, u: float, theta_p: float =
     return np.array([0.0, theta, heave, q]), float(M)
 
 
-def steady_state_function(p: VerticalParams) -> ca.Function:
+def steady_state_function(p: VerticalParams, inputs: int = 2) -> ca.Function:
     """:func:`steady_state` as a CasADi Function ``(w, c) -> (x_t, M_t, ok)`` with
-    ``c = [u, theta_p]``, for the native step: :data:`TARGET_ITERATIONS` Newton steps with
-    the exact slope; ``ok`` is 0 where the current normal to the leg is not below the speed
-    (then ``x_t`` is not meaningful)."""
-    w, c, h = ca.SX.sym('w', NX), ca.SX.sym('c', 2), ca.SX.sym('h')
+    ``c = [u, theta_p, ...]`` of size ``inputs`` (the rest unused: those of
+    :func:`prediction_model`), for the native step: :data:`TARGET_ITERATIONS` Newton steps
+    with the exact slope; ``ok`` is 0 where the current normal to the leg is not below the
+    speed (then ``x_t`` is not meaningful)."""
+    w, c, h = ca.SX.sym('w', NX), ca.SX.sym('c', inputs), ca.SX.sym('h')
     u, theta_p, q = c[0], c[1], -w[1]
     residual = _heave_residual(h, w, q, p, u, theta_p, _SYMBOLIC)
     balance = ca.Function('balance', [h, w, c], [residual, ca.jacobian(residual, h)])

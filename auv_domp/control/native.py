@@ -11,14 +11,14 @@ and called through ctypes with buffers allocated once: one call per
 The problem is the one of :mod:`auv_domp.control.condensed` (same cost, bounds, held inputs, soft
 state bounds, the rate limit, the same Gauss-Newton QP, solved by stages instead of through
 the condensed Hessian), so the answer is the same KKT point; the model's last input may be a
-vector (the vertical plane's ``[u, theta_p]``, :mod:`auv_domp.control.vertical_mpc`); the
-stopping rule is the KKT residual of the bound-constrained problem (the projected gradient,
-exact since ``J'r`` is the exact gradient) relative to the cost (under the rate limit the QP
-step alone), or
-the QP step, which is that residual measured in N m (the local model's distance to the KKT
-point). From ``exact_from`` on, the QP takes the exact Hessian (the model's second derivatives,
-a third generated function) where it is positive definite: the same KKT point, reached where
-a large residual leaves Gauss-Newton converging at a rate near 1.
+vector (the vertical plane's ``[u, theta_p, sin(theta_p), cos(theta_p)]``,
+:mod:`auv_domp.control.vertical_mpc`); the stopping rule is the KKT residual of the
+bound-constrained problem (the projected gradient, exact since ``J'r`` is the exact gradient)
+relative to the cost (under the rate limit the QP step alone), or the QP step, which is that
+residual measured in N m (the local model's distance to the KKT point). From ``exact_from``
+on, the QP takes the exact Hessian (the model's second derivatives, a third generated
+function) where it is positive definite: the same KKT point, reached where a large residual
+leaves Gauss-Newton converging at a rate near 1.
 """
 
 from __future__ import annotations

@@ -35,8 +35,8 @@ import scipy.linalg
 from auv_domp.config import ConfigError, VerticalParams
 from auv_domp.control.condensed import CondensedSolver, EXACT_FROM, RateLimit
 from auv_domp.control.native import NativeStep, NativeUnavailable
-from auv_domp.vertical_model import (discrete_model, dynamics, NX, steady_state,
-                                     steady_state_function)
+from auv_domp.vertical_model import (dynamics, NX, prediction_inputs, prediction_model,
+                                     PREDICTION_INPUTS, steady_state, steady_state_function)
 
 Array = npt.NDArray[np.float64]
 
@@ -103,14 +103,15 @@ class VerticalMpc:
                  max_iter: int = 50, speed: float | None = None) -> None:
         self.params = vertical
         self.offset_free = offset_free
-        self._F = discrete_model(vertical, vertical.Ts, vertical.substeps)
+        self._F = prediction_model(vertical, vertical.Ts, vertical.substeps)
         if speed is not None:
             check_horizon(vertical, speed)
         self.terminal = (terminal_weight(self._F, vertical, LQR_SPEED if speed is None else speed)
                          if vertical.terminal == 'lqr' else np.zeros((NX, NX)))
         self._native: NativeStep | None = None
         try:
-            self._native = NativeStep(self._F, steady_state_function(vertical), vertical.Np,
+            self._native = NativeStep(self._F, steady_state_function(vertical, PREDICTION_INPUTS),
+                                      vertical.Np,
                                       vertical.Nc, vertical.Q, vertical.R, self.terminal,
                                       max_iter, offset_free, 0.0,
                                       soft=vertical.envelope_weight, exact_from=EXACT_FROM)
@@ -125,6 +126,7 @@ class VerticalMpc:
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
         self._bounds_key: tuple | None = None  # (theta_p, e_z range) of self._bounds
         self._bounds: tuple[Array, Array] | None = None
+        self._inputs: tuple = ()  # prediction_inputs at self._bounds_key's theta_p
         self.failures = 0
         self.reset()
 
@@ -174,20 +176,22 @@ class VerticalMpc:
         (N m; the start of the first move under ``vertical.stern_rate_limit``)."""
         start = time.perf_counter()
         prm = self.params
+        u = float(u)  # a NumPy scalar makes every product below a NumPy call
         M_max = prm.n_max_at(u)
         # The bounds built and handed over only when they change (a level leg keeps them):
-        u = float(u)  # a NumPy scalar makes every product below a NumPy call
         # that was a twentieth of the step.
         key = (theta_p, e_z_range[0], e_z_range[1])
         changed = key != self._bounds_key
         if changed:
             self._bounds_key, self._bounds = key, self.bounds(theta_p, e_z_range)
+            self._inputs = prediction_inputs(u, theta_p)
+        inputs = (u, *self._inputs[1:])
         rate = self.rate_limit(u, M_max, previous)
         if self._native is not None:  # the target computed inside, as the horizontal one's
             # A finite answer is part of the native step's success (its cost sums every
             # predicted state), as in Mpc.step. The warm start stays in the native buffers.
             success, status, iterations, X, plan = self._native.solve(
-                x, w_hat, (u, theta_p), M_max, None, self._U is not None,
+                x, w_hat, inputs, M_max, None, self._U is not None,
                 self._bounds if changed else None, rate)
             U = self._native.U
         else:
@@ -195,7 +199,7 @@ class VerticalMpc:
             x_t, M_t = self.target(w_hat, u, theta_p)
             U, X, success, iterations, status = self._solver.solve_from(
                 self._U, x, w_hat, np.tile(x_t, (prm.Np, 1)), np.full(prm.Np, M_t),
-                np.array([u, theta_p]), M_max, rate=rate, bounds=self._bounds)
+                np.array(inputs), M_max, rate=rate, bounds=self._bounds)
             success = success and bool(np.all(np.isfinite(U)) and np.all(np.isfinite(X)))
             plan = U[self._index]
         solve_time = time.perf_counter() - start
@@ -218,10 +222,10 @@ LQR_SPEED = 2.5
 
 def terminal_weight(F: ca.Function, vertical: VerticalParams, u: float) -> Array:
     """The LQR cost-to-go ``P`` (4, 4) of ``vertical.Q``, ``vertical.R`` for the prediction
-    model ``F`` linearised about level flight at surge speed ``u`` (m/s): the terminal weight
-    of ``vertical.terminal: lqr``."""
+    model ``F`` (:func:`~auv_domp.vertical_model.prediction_model`) linearised about level
+    flight at surge speed ``u`` (m/s): the terminal weight of ``vertical.terminal: lqr``."""
     x, M = ca.SX.sym('x', NX), ca.SX.sym('M')
-    x_next = F(x, M, np.zeros(NX), ca.vertcat(u, 0.0))
+    x_next = F(x, M, np.zeros(NX), ca.vertcat(*prediction_inputs(u, 0.0)))
     AB = ca.Function('AB', [x, M], [ca.jacobian(x_next, x), ca.jacobian(x_next, M)])
     A, B = (np.array(m) for m in AB(np.zeros(NX), 0.0))
     return scipy.linalg.solve_discrete_are(A, B, np.diag(vertical.Q), np.array([[vertical.R]]))
