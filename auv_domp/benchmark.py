@@ -18,7 +18,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -317,19 +317,49 @@ def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS,
     return replayed_figures([(c, recorded_run(c)[1]) for c in configs], repeats)
 
 
+LIVE_ROUNDS = 3
+"""Closed loops of each run of :func:`three_d_step`, taken in turns (2 with ``--quick``)."""
+
+
+def fastest_loops(configs: Sequence[Config], rounds: int) -> list[tuple[Any, list[tuple]]]:
+    """Each of ``configs`` simulated ``rounds`` times, the runs taking turns within each
+    round: per run, the first round's result with each solve time (both planes') replaced by
+    its fastest over the rounds, s, and the first round's calls (:func:`recorded_run`). The
+    closed loops are deterministic, so every round solves the same steps; taking turns puts
+    a slow spell of the machine on all the runs, and the fastest of each step leaves out the
+    first loop of a process (its caches and allocations cold: a 2-D step of 45-53 us where
+    the later loops took 31-32)."""
+    runs: list[tuple[Any, list[tuple]]] = []
+    for round_ in range(rounds):
+        for k, config in enumerate(configs):
+            result, calls = recorded_run(config)
+            if round_ == 0:
+                runs.append((result, calls))
+                continue
+            first = runs[k][0]
+            if not np.array_equal(first.iterations, result.iterations):
+                raise RuntimeError('the closed loop of the 3-D step bench is not deterministic')
+            np.minimum(first.solve_times, result.solve_times, out=first.solve_times)
+            if first.vertical is not None:
+                np.minimum(first.vertical.solve_times, result.vertical.solve_times,
+                           out=first.vertical.solve_times)
+    return runs
+
+
 def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION,
-                 repeats: int = REPLAYS) -> dict[str, Any]:
+                 repeats: int = REPLAYS, rounds: int = LIVE_ROUNDS) -> dict[str, Any]:
     """The control step with the vertical plane against the horizontal one alone, at the
     horizontal horizon ``Np``, ``Nc`` (the vertical MPC at its own ``vertical.Np``, ``Nc``):
     the paper's line with the vertical plane holding 10 m from 2 m above in a vertical current
-    and a pitch moment, simulated for ``duration`` s. A 3-D step is the horizontal solve plus
-    the vertical steps of its control period (ms, median and p99 over the steps); counted
-    per step (``step_3d_single_ms``) it is the horizontal solve and the one vertical step at
-    the same instant. ``replayed``: the same figures replayed without the machine's noise
+    and a pitch moment, simulated for ``duration`` s, ``rounds`` times in turns (each step's
+    fastest: :func:`fastest_loops`). A 3-D step is the horizontal solve plus the vertical
+    steps of its control period (ms, median and p99 over the steps); counted per step
+    (``step_3d_single_ms``) it is the horizontal solve and the one vertical step at the same
+    instant. ``replayed``: the same figures replayed without the loop around them
     (:func:`replayed_figures` of the same runs' calls, ``repeats`` replays)."""
     configs = three_d_configs(base, Np, Nc, duration)
-    (flat, flat_calls), (spatial, spatial_calls), (limited_run, limited_calls) = (
-        recorded_run(c) for c in configs)
+    (flat, flat_calls), (spatial, spatial_calls), (limited_run, limited_calls) = \
+        fastest_loops(configs, rounds)
     config = configs[0]
     per_period = round(config.mpc.Ts / config.vertical.Ts)
     vertical = spatial.vertical.solve_times
@@ -343,7 +373,7 @@ def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURAT
     free_ms, limited_ms = percentiles_ms(vertical), percentiles_ms(limited.solve_times)
     replayed = replayed_figures(list(zip(configs, (flat_calls, spatial_calls, limited_calls))),
                                 repeats)
-    return {'Np': Np, 'Nc': Nc, 'vertical_Np': config.vertical.Np,
+    return {'Np': Np, 'Nc': Nc, 'rounds': rounds, 'vertical_Np': config.vertical.Np,
             'vertical_Nc': config.vertical.Nc, 'step_2d_ms': two, 'step_3d_ms': three_ms,
             'ratio_median': three_ms['median'] / two['median'],
             'step_3d_single_ms': single_ms,
@@ -486,7 +516,8 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
         if progress:
             progress(f'3-D step, Np = {Np}, Nc = {Nc}')
         result.setdefault('three_d', []).append(
-            three_d_step(base, Np, Nc, repeats=5 if quick else REPLAYS))
+            three_d_step(base, Np, Nc, repeats=5 if quick else REPLAYS,
+                         rounds=2 if quick else LIVE_ROUNDS))
     if progress:
         progress('cold process, Np = Nc = 10')
     result['cold_process'] = [cold_process(10, 10, cached) for cached in (True, False)]
@@ -539,7 +570,8 @@ def format_table(result: dict[str, Any]) -> str:
                      f'{step["move_limit"]:.3f}, {step["max_move"]["free"]:.3f} without)')
     for step in result.get('three_d', []):
         lines.append(f'3-D step at Np = {step["Np"]}, Nc = {step["Nc"]} (vertical Np = '
-                     f'{step["vertical_Np"]}, Nc = {step["vertical_Nc"]}): median '
+                     f'{step["vertical_Np"]}, Nc = {step["vertical_Nc"]}; each step\'s fastest '
+                     f'of {step["rounds"]} closed loops): median '
                      f'{step["step_3d_ms"]["median"]:.3f} ms against '
                      f'{step["step_2d_ms"]["median"]:.3f} ms in 2-D '
                      f'(x{step["ratio_median"]:.2f}), p99 {step["step_3d_ms"]["p99"]:.3f} '

@@ -51,6 +51,7 @@ def test_bench_quick_json_has_the_fields():
     # x1.89-1.91 measured).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
+        assert step['rounds'] == 2  # --quick
         assert step['step_3d_ms']['median'] > step['step_2d_ms']['median'] > 0.0
         assert step['step_3d_ms']['median'] > step['step_3d_single_ms']['median'] > 0.0
         assert step['vertical_rate_limited_ms']['median'] > 0.0
@@ -61,6 +62,38 @@ def test_bench_quick_json_has_the_fields():
         assert replayed['vertical_us'] > 0.0 and replayed['vertical_rate_limited_us'] > 0.0
         assert replayed['vertical_rate_ratio_on_limited_states'] > 0.0
         assert replayed['vertical_rate_ratio_on_free_states'] > 0.0
+
+
+def test_the_live_figures_are_each_steps_fastest_over_loops_taken_in_turns(monkeypatch):
+    # fastest_loops runs the configs in turns, round after round, and keeps each step's
+    # fastest time of both planes (with the first round's calls); a loop whose steps differ
+    # from the first round's is not the same closed loop, and is refused.
+    from types import SimpleNamespace
+    import numpy as np
+    from auv_domp import benchmark
+    order, times = [], iter([[3.0, 1.0], [5.0, 5.0], [2.0, 4.0], [6.0, 1.0]])
+
+    def recorded_run(config):
+        order.append(config)
+        vertical = SimpleNamespace(solve_times=np.array(next(times)) * 10)
+        return SimpleNamespace(iterations=np.array([3, 3]), solve_times=np.array(
+            vertical.solve_times / 10), vertical=vertical), [config]
+
+    monkeypatch.setattr(benchmark, 'recorded_run', recorded_run)
+    (a, a_calls), (b, b_calls) = benchmark.fastest_loops(['a', 'b'], 2)
+    assert order == ['a', 'b', 'a', 'b'] and (a_calls, b_calls) == (['a'], ['b'])
+    assert list(a.solve_times) == [2.0, 1.0] and list(b.solve_times) == [5.0, 1.0]
+    assert list(a.vertical.solve_times) == [20.0, 10.0]
+
+    def another_loop(config):
+        result, calls = recorded_run(config)
+        result.iterations = np.array([3, len(order)])
+        return result, calls
+
+    times = iter([[1.0, 1.0]] * 4)
+    monkeypatch.setattr(benchmark, 'recorded_run', another_loop)
+    with pytest.raises(RuntimeError, match='not deterministic'):
+        benchmark.fastest_loops(['a'], 2)
 
 
 def test_the_stern_rate_limit_is_also_compared_on_the_same_states(monkeypatch):
