@@ -326,9 +326,9 @@ def fastest_loops(configs: Sequence[Config], rounds: int) -> list[tuple[Any, lis
     round: per run, the first round's result with each solve time (both planes') replaced by
     its fastest over the rounds, s, and the first round's calls (:func:`recorded_run`). The
     closed loops are deterministic, so every round solves the same steps; taking turns puts
-    a slow spell of the machine on all the runs, and the fastest of each step leaves out the
-    first loop of a process (its caches and allocations cold: a 2-D step of 45-53 us where
-    the later loops took 31-32)."""
+    a slow spell of the machine on all the runs, and the fastest of each step leaves it out
+    (one loop of each gave the per-step ratio at Np = Nc = 10 as x1.31 to x2.97 from one
+    bench to the next: the same 2-D loop took 45-53 us a step in some, 30-32 in others)."""
     runs: list[tuple[Any, list[tuple]]] = []
     for round_ in range(rounds):
         for k, config in enumerate(configs):

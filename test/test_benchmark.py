@@ -46,9 +46,9 @@ def test_bench_quick_json_has_the_fields():
         assert step['max_move']['limited'] <= step['move_limit'] * (1 + 1e-9)
     assert any(s['max_move']['free'] > s['move_limit'] for s in result['rate_limited'])
     # The 3-D step beside the 2-D one: the vertical steps of a horizontal period added (a
-    # figure, not a target: x2.6-3.2 and x6.1-7.1 measured, five vertical steps per
-    # horizontal one), and the same replayed without the machine's noise (per step x1.24 and
-    # x1.89-1.91 measured).
+    # figure, not a target: x5.3-5.8 and x2.2-2.6 measured at 10 and 50, five vertical steps
+    # per horizontal one), and the same replayed without the loop around them (per step
+    # x1.78-1.85 and x1.21-1.24 measured).
     assert [(s['Np'], s['Nc']) for s in result['three_d']] == [(10, 10), (50, 50)]
     for step in result['three_d']:
         assert step['rounds'] == 2  # --quick
