@@ -552,8 +552,8 @@ def route_message(points, frame='odom'):
 def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
     # Issue 21: a mission planner's nav_msgs/Path on `route`. The vehicle runs east at
     # y = 5 m, 10 m deep, 5 m left of the params file's line; the route along y = 5 m makes the
-    # cross-track error zero from the next control step (0.2 s) on. A route with a NaN, more
-    # than guidance.max_route_poses poses, a depth outside the envelope or in another frame
+    # cross-track error zero from the next control step after it arrived on. A route with a NaN,
+    # more than guidance.max_route_poses poses, a depth outside the envelope or in another frame
     # is refused with its reason, and the route in force is kept.
     from std_msgs.msg import Float64MultiArray
     from nav_msgs.msg import Path as PathMsg
@@ -580,13 +580,17 @@ def test_a_route_sent_mid_run_is_flown_and_a_bad_one_refused(harness, dds_env):
         harness.publish([deep(k) for k in range(1, 21)])
         assert tracking and tracking[-1][1] == pytest.approx(5.0, abs=1e-9)
         route_pub.publish(route_message([(0.0, 5.0, -10.0), (1000.0, 5.0, -10.0)]))
-        sent = time.time()  # the system clock, as the source timestamps
+        # No sample is sent until the node's diagnostics (a steady-clock timer) say the route
+        # arrived: then the next step, and every one after it, flies the new line. (Sending on
+        # at once left the step under way when it came on the old line, so a route taken a
+        # step late passed.)
+        harness.spin_until(lambda: harness.statuses
+                           and harness.statuses[-1][2]['route_updates'] == '1',
+                           30, 'mpc_node to receive the route')
+        received = time.time()  # the system clock, as the source timestamps
         harness.publish([deep(k) for k in range(21, 41)])
-        after = [e for published, e in tracking if published > sent]
-        # At most a step under way when the route came is on the old line, every later one on
-        # the new (measured: the first after sending, five runs of five, two with the cores
-        # loaded; when the route waited for a rebuilt controller, two steps under load).
-        assert abs(after[-1]) < 1e-9 and sum(abs(e) > 1e-9 for e in after) <= 1, after
+        after = [e for published, e in tracking if published > received]
+        assert len(after) >= 4 and max(abs(e) for e in after) < 1e-9, after
         bad = [(route_message([(0.0, 5.0, -10.0), (math.nan, 5.0, -10.0)]), 'not finite'),
                (route_message([(100.0 * i, 0.0, -10.0) for i in range(6)]),
                 'a route has 2 to 5 poses'),
