@@ -71,7 +71,8 @@ def _rates(x, M, w, p: VerticalParams, u, sin_p, cos_p, f: _Functions):
     sin_theta, cos_theta = f.sin(theta), f.cos(theta)
     # sin(theta_r + theta_p) by the angle sum: theta_p is constant over a prediction, so the
     # compiled stage takes one sine and cosine per evaluation, not two (exact for a level
-    # leg, where cos(theta_p) = 1 and sin(theta_p) = 0; 19 % of the vertical stage's time).
+    # leg, where cos(theta_p) = 1 and sin(theta_p) = 0; 19 % of the vertical stage's time),
+    # and none of theta_p's where they are given (prediction_model).
     sin_pitch = sin_theta * cos_p + cos_theta * sin_p
     return f.vector([
         -u * sin_theta + heave * cos_theta + w[0],

@@ -16,7 +16,7 @@ depth envelope are soft (the weight ``rho = vertical.envelope_weight``), because
 bound can be infeasible after a disturbance; ``lo, hi`` bound ``theta_r`` to ``+-theta_max -
 theta_p`` and ``e_z`` to the envelope at the vehicle's position. Solved by the condensed
 Gauss-Newton SQP in one native call (:mod:`auv_domp.control.native`, the horizontal plane's
-step with the leg's pitch as a second scheduled input, the soft bounds and, under
+step with the leg's pitch, its sine and cosine as scheduled inputs, the soft bounds and, under
 ``vertical.stern_rate_limit``, the moves as its QP's variables), or by the Python-driven path
 of :mod:`auv_domp.control.condensed` where that cannot be built.
 """
@@ -110,8 +110,8 @@ class VerticalMpc:
                          if vertical.terminal == 'lqr' else np.zeros((NX, NX)))
         self._native: NativeStep | None = None
         try:
-            self._native = NativeStep(self._F, steady_state_function(vertical, PREDICTION_INPUTS),
-                                      vertical.Np,
+            target = steady_state_function(vertical, PREDICTION_INPUTS)
+            self._native = NativeStep(self._F, target, vertical.Np,
                                       vertical.Nc, vertical.Q, vertical.R, self.terminal,
                                       max_iter, offset_free, 0.0,
                                       soft=vertical.envelope_weight, exact_from=EXACT_FROM)
@@ -126,7 +126,7 @@ class VerticalMpc:
         self._index = np.minimum(np.arange(vertical.Np), vertical.Nc - 1)
         self._bounds_key: tuple | None = None  # (theta_p, e_z range) of self._bounds
         self._bounds: tuple[Array, Array] | None = None
-        self._inputs: tuple = ()  # prediction_inputs at self._bounds_key's theta_p
+        self._leg_inputs: tuple = ()  # prediction_inputs past u, at self._bounds_key's pitch
         self.failures = 0
         self.reset()
 
@@ -184,8 +184,8 @@ class VerticalMpc:
         changed = key != self._bounds_key
         if changed:
             self._bounds_key, self._bounds = key, self.bounds(theta_p, e_z_range)
-            self._inputs = prediction_inputs(u, theta_p)
-        inputs = (u, *self._inputs[1:])
+            self._leg_inputs = prediction_inputs(u, theta_p)[1:]
+        inputs = (u, *self._leg_inputs)
         rate = self.rate_limit(u, M_max, previous)
         if self._native is not None:  # the target computed inside, as the horizontal one's
             # A finite answer is part of the native step's success (its cost sums every
