@@ -112,13 +112,13 @@ def plant_step_function(p: VerticalParams, dt: float, substeps: int) -> ca.Funct
 
 def discrete_model(p: VerticalParams, Ts: float, substeps: int) -> ca.Function:
     """One control period as ``F(x, M, w, c) -> x+`` with ``c = [u, theta_p]`` (RK4 with
-    ``substeps`` steps, zero-order hold on M and w), the prediction model of
-    :class:`~auv_domp.control.vertical_mpc.VerticalMpc`."""
+    ``substeps`` steps, zero-order hold on M and w): :func:`prediction_model` with the leg's
+    sine and cosine taken inside."""
     x, M, w, c = ca.SX.sym('x', NX), ca.SX.sym('M'), ca.SX.sym('w', NX), ca.SX.sym('c', 2)
-    h = Ts / substeps
-    x_next = rk4(lambda xi: dynamics(xi, M, w, p, c[0], c[1]), x, h, substeps)
-    return ca.Function('F_vertical', [x, M, w, c], [x_next], ['x', 'M', 'w', 'c'],
-                       ['x_next'])
+    inputs = ca.vertcat(c[0], c[1], ca.sin(c[1]), ca.cos(c[1]))
+    return ca.Function('F_vertical', [x, M, w, c],
+                       [prediction_model(p, Ts, substeps)(x, M, w, inputs)],
+                       ['x', 'M', 'w', 'c'], ['x_next'])
 
 
 PREDICTION_INPUTS = 4
@@ -127,11 +127,11 @@ PREDICTION_INPUTS = 4
 
 
 def prediction_model(p: VerticalParams, Ts: float, substeps: int) -> ca.Function:
-    """:func:`discrete_model` with the scheduled inputs ``c = [u, theta_p, sin(theta_p),
-    cos(theta_p)]``: the prediction model of
-    :class:`~auv_domp.control.vertical_mpc.VerticalMpc`. The leg's pitch is constant over a
-    prediction, so its sine and cosine are taken once a step rather than in every stage
-    (a fifth of the compiled stage's sines and cosines, 4 % of the vertical step); ``theta_p``
+    """One control period as ``F(x, M, w, c) -> x+`` with ``c = [u, theta_p, sin(theta_p),
+    cos(theta_p)]`` (RK4 with ``substeps`` steps, zero-order hold on M and w): the prediction
+    model of :class:`~auv_domp.control.vertical_mpc.VerticalMpc`. The leg's pitch is constant
+    over a prediction, so its sine and cosine are taken once a step rather than in every stage
+    (a fifth of the compiled stage's sines and cosines, 5 % of the vertical step); ``theta_p``
     itself is there for the target, which the native step hands the same inputs."""
     x, M, w = ca.SX.sym('x', NX), ca.SX.sym('M'), ca.SX.sym('w', NX)
     c = ca.SX.sym('c', PREDICTION_INPUTS)
