@@ -21,8 +21,9 @@ disturbance (rad/s), heave force / m_w (m/s^2), pitch moment / m_q (rad/s^2)::
     dq/dt = (c_w u w - d_q u q - d_qq |q| q - z_BG W sin(theta_r + theta_p) + M) / m_q + w4
 
 with Prestero's coefficients (:class:`~auv_domp.config.VerticalParams`). Neglected: roll, the
-cross added masses ``Z_qdot`` and ``M_wdot`` (-1.93), the heave-pitch terms of sway and yaw,
-and the effect of pitch on the horizontal plane. ``u`` (m/s) and ``theta_p`` (rad) are inputs
+cross added masses ``Z_qdot`` and ``M_wdot`` (-1.93), the pitch moment of the heave's
+quadratic damping ``M_ww |w| w`` (3.18), the heave-pitch terms of sway and yaw, and the effect
+of pitch on the horizontal plane. ``u`` (m/s) and ``theta_p`` (rad) are inputs
 of the compiled functions, so a change of speed or of leg needs no rebuild.
 """
 
