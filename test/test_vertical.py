@@ -11,6 +11,7 @@ from auv_domp.config import Config, ConfigError, load_config
 from auv_domp.control.vertical_mpc import PITCH_MARGIN, VerticalMpc
 from auv_domp.docs_figures import survey3d_runs
 from auv_domp.metrics import line_end_samples
+from auv_domp.model import rk4
 from auv_domp.simulator import simulate
 from auv_domp.vertical_model import (discrete_model, dynamics, prediction_inputs,
                                      prediction_model, PREDICTION_INPUTS, steady_state,
@@ -61,16 +62,21 @@ def test_numpy_and_casadi_give_the_same_rates():
 
 def test_the_prediction_model_takes_the_legs_pitch_as_its_sine_and_cosine():
     # VerticalMpc's model and target (the leg's sine and cosine among the inputs, taken once a
-    # step) against discrete_model and the two-input target, on level, descending and
-    # climbing legs: the same formulas, so equal to rounding.
-    F, G = discrete_model(VERTICAL, 0.2, 1), prediction_model(VERTICAL, 0.2, 1)
+    # step) against an RK4 period of the NumPy dynamics (which take the sine and cosine
+    # themselves) and the two-input target, on level, descending and climbing legs: the same
+    # formulas, so equal to rounding (measured: equal). Not against discrete_model alone: it
+    # is prediction_model with the sine and cosine taken inside, so it shares a mixed-up input.
+    G = prediction_model(VERTICAL, 0.2, 1)
     target, wide = (steady_state_function(VERTICAL),
                     steady_state_function(VERTICAL, PREDICTION_INPUTS))
     x, w = np.array([0.3, 0.05, -0.02, 0.01]), np.array([0.1, 0.0, 0.02, -0.1])
     for theta_p in (0.0, 0.17, -0.3):
         inputs = prediction_inputs(U, theta_p)
-        np.testing.assert_allclose(G(x, 1.2, w, inputs).full(), F(x, 1.2, w, [U, theta_p]).full(),
+        period = rk4(lambda xi: dynamics(xi, 1.2, w, VERTICAL, U, theta_p), x, 0.2, 1)
+        np.testing.assert_allclose(G(x, 1.2, w, inputs).full().ravel(), period,
                                    rtol=0, atol=1e-15)
+        np.testing.assert_allclose(discrete_model(VERTICAL, 0.2, 1)(x, 1.2, w, [U, theta_p])
+                                   .full().ravel(), period, rtol=0, atol=1e-15)
         for wide_part, part in zip(wide(w, inputs), target(w, [U, theta_p])):
             assert np.array_equal(wide_part.full(), part.full())
 
