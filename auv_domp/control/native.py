@@ -212,8 +212,8 @@ class NativeStep:
         self.par[:] = u
         io[8] = N_max
         io[9] = warm
-        # The rate limit written only when it changes: the assignment of a pair was a
-        # twentieth of the vertical step's Python.
+        # The rate limit written only when it changes: the assignment of a pair took 0.7 us,
+        # a ninth of the vertical step's Python.
         limit = None if rate is None else (rate.step, rate.previous)
         if limit != self._limit:
             self._limit = limit

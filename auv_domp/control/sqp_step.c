@@ -145,8 +145,9 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     }
     if (p->soft > 0.0) {
       for (int r = 0; r < NX; ++r) {
-        /* fmin(fmax(.)) inline: libm's two calls per state were a twentieth of the
-         * vertical step (the cost is NaN for a NaN state either way, through dx). */
+        /* fmin(fmax(.)) inline: two libm calls per state and stage, about 1 % of the
+         * vertical step in a profile (the cost is NaN for a NaN state either way, through
+         * dx). */
         const double above = xn[r] > p->lo[r] ? xn[r] : p->lo[r];
         const double excess = xn[r] - (above < p->hi[r] ? above : p->hi[r]);
         if (excess != 0.0) {
