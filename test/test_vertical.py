@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from auv_domp.config import Config, ConfigError, load_config
+from auv_domp.control import condensed
 from auv_domp.control.vertical_mpc import PITCH_MARGIN, VerticalMpc
 from auv_domp.docs_figures import survey3d_runs
 from auv_domp.metrics import line_end_samples
@@ -198,6 +199,31 @@ def test_the_native_vertical_step_is_the_python_solvers(monkeypatch, rate):
             assert a.success and b.success
             np.testing.assert_allclose(a.M_pred, b.M_pred, atol=1e-9 * VERTICAL.n_max_at(U))
             x, previous = a.x_pred[1], a.M
+
+
+@pytest.mark.usefixtures('needs_compiler')
+def test_a_solve_ends_where_its_steps_contraction_says_it_has_converged(monkeypatch):
+    # converged_after (sqp_step.c; condensed.py): after a whole step that the contraction since
+    # the last whole step puts within the step tolerance of the solution, the native step
+    # ends, checking that point's cost by the stage map alone. Along a closed loop from 2 m
+    # above in the test's disturbances (cold, damped and exact-Hessian iterations among them):
+    # the plans of the solver without the rule (measured 7e-13 N m apart) in fewer QPs (289
+    # against 306). Taking the contraction across a damped step stopped one solve 2.3e-5 N m
+    # short; dropping the rule from the native step solves as many QPs as without it.
+    native = VerticalMpc(VERTICAL)
+    monkeypatch.setenv('AUV_DOMP_NO_CODEGEN', '1')
+    monkeypatch.setattr(condensed, 'converged_after', lambda step, previous: False)
+    without = VerticalMpc(VERTICAL)
+    assert native.uses_native and not without.uses_native
+    w = np.array([0.1, 0.0, -3.0 / VERTICAL.heave_mass, 1.5 / VERTICAL.pitch_inertia])
+    x, solved, solved_without = np.array([2.0, 0.0, 0.0, 0.0]), 0, 0
+    for _ in range(40):
+        a, b = native.step(x, w, U), without.step(x, w, U)
+        assert a.success and b.success
+        np.testing.assert_allclose(a.M_pred, b.M_pred, atol=1e-9)
+        solved, solved_without = solved + a.iterations, solved_without + b.iterations
+        x = a.x_pred[1]
+    assert solved <= solved_without - 10
 
 
 @pytest.mark.parametrize('x0, previous', [([2.0, 0.0, 0.0, 0.0], 0.0),

@@ -49,8 +49,24 @@ BUDGET_EXCEEDED = 'time budget exceeded'
 step tries no cold start after its warm one."""
 
 STEP_TOLERANCE = 1e-6
-"""Converged when the QP step is below this in every torque, N m (a hundred-thousandth of
-the 1e-2 N m agreement asked of the solvers)."""
+"""Converged when the QP step is below this in every torque, N m (a ten-thousandth of the
+1e-2 N m agreement asked of the solvers)."""
+
+
+def converged_after(step: float, previous: float) -> bool:
+    """Whether the point after a QP step whose largest torque is ``step`` (N m) is converged,
+    the step before it in the solve having been ``previous`` (inf: none): the steps contract
+    by ``theta = step / previous``, so that point's distance to the solution is about
+    ``theta / (1 - theta) step``, asked to be below :data:`STEP_TOLERANCE` (the simplified
+    Newton stopping rule of Hairer and Wanner, *Solving Ordinary Differential Equations II*,
+    IV.8). The native step's rule too (``converged_after`` in ``sqp_step.c``), which checks
+    that point's cost by the stage map alone, without the Jacobians and the QP a further
+    iteration would take."""
+    if not previous < np.inf:  # a first step: no contraction measured
+        return False
+    theta = step / previous
+    return theta < 1.0 and theta / (1.0 - theta) * step < STEP_TOLERANCE
+
 
 EXACT_FROM = 4
 """The SQP iteration of a solve from which its QP takes the exact Hessian (the model's second
@@ -377,6 +393,7 @@ class CondensedSolver:
         if values is None:
             return U, np.full((self.Np + 1, 4), np.nan), False, 0, NOT_FINITE, np.inf
         cost, grad, hess, X, d, kkt = values
+        previous = np.inf  # the last QP step's largest torque, N m
         for iteration in range(1, self.max_iter + 1):
             if deadline is not None and time.perf_counter() > deadline:
                 return U, X, False, iteration, BUDGET_EXCEEDED, cost
@@ -394,10 +411,11 @@ class CondensedSolver:
                 d, qp_ok = box_qp(hess, grad, lower, upper)
                 if not qp_ok:
                     return U, X, False, iteration, 'QP did not converge', cost
-            slope, alpha = float(grad @ d), 1.0
+            slope, alpha, dmax = float(grad @ d), 1.0, float(np.max(np.abs(d)))
             # Converged: no step left, or none that could lower the cost above rounding.
-            if np.max(np.abs(d)) < STEP_TOLERANCE or -slope < 1e-13 * (1.0 + cost):
+            if dmax < STEP_TOLERANCE or -slope < 1e-13 * (1.0 + cost):
                 return U, X, True, iteration, 'Solve_Succeeded', cost
+            last = converged_after(dmax, previous)
             while True:
                 trial = np.clip(U + alpha * d, -N_max, N_max)
                 values = self._evaluate(x0, w, x_t, N_t, trial, u, N_max, bounds)
@@ -409,6 +427,11 @@ class CondensedSolver:
             if alpha < 1e-6:
                 return U, X, False, iteration, 'line search failed', cost
             U, (cost, grad, hess, X, d, kkt) = trial, values
+            if last and alpha == 1.0:
+                return U, X, True, iteration, 'Solve_Succeeded', cost
+            # A contraction is measured between whole steps only (a damped one's size says
+            # nothing of the next full step's).
+            previous = dmax if alpha == 1.0 else np.inf
         return U, X, False, self.max_iter, 'Maximum_Iterations_Exceeded', cost
 
     def _evaluate(self, *point) -> list[Array] | None:

@@ -5,7 +5,8 @@
  * translation unit:
  *   auv_domp_stage(x, N, w, c) -> (x_next, A = dx_next/dx (4x4), B = dx_next/dN (4x1))
  *   auv_domp_target(w, c)      -> (x_t (4), N_t, ok)   the offset-free steady state
- *   auv_domp_F(x, N, w, c)     -> x_next                the stage alone (RTI's prediction)
+ *   auv_domp_F(x, N, w, c)     -> x_next                the stage alone (RTI's prediction,
+ *                                                          a solve's last point)
  *   auv_domp_stage_hessian(x, N, w, c, l) -> H (5x5)    d2(l'x_next)/d[x; N]2
  * with c the model's AUV_DOMP_NPAR scheduled inputs (the surge speed u; for the vertical
  * plane also the leg's pitch). Soft state bounds (the vertical plane's pitch limit and depth
@@ -15,16 +16,17 @@
  * gradient by an adjoint pass (evaluate), the box QP of the torques by projected Newton
  * steps whose Newton directions and Hessian products run by stages (a Riccati recursion,
  * O(Np) per iteration, as HPIPM does; the held tail torque a fifth state), the Armijo line
- * search, a KKT-based convergence test, the time budget, and the cold start from three
- * guesses. From the iteration cfg[C_EXACT_FROM] of a solve on (0: never) the QP takes the
- * exact Hessian where it is positive definite: each stage's second derivatives of l'F_i
- * (the adjoint of x_{i+1} from the gradient's backward pass) join its blocks in the same
- * recursions (stage_back, riccati_quad, riccati_product), as an exact-Hessian Riccati SQP
- * does; for large residuals, where Gauss-Newton converges at a rate near 1. With a rate
- * limit (|N_0 - N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are the moves, a box
- * again, and the torque bound becomes the general constraint: move_qp keeps it by an
- * augmented Lagrangian whose inner problems run the same projected Newton steps, their
- * directions by a Riccati recursion with the previous torque as a fifth state.
+ * search, a KKT-based convergence test (and one on the steps' contraction: converged_after),
+ * the time budget, and the cold start from three guesses. From the iteration
+ * cfg[C_EXACT_FROM] of a solve on (0: never) the QP takes the exact Hessian where it is
+ * positive definite: each stage's second derivatives of l'F_i (the adjoint of x_{i+1} from
+ * the gradient's backward pass) join its blocks in the same recursions (stage_back,
+ * riccati_quad, riccati_product), as an exact-Hessian Riccati SQP does; for large
+ * residuals, where Gauss-Newton converges at a rate near 1. With a rate limit (|N_0 -
+ * N_prev|, |N_{i+1} - N_i| <= move) the QP's variables are the moves, a box again, and the
+ * torque bound becomes the general constraint: move_qp keeps it by an augmented Lagrangian
+ * whose inner problems run the same projected Newton steps, their directions by a Riccati
+ * recursion with the previous torque as a fifth state.
  * No allocation: the caller hands over one work array of auv_domp_work_size(Np, Nc) doubles.
  *
  * Matrices are column-major, as CasADi writes them.
@@ -117,10 +119,13 @@ static void adjoint_back(const double *A, const double *gx, double *l) {
 }
 
 /* Cost, exact gradient and predicted states of the torques U; the stage Jacobians are kept
- * (As, Bs) for the QP at this point, which a converged point does not need. The forward pass
- * evaluates the stages; a backward pass of the adjoint l (the gradient of the state cost
- * from x_{i+1} on) gives the gradient. */
-static int evaluate(Problem *p, const double *U, double *cost, double *g, double *X) {
+ * (As, Bs) for the QP at this point. The forward pass evaluates the stages; a backward pass
+ * of the adjoint l (the gradient of the state cost from x_{i+1} on) gives the gradient.
+ * Without jacobians, the cost and the states alone, by the stage map (a solve's last point,
+ * which needs no QP: in the vertical plane 227 operations a stage against 790 with the
+ * Jacobians, and no backward pass; g and the kept Jacobians are then not this point's). */
+static int evaluate_at(Problem *p, const double *U, double *cost, double *g, double *X,
+                       int jacobians) {
   const int Np = p->Np, Nc = p->Nc;
   p->evaluations++;
   double *As = p->As, *Bs = p->Bs, *DX = p->DX;
@@ -132,9 +137,10 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     const double N = U[k];
     const double *arg[4] = {X + NX * i, &N, p->w, p->par};
     double *res[3] = {X + NX * (i + 1), As + NX * NX * i, Bs + NX * i};
-    long long iw[AUV_DOMP_STAGE_IW + 1];
-    double wk[AUV_DOMP_STAGE_WORK + 1];
-    if (auv_domp_stage(arg, res, iw, wk, 0)) return NOT_FINITE;
+    long long iw[AUV_DOMP_STAGE_IW + AUV_DOMP_F_IW + 1];
+    double wk[AUV_DOMP_STAGE_WORK + AUV_DOMP_F_WORK + 1];
+    if (jacobians ? auv_domp_stage(arg, res, iw, wk, 0) : auv_domp_F(arg, res, iw, wk, 0))
+      return NOT_FINITE;
     const double *xt = p->x_t + NX * i, *xn = X + NX * (i + 1);
     double *dx = DX + NX * i, *gx = p->G + NX * i, *qx = p->QX + NX * (i + 1);
     for (int r = 0; r < NX; ++r) {
@@ -171,7 +177,7 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
     l[r] = acc + p->G[NX * (Np - 1) + r];
   }
   /* Backward: at stage i, l belongs to x_{i+1}. */
-  for (int i = Np - 1; i >= 0; --i) {
+  for (int i = Np - 1; i >= 0 && jacobians; --i) {
     const double *A = As + NX * NX * i, *B = Bs + NX * i;
     memcpy(p->LAM + NX * i, l, sizeof(l));
     double gb = 0.0;
@@ -183,6 +189,10 @@ static int evaluate(Problem *p, const double *U, double *cost, double *g, double
   *cost = 0.5 * total;
   if (!isfinite(*cost)) return NOT_FINITE;
   return OK;
+}
+
+static int evaluate(Problem *p, const double *U, double *cost, double *g, double *X) {
+  return evaluate_at(p, U, cost, g, X, 1);
 }
 
 /* The QP of the torque deviations d at a Gauss-Newton point, by stages: dx_{i+1} = A_i dx_i
@@ -740,6 +750,20 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
   return rollout(p, U, p->X);
 }
 
+/* Whether the point after a step of largest torque dmax is converged, the step before it
+ * having been previous (INFINITY: none yet): the steps contract by theta = dmax / previous,
+ * so the new point's distance to the solution is about theta / (1 - theta) dmax, asked to
+ * be below step_tol, the distance the step test accepts. The simplified Newton stopping
+ * rule of Hairer and Wanner (Solving Ordinary Differential Equations II, 2nd ed., 1996,
+ * IV.8, RADAU5). Gauss-Newton contracts here by 0.004-0.04 a step: without it, a vertical
+ * solve whose second step was 3.8e-5 N m evaluated the Jacobians at the next point and took
+ * a third QP only to find a step of 7e-7. */
+static int converged_after(const Problem *p, double dmax, double previous) {
+  if (!(previous < INFINITY)) return 0;  /* a first step: no contraction measured */
+  const double theta = dmax / previous;
+  return theta < 1.0 && theta / (1.0 - theta) * dmax < p->step_tol;
+}
+
 /* Gauss-Newton SQP from U (clipped into the bounds); U, X, cost and counters out. */
 static int solve(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
   const int Nc = p->Nc;
@@ -749,6 +773,7 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
   if (rated) move_bounds(p, U, lo, hi);
   int status = evaluate(p, U, cost, p->g, p->X);
   if (status) { *iterations = 0; return status; }
+  double previous = INFINITY;  /* the last QP step's largest torque, N m */
   for (int it = 1; it <= p->max_iter; ++it) {
     *iterations = it;
     /* Converged: stationary within the bounds (the KKT conditions of the NLP: J'r is its
@@ -772,13 +797,20 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     if (rated) *kkt = dmax;
     /* No step left, or none that could lower the cost above rounding: stationary too. */
     if (dmax < p->step_tol || -slope < 1e-13 * (1.0 + *cost)) return OK;
+    /* The point after this step converged: taken whole, its cost checked by the stage map
+     * alone; refused by the line search, evaluated again in full as any trial. */
+    int last = converged_after(p, dmax, previous);
     double alpha = 1.0, trial_cost = 0.0;
     double *Ut = p->gt + Nc;  /* scratch after gt */
     for (;;) {
       for (int i = 0; i < Nc; ++i)
         Ut[i] = fmin(fmax(U[i] + alpha * p->d[i], -p->N_max), p->N_max);
-      status = evaluate(p, Ut, &trial_cost, p->gt, p->Xt);
+      status = evaluate_at(p, Ut, &trial_cost, p->gt, p->Xt, !last);
       if (status == OK && trial_cost <= *cost + 1e-4 * alpha * slope) break;
+      if (last) {
+        last = 0;
+        continue;
+      }
       /* The rate-limited QP is solved to its augmented Lagrangian's tolerance: a step of a
        * few micro-N m that no longer lowers the cost is that tolerance, not a failure. */
       if (alpha < 1e-6) return rated && dmax < 10.0 * p->step_tol ? OK : LINE_SEARCH_FAILED;
@@ -788,6 +820,10 @@ static int solve(Problem *p, double *U, double *cost, int *iterations, double *k
     *cost = trial_cost;
     memcpy(p->g, p->gt, sizeof(double) * Nc);
     memcpy(p->X, p->Xt, sizeof(double) * NX * (p->Np + 1));
+    if (last) return OK;
+    /* A contraction is measured between whole steps only: a damped one's size says nothing
+     * of the next full step's. */
+    previous = alpha == 1.0 ? dmax : INFINITY;
   }
   if (rated) return MAX_ITER;
   *kkt = kkt_residual(p, U, p->g);
