@@ -15,7 +15,9 @@ vector (the vertical plane's ``[u, theta_p, sin(theta_p), cos(theta_p)]``,
 :mod:`auv_domp.control.vertical_mpc`); the stopping rule is the KKT residual of the
 bound-constrained problem (the projected gradient, exact since ``J'r`` is the exact gradient)
 relative to the cost (under the rate limit the QP step alone), or the QP step, which is that
-residual measured in N m (the local model's distance to the KKT point). From ``exact_from``
+residual measured in N m (the local model's distance to the KKT point), or the contraction
+of the whole steps, which puts the point after the last one within that distance
+(:func:`auv_domp.control.condensed.converged_after`). From ``exact_from``
 on, the QP takes the exact Hessian (the model's second derivatives, a third generated
 function) where it is positive definite: the same KKT point, reached where a large residual
 leaves Gauss-Newton converging at a rate near 1.
