@@ -164,6 +164,11 @@ def horizon_problem(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any
     }
 
 
+LIVE_ROUNDS = 3
+"""Closed loops of each run of :func:`three_d_step` and :func:`rate_limited_step`, taken in
+turns (2 with ``--quick``)."""
+
+
 RATE_LIMIT = 0.01
 """Fin rate limit of the rate-limited horizontal step, rad/s (0.384 N m of rudder torque per
 1 s period of the paper's MPC at 2.5 m/s: what 0.05 rad/s allows per 0.2 s period)."""
@@ -173,20 +178,29 @@ STERN_RATE_LIMIT = 0.05
 vertical period, as in docs/vertical.md)."""
 
 
-def rate_limited_step(base: Config, Np: int, Nc: int, steps: int) -> dict[str, Any]:
+def rate_limited_step(base: Config, Np: int, Nc: int, steps: int,
+                      rounds: int = LIVE_ROUNDS) -> dict[str, Any]:
     """The step under ``mpc.fin_rate_limit`` (:data:`RATE_LIMIT`) against the step without,
-    each on its own closed loop from the same start (ms, median and p99), with the largest
+    each on its own closed loop from the same start (ms, median and p99 of each step's
+    fastest over ``rounds`` loops taken in turns, as :func:`fastest_loops`), with the largest
     move either loop commanded and the move the limit allows (N m)."""
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
     line = Line(tuple(config.line.start), tuple(config.line.end))
     w = lumped_disturbance(config, line)
-    runs = {}
-    for rate in (0.0, RATE_LIMIT):
-        limited = config.replace(mpc__fin_rate_limit=rate)
-        runs[rate] = closed_loop(limited, _mpc_controller(limited, w), steps)
+    runs: dict[float, dict[str, Any]] = {}
+    for _ in range(rounds):
+        for rate in (0.0, RATE_LIMIT):
+            limited = config.replace(mpc__fin_rate_limit=rate)
+            run = closed_loop(limited, _mpc_controller(limited, w), steps)
+            if rate not in runs:
+                runs[rate] = run
+                continue
+            if not np.array_equal(runs[rate]['N'], run['N']):
+                raise RuntimeError('the closed loop of the fin-rate bench is not deterministic')
+            np.minimum(runs[rate]['times'], run['times'], out=runs[rate]['times'])
     free, limited = (percentiles_ms(runs[rate]['times']) for rate in (0.0, RATE_LIMIT))
     vehicle = config.vehicle
-    return {'Np': Np, 'Nc': Nc, 'rate_limit': RATE_LIMIT,
+    return {'Np': Np, 'Nc': Nc, 'rate_limit': RATE_LIMIT, 'rounds': rounds,
             'native': Mpc(config.replace(mpc__fin_rate_limit=RATE_LIMIT).mpc,
                           vehicle).uses_native,
             'free_ms': free, 'limited_ms': limited,
@@ -315,10 +329,6 @@ def replayed_three_d(base: Config, Np: int, Nc: int, repeats: int = REPLAYS,
     timings): ``benchmarks/step_replay.py``."""
     configs = three_d_configs(base, Np, Nc, duration)
     return replayed_figures([(c, recorded_run(c)[1]) for c in configs], repeats)
-
-
-LIVE_ROUNDS = 3
-"""Closed loops of each run of :func:`three_d_step`, taken in turns (2 with ``--quick``)."""
 
 
 def fastest_loops(configs: Sequence[Config], rounds: int) -> list[tuple[Any, list[tuple]]]:
@@ -511,7 +521,8 @@ def run(quick: bool = False, progress: Callable[[str], None] | None = None,
             progress(f'fin rate limit, Np = {Np}, Nc = {Nc}')
         # From the paper's start over 250 steps (also with --quick): the first 50 sit at
         # -N_max, the limit binds in the turn onto the line.
-        result.setdefault('rate_limited', []).append(rate_limited_step(base, Np, Nc, 250))
+        result.setdefault('rate_limited', []).append(
+            rate_limited_step(base, Np, Nc, 250, rounds=2 if quick else LIVE_ROUNDS))
     for Np, Nc in QUICK_HORIZONS:
         if progress:
             progress(f'3-D step, Np = {Np}, Nc = {Nc}')
@@ -562,7 +573,8 @@ def format_table(result: dict[str, Any]) -> str:
     lines.append(f'native step: {result["native_step"]}; threads: {pools or "none reported"}')
     for step in result.get('rate_limited', []):
         lines.append(f'fin rate limit {step["rate_limit"]} rad/s at Np = {step["Np"]}, Nc = '
-                     f'{step["Nc"]} ({"native" if step["native"] else "Python"} step): median '
+                     f'{step["Nc"]} ({"native" if step["native"] else "Python"} step; each '
+                     f'step\'s fastest of {step["rounds"]} closed loops): median '
                      f'{step["limited_ms"]["median"]:.3f} ms against '
                      f'{step["free_ms"]["median"]:.3f} ms without (x{step["ratio_median"]:.2f}), '
                      f'p99 {step["limited_ms"]["p99"]:.3f} against {step["free_ms"]["p99"]:.3f}'

@@ -96,6 +96,41 @@ def test_the_live_figures_are_each_steps_fastest_over_loops_taken_in_turns(monke
         benchmark.fastest_loops(['a'], 2)
 
 
+def test_the_fin_rate_rows_keep_each_steps_fastest_over_loops_taken_in_turns(monkeypatch):
+    # rate_limited_step runs the free and the limited loop in turns, round after round, and
+    # keeps each step's fastest time; a loop whose torques differ from the first round's is
+    # not the same closed loop, and is refused.
+    import numpy as np
+    from auv_domp import benchmark
+    from auv_domp.config import Config
+    order, times = [], iter([[3.0, 1.0], [5.0, 5.0], [2.0, 4.0], [6.0, 1.0]])
+    torques = {}
+
+    def closed_loop(config, controller, steps):
+        rate = config.mpc.fin_rate_limit
+        order.append(rate)
+        N = torques.setdefault(rate, np.array([1.0, 2.0]) + rate)
+        return {'times': np.array(next(times)) * 1e-3, 'N': N.copy(), 'final': None, 'iae': 0}
+
+    monkeypatch.setattr(benchmark, 'closed_loop', closed_loop)
+    monkeypatch.setattr(benchmark, '_mpc_controller', lambda config, w: None)
+    row = benchmark.rate_limited_step(Config(), 10, 10, 2, rounds=2)
+    rate = benchmark.RATE_LIMIT
+    assert order == [0.0, rate, 0.0, rate] and row['rounds'] == 2
+    assert row['free_ms']['median'] == pytest.approx(1.5)  # steps 2.0 and 1.0
+    assert row['limited_ms']['median'] == pytest.approx(3.0)  # steps 5.0 and 1.0
+    times = iter([[1.0, 1.0]] * 4)
+
+    def another_loop(config, controller, steps):
+        result = closed_loop(config, controller, steps)
+        result['N'] = result['N'] + len(order)
+        return result
+
+    monkeypatch.setattr(benchmark, 'closed_loop', another_loop)
+    with pytest.raises(RuntimeError, match='not deterministic'):
+        benchmark.rate_limited_step(Config(), 10, 10, 2, rounds=2)
+
+
 def test_the_stern_rate_limit_is_also_compared_on_the_same_states(monkeypatch):
     # replayed_figures pairs each controller with each run's vertical calls: with replay
     # times that encode both (x2 for the limited controller, x3 for the limited run's

@@ -16,12 +16,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser('bench', help='solve-time benchmark against CasADi+IPOPT and do-mpc',
                        description='Per-step solve time of the default NMPC, CasADi+IPOPT '
                        'and do-mpc on the identical closed-loop problem, horizon scaling, '
-                       'simulation speed, the step under the fin rate limit, the 3-D step '
+                       'simulation speed, the step under the fin rate limit and the 3-D step '
                        '(both planes) against the 2-D one (each step\'s fastest of three '
-                       'closed loops, and its solver calls replayed) and ROS loop latency.')
+                       'closed loops taken in turns; the 3-D step\'s solver calls also '
+                       'replayed) and ROS loop latency.')
     options.add_params(p)
     p.add_argument('--quick', action='store_true',
-                   help='50 steps, two horizons (the 3-D step: two loops, five replays)')
+                   help='50 steps, two horizons (the fin-rate and 3-D steps: two loops; '
+                   'five replays)')
     p.add_argument('--no-ros', action='store_true', help='skip the ROS latency run')
     options.add_json(p)
     p.set_defaults(func=run)
