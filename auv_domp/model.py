@@ -257,11 +257,14 @@ def discrete_model(p: VehicleParams, Ts: float, substeps: int, kind: str = 'nonl
     return ca.Function('F', [x, N, w, u], [x_next], ['x', 'N', 'w', 'u'], ['x_next'])
 
 
+@functools.lru_cache(maxsize=16)
 def plant_step_function(p: VehicleParams, dt: float, substeps: int) -> ca.Function:
     """World-frame plant over ``dt * substeps`` seconds: ``G(s, delta, d, u, u_h, k_psi) ->
     s+`` on the state ``[X, Y, yaw, v, r, delta_f]`` of :func:`plant_dynamics` (RK4, ZOH on
     the fin command, the environment, the surge speed, its horizontal component ``u_h`` and
-    the yaw-rate scale ``k_psi = 1 / cos(pitch)``: ``u`` and 1 for a level vehicle)."""
+    the yaw-rate scale ``k_psi = 1 / cos(pitch)``: ``u`` and 1 for a level vehicle). Built
+    once per vehicle and step in a process, as :func:`discrete_model`: over the bench's 1 s
+    period (100 RK4 steps) the expression took 0.47 s to build."""
     s = ca.SX.sym('s', 6)
     delta = ca.SX.sym('delta')
     d = ca.SX.sym('d', 5)
