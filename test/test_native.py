@@ -9,6 +9,7 @@ import pytest
 
 from auv_domp.control import codegen
 from auv_domp.control.mpc import Mpc
+from auv_domp.model import discrete_model
 from auv_domp.config import Config
 
 CONFIG = Config()
@@ -104,6 +105,25 @@ def test_real_time_iteration_takes_one_step_and_follows_the_converged_loop():
         x_rti, x_conv = a.x_pred[1], b.x_pred[1]
     # One Gauss-Newton step per sample tracks the converged plans closely here.
     assert np.max(np.abs(x_rti - x_conv)) < 0.05
+
+
+@pytest.mark.usefixtures('needs_compiler')
+def test_real_time_iterations_predict_the_plan_after_their_step():
+    # The prediction returned is the stage map's of the torques after the Gauss-Newton step,
+    # not the one evaluated before it (a loop on it follows the converged one nearly as
+    # closely: the test above passes either way). Off the torque limit, so the step moves
+    # the first torque.
+    config = CONFIG.replace(mpc__rti=True)
+    mpc, vehicle = config.mpc, config.vehicle
+    rti = Mpc(mpc, vehicle)
+    F = discrete_model(vehicle, mpc.Ts, mpc.substeps, mpc.model)
+    x = rti.target(W)[0] + np.array([0.5, 0.0, 0.0, 0.0])
+    for _ in range(10):
+        step = rti.step(x, W)
+        assert step.success and abs(step.N) < rti.N_max
+        np.testing.assert_allclose(step.x_pred[1], F(x, step.N, W, vehicle.u).full().ravel(),
+                                   atol=1e-12)
+        x = step.x_pred[1]
 
 
 def test_without_a_compiler_the_python_path_finds_the_ipopt_optimum(monkeypatch):

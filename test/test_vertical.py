@@ -221,6 +221,7 @@ def test_a_solve_ends_where_its_steps_contraction_says_it_has_converged(monkeypa
         a, b = native.step(x, w, U), without.step(x, w, U)
         assert a.success and b.success
         np.testing.assert_allclose(a.M_pred, b.M_pred, atol=1e-9)
+        np.testing.assert_allclose(a.x_pred, b.x_pred, atol=1e-9)  # the last point's
         solved, solved_without = solved + a.iterations, solved_without + b.iterations
         x = a.x_pred[1]
     assert solved <= solved_without - 10

@@ -710,22 +710,6 @@ static double kkt_residual(const Problem *p, const double *U, const double *g) {
   return res;
 }
 
-/* The predicted states of U with the stage map alone (no Jacobians). */
-static int rollout(Problem *p, const double *U, double *X) {
-  memcpy(X, p->x0, sizeof(double) * NX);
-  for (int i = 0; i < p->Np; ++i) {
-    const double N = U[i < p->Nc ? i : p->Nc - 1];
-    const double *arg[4] = {X + NX * i, &N, p->w, p->par};
-    double *res[1] = {X + NX * (i + 1)};
-    long long iw[AUV_DOMP_F_IW + 1];
-    double wk[AUV_DOMP_F_WORK + 1];
-    if (auv_domp_F(arg, res, iw, wk, 0)) return NOT_FINITE;
-  }
-  for (int k = 0; k < NX * (p->Np + 1); ++k)
-    if (!isfinite(X[k])) return NOT_FINITE;
-  return OK;
-}
-
 /* Whether the QP's Hessian (riccati_tail run) is positive definite over all the torques: the
  * Riccati recursion with every torque free, its pivots the factor's (the direction unused). */
 static int positive_definite(Problem *p) {
@@ -733,8 +717,8 @@ static int positive_definite(Problem *p) {
   return riccati_newton(p, p->g, p->dir);
 }
 
-/* Real-time iteration: one Gauss-Newton step from U, taken whole, its prediction by the stage
- * map; no convergence test (acados' SQP_RTI). */
+/* Real-time iteration: one Gauss-Newton step from U, taken whole, its prediction and cost by
+ * the stage map; no convergence test (acados' SQP_RTI). */
 static int rti_step(Problem *p, double *U, double *cost, int *iterations, double *kkt) {
   const int Nc = p->Nc;
   double lo[Nc], hi[Nc];
@@ -747,7 +731,7 @@ static int rti_step(Problem *p, double *U, double *cost, int *iterations, double
   riccati_tail(p);
   if (!qp_step(p, U, lo, hi)) return QP_FAILED;
   for (int i = 0; i < Nc; ++i) U[i] = fmin(fmax(U[i] + p->d[i], -p->N_max), p->N_max);
-  return rollout(p, U, p->X);
+  return evaluate_at(p, U, cost, p->gt, p->X, 0);
 }
 
 /* Whether the point after a step of largest torque dmax is converged, the step before it
