@@ -187,18 +187,20 @@ def rate_limited_step(base: Config, Np: int, Nc: int, steps: int,
     config = base.replace(mpc__Np=Np, mpc__Nc=Nc)
     line = Line(tuple(config.line.start), tuple(config.line.end))
     w = lumped_disturbance(config, line)
-    runs: dict[float, dict[str, Any]] = {}
-    for _ in range(rounds):
-        for rate in (0.0, RATE_LIMIT):
-            limited = config.replace(mpc__fin_rate_limit=rate)
-            run = closed_loop(limited, _mpc_controller(limited, w), steps)
-            if rate not in runs:
-                runs[rate] = run
-                continue
-            if not np.array_equal(runs[rate]['N'], run['N']):
-                raise RuntimeError('the closed loop of the fin-rate bench is not deterministic')
-            np.minimum(runs[rate]['times'], run['times'], out=runs[rate]['times'])
-    free, limited = (percentiles_ms(runs[rate]['times']) for rate in (0.0, RATE_LIMIT))
+    rates = (0.0, RATE_LIMIT)
+
+    def loop(rate: float) -> dict[str, Any]:
+        limited = config.replace(mpc__fin_rate_limit=rate)
+        return closed_loop(limited, _mpc_controller(limited, w), steps)
+
+    def fastest(first: dict[str, Any], again: dict[str, Any]) -> None:
+        if not np.array_equal(first['N'], again['N']):
+            raise RuntimeError('the closed loop of the fin-rate bench is not deterministic')
+        np.minimum(first['times'], again['times'], out=first['times'])
+
+    runs = dict(zip(rates, in_turns([lambda r=rate: loop(r) for rate in rates], rounds,
+                                    fastest)))
+    free, limited = (percentiles_ms(runs[rate]['times']) for rate in rates)
     vehicle = config.vehicle
     return {'Np': Np, 'Nc': Nc, 'rate_limit': RATE_LIMIT, 'rounds': rounds,
             'native': Mpc(config.replace(mpc__fin_rate_limit=RATE_LIMIT).mpc,
@@ -339,21 +341,28 @@ def fastest_loops(configs: Sequence[Config], rounds: int) -> list[tuple[Any, lis
     a slow spell of the machine on all the runs, and the fastest of each step leaves it out
     (one loop of each gave the per-step ratio at Np = Nc = 10 as x1.31 to x2.97 from one
     bench to the next: the same 2-D loop took 45-53 us a step in some, 30-32 in others)."""
-    runs: list[tuple[Any, list[tuple]]] = []
-    for round_ in range(rounds):
-        for k, config in enumerate(configs):
-            result, calls = recorded_run(config)
-            if round_ == 0:
-                runs.append((result, calls))
-                continue
-            first = runs[k][0]
-            if not np.array_equal(first.iterations, result.iterations):
-                raise RuntimeError('the closed loop of the 3-D step bench is not deterministic')
-            np.minimum(first.solve_times, result.solve_times, out=first.solve_times)
-            if first.vertical is not None:
-                np.minimum(first.vertical.solve_times, result.vertical.solve_times,
-                           out=first.vertical.solve_times)
-    return runs
+    def fastest(first: tuple[Any, list[tuple]], again: tuple[Any, list[tuple]]) -> None:
+        (kept, _), (result, _) = first, again
+        if not np.array_equal(kept.iterations, result.iterations):
+            raise RuntimeError('the closed loop of the 3-D step bench is not deterministic')
+        np.minimum(kept.solve_times, result.solve_times, out=kept.solve_times)
+        if kept.vertical is not None:
+            np.minimum(kept.vertical.solve_times, result.vertical.solve_times,
+                       out=kept.vertical.solve_times)
+
+    return in_turns([lambda c=config: recorded_run(c) for config in configs], rounds, fastest)
+
+
+def in_turns(runs: Sequence[Callable[[], Any]], rounds: int,
+             merge: Callable[[Any, Any], None]) -> list[Any]:
+    """Each of ``runs`` called ``rounds`` times, taking turns within each round: the first
+    round's results, each merged in place with its run's later ones by ``merge(first,
+    again)`` (the bench's loops keep each step's fastest time so)."""
+    results = [run() for run in runs]
+    for _ in range(rounds - 1):
+        for first, run in zip(results, runs):
+            merge(first, run())
+    return results
 
 
 def three_d_step(base: Config, Np: int, Nc: int, duration: float = THREE_D_DURATION,
