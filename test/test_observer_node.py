@@ -168,6 +168,30 @@ def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node)
     assert published[-1][0] == round(2 * PERIOD, 9) and node._deferred is None
 
 
+def test_a_new_start_behind_waiting_samples_keeps_the_new_clocks_commands(node):
+    # A source starts again (here after a silence) while samples of the old clock wait
+    # behind one whose command never came: those go with the old clock at once, before the
+    # new clock's commands arrive. Taken in turn behind them, the new start had cleared the
+    # commands that came meanwhile (booking the newest for its intervals) and booked a new
+    # clock's command for an old interval.
+    import time
+    node, published = node
+    node.config = node.config.replace(safety__odom_timeout=0.05)
+    node._on_odom(odom(0))
+    node._on_torque(torque(0, 2.0))
+    node._on_odom(odom(1))
+    node._on_odom(odom(2))                 # waits for the answer to sample 1 ...
+    node._on_odom(odom(3))                 # ... with this one behind it
+    time.sleep(0.1)                        # silence, then a new start at sample 10
+    node._on_odom(odom(10))
+    assert node._deferred is None and published[-1][0] == round(10 * PERIOD, 9)
+    for k, N in zip(range(10, 14), [1.0, -1.0, 3.0, -2.0]):
+        node._on_torque(torque(k, N))
+        node._on_odom(odom(k + 1))
+    assert node.newest_commands == 0 and node._deferred is None
+    assert published[-1][0] == round(14 * PERIOD, 9)
+
+
 def test_samples_that_go_on_from_the_last_after_a_stall_are_booked_in_order(node):
     # The node stalled (or the samples' delivery did) for longer than the odometry timeout,
     # and the samples then come on from the last stamp: late, not a silent source. They are

@@ -394,6 +394,13 @@ class ObserverNode(Managed, LifecycleNode):
             # books nothing, and counted in the backlog it made the waiting sample book the
             # newest command after BACKLOG repeats.
             return
+        if silent or restarted:
+            # A new start: the samples still waiting are the old clock's and go with it now,
+            # before the new clock's commands come. Taken in turn behind them, it cleared the
+            # commands that came meanwhile (their intervals booked with the newest) after
+            # booking a new clock's command for an old interval.
+            self._backlog.clear()
+            self._deferred = None
         self._backlog.append((msg, silent or restarted))
         self._drain()
 
