@@ -151,15 +151,22 @@ def test_a_later_command_ends_the_wait_at_once(node):
                                rtol=1e-12)
 
 
-def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node):
+def wait_then_fall_silent(node, behind=()):
+    """Samples 0, 1, 2 with the command of 0 only, so that 2 waits for the answer to 1, the
+    samples ``behind`` after it; then no odometry for twice the (shortened) timeout."""
     import time
-    node, published = node
     node.config = node.config.replace(safety__odom_timeout=0.05)
     node._on_odom(odom(0))
     node._on_torque(torque(0, 2.0))
     node._on_odom(odom(1))
-    node._on_odom(odom(2))                 # waits for the answer to sample 1
-    time.sleep(0.1)                        # silence, then the source starts again at 0
+    for k in (2, *behind):
+        node._on_odom(odom(k))
+    time.sleep(0.1)
+
+
+def test_a_source_that_restarts_while_a_sample_waits_starts_a_new_estimate(node):
+    node, published = node
+    wait_then_fall_silent(node)            # then the source starts again at 0
     count = len(published)
     node._on_odom(odom(0))                 # older than the track: refused (docs/faults.md)
     node._on_odom(odom(1))
@@ -174,15 +181,8 @@ def test_a_new_start_behind_waiting_samples_keeps_the_new_clocks_commands(node):
     # new clock's commands arrive. Taken in turn behind them, the new start had cleared the
     # commands that came meanwhile (booking the newest for its intervals) and booked a new
     # clock's command for an old interval.
-    import time
     node, published = node
-    node.config = node.config.replace(safety__odom_timeout=0.05)
-    node._on_odom(odom(0))
-    node._on_torque(torque(0, 2.0))
-    node._on_odom(odom(1))
-    node._on_odom(odom(2))                 # waits for the answer to sample 1 ...
-    node._on_odom(odom(3))                 # ... with this one behind it
-    time.sleep(0.1)                        # silence, then a new start at sample 10
+    wait_then_fall_silent(node, behind=[3])  # then a new start at sample 10
     node._on_odom(odom(10))
     assert node._deferred is None and published[-1][0] == round(10 * PERIOD, 9)
     for k, N in zip(range(10, 14), [1.0, -1.0, 3.0, -2.0]):
